@@ -1,0 +1,155 @@
+"""The one representation of every learned distribution: a sparse conditional histogram.
+
+P(outcome | condition) is estimated from counts n(c, o) with a symmetric Dirichlet
+pseudocount alpha over a declared support of K outcomes:
+
+    P(o | c) = (n(c, o) + alpha) / (N(c) + alpha * K)
+
+Only observed (condition, outcome) pairs are stored, so memory grows with what was seen,
+not with |conditions| x K. Conditions are integer codes; `encode` turns tuples of
+integer parts (state, action, goal...) into one code.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+
+import numpy as np
+
+from .errors import InfantsimError
+
+
+def encode(parts: Iterable, sizes: Iterable[int]):
+    """Mixed-radix code of integer parts (scalars or numpy arrays), e.g. (s, a) -> s*|A|+a."""
+    code = 0
+    for p, n in zip(parts, sizes):
+        code = code * n + p
+    return code
+
+
+class SparseHistogram:
+    """Counts keyed by integer condition and outcome, with a Dirichlet pseudocount.
+
+    Parameters
+    ----------
+    n_outcomes : size K of the declared outcome support (outcomes are 0..K-1).
+    alpha : Dirichlet pseudocount per outcome (>= 0). With alpha = 0 an unseen
+        condition is treated as uniform, so no probability is ever NaN.
+    """
+
+    __slots__ = ("n_outcomes", "alpha", "_rows", "_totals", "_denom_unseen")
+
+    def __init__(self, n_outcomes: int, alpha: float = 1.0):
+        if int(n_outcomes) < 1:
+            raise InfantsimError(f"a histogram needs at least one outcome, got {n_outcomes}")
+        if not (alpha >= 0 and math.isfinite(alpha)):
+            raise InfantsimError(f"pseudocount alpha must be a finite number >= 0, got {alpha}")
+        self.n_outcomes = int(n_outcomes)
+        self.alpha = float(alpha)
+        self._rows: dict[int, dict[int, float]] = {}
+        self._totals: dict[int, float] = {}
+
+    # ---- learning -------------------------------------------------------------------
+    def add(self, condition: int, outcome: int, weight: float = 1.0) -> None:
+        """Add one (weighted) observation; the scalar fast path."""
+        row = self._rows.get(condition)
+        if row is None:
+            row = self._rows[condition] = {}
+            self._totals[condition] = 0.0
+        row[outcome] = row.get(outcome, 0.0) + weight
+        self._totals[condition] += weight
+
+    def update(self, conditions, outcomes, weights=None) -> None:
+        """Vectorised batch update: aggregate duplicate pairs with numpy, then store."""
+        c = np.asarray(conditions, dtype=np.int64).ravel()
+        o = np.asarray(outcomes, dtype=np.int64).ravel()
+        if c.shape != o.shape:
+            raise InfantsimError("conditions and outcomes must have the same length")
+        if c.size == 0:
+            return
+        if o.min() < 0 or o.max() >= self.n_outcomes:
+            raise InfantsimError(f"outcome outside the declared support 0..{self.n_outcomes - 1}")
+        w = np.ones(c.size) if weights is None else np.asarray(weights, dtype=float).ravel()
+        keys, inverse = np.unique(c * self.n_outcomes + o, return_inverse=True)
+        sums = np.bincount(inverse, weights=w)
+        conds, outs = np.divmod(keys, self.n_outcomes)
+        rows, totals = self._rows, self._totals
+        for ci, oi, wi in zip(conds.tolist(), outs.tolist(), sums.tolist()):
+            row = rows.get(ci)
+            if row is None:
+                row = rows[ci] = {}
+                totals[ci] = 0.0
+            row[oi] = row.get(oi, 0.0) + wi
+            totals[ci] += wi
+
+    # ---- reading --------------------------------------------------------------------
+    def count(self, condition: int, outcome: int) -> float:
+        row = self._rows.get(condition)
+        return 0.0 if row is None else row.get(outcome, 0.0)
+
+    def total(self, condition: int) -> float:
+        """N(c): the number (weight) of observations of condition c."""
+        return self._totals.get(condition, 0.0)
+
+    def prob(self, condition: int, outcome: int) -> float:
+        """P(outcome | condition) with the pseudocount."""
+        row = self._rows.get(condition)
+        if row is None:
+            return 1.0 / self.n_outcomes
+        denom = self._totals[condition] + self.alpha * self.n_outcomes
+        if denom <= 0.0:
+            return 1.0 / self.n_outcomes
+        return (row.get(outcome, 0.0) + self.alpha) / denom
+
+    def probs(self, condition: int) -> np.ndarray:
+        """The dense distribution over the whole support (use for small supports)."""
+        row = self._rows.get(condition)
+        p = np.full(self.n_outcomes, self.alpha)
+        if row:
+            p[list(row)] += list(row.values())
+        z = p.sum()
+        return p / z if z > 0 else np.full(self.n_outcomes, 1.0 / self.n_outcomes)
+
+    def log_prob(self, condition: int, outcome: int) -> float:
+        p = self.prob(condition, outcome)
+        return math.log(p) if p > 0.0 else -math.inf
+
+    def seen(self, condition: int) -> dict[int, float]:
+        """The observed outcomes of a condition and their counts (a read-only view)."""
+        return self._rows.get(condition, {})
+
+    def entropy(self, condition: int) -> float:
+        """Shannon entropy (nats) of P(. | c), computed sparsely: unseen outcomes share alpha."""
+        row = self._rows.get(condition)
+        k = self.n_outcomes
+        if row is None:
+            return math.log(k)
+        denom = self._totals[condition] + self.alpha * k
+        if denom <= 0.0:
+            return math.log(k)
+        h = 0.0
+        for n in row.values():
+            p = (n + self.alpha) / denom
+            if p > 0.0:
+                h -= p * math.log(p)
+        unseen = k - len(row)
+        if unseen and self.alpha > 0.0:
+            p = self.alpha / denom
+            h -= unseen * p * math.log(p)
+        return max(h, 0.0)
+
+    def conditions(self) -> list[int]:
+        return list(self._rows)
+
+    @property
+    def n_entries(self) -> int:
+        """Stored (condition, outcome) pairs: the memory footprint in entries."""
+        return sum(len(r) for r in self._rows.values())
+
+    def __len__(self) -> int:
+        return len(self._rows)
+
+    def __repr__(self) -> str:
+        return (f"SparseHistogram(n_outcomes={self.n_outcomes}, alpha={self.alpha}, "
+                f"conditions={len(self._rows)}, entries={self.n_entries})")

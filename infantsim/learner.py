@@ -1,0 +1,263 @@
+"""The one Bayesian learner of Shon, Storz, Meltzoff & Rao (2007), gated by stage.
+
+Components (all `SparseHistogram`s) and the stage that unlocks each (see `stages`):
+
+* forward model P(s'|s,a), from the learner's own babbling ........... stage 1
+* prior model P(a|s,g), the instructor's policy, from watching ........ stage 2
+* state model P(s|g), which states "look right" for a goal ............ stage 3
+* goal prior P(g), how often the instructor picks each goal ........... stage 4
+
+A locked component neither learns nor is used. In Eq. 8 a locked term is dropped
+(treated as uniform over goals). What a learner does without its prior model (stage 1):
+it cannot imitate, so it keeps babbling (uniformly random actions), and its goal
+posterior is flat (the forward model cancels across goals), so its goal guess is chance.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .errors import InfantsimError
+from .histogram import SparseHistogram
+from .stages import Stage
+
+
+def _normalise_logs(logs: list[float]) -> np.ndarray:
+    m = max(logs)
+    if m == -math.inf:
+        return np.full(len(logs), 1.0 / len(logs))
+    p = np.exp(np.array(logs) - m)
+    return p / p.sum()
+
+
+class Learner:
+    """Forward, prior, state and goal models; action selection (Eq. 1-5); intent (Eq. 6-8).
+
+    Parameters (defaults are ours; the paper does not state them)
+    ----------
+    forward : a forward model (`TabularForwardModel` or `EgocentricForwardModel`).
+    alpha_prior : pseudocount per action of P(a|s,g). 0.1: a state seen once in a
+        demonstration already puts ~70% of the mass on the demonstrated action (|A| = 5).
+    alpha_state : pseudocount per state of P(s|g); default 1/n_states, i.e. one
+        observation's worth spread over all states, whatever the size of the world.
+    alpha_goal : pseudocount per goal of P(g). 1.0 (Laplace).
+    action_selection : "map" (the MAP action of Eq. 5) or "sample" (probability matching).
+    """
+
+    def __init__(self, n_states: int, n_actions: int, n_goals: int, forward,
+                 stage: Stage = Stage.INFERRING_INTENT, *, alpha_prior: float = 0.1,
+                 alpha_state: float | None = None, alpha_goal: float = 1.0,
+                 action_selection: str = "map"):
+        if action_selection not in ("map", "sample"):
+            raise InfantsimError(
+                f"action_selection must be 'map' or 'sample', got {action_selection!r}")
+        self.n_states, self.n_actions, self.n_goals = int(n_states), int(n_actions), int(n_goals)
+        self.stage = Stage(stage)
+        self.forward = forward
+        self.prior = SparseHistogram(self.n_actions, alpha_prior)
+        self.state_model = SparseHistogram(
+            self.n_states, 1.0 / self.n_states if alpha_state is None else alpha_state)
+        self.goal_prior = SparseHistogram(self.n_goals, alpha_goal)
+        self.action_selection = action_selection
+        self._trail: list[int] = []
+
+    # ---- which components are unlocked ----------------------------------------------
+    @property
+    def has_prior_model(self) -> bool:
+        return self.stage >= Stage.BODY_IMITATION
+
+    @property
+    def has_state_model(self) -> bool:
+        return self.stage >= Stage.OBJECT_IMITATION
+
+    @property
+    def has_goal_prior(self) -> bool:
+        return self.stage >= Stage.INFERRING_INTENT
+
+    def _code(self, s: int, g: int) -> int:
+        return s * self.n_goals + g
+
+    # ---- learning -------------------------------------------------------------------
+    def babble(self, rng: np.random.Generator) -> int:
+        """A random motor command (body babbling)."""
+        return int(rng.integers(self.n_actions))
+
+    def learn_forward(self, states, actions, next_states) -> None:
+        """Update P(s'|s,a) from the learner's own transitions (vectorised)."""
+        self.forward.update(states, actions, next_states)
+
+    def watch(self, states, actions, goal: int) -> None:
+        """Learn from one watched trajectory s_0..s_T towards `goal`.
+
+        `actions` holds a_0..a_{T-1}, or is None when the instructor's actions are not
+        observed: then each step adds the Eq. 5 posterior P(a|s,s',g) as soft counts
+        (an online EM step with the current prior model).
+        """
+        states = np.asarray(states, dtype=np.int64)
+        if self.has_prior_model and len(states) > 1:
+            codes = states[:-1] * self.n_goals + goal
+            if actions is not None:
+                self.prior.update(codes, actions)
+            else:
+                for s, s2, c in zip(states[:-1].tolist(), states[1:].tolist(), codes.tolist()):
+                    for a, w in enumerate(self.action_posterior(s, s2, goal)):
+                        if w > 0.0:
+                            self.prior.add(c, a, float(w))
+        if self.has_state_model:
+            self.state_model.update(np.full(len(states), goal), states)
+
+    def observe_goal(self, goal: int) -> None:
+        """Count one goal the instructor was seen to choose (learns P(g))."""
+        if self.has_goal_prior:
+            self.goal_prior.add(0, goal)
+
+    # ---- action selection, Eq. 1-5 --------------------------------------------------
+    def action_posterior(self, s: int, s_next: int, g: int) -> np.ndarray:
+        """P(a|s,s',g) ∝ P(s'|s,a) P(a|s,g), Eq. 5. Uniform if no action can reach s'."""
+        c = self._code(s, g)
+        fwd, pri = self.forward.prob, self.prior.prob
+        w = [fwd(s, a, s_next) * (pri(c, a) if self.has_prior_model else 1.0)
+             for a in range(self.n_actions)]
+        z = sum(w)
+        if z <= 0.0:
+            return np.full(self.n_actions, 1.0 / self.n_actions)
+        return np.array(w) / z
+
+    def begin_episode(self) -> None:
+        """Forget the trail of own states (call before each imitation trial)."""
+        self._trail = []
+
+    def _record(self, s: int) -> None:
+        t = self._trail
+        if len(t) >= 2 and t[-2] == s:
+            t.pop()                     # stepped back along the trail
+        elif not t or t[-1] != s:
+            t.append(s)
+
+    def desired_next_state(self, s: int, g: int) -> int | None:
+        """The state the learner tries to reach next when imitating towards goal g.
+
+        * At a state seen in demonstrations for g: the instructor's most probable
+          successor other than s, argmax_{s'!=s} sum_a P(s'|s,a) P(a|s,g).
+        * Elsewhere, with the state model (stage >= 3): the successor that looks most
+          right for g, argmax P(s'|g) over the states its forward model can reach.
+        * Otherwise: the previous state on its own trail (retrace towards where the
+          demonstrations were), or None when there is nowhere to go back to.
+        """
+        c = self._code(s, g)
+        if self.prior.total(c) > 0.0:
+            pred: dict[int, float] = {}
+            for a in range(self.n_actions):
+                pa = self.prior.prob(c, a)
+                for s2, p in self.forward.predict(s, a).items():
+                    pred[s2] = pred.get(s2, 0.0) + pa * p
+            pred.pop(s, None)
+            if pred:
+                return max(pred, key=pred.__getitem__)
+        if self.has_state_model:
+            best, best_n = None, 0.0
+            for a in range(self.n_actions):
+                for s2 in self.forward.predict(s, a):
+                    n = self.state_model.count(g, s2)
+                    if s2 != s and n > best_n:
+                        best, best_n = s2, n
+            if best is not None:
+                return best
+        if len(self._trail) >= 2:
+            return self._trail[-2]
+        return None
+
+    def act(self, s: int, g: int, rng: np.random.Generator) -> int:
+        """Choose an action at s when imitating towards goal g (Eq. 5, MAP or sampled)."""
+        if not self.has_prior_model:
+            return self.babble(rng)
+        self._record(s)
+        target = self.desired_next_state(s, g)
+        if target is None:
+            return self.babble(rng)
+        post = self.action_posterior(s, target, g)
+        if self.action_selection == "sample":
+            return int(rng.choice(self.n_actions, p=post))
+        best = post.max()
+        ties = np.flatnonzero(post >= best - 1e-12)
+        return int(ties[0] if len(ties) == 1 else rng.choice(ties))
+
+    # ---- intent inference, Eq. 6-8 --------------------------------------------------
+    def intent_loglik(self, s: int, a: int | None, s_next: int,
+                      state_term: bool = True) -> list[float]:
+        """log of P(s'|s,a) P(a|s,g) P(s|g) for each goal g (Eq. 8 without P(g)).
+
+        With a = None (actions not observed) the first two terms become
+        sum_a P(s'|s,a) P(a|s,g): the forward model then matters. Locked terms drop out.
+        """
+        logs = []
+        fwd = self.forward.prob
+        if a is not None:
+            pf = fwd(s, a, s_next)
+            lf = math.log(pf) if pf > 0.0 else -745.0
+        else:
+            fa = [fwd(s, b, s_next) for b in range(self.n_actions)]
+        for g in range(self.n_goals):
+            c = self._code(s, g)
+            if a is not None:
+                l = lf + (math.log(self.prior.prob(c, a)) if self.has_prior_model else 0.0)
+            elif self.has_prior_model:
+                m = sum(fb * self.prior.prob(c, b) for b, fb in enumerate(fa))
+                l = math.log(m) if m > 0.0 else -745.0
+            else:
+                m = sum(fa) / self.n_actions
+                l = math.log(m) if m > 0.0 else -745.0
+            if state_term and self.has_state_model:
+                l += math.log(self.state_model.prob(g, s))
+            logs.append(l)
+        return logs
+
+    def goal_logprior(self) -> list[float]:
+        if not self.has_goal_prior:
+            return [0.0] * self.n_goals
+        return [math.log(self.goal_prior.prob(0, g)) for g in range(self.n_goals)]
+
+    def intent(self, s: int, a: int | None, s_next: int) -> np.ndarray:
+        """Per-step goal posterior P(g|s,a,s') of Eq. 8 (the paper's version)."""
+        lp = self.goal_logprior()
+        return _normalise_logs([x + y for x, y in zip(self.intent_loglik(s, a, s_next), lp)])
+
+    def intent_tracker(self) -> IntentTracker:
+        """Accumulated (sequential Bayes) goal posterior over a trajectory: our variant."""
+        return IntentTracker(self)
+
+    # ---- criticality, Fig. 5b -------------------------------------------------------
+    def action_entropy(self, s: int, g: int) -> float:
+        """Entropy (nats) of P(a|s,g): low entropy marks a critical state (Fig. 5b)."""
+        return self.prior.entropy(self._code(s, g))
+
+
+class IntentTracker:
+    """Accumulated intent (our variant beside the paper's per-step Eq. 8): sequential Bayes
+    over the whole trajectory,
+
+        P(g | s_0..s_t, a_0..a_t-1) ∝ P(g) P(s_0|g) prod_tau P(s_tau+1|s_tau,a_tau) P(a_tau|s_tau,g),
+
+    the exact posterior for an instructor following a goal-conditioned Markov policy. The
+    state model enters once, for the first state, not at every step (that would count the
+    same evidence again and again). Locked terms drop out, as in Eq. 8.
+    """
+
+    def __init__(self, learner: Learner):
+        self.learner = learner
+        self.log_post: list[float] | None = None
+
+    def update(self, s: int, a: int | None, s_next: int) -> np.ndarray:
+        lrn = self.learner
+        if self.log_post is None:
+            self.log_post = lrn.goal_logprior()
+            if lrn.has_state_model:
+                self.log_post = [x + math.log(lrn.state_model.prob(g, s))
+                                 for g, x in enumerate(self.log_post)]
+        ll = lrn.intent_loglik(s, a, s_next, state_term=False)
+        post = [x + y for x, y in zip(self.log_post, ll)]
+        m = max(post)
+        self.log_post = [x - m for x in post]   # keep it bounded
+        return _normalise_logs(self.log_post)

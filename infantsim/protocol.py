@@ -1,0 +1,182 @@
+"""The one protocol shape every paradigm fills in, and the settings (`--set`) it accepts.
+
+A paradigm declares its conditions (each a set of parameter overrides, never code),
+default ages and group size, its settings, its design (measures, factors, the study it
+replicates and that study's published values) and `run_subject`, which runs one
+simulated subject from a seed and returns its records. The batch runner, the tables and
+the CLI work for every paradigm through this shape alone.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+from .errors import InfantsimError
+
+
+# ---- setting parsers: text -> value, raising InfantsimError that names the key ------
+def parse_int(lo: int | None = None, hi: int | None = None):
+    def parse(key: str, text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise InfantsimError(f"--set {key}: expected a whole number, got {text!r}") from None
+        if (lo is not None and v < lo) or (hi is not None and v > hi):
+            rng = f">= {lo}" if hi is None else f"between {lo} and {hi}"
+            raise InfantsimError(f"--set {key}: must be {rng}, got {v}")
+        return v
+    return parse
+
+
+def parse_float(lo: float | None = None, hi: float | None = None):
+    def parse(key: str, text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise InfantsimError(f"--set {key}: expected a number, got {text!r}") from None
+        if v != v or (lo is not None and v < lo) or (hi is not None and v > hi):
+            raise InfantsimError(f"--set {key}: must be between {lo} and {hi}, got {text}")
+        return v
+    return parse
+
+
+def parse_bool(key: str, text: str) -> bool:
+    t = str(text).strip().lower()
+    if t in ("true", "1", "yes", "on"):
+        return True
+    if t in ("false", "0", "no", "off"):
+        return False
+    raise InfantsimError(f"--set {key}: expected true or false, got {text!r}")
+
+
+def parse_choice(*choices: str):
+    def parse(key: str, text: str) -> str:
+        if text not in choices:
+            raise InfantsimError(f"--set {key}: choose one of {', '.join(choices)}; got {text!r}")
+        return text
+    return parse
+
+
+def parse_list(item, length: int | None = None):
+    """A comma list parsed item by item with another parser."""
+    def parse(key: str, text: str) -> list:
+        parts = [p.strip() for p in str(text).split(",")]
+        if parts == [""] or any(p == "" for p in parts):
+            raise InfantsimError(f"--set {key}: expected a comma list, got {text!r}")
+        if length is not None and len(parts) != length:
+            raise InfantsimError(f"--set {key}: expected {length} comma-separated values, "
+                                 f"got {len(parts)}")
+        return [item(key, p) for p in parts]
+    return parse
+
+
+def parse_text(key: str, text: str) -> str:
+    if not text:
+        raise InfantsimError(f"--set {key}: expected a value")
+    return text
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One `--set` key: its default (None = derived by the paradigm), parser and help."""
+
+    default: Any
+    parse: Callable[[str, str], Any]
+    help: str
+
+
+# ---- the design a paradigm declares --------------------------------------------------
+@dataclass(frozen=True)
+class Measure:
+    name: str
+    description: str
+    kind: str = "continuous"        # "continuous" (t / F) or "binary" (chi-square)
+
+
+@dataclass(frozen=True)
+class Published:
+    """A published value to set beside a simulated group. status: E, S or A (see
+    ../shared/reference/infant-studies.md); A values are shown as approximate."""
+
+    measure: str
+    value: float | str
+    status: str
+    condition: str | None = None
+    age_months: float | None = None
+    source: str = ""
+
+
+@dataclass(frozen=True)
+class Design:
+    measures: tuple[Measure, ...]
+    between: tuple[str, ...] = ("condition", "age_months")
+    study: str = ""
+    published: tuple[Published, ...] = ()
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: Mapping) -> Design:
+        return cls(tuple(Measure(**m) for m in d["measures"]), tuple(d["between"]),
+                   d.get("study", ""), tuple(Published(**p) for p in d.get("published", ())))
+
+
+@dataclass(frozen=True)
+class Subject:
+    """Everything needed to run one simulated subject, reproducibly."""
+
+    subject: int
+    paradigm: str
+    condition: str
+    age_months: float
+    stage: int
+    seed: int
+    params: Mapping[str, Any]
+
+
+@dataclass(frozen=True)
+class SubjectResult:
+    measures: dict[str, float]
+    trials: list[dict] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class Paradigm:
+    name: str
+    title: str
+    reference: str
+    env_id: str
+    conditions: Mapping[str, Mapping[str, Any]]   # condition -> parameter overrides
+    default_conditions: tuple[str, ...]
+    default_ages: tuple[float, ...]
+    default_n: int
+    settings: Mapping[str, Setting]
+    design: Design
+    run_subject: Callable[[Subject], SubjectResult]
+    resolve: Callable[[dict], dict] = lambda p: p   # check and complete parameters
+    replicate: Callable[..., Any] | None = None
+    demo: Callable[..., Any] | None = None
+
+    @property
+    def measures(self) -> tuple[str, ...]:
+        return tuple(m.name for m in self.design.measures)
+
+    def parameters(self, overrides: Mapping[str, str], condition: str) -> dict:
+        """Defaults, then `--set` text overrides, then the condition's own values."""
+        if condition not in self.conditions:
+            raise InfantsimError(f"unknown condition {condition!r} for {self.name}; "
+                                 f"choose from {', '.join(self.conditions)}")
+        params = {k: s.default for k, s in self.settings.items()}
+        for key, text in overrides.items():
+            if key not in self.settings:
+                raise InfantsimError(f"unknown --set key {key!r} for {self.name}; "
+                                     f"known keys: {', '.join(self.settings)}")
+            if key in self.conditions[condition]:
+                raise InfantsimError(f"--set {key} conflicts with condition {condition!r}, "
+                                     f"which sets {key} itself; drop one of them")
+            params[key] = self.settings[key].parse(key, text)
+        params.update(self.conditions[condition])
+        return self.resolve(params)

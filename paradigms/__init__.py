@@ -1,0 +1,13 @@
+"""Developmental paradigms: one PettingZoo ParallelEnv per paradigm, plus its protocol.
+
+Importing this package registers every env with PettingZoo, e.g.
+``pettingzoo.make("parallel", "infantsim/maze_world-v0")``.
+"""
+
+import pettingzoo
+
+ENV_IDS = {"maze_world": "infantsim/maze_world-v0"}
+
+for _name, _id in ENV_IDS.items():
+    if _id not in pettingzoo.parallel_registry:
+        pettingzoo.register("parallel", _id, f"paradigms.{_name}:parallel_env")

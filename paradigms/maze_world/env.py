@@ -1,0 +1,194 @@
+"""# Maze world
+
+The paper's simulation (Shon et al. 2007, section 4.1): an instructor and a learner move
+in a stochastic grid maze with goal cells.
+
+| Import             | `from paradigms.maze_world import env, parallel_env`       |
+|--------------------|------------------------------------------------------------|
+| Registered as      | `infantsim/maze_world-v0` (parallel)                         |
+| Agents             | `instructor`, `learner`                                      |
+| Action space       | `Discrete(5)`: 0 N, 1 S, 2 E, 3 W, 4 X (stay)                |
+| Observation space  | `MultiDiscrete([n, n, 6])`: own cell, the other agent's cell, the other agent's last action (5 = none yet) |
+| Render modes       | `rgb_array` (numpy/opencv), `ansi`                           |
+
+Cells are numbered (y-1)*width + (x-1) in the paper's coordinates (x right, y up).
+An agent whose target goal is set (reset options `instructor_goal`, `learner_goal`,
+goal index 0..k-1) terminates with reward 1 when it stands on that goal. Agents do not
+block each other. All agents are truncated after `max_cycles` steps.
+
+### Arguments
+| argument     | default                   | meaning |
+|--------------|---------------------------|---------|
+| `layout`     | `"paper"`                 | a `Layout`, a shipped layout name or a file path |
+| `p_success`  | `(0.9, 0.9, 0.7, 0.7, 0.9)` | P(intended effect) for N, S, E, W, X |
+| `max_cycles` | `500`                     | steps before truncation |
+| `wrap`       | `False`                   | torus topology (used for the open babbling field) |
+| `render_mode`| `None`                    | `"rgb_array"` or `"ansi"` |
+
+Reset options: `instructor_goal`, `learner_goal` (int or None), `instructor_start`,
+`learner_start` (cell; default the layout's start).
+"""
+
+from __future__ import annotations
+
+import functools
+
+import cv2
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+from pettingzoo.utils import parallel_to_aec, wrappers
+
+from infantsim.errors import InfantsimError
+from stimuli.mazes import Layout, load_layout
+
+from .dynamics import ACTIONS, DEFAULT_P_SUCCESS, N_ACTIONS, MazeDynamics
+
+AGENTS = ("instructor", "learner")
+NO_ACTION = N_ACTIONS
+GOAL_COLOURS = [(255, 255, 255), (190, 190, 190), (110, 110, 110), (230, 200, 120),
+                (120, 200, 230), (200, 120, 230), (120, 230, 140), (230, 120, 120), (160, 160, 60)]
+AGENT_COLOURS = {"instructor": (220, 60, 40), "learner": (40, 110, 230)}
+
+
+class MazeWorldEnv(ParallelEnv):
+    metadata = {"name": "maze_world_v0", "render_modes": ["rgb_array", "ansi"],
+                "render_fps": 8, "is_parallelizable": True}
+
+    def __init__(self, layout: Layout | str = "paper", p_success=DEFAULT_P_SUCCESS,
+                 max_cycles: int = 500, wrap: bool = False, render_mode: str | None = None):
+        self.layout = load_layout(layout) if isinstance(layout, str) else layout
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise InfantsimError(f"render_mode must be one of {self.metadata['render_modes']}, "
+                                 f"got {render_mode!r}")
+        if len(p_success) != N_ACTIONS or not all(0.0 <= p <= 1.0 for p in p_success):
+            raise InfantsimError("p_success needs five probabilities in [0, 1] for N, S, E, W, X")
+        self.dynamics = MazeDynamics(self.layout, p_success, wrap=wrap)
+        self.max_cycles = int(max_cycles)
+        self.render_mode = render_mode
+        self.possible_agents = list(AGENTS)
+        self.agents: list[str] = []
+        n = self.layout.n_states
+        self._obs_space = spaces.MultiDiscrete([n, n, N_ACTIONS + 1])
+        self._act_space = spaces.Discrete(N_ACTIONS)
+        self._goal_cells = self.layout.goal_states
+        self.np_random = np.random.default_rng()
+        self.pos = {a: self.layout.start_state for a in AGENTS}
+        self.last_action = dict.fromkeys(AGENTS, NO_ACTION)
+        self.target: dict[str, int | None] = dict.fromkeys(AGENTS)
+        self.cycles = 0
+
+    @functools.lru_cache(maxsize=None)
+    def observation_space(self, agent):
+        return self._obs_space
+
+    @functools.lru_cache(maxsize=None)
+    def action_space(self, agent):
+        return self._act_space
+
+    def _obs(self, agent: str) -> np.ndarray:
+        other = "learner" if agent == "instructor" else "instructor"
+        return np.array([self.pos[agent], self.pos[other], self.last_action[other]],
+                        dtype=np.int64)
+
+    def reset(self, seed=None, options=None):
+        if seed is not None:
+            self.np_random = np.random.default_rng(seed)
+        options = options or {}
+        start = self.layout.start_state
+        n_goals = len(self._goal_cells)
+        for a in AGENTS:
+            g = options.get(f"{a}_goal")
+            if g is not None and not (isinstance(g, (int, np.integer)) and 0 <= g < n_goals):
+                raise InfantsimError(f"{a}_goal must be a goal index 0..{n_goals - 1}, got {g!r}")
+            self.target[a] = None if g is None else int(g)
+            cell = options.get(f"{a}_start", start)
+            if not (0 <= int(cell) < self.layout.n_states):
+                raise InfantsimError(f"{a}_start must be a cell 0..{self.layout.n_states - 1}")
+            self.pos[a] = int(cell)
+        self.last_action = dict.fromkeys(AGENTS, NO_ACTION)
+        self.agents = list(AGENTS)
+        self.cycles = 0
+        return {a: self._obs(a) for a in self.agents}, {a: {} for a in self.agents}
+
+    def step(self, actions):
+        if not self.agents:
+            raise InfantsimError("step() after the episode has ended; call reset() first")
+        rng, dyn = self.np_random, self.dynamics
+        rewards, terms, truncs = {}, {}, {}
+        self.cycles += 1
+        for agent in self.agents:
+            a = actions.get(agent, NO_ACTION)
+            if a is NO_ACTION or a == NO_ACTION:
+                a = N_ACTIONS - 1        # an agent that is given no action stays put
+            elif not (isinstance(a, (int, np.integer)) and 0 <= a < N_ACTIONS):
+                raise InfantsimError(f"invalid action {a!r} for {agent}; use 0..4 (N, S, E, W, X)")
+            a = int(a)
+            self.pos[agent] = dyn.step(self.pos[agent], a, rng)
+            self.last_action[agent] = a
+            t = self.target[agent]
+            reached = t is not None and self.pos[agent] == self._goal_cells[t]
+            rewards[agent] = 1.0 if reached else 0.0
+            terms[agent] = reached
+            truncs[agent] = self.cycles >= self.max_cycles
+        obs = {a: self._obs(a) for a in self.agents}
+        infos = {a: {} for a in self.agents}
+        self.agents = [a for a in self.agents if not (terms[a] or truncs[a])]
+        return obs, rewards, terms, truncs, infos
+
+    # ---- rendering ------------------------------------------------------------------
+    def render(self):
+        if self.render_mode == "ansi":
+            return self.render_ansi()
+        if self.render_mode == "rgb_array":
+            return render_maze(self.layout, self.pos)
+        return None
+
+    def render_ansi(self) -> str:
+        rows = [list(r) for r in self.layout.to_text().splitlines()]
+        for agent, ch in (("instructor", "I"), ("learner", "L")):
+            x, y = self.layout.xy(self.pos[agent])
+            rows[self.layout.height - y][x - 1] = ch
+        return "\n".join("".join(r) for r in rows)
+
+    def close(self):
+        pass
+
+
+def render_maze(layout: Layout, positions: dict[str, int] | None = None, cell: int = 16,
+                trails: dict[str, list[int]] | None = None) -> np.ndarray:
+    """An RGB image of the maze: walls dark, goals shaded, agents as discs."""
+    h, w = layout.height, layout.width
+    img = np.full((h * cell, w * cell, 3), 235, dtype=np.uint8)
+    free = layout.free[::-1]                 # image rows run top to bottom
+    wall = np.kron(~free, np.ones((cell, cell), dtype=bool))
+    img[wall] = (40, 40, 40)
+    def centre(s):
+        x, y = layout.xy(s)
+        return (x - 1) * cell + cell // 2, (h - y) * cell + cell // 2
+    for i, g in enumerate(layout.goal_states):
+        cv2.ellipse(img, centre(g), (cell // 2 - 1, cell // 3), 0, 0, 360,
+                    GOAL_COLOURS[i % len(GOAL_COLOURS)], -1)
+        cv2.ellipse(img, centre(g), (cell // 2 - 1, cell // 3), 0, 0, 360, (0, 0, 0), 1)
+    for agent, trail in (trails or {}).items():
+        pts = np.array([centre(s) for s in trail], dtype=np.int32)
+        if len(pts) > 1:
+            cv2.polylines(img, [pts], False, AGENT_COLOURS.get(agent, (0, 0, 0)), 2)
+    for agent, s in (positions or {}).items():
+        cv2.circle(img, centre(s), cell // 3, AGENT_COLOURS.get(agent, (0, 0, 0)), -1)
+    x, y = centre(layout.start_state)
+    cv2.drawMarker(img, (x, y), (0, 0, 0), cv2.MARKER_STAR, cell // 2, 1)
+    return img
+
+
+def parallel_env(**kwargs) -> MazeWorldEnv:
+    return MazeWorldEnv(**kwargs)
+
+
+def raw_env(**kwargs):
+    return parallel_to_aec(parallel_env(**kwargs))
+
+
+def env(**kwargs):
+    e = raw_env(**kwargs)
+    return wrappers.OrderEnforcingWrapper(e)

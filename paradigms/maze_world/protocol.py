@@ -1,0 +1,303 @@
+"""The maze-world protocol for one simulated subject (paper section 4.1).
+
+1. Body babbling: `babbling_steps` random motor commands learn the forward model. By
+   default the body babbles in an open field (a wall-free torus of the maze's size), where
+   every command has its true effect: in the maze, a bump into a wall the learner does not
+   know looks like a failed move and biases the kernel. `babbling_arena=maze` (condition
+   `maze_babbling`) babbles from the maze's start instead, to show that bias.
+2. Watching: the instructor demonstrates `demos[g]` trajectories to each goal g
+   (default 3/4/3). The learner labels each with the goal cell where it ended and learns
+   P(a|s,g) and P(s|g). It also watches `goal_observations` choices of goal by the
+   instructor, drawn from the instructor's `goal_prior`, and learns P(g) from them (the
+   3/4/3 demonstrations are the experimenter's choice, not the instructor's, so they do
+   not count towards P(g)).
+3. Imitation: from the start towards each goal (`imitation_trials` times each) within
+   `max_steps` steps, choosing actions with Eq. 5 (see `Learner.desired_next_state`).
+4. Intent inference: `intent_trials` fresh instructor trajectories, each towards a goal
+   drawn from `goal_prior`; at every step the learner computes the per-step posterior
+   (Eq. 8, the paper's) and the accumulated one (our variant).
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from infantsim.errors import InfantsimError
+from infantsim.learner import Learner
+from infantsim.models import EgocentricForwardModel, GridBody
+from infantsim.protocol import (Design, Measure, Paradigm, Published, Setting, Subject,
+                                SubjectResult, parse_bool, parse_choice, parse_float,
+                                parse_int, parse_list, parse_text)
+from stimuli.mazes import Layout, load_layout, open_field
+
+from .dynamics import DEFAULT_P_SUCCESS, N_ACTIONS, STAY, ShortestPathInstructor, true_kernel
+from .env import MazeWorldEnv
+
+NAME = "maze_world"
+
+SETTINGS = {
+    "layout": Setting("paper", parse_text, "a layout file path or a shipped layout name"),
+    "goal_prior": Setting(None, parse_list(parse_float(0.0, 1.0)),
+                          "P(g) of the instructor, one per goal (default: the layout's, else uniform)"),
+    "demos": Setting(None, parse_list(parse_int(0)),
+                     "demonstrations per goal (default: the layout's, else 10 split evenly)"),
+    "babbling_steps": Setting(500, parse_int(0), "random motor commands before watching"),
+    "p_success": Setting(list(DEFAULT_P_SUCCESS), parse_list(parse_float(0.0, 1.0), 5),
+                         "P(intended effect) for N, S, E, W, X"),
+    "max_steps": Setting(200, parse_int(1), "step limit of every trajectory"),
+    "actions_observed": Setting(True, parse_bool,
+                                "whether the learner sees the instructor's actions"),
+    "goal_observations": Setting(100, parse_int(0),
+                                 "watched goal choices from which P(g) is learned"),
+    "imitation_trials": Setting(1, parse_int(1), "imitation trials per goal"),
+    "intent_trials": Setting(10, parse_int(1), "instructor trajectories for intent inference"),
+    "epsilon": Setting(0.1, parse_float(0.0, 1.0), "the instructor's lapse rate"),
+    "babbling_arena": Setting("open", parse_choice("open", "maze"),
+                              "where the body babbles: an open field or the maze"),
+    "action_selection": Setting("map", parse_choice("map", "sample"),
+                                "MAP action or probability matching (Eq. 1)"),
+    "alpha_prior": Setting(0.1, parse_float(0.0, 1e6), "pseudocount per action of P(a|s,g)"),
+    "alpha_forward": Setting(0.1, parse_float(0.0, 1e6),
+                             "pseudocount per effect of the forward model"),
+}
+
+MEASURES = (
+    Measure("imitation_success", "fraction of test goals reached within the step limit"),
+    Measure("imitation_steps", "mean steps to reach a test goal (reached trials only)"),
+    Measure("intent_accuracy", "fraction of test steps whose most probable goal is the "
+            "true one, per-step Eq. 8 (the paper's)"),
+    Measure("intent_accuracy_accumulated", "the same, accumulated over the trajectory "
+            "(our variant)"),
+    Measure("forward_model_error", "mean absolute difference between the learned and the "
+            "true action-outcome kernel (Fig. 3c)"),
+)
+
+DESIGN = Design(
+    measures=MEASURES,
+    study="Shon, Storz, Meltzoff & Rao (2007), maze-world simulation (section 4.1)",
+    published=(
+        Published("imitation_success", "the observer reaches the instructor's goal (Fig. 4a, "
+                  "one example trajectory)", "E", source="Shon et al. 2007, Fig. 4a"),
+        Published("intent_accuracy", "goal 1 is the most probable goal in every 5-step epoch "
+                  "of one 45-step trajectory (Fig. 4c)", "E", source="Shon et al. 2007, Fig. 4c"),
+    ),
+)
+
+
+@functools.lru_cache(maxsize=16)
+def _layout(spec: str) -> Layout:
+    return load_layout(spec)
+
+
+def _layout_defaults(spec: str) -> dict:
+    """Optional sidecar `<layout>.json` with default goal_prior and demos."""
+    p = Path(spec)
+    side = p.with_suffix(".json") if p.suffix == ".txt" else None
+    if side is None or not side.exists():
+        res = resources.files("stimuli").joinpath("layouts", spec + ".json")
+        if not res.is_file():
+            return {}
+        return json.loads(res.read_text())
+    try:
+        return json.loads(side.read_text())
+    except ValueError as e:
+        raise InfantsimError(f"layout sidecar {side} is not valid JSON: {e}") from None
+
+
+def resolve(params: dict) -> dict:
+    """Load the layout, fill derived defaults and check that everything fits together."""
+    p = dict(params)
+    layout = _layout(p["layout"])
+    k = len(layout.goals)
+    side = _layout_defaults(p["layout"])
+    if p["goal_prior"] is None:
+        p["goal_prior"] = list(side.get("goal_prior", [1.0 / k] * k))
+    if p["demos"] is None:
+        p["demos"] = list(side.get("demos", [10 // k + (i < 10 % k) for i in range(k)]))
+    gp = [float(x) for x in p["goal_prior"]]
+    if len(gp) != k:
+        raise InfantsimError(f"--set goal_prior: the layout has {k} goals but {len(gp)} "
+                             "probabilities were given; give one per goal")
+    if any(x < 0 for x in gp) or abs(sum(gp) - 1.0) > 1e-6:
+        raise InfantsimError(f"--set goal_prior: probabilities must be >= 0 and sum to 1, "
+                             f"they sum to {sum(gp):g}")
+    if len(p["demos"]) != k:
+        raise InfantsimError(f"--set demos: the layout has {k} goals but {len(p['demos'])} "
+                             "counts were given; give one per goal")
+    p["goal_prior"] = gp
+    p["p_success"] = [float(x) for x in p["p_success"]]
+    return p
+
+
+def make_learner(layout: Layout, stage: int, p: dict) -> Learner:
+    body = GridBody(layout.width, layout.height)
+    forward = EgocentricForwardModel(body, N_ACTIONS, alpha=p["alpha_forward"])
+    return Learner(layout.n_states, N_ACTIONS, len(layout.goals), forward, stage,
+                   alpha_prior=p["alpha_prior"], action_selection=p["action_selection"])
+
+
+def _env_seed(rng: np.random.Generator) -> int:
+    return int(rng.integers(2**63))
+
+
+def babble(learner: Learner, layout: Layout, p: dict, rng: np.random.Generator) -> None:
+    """Stage 1 for everyone: learn the forward model from own random commands."""
+    steps = p["babbling_steps"]
+    if steps == 0:
+        return
+    if p["babbling_arena"] == "open":
+        arena, wrap = open_field(layout.width, layout.height), True
+        start = arena.state(((layout.width + 1) // 2, (layout.height + 1) // 2))
+    else:
+        arena, wrap, start = layout, False, layout.start_state
+    env = MazeWorldEnv(arena, p["p_success"], max_cycles=steps, wrap=wrap)
+    obs, _ = env.reset(seed=_env_seed(rng), options={"learner_start": start})
+    states, actions = [int(obs["learner"][0])], []
+    for _ in range(steps):
+        a = learner.babble(rng)
+        obs, *_ = env.step({"learner": a, "instructor": STAY})
+        actions.append(a)
+        states.append(int(obs["learner"][0]))
+    learner.learn_forward(states[:-1], actions, states[1:])
+
+
+def instructor_run(env: MazeWorldEnv, instructor: ShortestPathInstructor, goal: int,
+                   rng: np.random.Generator) -> tuple[list[int], list[int], bool]:
+    """One instructor trajectory as the learner perceives it: its cells and actions."""
+    obs, _ = env.reset(seed=_env_seed(rng), options={"instructor_goal": goal})
+    states, actions = [int(obs["learner"][1])], []
+    while "instructor" in env.agents:
+        a = instructor.act(states[-1], goal, rng)
+        obs, _, term, trunc, _ = env.step({"instructor": a, "learner": STAY})
+        states.append(int(obs["learner"][1]))
+        actions.append(int(obs["learner"][2]))
+        if term["instructor"]:
+            return states, actions, True
+    return states, actions, False
+
+
+def watch_demonstrations(learner: Learner, env: MazeWorldEnv, instructor, p: dict,
+                         rng: np.random.Generator) -> list[dict]:
+    goal_of = {c: g for g, c in enumerate(env.layout.goal_states)}
+    trials = []
+    for g, count in enumerate(p["demos"]):
+        for _ in range(count):
+            states, actions, reached = instructor_run(env, instructor, g, rng)
+            label = goal_of.get(states[-1])      # the goal the learner saw reached
+            if label is not None:
+                learner.watch(states, actions if p["actions_observed"] else None, label)
+            trials.append({"phase": "demonstration", "goal": g + 1, "reached": reached,
+                           "steps": len(actions)})
+    k = len(p["goal_prior"])
+    for g in rng.choice(k, size=p["goal_observations"], p=p["goal_prior"]).tolist():
+        learner.observe_goal(g)
+    return trials
+
+
+def imitate(learner: Learner, env: MazeWorldEnv, goal: int, rng) -> tuple[bool, int, list[int]]:
+    """One imitation trial; returns (reached, steps, the learner's cells)."""
+    obs, _ = env.reset(seed=_env_seed(rng), options={"learner_goal": goal})
+    learner.begin_episode()
+    path = [int(obs["learner"][0])]
+    while "learner" in env.agents:
+        a = learner.act(path[-1], goal, rng)
+        obs, _, term, _, _ = env.step({"learner": a, "instructor": STAY})
+        path.append(int(obs["learner"][0]))
+        if term["learner"]:
+            return True, len(path) - 1, path
+    return False, len(path) - 1, path
+
+
+def _argmax(p: np.ndarray, rng: np.random.Generator) -> int:
+    """The most probable goal; ties (a flat posterior) are a guess."""
+    ties = np.flatnonzero(p >= p.max() - 1e-12)
+    return int(ties[0]) if len(ties) == 1 else int(rng.choice(ties))
+
+
+def infer_intent(learner: Learner, states, actions, observed: bool):
+    """Per-step and accumulated posteriors along one watched trajectory."""
+    tracker = learner.intent_tracker()
+    per_step, accumulated = [], []
+    for s, a, s2 in zip(states[:-1], actions, states[1:]):
+        a_seen = a if observed else None
+        per_step.append(learner.intent(s, a_seen, s2))
+        accumulated.append(tracker.update(s, a_seen, s2))
+    return np.array(per_step), np.array(accumulated)
+
+
+def run_subject(subject: Subject) -> SubjectResult:
+    p = subject.params
+    layout = _layout(p["layout"])
+    rng = np.random.default_rng(subject.seed)
+    learner = make_learner(layout, subject.stage, p)
+    babble(learner, layout, p, rng)
+    env = MazeWorldEnv(layout, p["p_success"], max_cycles=p["max_steps"])
+    instructor = ShortestPathInstructor(layout, p["epsilon"])
+    trials = watch_demonstrations(learner, env, instructor, p, rng)
+
+    reached, steps = [], []
+    for rep in range(p["imitation_trials"]):
+        for g in range(len(layout.goals)):
+            ok, n, _ = imitate(learner, env, g, rng)
+            reached.append(ok)
+            if ok:
+                steps.append(n)
+            trials.append({"phase": "imitation", "goal": g + 1, "reached": ok, "steps": n})
+
+    n_steps = n_ok = n_ok_acc = 0
+    goals = rng.choice(len(layout.goals), size=p["intent_trials"], p=p["goal_prior"]).tolist()
+    for g in goals:
+        states, actions, ok = instructor_run(env, instructor, g, rng)
+        per, acc = infer_intent(learner, states, actions, p["actions_observed"])
+        hit = sum(_argmax(x, rng) == g for x in per)
+        hit_acc = sum(_argmax(x, rng) == g for x in acc)
+        n_steps += len(per)
+        n_ok += hit
+        n_ok_acc += hit_acc
+        trials.append({"phase": "intent", "goal": g + 1, "reached": ok, "steps": len(per),
+                       "intent_accuracy": hit / max(len(per), 1),
+                       "intent_accuracy_accumulated": hit_acc / max(len(per), 1)})
+
+    err = float(np.abs(learner.forward.kernel() - true_kernel(p["p_success"])).mean())
+    measures = {
+        "imitation_success": float(np.mean(reached)),
+        "imitation_steps": float(np.mean(steps)) if steps else float("nan"),
+        "intent_accuracy": n_ok / max(n_steps, 1),
+        "intent_accuracy_accumulated": n_ok_acc / max(n_steps, 1),
+        "forward_model_error": err,
+    }
+    return SubjectResult(measures, trials)
+
+
+def _replicate(*args, **kwargs):
+    from .replicate import replicate
+    return replicate(*args, **kwargs)
+
+
+def _demo(*args, **kwargs):
+    from .replicate import demo
+    return demo(*args, **kwargs)
+
+
+PARADIGM = Paradigm(
+    name=NAME,
+    title="Maze world: imitation and intent inference in a stochastic maze",
+    reference="Shon, Storz, Meltzoff & Rao (2007), section 4.1, Figs. 3-5",
+    env_id="infantsim/maze_world-v0",
+    conditions={"standard": {}, "states_only": {"actions_observed": False},
+                "maze_babbling": {"babbling_arena": "maze"}},
+    default_conditions=("standard",),
+    default_ages=(-1.0, 0.0, 9.0, 18.0),
+    default_n=30,
+    settings=SETTINGS,
+    design=DESIGN,
+    run_subject=run_subject,
+    resolve=resolve,
+    replicate=_replicate,
+    demo=_demo,
+)
