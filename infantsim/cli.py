@@ -1,1 +1,187 @@
-"""placeholder"""
+"""The `infantsim` command: list, run, report, replicate, demo.
+
+Bad input prints one line on stderr and exits with status 2; nothing is half-written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from . import registry
+from .errors import InfantsimError
+from .stages import DEFAULT_TIMELINE, Timeline
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):          # one line, exit 2, no usage dump
+        raise InfantsimError(f"{message} (see `{self.prog} --help`)")
+
+
+def _build() -> argparse.ArgumentParser:
+    p = _Parser(prog="infantsim", description="Simulated developmental imitation experiments "
+                "(Shon, Storz, Meltzoff & Rao 2007).")
+    sub = p.add_subparsers(dest="command", parser_class=_Parser, required=True)
+    sub.add_parser("list", help="show every paradigm with its conditions, ages and measures")
+
+    r = sub.add_parser("run", help="run a batch of simulated subjects")
+    r.add_argument("paradigms", nargs="*", metavar="PARADIGM",
+                   help="paradigms to run (default: every registered paradigm)")
+    r.add_argument("--subjects", type=int, help="subjects per condition x age (default: the paradigm's)")
+    r.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
+    r.add_argument("--out", default="results", help="output folder (default: results)")
+    r.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    r.add_argument("--age", type=float, nargs="+", metavar="MONTHS", help="ages in months")
+    r.add_argument("--condition", nargs="+", metavar="C", help="conditions to run")
+    r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="a paradigm setting; PARADIGM.KEY=VALUE targets one paradigm")
+    r.add_argument("--timeline", default=None, metavar="ONSETS",
+                   help="stage onsets and end in months, e.g. --timeline=-3,0,9,18,36")
+    r.add_argument("--format", choices=("md", "csv", "latex", "html"), default="md",
+                   help="format of the tables printed at the end")
+    r.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+    rep = sub.add_parser("report", help="psychology-style tables of a results folder")
+    rep.add_argument("dir", metavar="DIR")
+    rep.add_argument("--format", choices=("md", "csv", "latex", "html"), default="md")
+
+    rp = sub.add_parser("replicate", help="reproduce a paradigm's published figures")
+    rp.add_argument("paradigm", metavar="PARADIGM")
+    rp.add_argument("--out", required=True, metavar="DIR")
+    rp.add_argument("--seed", type=int, default=0)
+    rp.add_argument("--quick", action="store_true", help="fewer mazes and sizes (for tests)")
+
+    d = sub.add_parser("demo", help="animate one subject for teaching")
+    d.add_argument("paradigm", metavar="PARADIGM")
+    d.add_argument("--out", required=True, metavar="FILE.gif")
+    d.add_argument("--seed", type=int, default=0)
+    return p
+
+
+def _split_sets(items: list[str], names: list[str]) -> dict[str, dict[str, str]]:
+    """`--set` items -> {paradigm: {key: text}}; an unknown key is an error."""
+    per = {n: {} for n in names}
+    for item in items:
+        if "=" not in item:
+            raise InfantsimError(f"--set expects KEY=VALUE, got {item!r}")
+        key, value = item.split("=", 1)
+        key = key.strip()
+        targets = names
+        if "." in key:
+            pname, key = key.split(".", 1)
+            if pname not in per:
+                raise InfantsimError(f"--set {pname}.{key}: {pname!r} is not among the paradigms run")
+            targets = [pname]
+        hit = [n for n in targets if key in registry.get(n).settings]
+        if not hit:
+            known = sorted({k for n in targets for k in registry.get(n).settings})
+            raise InfantsimError(f"unknown --set key {key!r}; known keys: {', '.join(known)}")
+        for n in hit:
+            per[n][key] = value
+    return per
+
+
+def cmd_list(args) -> int:
+    for p in registry.paradigms().values():
+        print(f"{p.name}: {p.title}")
+        print(f"  env:        {p.env_id}")
+        print(f"  reference:  {p.reference}")
+        print(f"  conditions: {', '.join(p.conditions)} (default: {', '.join(p.default_conditions)})")
+        ages = ", ".join(f"{a:g}" for a in p.default_ages)
+        stages = ", ".join(str(int(DEFAULT_TIMELINE.stage_at(a))) for a in p.default_ages)
+        print(f"  ages:       {ages} months (stages {stages}); N = {p.default_n} per group")
+        print(f"  measures:   {', '.join(p.measures)}")
+        print(f"  settings:   {', '.join(p.settings)}")
+    return 0
+
+
+def cmd_run(args) -> int:
+    from analysis.tables import paradigm_tables, render
+    from .records import check_writable, package_versions, write_paradigm
+    from .runner import plan, run_subjects, tables
+
+    names = args.paradigms or list(registry.paradigms())
+    paradigms = [registry.get(n) for n in names]
+    timeline = Timeline.parse(args.timeline) if args.timeline else DEFAULT_TIMELINE
+    sets = _split_sets(args.set, names)
+    if args.workers is not None and args.workers < 1:
+        raise InfantsimError(f"--workers must be >= 1, got {args.workers}")
+    plans = []
+    for p in paradigms:
+        if args.condition:
+            bad = [c for c in args.condition if c not in p.conditions]
+            if bad:
+                raise InfantsimError(f"unknown condition {bad[0]!r} for {p.name}; choose from "
+                                     + ", ".join(p.conditions))
+        n = p.default_n if args.subjects is None else args.subjects
+        plans.append((p, plan(p, n, args.seed, args.age, args.condition, sets[p.name], timeline)))
+    out = Path(args.out)
+    check_writable(out)
+    for p, subjects in plans:
+        results = run_subjects(subjects, args.workers, progress=not args.no_progress, desc=p.name)
+        subj, trials = tables(subjects, results, p.measures)
+        manifest = {
+            "paradigm": p.name, "command": ["infantsim"] + sys.argv[1:], "seed": args.seed,
+            "subjects_per_group": len({s.subject for s in subjects}) // max(1, len(
+                {(s.condition, s.age_months) for s in subjects})),
+            "conditions": sorted({s.condition for s in subjects}, key=list(p.conditions).index),
+            "ages": sorted({s.age_months for s in subjects}), "timeline": timeline.to_text(),
+            "params": {s.condition: dict(s.params) for s in subjects},
+            "design": p.design.to_dict(), "versions": package_versions(),
+            "python": sys.version.split()[0],
+        }
+        folder = write_paradigm(out, p.name, subj, trials, manifest)
+        print(render(paradigm_tables(manifest, subj), args.format))
+        print(f"wrote {folder}/subjects.csv, trials.csv, manifest.json", file=sys.stderr)
+    return 0
+
+
+def cmd_report(args) -> int:
+    from analysis.tables import report
+    print(report(Path(args.dir), args.format), end="")
+    return 0
+
+
+def cmd_replicate(args) -> int:
+    p = registry.get(args.paradigm)
+    if p.replicate is None:
+        raise InfantsimError(f"{p.name} has no replication of published figures")
+    from .records import check_writable
+    check_writable(Path(args.out))
+    p.replicate(Path(args.out), seed=args.seed, quick=args.quick)
+    return 0
+
+
+def cmd_demo(args) -> int:
+    p = registry.get(args.paradigm)
+    if p.demo is None:
+        raise InfantsimError(f"{p.name} has no demo")
+    out = Path(args.out)
+    if out.suffix.lower() != ".gif":
+        raise InfantsimError(f"--out must name a .gif file, got {out}")
+    from .records import check_writable
+    check_writable(out.parent if str(out.parent) else Path("."))
+    p.demo(out, seed=args.seed)
+    print(f"wrote {out}", file=sys.stderr)
+    return 0
+
+
+COMMANDS = {"list": cmd_list, "run": cmd_run, "report": cmd_report,
+            "replicate": cmd_replicate, "demo": cmd_demo}
+
+
+def main(argv: list[str] | None = None) -> int:
+    try:
+        args = _build().parse_args(argv)
+        return COMMANDS[args.command](args)
+    except InfantsimError as e:
+        print(f"infantsim: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("infantsim: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,162 @@
+"""Psychology-style result tables for any paradigm folder, from its records alone.
+
+`report(folder, fmt)` reads `subjects.csv` and `manifest.json` (which carries the
+declared design), so a new paradigm gets its table without code here.
+"""
+
+from __future__ import annotations
+
+import html
+import io
+import csv
+import math
+from pathlib import Path
+
+import pandas as pd
+
+from infantsim.protocol import Design
+from infantsim.records import find_results, load_paradigm
+
+from .stats import apa, describe, design_tests, _fmt_level
+
+FORMATS = ("md", "csv", "latex", "html")
+
+
+def _f(x: float, digits: int = 2) -> str:
+    return "" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{digits}f}"
+
+
+def paradigm_tables(manifest: dict, subjects: pd.DataFrame) -> dict:
+    """The numbers of one paradigm's table: descriptives, tests, published values."""
+    design = Design.from_dict(manifest["design"])
+    factors = list(design.between)
+    rows = []
+    for key, block in subjects.groupby(factors, sort=True):
+        key = key if isinstance(key, tuple) else (key,)
+        row = {f: _fmt_level(v) for f, v in zip(factors, key)}
+        row["stage"] = ",".join(str(s) for s in sorted(block["stage"].unique()))
+        for m in design.measures:
+            row[m.name] = describe(block[m.name]) if m.name in block else None
+        rows.append(row)
+    tests = design_tests(subjects, design.measures, factors)
+    return {"paradigm": manifest["paradigm"], "design": design, "factors": factors,
+            "rows": rows, "tests": tests}
+
+
+def _published(t: dict) -> list[list[str]]:
+    out = []
+    for pub in t["design"].published:
+        status = {"A": "approximate (A)", "S": "exact, secondary source (S)",
+                  "E": "exact (E)"}.get(pub.status, pub.status)
+        group = ", ".join(x for x in (
+            f"condition = {pub.condition}" if pub.condition else "",
+            f"age = {_fmt_level(pub.age_months)}" if pub.age_months is not None else "") if x)
+        sim = ""
+        for r in t["rows"]:
+            if ((pub.condition is None or r.get("condition") == pub.condition) and
+                    (pub.age_months is None or r.get("age_months") == _fmt_level(pub.age_months))):
+                d = r.get(pub.measure)
+                if d is not None and isinstance(pub.value, (int, float)):
+                    sim = _f(d.mean)
+        value = f"{pub.value:g}" if isinstance(pub.value, (int, float)) else str(pub.value)
+        out.append([pub.measure, group or "all", value, status, pub.source, sim])
+    return out
+
+
+def _grid(t: dict) -> tuple[list[str], list[list[str]]]:
+    """Long format: one row per measure x group."""
+    head = ["measure"] + t["factors"] + ["stage", "N", "M", "SD", "95% CI"]
+    body = []
+    for m in t["design"].measures:
+        for r in t["rows"]:
+            d = r[m.name]
+            if d is None:
+                continue
+            ci = f"[{_f(d.ci_low)}, {_f(d.ci_high)}]" if d.n > 1 else ""
+            body.append([m.name] + [r[f] for f in t["factors"]]
+                        + [r["stage"], str(d.n), _f(d.mean), _f(d.sd), ci])
+    return head, body
+
+
+def _md_table(head, body) -> str:
+    lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
+    lines += ["| " + " | ".join(c.replace("|", "\\|") for c in row) + " |" for row in body]
+    return "\n".join(lines)
+
+
+def _latex_escape(s: str) -> str:
+    for a, b in (("\\", r"\textbackslash{}"), ("&", r"\&"), ("%", r"\%"), ("_", r"\_"),
+                 ("#", r"\#"), ("η²", r"$\eta^2$"), ("χ²", r"$\chi^2$")):
+        s = s.replace(a, b)
+    return s
+
+
+def _latex_table(head, body, caption) -> str:
+    cols = "l" * len(head)
+    lines = [r"\begin{table}[ht]", r"\centering", r"\small", f"\\caption{{{_latex_escape(caption)}}}",
+             f"\\begin{{tabular}}{{{cols}}}", r"\hline",
+             " & ".join(_latex_escape(h) for h in head) + r" \\", r"\hline"]
+    lines += [" & ".join(_latex_escape(c) for c in row) + r" \\" for row in body]
+    lines += [r"\hline", r"\end{tabular}", r"\end{table}"]
+    return "\n".join(lines)
+
+
+def _html_table(head, body, caption) -> str:
+    h = "".join(f"<th>{html.escape(c)}</th>" for c in head)
+    b = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>" for row in body)
+    return f"<table>\n<caption>{html.escape(caption)}</caption>\n<thead><tr>{h}</tr></thead>\n<tbody>{b}</tbody>\n</table>"
+
+
+def _test_rows(t: dict) -> list[list[str]]:
+    return [[x.measure, x.factor, x.within or "all", apa(x)] for x in t["tests"]]
+
+
+def render(t: dict, fmt: str = "md") -> str:
+    head, body = _grid(t)
+    title = f"{t['paradigm']}: {t['design'].study}"
+    tests = _test_rows(t)
+    pubs = _published(t)
+    thead = ["measure", "factor", "within", "test"]
+    phead = ["measure", "group", "published", "status", "source", "simulated M"]
+    if fmt == "md":
+        parts = [f"## {title}", "", _md_table(head, body)]
+        if tests:
+            parts += ["", "Tests", "", _md_table(thead, tests)]
+        if pubs:
+            parts += ["", "Published", "", _md_table(phead, pubs)]
+        return "\n".join(parts) + "\n"
+    if fmt == "latex":
+        parts = [_latex_table(head, body, title)]
+        if tests:
+            parts.append(_latex_table(thead, tests, f"{t['paradigm']}: tests"))
+        if pubs:
+            parts.append(_latex_table(phead, pubs, f"{t['paradigm']}: published values"))
+        return "\n\n".join(parts) + "\n"
+    if fmt == "html":
+        parts = [f"<h2>{html.escape(title)}</h2>", _html_table(head, body, title)]
+        if tests:
+            parts.append(_html_table(thead, tests, "tests"))
+        if pubs:
+            parts.append(_html_table(phead, pubs, "published values"))
+        return "\n".join(parts) + "\n"
+    if fmt == "csv":
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(["paradigm", "section"] + head)
+        for row in body:
+            w.writerow([t["paradigm"], "descriptives"] + row)
+        for row in tests:
+            w.writerow([t["paradigm"], "test"] + row)
+        for row in pubs:
+            w.writerow([t["paradigm"], "published"] + row)
+        return buf.getvalue()
+    raise ValueError(fmt)
+
+
+def report(folder: Path, fmt: str = "md") -> str:
+    """The tables of every paradigm under `folder`, in one document."""
+    out = []
+    for p in find_results(Path(folder)):
+        manifest, subjects, _ = load_paradigm(p)
+        out.append(render(paradigm_tables(manifest, subjects), fmt))
+    return "\n".join(out)
