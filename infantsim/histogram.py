@@ -136,8 +136,9 @@ class SparseHistogram:
         unseen = k - len(row)
         if unseen and self.alpha > 0.0:
             p = self.alpha / denom
-            h -= unseen * p * math.log(p)
-        return max(h, 0.0)
+            if p > 0.0:
+                h -= unseen * p * math.log(p)
+        return min(max(h, 0.0), math.log(k))
 
     def conditions(self) -> list[int]:
         return list(self._rows)

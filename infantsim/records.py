@@ -44,12 +44,20 @@ def table_bytes(df: pd.DataFrame) -> bytes:
     return df.to_csv(index=False, lineterminator="\n", float_format="%.10g").encode()
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def atomic_write(path: Path, data: bytes) -> None:
+    """Write to a temporary file beside `path`, then rename it into place."""
     path = Path(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
+        os.chmod(tmp, 0o666 & ~_umask())     # mkstemp makes 0600 files
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -79,6 +87,7 @@ def write_paradigm(out: Path, name: str, subjects: pd.DataFrame, trials: pd.Data
     final = out / name
     tmp = Path(tempfile.mkdtemp(dir=out, prefix=f".{name}.tmp-"))
     try:
+        os.chmod(tmp, 0o777 & ~_umask())
         files = {}
         for fname, df in (("subjects.csv", subjects), ("trials.csv", trials)):
             data = table_bytes(df)

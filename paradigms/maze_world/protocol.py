@@ -230,15 +230,22 @@ def infer_intent(learner: Learner, states, actions, observed: bool):
     return np.array(per_step), np.array(accumulated)
 
 
-def run_subject(subject: Subject) -> SubjectResult:
-    p = subject.params
+def train(p: dict, stage: int, rng: np.random.Generator):
+    """Phases 1-2: babble, then watch. Returns (learner, env, instructor, trials)."""
     layout = _layout(p["layout"])
-    rng = np.random.default_rng(subject.seed)
-    learner = make_learner(layout, subject.stage, p)
+    learner = make_learner(layout, stage, p)
     babble(learner, layout, p, rng)
     env = MazeWorldEnv(layout, p["p_success"], max_cycles=p["max_steps"])
     instructor = ShortestPathInstructor(layout, p["epsilon"])
     trials = watch_demonstrations(learner, env, instructor, p, rng)
+    return learner, env, instructor, trials
+
+
+def run_subject(subject: Subject) -> SubjectResult:
+    p = subject.params
+    rng = np.random.default_rng(subject.seed)
+    learner, env, instructor, trials = train(p, subject.stage, rng)
+    layout = env.layout
 
     reached, steps = [], []
     for rep in range(p["imitation_trials"]):

@@ -1,0 +1,78 @@
+"""The PettingZoo battery, run over every registered infantsim env (no new code per env)."""
+
+import numpy as np
+import pettingzoo
+import pytest
+from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test, seed_test
+from pettingzoo.utils import parallel_to_aec
+
+import paradigms
+from infantsim import InfantsimError
+
+ENV_IDS = sorted(i for i in pettingzoo.parallel_registry if i.startswith("infantsim/"))
+
+
+def make(env_id, **kw):
+    return pettingzoo.make("parallel", env_id, **kw)
+
+
+def test_every_paradigm_env_is_registered():
+    assert set(paradigms.ENV_IDS.values()) <= set(ENV_IDS)
+    assert "infantsim/maze_world-v0" in ENV_IDS
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_pettingzoo_battery(env_id):
+    parallel_api_test(make(env_id), num_cycles=500)
+    parallel_seed_test(lambda: make(env_id), num_cycles=300)
+    api_test(parallel_to_aec(make(env_id)), num_cycles=300)
+    seed_test(lambda: parallel_to_aec(make(env_id)), num_cycles=300)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_render_modes(env_id):
+    e = make(env_id, render_mode="rgb_array")
+    e.reset(seed=0)
+    img = e.render()
+    assert img.ndim == 3 and img.shape[2] == 3 and img.dtype == np.uint8
+    e = make(env_id, render_mode="ansi")
+    e.reset(seed=0)
+    assert isinstance(e.render(), str)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_invalid_action_and_step_after_end(env_id):
+    e = make(env_id, max_cycles=2)
+    e.reset(seed=0)
+    with pytest.raises(InfantsimError, match="invalid action"):
+        e.step({a: 99 for a in e.agents})
+    e.reset(seed=0)
+    while e.agents:
+        e.step({a: e.action_space(a).sample() for a in e.agents})
+    with pytest.raises(InfantsimError, match="after the episode"):
+        e.step({})
+
+
+def test_maze_dynamics_match_p_success():
+    from paradigms.maze_world.dynamics import MazeDynamics
+    from stimuli.mazes import open_field
+    dyn = MazeDynamics(open_field(9, 9), (0.9, 0.9, 0.7, 0.7, 0.9), wrap=True)
+    rng = np.random.default_rng(0)
+    centre = 4 * 9 + 4
+    east = [dyn.step(centre, 2, rng) == centre + 1 for _ in range(20000)]
+    north = [dyn.step(centre, 0, rng) == centre + 9 for _ in range(20000)]
+    west_when_east = [dyn.step(centre, 2, rng) == centre - 1 for _ in range(20000)]
+    assert abs(np.mean(east) - 0.7) < 0.015
+    assert abs(np.mean(north) - 0.9) < 0.01
+    assert abs(np.mean(west_when_east) - 0.075) < 0.01      # (1 - 0.7) / 4
+
+
+def test_walls_block_moves():
+    from paradigms.maze_world.env import MazeWorldEnv
+    from stimuli.mazes import parse_layout
+    e = MazeWorldEnv(parse_layout("1.#\nS#.\n"), p_success=(1, 1, 1, 1, 1))
+    e.reset(seed=0)
+    obs, *_ = e.step({"learner": 2, "instructor": 3})   # a wall to the east, the edge west
+    assert obs["learner"][0] == 0 and obs["instructor"][0] == 0
+    obs, *_ = e.step({"learner": 0, "instructor": 4})
+    assert obs["learner"][0] == 3

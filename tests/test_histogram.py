@@ -1,0 +1,77 @@
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from infantsim import InfantsimError, SparseHistogram, TabularForwardModel, encode
+
+
+def test_pseudocount_estimate():
+    h = SparseHistogram(4, alpha=0.5)
+    h.update([0, 0, 0, 1], [2, 2, 1, 3])
+    assert h.prob(0, 2) == pytest.approx((2 + 0.5) / (3 + 2.0))
+    assert h.prob(0, 0) == pytest.approx(0.5 / 5.0)
+    assert h.prob(7, 1) == pytest.approx(0.25)          # unseen condition: uniform
+    assert h.probs(0).sum() == pytest.approx(1.0)
+
+
+def test_batch_update_equals_scalar_adds():
+    rng = np.random.default_rng(0)
+    c, o = rng.integers(0, 30, 500), rng.integers(0, 7, 500)
+    w = rng.random(500)
+    a, b = SparseHistogram(7, 0.1), SparseHistogram(7, 0.1)
+    a.update(c, o, w)
+    for ci, oi, wi in zip(c.tolist(), o.tolist(), w.tolist()):
+        b.add(ci, oi, wi)
+    for ci in range(30):
+        np.testing.assert_allclose(a.probs(ci), b.probs(ci))
+
+
+def test_memory_grows_with_observations_not_support():
+    n_states, n_actions = 10**6, 5
+    fwd = TabularForwardModel(n_states, n_actions)
+    rng = np.random.default_rng(1)
+    s = rng.integers(0, n_states, 20_000)
+    a = rng.integers(0, n_actions, 20_000)
+    s2 = np.clip(s + rng.integers(-1, 2, 20_000), 0, n_states - 1)
+    fwd.update(s, a, s2)
+    assert fwd.hist.n_entries <= 20_000                 # not 5e6 x 1e6
+    i = int(np.argmax(s))
+    p = fwd.prob(int(s[i]), int(a[i]), int(s2[i]))
+    assert 0 < p <= 1
+    assert sum(fwd.predict(int(s[i]), int(a[i])).values()) <= 1.0 + 1e-12
+
+
+def test_encode_mixed_radix():
+    assert encode((3, 2), (10, 5)) == 17
+    np.testing.assert_array_equal(encode((np.array([0, 1]), np.array([4, 0])), (2, 5)), [4, 5])
+
+
+def test_bad_parameters():
+    with pytest.raises(InfantsimError):
+        SparseHistogram(0)
+    with pytest.raises(InfantsimError):
+        SparseHistogram(3, alpha=-1)
+    with pytest.raises(InfantsimError):
+        SparseHistogram(3).update([0], [3])
+
+
+obs = st.lists(st.tuples(st.integers(0, 5), st.integers(0, 4),
+                         st.floats(0.0, 100.0, allow_nan=False)), max_size=40)
+
+
+@settings(max_examples=200, deadline=None)
+@given(obs, st.floats(0.0, 5.0), st.integers(0, 5))
+def test_posteriors_are_distributions(data, alpha, cond):
+    h = SparseHistogram(5, alpha)
+    for c, o, w in data:
+        h.add(c, o, w)
+    p = h.probs(cond)
+    assert np.all(np.isfinite(p)) and np.all(p >= 0)
+    assert p.sum() == pytest.approx(1.0)
+    assert sum(h.prob(cond, o) for o in range(5)) == pytest.approx(1.0)
+    e = h.entropy(cond)
+    assert math.isfinite(e) and -1e-12 <= e <= math.log(5) + 1e-9
+    ref = -sum(x * math.log(x) for x in p if x > 0)
+    assert e == pytest.approx(ref, abs=1e-9)
