@@ -194,8 +194,7 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
             x, y = layout.xy(s)
             m[y - 1, x - 1] = (learner.prior.prob(learner._code(s, 1), a)
                                if layout.free[y - 1, x - 1] else np.nan)
-        cmap = matplotlib.colormaps["gray"].copy()
-        cmap.set_bad("tab:brown")                     # walls
+        cmap = matplotlib.colormaps["gray"].with_extremes(bad="tab:brown")   # walls
         ax.imshow(m, cmap=cmap, origin="lower", vmin=0, vmax=1,
                   extent=(0.5, layout.width + 0.5, 0.5, layout.height + 0.5))
         ax.set_title(f"P({ACTIONS[a]} | s, goal 2)")

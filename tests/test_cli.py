@@ -1,0 +1,231 @@
+"""The command line: runs, determinism, tables against scipy, and every bad input."""
+
+import csv
+import io
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+
+DATA = Path(__file__).parent / "data"
+SMALL = ["--subjects", "4", "--age", "0", "18", "--no-progress", "--set", "intent_trials=3"]
+
+
+def test_list(cli):
+    status, out, _ = cli("list")
+    assert status == 0
+    assert "maze_world" in out and "imitation_success" in out and "Shon" in out
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    from infantsim.cli import main
+    base = tmp_path_factory.mktemp("runs")
+    for w in (1, 2):
+        assert main(["run", "maze_world", "--out", str(base / f"w{w}"), "--workers", str(w),
+                     "--seed", "3"] + SMALL) == 0
+    return base
+
+
+def test_run_writes_tidy_tables(runs):
+    folder = runs / "w1" / "maze_world"
+    subj = pd.read_csv(folder / "subjects.csv")
+    assert list(subj.columns[:6]) == ["subject", "paradigm", "condition", "age_months", "stage", "seed"]
+    for m in ("imitation_success", "imitation_steps", "intent_accuracy",
+              "intent_accuracy_accumulated", "forward_model_error"):
+        assert m in subj.columns
+    assert len(subj) == 8 and subj["subject"].is_unique
+    assert set(subj["stage"]) == {2, 4}
+    trials = pd.read_csv(folder / "trials.csv")
+    assert {"subject", "phase", "goal", "reached", "steps"} <= set(trials.columns)
+    manifest = json.loads((folder / "manifest.json").read_text())
+    assert manifest["seed"] == 3 and "numpy" in manifest["versions"]
+    assert manifest["params"]["standard"]["intent_trials"] == 3
+
+
+def test_workers_do_not_change_the_bytes(runs):
+    for name in ("subjects.csv", "trials.csv"):
+        a = (runs / "w1" / "maze_world" / name).read_bytes()
+        b = (runs / "w2" / "maze_world" / name).read_bytes()
+        assert a == b
+
+
+def _report_csv(cli, folder):
+    status, out, err = cli("report", folder, "--format", "csv")
+    assert status == 0, err
+    return list(csv.reader(io.StringIO(out)))
+
+
+def test_report_numbers_equal_scipy(cli, runs):
+    folder = runs / "w1"
+    subj = pd.read_csv(folder / "maze_world" / "subjects.csv")
+    rows = _report_csv(cli, folder)
+    desc = [r for r in rows if r[1] == "descriptives"]
+    assert desc, rows
+    for r in desc:
+        measure, cond, age, stage, n, m, sd, ci = r[2:10]
+        x = subj.loc[(subj.condition == cond) & (subj.age_months == float(age)), measure].dropna()
+        assert int(n) == len(x)
+        if len(x) == 0:
+            continue
+        assert float(m) == pytest.approx(x.mean(), abs=0.005)
+        if len(x) > 1 and x.std() > 0:
+            assert float(sd) == pytest.approx(x.std(ddof=1), abs=0.005)
+            lo, hi = stats.t.interval(0.95, len(x) - 1, loc=x.mean(), scale=stats.sem(x))
+            assert ci == f"[{lo:.2f}, {hi:.2f}]"
+    tests = [r for r in rows if r[1] == "test"]
+    for r in tests:
+        measure, text = r[2], r[5]
+        groups = [g[measure].dropna().to_numpy() for _, g in subj.groupby("age_months")]
+        if text.startswith("t("):
+            res = stats.ttest_ind(*groups)
+            assert f"= {res.statistic:.2f}," in text
+            df = len(groups[0]) + len(groups[1]) - 2
+            assert text.startswith(f"t({df})")
+
+
+def test_report_formats(cli, runs):
+    for fmt, needle in (("md", "| measure |"), ("latex", "\\begin{tabular}"),
+                        ("html", "<table>"), ("csv", "descriptives")):
+        status, out, _ = cli("report", runs / "w1", "--format", fmt)
+        assert status == 0 and needle in out
+
+
+def test_main_job_prints_tables(cli, tmp_path):
+    status, out, _ = cli("run", "--out", tmp_path, "--subjects", "2", "--no-progress",
+                         "--workers", "1", "--set", "intent_trials=2")
+    assert status == 0
+    assert "imitation_success" in out and "| -1 | 1 |" in out and "| 18 | 4 |" in out
+    assert (tmp_path / "maze_world" / "subjects.csv").exists()
+
+
+def test_anova_and_ttest_match_scipy():
+    from analysis.stats import compare
+    rng = np.random.default_rng(0)
+    g = [rng.normal(m, 1, 12) for m in (0, 0.5, 1.5)]
+    r = compare("x", "continuous", "age", "", ["a", "b", "c"], g)
+    ref = stats.f_oneway(*g)
+    assert r.test == "F" and r.statistic == pytest.approx(ref.statistic) and r.p == pytest.approx(ref.pvalue)
+    allx = np.concatenate(g)
+    eta = sum(len(x) * (x.mean() - allx.mean()) ** 2 for x in g) / ((allx - allx.mean()) ** 2).sum()
+    assert r.effect == pytest.approx(eta)
+    r2 = compare("x", "continuous", "age", "", ["a", "b"], g[:2])
+    ref2 = stats.ttest_ind(*g[:2])
+    assert r2.test == "t" and r2.statistic == pytest.approx(ref2.statistic)
+    b = [np.array([0, 0, 1, 1, 1, 1]), np.array([0, 0, 0, 0, 1, 0])]
+    r3 = compare("y", "binary", "cond", "", ["a", "b"], b)
+    chi2, p, dof, _ = stats.chi2_contingency([[2, 4], [5, 1]])
+    assert r3.test == "chi2" and r3.statistic == pytest.approx(chi2) and r3.p == pytest.approx(p)
+
+
+def test_replicate_quick(cli, tmp_path):
+    status, out, err = cli("replicate", "maze_world", "--out", tmp_path, "--quick")
+    assert status == 0, err
+    for f in ("fig3c_kernel.png", "fig4a_imitation.png", "fig4c_intent.png", "fig4d_prior.png",
+              "fig5a_scaling.png", "fig5b_entropy.png", "figures.csv", "scaling.csv"):
+        assert (tmp_path / f).stat().st_size > 0, f
+    sc = pd.read_csv(tmp_path / "scaling.csv")
+    assert list(sc.columns) == ["n_states", "seconds"] and (sc.seconds > 0).all()
+    figs = pd.read_csv(tmp_path / "figures.csv")
+    row = figs[figs.quantity == "goal 1 argmax in every epoch (this seed)"]
+    assert row.value.iloc[0] == "True"
+    assert "slope" in out
+
+
+def test_demo_gif(cli, tmp_path):
+    from PIL import Image
+    status, _, err = cli("demo", "maze_world", "--out", tmp_path / "maze.gif")
+    assert status == 0, err
+    im = Image.open(tmp_path / "maze.gif")
+    assert im.n_frames > 30
+
+
+# ---- bad input: one line on stderr, exit 2, nothing half-written ---------------------
+def _bad(tmp_path, name, text):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+BAD_LAYOUTS = {
+    "no_start.txt": ("...\n.1.\n", "no start"),
+    "two_starts.txt": ("S.S\n.1.\n", "second start"),
+    "unknown.txt": ("S.?\n.1.\n", "unknown character"),
+    "ragged.txt": ("S..\n.1\n", "ragged"),
+    "unreachable.txt": ("S#.\n##1\n", "cannot be reached"),
+}
+
+
+def _cases(tmp_path):
+    out = tmp_path / "out"
+    layouts = {k: _bad(tmp_path, k, v[0]) for k, v in BAD_LAYOUTS.items()}
+    afile = _bad(tmp_path, "a_file", "x")
+    cases = [
+        (["run", "no_such_paradigm", "--out", out], "unknown paradigm"),
+        (["run", "--set", "colour=red", "--out", out], "unknown --set key"),
+        (["run", "--set", "nokeyvalue", "--out", out], "KEY=VALUE"),
+        (["run", "--subjects", "0", "--out", out], "--subjects"),
+        (["run", "--subjects", "-3", "--out", out], "--subjects"),
+        (["run", "--age", "400", "--out", out], "outside the timeline"),
+        (["run", "--age", "-10", "--out", out], "outside the timeline"),
+        (["run", "--set", "goal_prior=0.5,0.3,0.1", "--out", out], "sum to 1"),
+        (["run", "--set", "goal_prior=0.5,0.5", "--out", out], "one per goal"),
+        (["run", "--set", "demos=1,2", "--out", out], "one per goal"),
+        (["run", "--set", "p_success=0.9,0.9", "--out", out], "5 comma-separated"),
+        (["run", "--set", "babbling_steps=many", "--out", out], "whole number"),
+        (["run", "--condition", "nonsense", "--out", out], "unknown condition"),
+        (["run", "--workers", "0", "--out", out], "--workers"),
+        (["run", "--timeline", "1,2", "--out", out], "--timeline"),
+        (["run", "--out", afile], "is a file"),
+        (["run", "--out", afile / "sub"], "cannot write"),
+        (["run", "--set", f"layout={tmp_path / 'missing.txt'}", "--out", out], "cannot read layout"),
+        (["report", tmp_path / "nothing_here"], "no results"),
+        (["report", tmp_path], "no results"),
+        (["replicate", "nope", "--out", out], "unknown paradigm"),
+        (["demo", "maze_world", "--out", tmp_path / "x.mp4"], ".gif"),
+        (["frobnicate"], "invalid choice"),
+    ]
+    for name, (_, words) in BAD_LAYOUTS.items():
+        cases.append((["run", "--set", f"layout={layouts[name]}", "--out", out], words))
+    return cases, out
+
+
+def test_every_bad_input_is_one_line_exit_2(cli, tmp_path):
+    cases, out = _cases(tmp_path)
+    for argv, words in cases:
+        status, stdout, err = cli(*argv)
+        assert status == 2, (argv, err)
+        lines = err.strip().splitlines()
+        assert len(lines) == 1, (argv, err)
+        assert words in lines[0], (argv, lines[0])
+        assert "Traceback" not in err
+        assert not out.exists() or not any(out.iterdir()), argv
+
+
+def test_layout_errors_carry_line_and_column(cli, tmp_path):
+    p = _bad(tmp_path, "bad.txt", "S..\n.1.\n..?\n")
+    status, _, err = cli("run", "--set", f"layout={p}", "--out", tmp_path / "o")
+    assert status == 2 and f"{p}:3:3:" in err
+
+
+def test_corrupt_results_are_refused(cli, runs, tmp_path):
+    import shutil
+    dst = tmp_path / "copy"
+    shutil.copytree(runs / "w1", dst)
+    with open(dst / "maze_world" / "subjects.csv", "a") as f:
+        f.write("garbage\n")
+    status, _, err = cli("report", dst)
+    assert status == 2 and "does not match" in err
+
+
+def test_console_script_end_to_end(tmp_path):
+    """The installed command, as a user runs it: no traceback on bad input."""
+    exe = Path(sys.executable).parent / "infantsim"
+    r = subprocess.run([str(exe), "run", "--subjects", "0"], capture_output=True, text=True)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "Traceback" not in r.stderr

@@ -1,0 +1,71 @@
+"""The maze-world results the foundation issue asks for, from the simulation itself."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from infantsim import registry
+from infantsim.runner import plan, run_subjects
+
+DATA = Path(__file__).parent / "data"
+
+
+def batch(ages, n=30, seed=1, **sets):
+    p = registry.get("maze_world")
+    subjects = plan(p, n, seed, ages=ages, overrides={k: str(v) for k, v in sets.items()})
+    results = run_subjects(subjects, workers=2, progress=False)
+    return {a: {m: np.array([r.measures[m] for s, r in zip(subjects, results) if s.age_months == a])
+                for m in p.measures} for a in ages}
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return batch([-1, 0, 18])
+
+
+def test_paper_maze_stage4(paper):
+    m = paper[18]
+    assert m["imitation_success"].mean() >= 0.9
+    assert m["intent_accuracy"].mean() >= 0.8
+    assert m["forward_model_error"].mean() <= 0.05
+
+
+def test_below_stage2_imitates_clearly_worse(paper):
+    assert paper[0]["imitation_success"].mean() >= 0.9
+    assert paper[-1]["imitation_success"].mean() <= 0.2
+    assert paper[-1]["intent_accuracy"].mean() < 0.45        # chance is 1/3
+
+
+def test_user_maze_with_four_goals_and_another_start():
+    m = batch([18], layout=DATA / "four_goals.txt")[18]
+    assert m["imitation_success"].mean() >= 0.9
+    assert m["intent_accuracy"].mean() >= 0.8
+    assert m["forward_model_error"].mean() <= 0.05
+
+
+def test_babbling_in_the_maze_biases_the_kernel():
+    open_field = batch([18], n=10)[18]["forward_model_error"].mean()
+    maze = batch([18], n=10, babbling_arena="maze")[18]["forward_model_error"].mean()
+    assert maze > 2 * open_field
+
+
+def test_states_only_intent_still_works():
+    m = batch([18], n=10, actions_observed="false")[18]
+    assert m["imitation_success"].mean() >= 0.9
+    assert m["intent_accuracy"].mean() >= 0.7
+
+
+def test_fig4c_claim_holds_for_the_replicate_seed():
+    from paradigms.maze_world.replicate import fig4c_trial
+    t = fig4c_trial(0)
+    assert t["holds"]
+    assert 40 <= len(t["actions"]) <= 50
+    assert (t["epochs"].argmax(axis=1) == 0).all()
+
+
+def test_same_seed_same_subject():
+    p = registry.get("maze_world")
+    a = run_subjects(plan(p, 2, 7, ages=[18]), workers=1, progress=False)
+    b = run_subjects(plan(p, 2, 7, ages=[18]), workers=1, progress=False)
+    assert [r.measures for r in a] == [r.measures for r in b]
