@@ -69,3 +69,23 @@ def test_same_seed_same_subject():
     a = run_subjects(plan(p, 2, 7, ages=[18]), workers=1, progress=False)
     b = run_subjects(plan(p, 2, 7, ages=[18]), workers=1, progress=False)
     assert [r.measures for r in a] == [r.measures for r in b]
+
+
+def test_fig4c_claim_rate_across_30_seeds():
+    from paradigms.maze_world.replicate import fig4c_claim_rate
+    hits, total = fig4c_claim_rate(30)
+    assert total == 30 and hits >= 27          # the README reports 29 of 30
+
+
+@pytest.mark.slow
+def test_full_replication(tmp_path):
+    """The whole `infantsim replicate maze_world` (about a minute)."""
+    from infantsim.cli import main
+    assert main(["replicate", "maze_world", "--out", str(tmp_path)]) == 0
+    import pandas as pd
+    figs = pd.read_csv(tmp_path / "figures.csv")
+    rate = figs[figs.quantity.str.startswith("goal 1 argmax in every epoch (seeds")].value.iloc[0]
+    assert int(rate.split("/")[0]) >= 27
+    sc = pd.read_csv(tmp_path / "scaling.csv")
+    assert sorted(sc.n_states.unique()) == [25, 100, 225, 400, 625, 2500, 10000]
+    assert (sc.groupby("n_states").size() == 10).all()

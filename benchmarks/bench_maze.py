@@ -1,0 +1,113 @@
+"""Maze-world speed: learning time against maze size, decision and intent-update time,
+env steps per second. Prints a table; --json FILE writes the numbers too."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import time
+
+import numpy as np
+
+from infantsim.stages import Stage
+from paradigms.maze_world.dynamics import STAY
+from paradigms.maze_world.env import MazeWorldEnv
+from paradigms.maze_world.protocol import PARADIGM, imitate, instructor_run, train
+from paradigms.maze_world.replicate import SIZES, loglog_slope, scaling
+
+
+def best_of(fn, repeats: int = 5) -> float:
+    """The fastest of `repeats` timings of fn() in seconds (the least disturbed run)."""
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return min(times)
+
+
+def decision_and_intent(seed: int = 0):
+    p = PARADIGM.parameters({}, "standard")
+    rng = np.random.default_rng(seed)
+    learner, env, instructor, _ = train(p, Stage.INFERRING_INTENT, rng)
+    # states the learner really meets when imitating, and transitions it really watches
+    visits = []
+    for g in range(len(env.layout.goals)):
+        _, _, path = imitate(learner, env, g, rng)
+        visits += [(s, g) for s in path]
+    watched = []
+    for _ in range(10):
+        g = int(rng.choice(3, p=p["goal_prior"]))
+        states, actions, _ = instructor_run(env, instructor, g, rng)
+        watched += list(zip(states[:-1], actions, states[1:]))
+    act_rng = np.random.default_rng(1)
+
+    def decide():
+        learner.begin_episode()
+        for s, g in visits:
+            learner.act(s, g, act_rng)
+
+    def infer():
+        tracker = learner.intent_tracker()
+        for s, a, s2 in watched:
+            learner.intent(s, a, s2)
+            tracker.update(s, a, s2)
+
+    return best_of(decide) / len(visits), best_of(infer) / len(watched)
+
+
+def env_steps_per_second(steps: int = 50_000) -> float:
+    env = MazeWorldEnv("paper", max_cycles=10**9)
+    env.reset(seed=0)
+    acts = np.random.default_rng(0).integers(0, 5, (steps, 2)).tolist()
+    def run():
+        for a, b in acts:
+            env.step({"instructor": a, "learner": b})
+    return steps / best_of(run, 3)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--quick", action="store_true", help="3 mazes per size instead of 10")
+    ap.add_argument("--json", metavar="FILE", help="also write the numbers as JSON")
+    args = ap.parse_args(argv)
+
+    rows = scaling(SIZES, mazes=3 if args.quick else 10)
+    slope = loglog_slope(rows, 100, 10_000)
+    decision, intent = decision_and_intent()
+    sps = env_steps_per_second()
+
+    print("learning time (50 trajectories; P(a|s,g), P(s|g), P(g))")
+    print(f"{'states':>8} {'mean s':>10} {'steps':>8} {'us/step':>8}")
+    out_sizes = []
+    for n in sorted({r[0] for r in rows}):
+        sel = [r for r in rows if r[0] == n]
+        t, k = float(np.mean([r[1] for r in sel])), float(np.mean([r[2] for r in sel]))
+        out_sizes.append({"n_states": n, "seconds": t, "observed_steps": k})
+        print(f"{n:>8} {t:>10.5f} {k:>8.0f} {t / k * 1e6:>8.2f}")
+    table = [
+        ("log-log slope, 10x10-100x100", f"{slope:.3f}", "<= 1.1", slope <= 1.1),
+        ("decision (Eq. 5), us", f"{decision * 1e6:.1f}", "", None),
+        ("intent update (Eq. 8 + accumulated), us", f"{intent * 1e6:.1f}", "", None),
+        ("decision + intent update, us", f"{(decision + intent) * 1e6:.1f}", "<= 100",
+         (decision + intent) * 1e6 <= 100),
+        ("env steps per second", f"{sps:,.0f}", ">= 20,000", sps >= 20_000),
+    ]
+    print()
+    print(f"{'quantity':<42} {'value':>10} {'target':>10}  result")
+    for q, v, target, ok in table:
+        res = "" if ok is None else ("pass" if ok else "FAIL")
+        print(f"{q:<42} {v:>10} {target:>10}  {res}")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"scaling": out_sizes, "slope_10x10_100x100": slope,
+                       "decision_us": decision * 1e6, "intent_update_us": intent * 1e6,
+                       "env_steps_per_second": sps, "python": sys.version.split()[0],
+                       "machine": platform.machine()}, f, indent=2)
+    return 0 if all(ok is not False for *_, ok in table) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
