@@ -126,14 +126,14 @@ def design_tests(df: pd.DataFrame, measures, factors) -> list[TestResult]:
             blocks = [((), df)] if not others else list(df.groupby(others, sort=True))
             for key, block in blocks:
                 key = key if isinstance(key, tuple) else (key,)
-                within = ", ".join(f"{o} = {_fmt_level(v)}" for o, v in zip(others, key))
+                within = ", ".join(f"{o} = {fmt_level(v)}" for o, v in zip(others, key))
                 groups = [block.loc[block[f] == lev, m.name].to_numpy() for lev in levels]
-                out.append(compare(m.name, m.kind, f, within, [_fmt_level(l) for l in levels],
+                out.append(compare(m.name, m.kind, f, within, [fmt_level(l) for l in levels],
                                    groups))
     return out
 
 
-def _fmt_level(v) -> str:
+def fmt_level(v) -> str:
     if isinstance(v, float) and v.is_integer():
         return str(int(v))
     return str(v)

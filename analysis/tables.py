@@ -17,7 +17,7 @@ import pandas as pd
 from infantsim.protocol import Design
 from infantsim.records import find_results, load_paradigm
 
-from .stats import apa, describe, design_tests, _fmt_level
+from .stats import apa, describe, design_tests, fmt_level
 
 FORMATS = ("md", "csv", "latex", "html")
 
@@ -33,7 +33,7 @@ def paradigm_tables(manifest: dict, subjects: pd.DataFrame) -> dict:
     rows = []
     for key, block in subjects.groupby(factors, sort=True):
         key = key if isinstance(key, tuple) else (key,)
-        row = {f: _fmt_level(v) for f, v in zip(factors, key)}
+        row = {f: fmt_level(v) for f, v in zip(factors, key)}
         row["stage"] = ",".join(str(s) for s in sorted(block["stage"].unique()))
         for m in design.measures:
             row[m.name] = describe(block[m.name]) if m.name in block else None
@@ -50,11 +50,11 @@ def _published(t: dict) -> list[list[str]]:
                   "E": "exact (E)"}.get(pub.status, pub.status)
         group = ", ".join(x for x in (
             f"condition = {pub.condition}" if pub.condition else "",
-            f"age = {_fmt_level(pub.age_months)}" if pub.age_months is not None else "") if x)
+            f"age = {fmt_level(pub.age_months)}" if pub.age_months is not None else "") if x)
         sim = ""
         for r in t["rows"]:
             if ((pub.condition is None or r.get("condition") == pub.condition) and
-                    (pub.age_months is None or r.get("age_months") == _fmt_level(pub.age_months))):
+                    (pub.age_months is None or r.get("age_months") == fmt_level(pub.age_months))):
                 d = r.get(pub.measure)
                 if d is not None and isinstance(pub.value, (int, float)):
                     sim = _f(d.mean)

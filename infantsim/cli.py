@@ -115,18 +115,18 @@ def cmd_run(args) -> int:
                 raise InfantsimError(f"unknown condition {bad[0]!r} for {p.name}; choose from "
                                      + ", ".join(p.conditions))
         n = p.default_n if args.subjects is None else args.subjects
-        plans.append((p, plan(p, n, args.seed, args.age, args.condition, sets[p.name], timeline)))
+        plans.append((p, n, plan(p, n, args.seed, args.age, args.condition, sets[p.name], timeline)))
     out = Path(args.out)
     check_writable(out)
-    for p, subjects in plans:
+    for p, n, subjects in plans:
         results = run_subjects(subjects, args.workers, progress=not args.no_progress, desc=p.name)
         subj, trials = tables(subjects, results, p.measures)
         manifest = {
             "paradigm": p.name, "command": ["infantsim"] + sys.argv[1:], "seed": args.seed,
-            "subjects_per_group": len({s.subject for s in subjects}) // max(1, len(
-                {(s.condition, s.age_months) for s in subjects})),
-            "conditions": sorted({s.condition for s in subjects}, key=list(p.conditions).index),
-            "ages": sorted({s.age_months for s in subjects}), "timeline": timeline.to_text(),
+            "subjects_per_group": n,
+            "conditions": list(dict.fromkeys(s.condition for s in subjects)),
+            "ages": list(dict.fromkeys(s.age_months for s in subjects)),
+            "timeline": timeline.to_text(), "workers": args.workers,
             "params": {s.condition: dict(s.params) for s in subjects},
             "design": p.design.to_dict(), "versions": package_versions(),
             "python": sys.version.split()[0],

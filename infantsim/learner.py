@@ -228,6 +228,10 @@ class Learner:
         """Accumulated (sequential Bayes) goal posterior over a trajectory: our variant."""
         return IntentTracker(self)
 
+    def policy(self, s: int, g: int) -> np.ndarray:
+        """The learned prior model P(a|s,g) over all actions (Fig. 4d)."""
+        return self.prior.probs(self._code(s, g))
+
     # ---- criticality, Fig. 5b -------------------------------------------------------
     def action_entropy(self, s: int, g: int) -> float:
         """Entropy (nats) of P(a|s,g): low entropy marks a critical state (Fig. 5b)."""

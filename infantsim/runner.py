@@ -86,7 +86,7 @@ def run_subjects(subjects: Sequence[Subject], workers: int | None = None,
 
 def _progress(total: int, desc: str, enabled: bool):
     from tqdm import tqdm
-    return tqdm(total=total, desc=desc, unit="subject", disable=not enabled,
+    return tqdm(total=total, desc=desc, unit="subject", disable=None if enabled else True,
                 file=sys.stderr, leave=False)
 
 

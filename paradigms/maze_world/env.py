@@ -118,8 +118,8 @@ class MazeWorldEnv(ParallelEnv):
         rewards, terms, truncs = {}, {}, {}
         self.cycles += 1
         for agent in self.agents:
-            a = actions.get(agent, NO_ACTION)
-            if a is NO_ACTION or a == NO_ACTION:
+            a = actions.get(agent)
+            if a is None:
                 a = N_ACTIONS - 1        # an agent that is given no action stays put
             elif not (isinstance(a, (int, np.integer)) and 0 <= a < N_ACTIONS):
                 raise InfantsimError(f"invalid action {a!r} for {agent}; use 0..4 (N, S, E, W, X)")

@@ -192,8 +192,7 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
         m = np.zeros((layout.height, layout.width))
         for s in range(layout.n_states):
             x, y = layout.xy(s)
-            m[y - 1, x - 1] = (learner.prior.prob(learner._code(s, 1), a)
-                               if layout.free[y - 1, x - 1] else np.nan)
+            m[y - 1, x - 1] = learner.policy(s, 1)[a] if layout.free[y - 1, x - 1] else np.nan
         cmap = matplotlib.colormaps["gray"].with_extremes(bad="tab:brown")   # walls
         ax.imshow(m, cmap=cmap, origin="lower", vmin=0, vmax=1,
                   extent=(0.5, layout.width + 0.5, 0.5, layout.height + 0.5))
@@ -201,8 +200,7 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
     _save(fig, out / "fig4d_prior.png")
     start = layout.start_state
     numbers.append(("4d", "P(a | start, goal 2) N S E W X",
-                    " ".join(f"{learner.prior.prob(learner._code(start, 1), a):.3f}"
-                             for a in range(N_ACTIONS))))
+                    " ".join(f"{x:.3f}" for x in learner.policy(start, 1))))
 
     # Fig. 5a: learning time against the number of states
     rows = scaling(QUICK_SIZES if quick else SIZES, mazes=3 if quick else 10, seed=seed)
