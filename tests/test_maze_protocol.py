@@ -77,9 +77,8 @@ def test_fig4c_claim_rate_across_30_seeds():
     assert total == 30 and hits >= 27          # the README reports 29 of 30
 
 
-@pytest.mark.slow
 def test_full_replication(tmp_path):
-    """The whole `infantsim replicate maze_world` (about a minute)."""
+    """The whole `infantsim replicate maze_world` (about 15 s)."""
     from infantsim.cli import main
     assert main(["replicate", "maze_world", "--out", str(tmp_path)]) == 0
     import pandas as pd

@@ -238,10 +238,11 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
         if layout.free[y - 1, x - 1]:
             ent[y - 1, x - 1] = one.action_entropy(s, 0)
     fig, ax = plt.subplots(figsize=(5, 5))
-    im = ax.imshow(ent, cmap="gray_r", origin="lower", vmin=0, vmax=math.log(N_ACTIONS),
+    im = ax.imshow(ent, cmap=matplotlib.colormaps["gray_r"].with_extremes(bad="tab:brown"),
+                   origin="lower", vmin=0, vmax=math.log(N_ACTIONS),
                    extent=(0.5, layout.width + 0.5, 0.5, layout.height + 0.5))
     fig.colorbar(im, ax=ax, label="entropy of P(a|s, goal 1) (nats)")
-    ax.set_title("Fig. 5b: criticality (light = low entropy)")
+    ax.set_title("Fig. 5b: criticality (light = low entropy; brown = wall)")
     _save(fig, out / "fig5b_entropy.png")
     visited = sorted(set(s1))
     numbers += [("5b", "states on the training trajectory", str(len(visited))),
