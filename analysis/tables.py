@@ -26,8 +26,23 @@ def _f(x: float, digits: int = 2) -> str:
     return "" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{digits}f}"
 
 
-def paradigm_tables(manifest: dict, subjects: pd.DataFrame) -> dict:
-    """The numbers of one paradigm's table: descriptives, tests, published values."""
+def curve_table(curve, subjects: pd.DataFrame, trials: pd.DataFrame, factors) -> tuple[list, list]:
+    """Mean `curve.y` at each `curve.x`, one column per condition x age (side by side)."""
+    if trials is None or curve.x not in trials or curve.y not in trials:
+        return [], []
+    t = trials[trials["phase"] == curve.phase] if "phase" in trials else trials
+    t = t.merge(subjects[["subject"] + factors], on="subject")
+    groups = sorted({tuple(r) for r in t[factors].itertuples(index=False)})
+    head = [curve.x] + [" ".join(fmt_level(v) for v in g) for g in groups]
+    means = t.groupby([curve.x] + factors)[curve.y].mean()
+    body = []
+    for x in sorted(t[curve.x].unique()):
+        body.append([fmt_level(x)] + [_f(means.get((x,) + g, float("nan")), 3) for g in groups])
+    return head, body
+
+
+def paradigm_tables(manifest: dict, subjects: pd.DataFrame, trials: pd.DataFrame | None = None) -> dict:
+    """The numbers of one paradigm's table: descriptives, tests, published values, curves."""
     design = Design.from_dict(manifest["design"])
     factors = list(design.between)
     rows = []
@@ -39,8 +54,9 @@ def paradigm_tables(manifest: dict, subjects: pd.DataFrame) -> dict:
             row[m.name] = describe(block[m.name]) if m.name in block else None
         rows.append(row)
     tests = design_tests(subjects, design.measures, factors)
+    curves = [(c, *curve_table(c, subjects, trials, factors)) for c in design.curves]
     return {"paradigm": manifest["paradigm"], "design": design, "factors": factors,
-            "rows": rows, "tests": tests}
+            "rows": rows, "tests": tests, "curves": [c for c in curves if c[1]]}
 
 
 def _published(t: dict) -> list[list[str]]:
@@ -118,12 +134,17 @@ def render(t: dict, fmt: str = "md") -> str:
     pubs = _published(t)
     thead = ["measure", "factor", "within", "test"]
     phead = ["measure", "group", "published", "status", "source", "simulated M"]
+    curves = t.get("curves", [])
+    def ctitle(c):
+        return f"Learning curve: mean {c.y} by {c.x} (columns: {' x '.join(t['factors'])})"
     if fmt == "md":
         parts = [f"## {title}", "", _md_table(head, body)]
         if tests:
             parts += ["", "Tests", "", _md_table(thead, tests)]
         if pubs:
             parts += ["", "Published", "", _md_table(phead, pubs)]
+        for c, ch, cb in curves:
+            parts += ["", ctitle(c), "", _md_table(ch, cb)]
         return "\n".join(parts) + "\n"
     if fmt == "latex":
         parts = [_latex_table(head, body, title)]
@@ -131,6 +152,7 @@ def render(t: dict, fmt: str = "md") -> str:
             parts.append(_latex_table(thead, tests, f"{t['paradigm']}: tests"))
         if pubs:
             parts.append(_latex_table(phead, pubs, f"{t['paradigm']}: published values"))
+        parts += [_latex_table(ch, cb, ctitle(c)) for c, ch, cb in curves]
         return "\n\n".join(parts) + "\n"
     if fmt == "html":
         parts = [f"<h2>{html.escape(title)}</h2>", _html_table(head, body, title)]
@@ -138,6 +160,7 @@ def render(t: dict, fmt: str = "md") -> str:
             parts.append(_html_table(thead, tests, "tests"))
         if pubs:
             parts.append(_html_table(phead, pubs, "published values"))
+        parts += [_html_table(ch, cb, ctitle(c)) for c, ch, cb in curves]
         return "\n".join(parts) + "\n"
     if fmt == "csv":
         buf = io.StringIO()
@@ -149,6 +172,10 @@ def render(t: dict, fmt: str = "md") -> str:
             w.writerow([t["paradigm"], "test"] + row)
         for row in pubs:
             w.writerow([t["paradigm"], "published"] + row)
+        for c, ch, cb in curves:
+            w.writerow([t["paradigm"], f"curve {c.y}"] + ch)
+            for row in cb:
+                w.writerow([t["paradigm"], f"curve {c.y}"] + row)
         return buf.getvalue()
     raise ValueError(fmt)
 
@@ -157,6 +184,6 @@ def report(folder: Path, fmt: str = "md") -> str:
     """The tables of every paradigm under `folder`, in one document."""
     out = []
     for p in find_results(Path(folder)):
-        manifest, subjects, _ = load_paradigm(p)
-        out.append(render(paradigm_tables(manifest, subjects), fmt))
+        manifest, subjects, trials = load_paradigm(p)
+        out.append(render(paradigm_tables(manifest, subjects, trials), fmt))
     return "\n".join(out)

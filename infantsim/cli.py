@@ -132,7 +132,7 @@ def cmd_run(args) -> int:
             "python": sys.version.split()[0],
         }
         folder = write_paradigm(out, p.name, subj, trials, manifest)
-        print(render(paradigm_tables(manifest, subj), args.format))
+        print(render(paradigm_tables(manifest, subj, trials), args.format))
         print(f"wrote {folder}/subjects.csv, trials.csv, manifest.json", file=sys.stderr)
     return 0
 

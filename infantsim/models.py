@@ -123,3 +123,30 @@ class EgocentricForwardModel:
 
     def samples(self, s: int, a: int) -> float:
         return self.hist.total(a)
+
+
+class WatchedAndOwnForwardModel:
+    """The robot's forward model of section 4.3: P_h learned by watching the instructor and
+    P_r from its own tries. For (s, a) it uses P_h while P_h has at least as many samples
+    as P_r, and P_r after that. Probabilities are floored at exp(min_log_prob) (the
+    paper clamps the log likelihood of reaching the goal at -4)."""
+
+    def __init__(self, n_states: int, n_actions: int, alpha: float | None = None,
+                 min_log_prob: float = -4.0):
+        a = 1.0 / n_states if alpha is None else alpha
+        self.human = TabularForwardModel(n_states, n_actions, a)
+        self.robot = TabularForwardModel(n_states, n_actions, a)
+        self.floor = float(np.exp(min_log_prob))
+
+    def uses_human(self, s: int, a: int) -> bool:
+        return self.human.samples(s, a) >= self.robot.samples(s, a)
+
+    def prob(self, s: int, a: int, s_next: int) -> float:
+        m = self.human if self.uses_human(s, a) else self.robot
+        return max(m.prob(s, a, s_next), self.floor)
+
+    def samples(self, s: int, a: int) -> float:
+        return max(self.human.samples(s, a), self.robot.samples(s, a))
+
+    def predict(self, s: int, a: int) -> dict[int, float]:
+        return (self.human if self.uses_human(s, a) else self.robot).predict(s, a)

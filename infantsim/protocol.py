@@ -109,11 +109,22 @@ class Published:
 
 
 @dataclass(frozen=True)
+class Curve:
+    """A learning curve in trials.csv: mean `y` against `x` over rows of `phase`, which the
+    report sets side by side for every condition x age."""
+
+    phase: str
+    x: str
+    y: str
+
+
+@dataclass(frozen=True)
 class Design:
     measures: tuple[Measure, ...]
     between: tuple[str, ...] = ("condition", "age_months")
     study: str = ""
     published: tuple[Published, ...] = ()
+    curves: tuple[Curve, ...] = ()
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -121,7 +132,8 @@ class Design:
     @classmethod
     def from_dict(cls, d: Mapping) -> Design:
         return cls(tuple(Measure(**m) for m in d["measures"]), tuple(d["between"]),
-                   d.get("study", ""), tuple(Published(**p) for p in d.get("published", ())))
+                   d.get("study", ""), tuple(Published(**p) for p in d.get("published", ())),
+                   tuple(Curve(**c) for c in d.get("curves", ())))
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,93 @@
+"""Actions as hidden Markov models (paper section 4.3): an online library of GaussianHMMs.
+
+Each observed sequence (frames x joint angles) is scored against every model with
+hmmlearn's Viterbi decoding. If the best length-normalised log likelihood is above the
+threshold epsilon (the paper: 0), the sequence joins that model, which is retrained by
+Baum-Welch on all its sequences; otherwise a new model is created from it.
+
+Settings (ours where the paper is silent): `epsilon` = 0.0; `normalise` = "frame"
+(log likelihood / number of frames; "frame_dim" also divides by the dimension);
+`n_states` = 5 hidden states per model; diagonal covariances with `min_covar` = 1e-3;
+`n_iter` = 15 Baum-Welch iterations.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from .errors import InfantsimError
+
+NORMALISATIONS = ("frame", "frame_dim")
+
+
+def _hmm(n_states: int, min_covar: float, n_iter: int, seed: int):
+    from hmmlearn.hmm import GaussianHMM
+    return GaussianHMM(n_components=n_states, covariance_type="diag", min_covar=min_covar,
+                       n_iter=n_iter, random_state=seed, algorithm="viterbi")
+
+
+def fit_hmm(sequences: list[np.ndarray], n_states: int = 5, min_covar: float = 1e-3,
+            n_iter: int = 15, seed: int = 0):
+    """Baum-Welch on the given sequences (hmmlearn)."""
+    X = np.concatenate(sequences)
+    n = min(n_states, min(len(s) for s in sequences))
+    model = _hmm(n, min_covar, n_iter, seed)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")      # hmmlearn warns on tiny data sets
+        model.fit(X, [len(s) for s in sequences])
+    return model
+
+
+class ActionLibrary:
+    def __init__(self, epsilon: float = 0.0, n_states: int = 5, normalise: str = "frame",
+                 min_covar: float = 1e-3, n_iter: int = 15, seed: int = 0):
+        if normalise not in NORMALISATIONS:
+            raise InfantsimError(f"normalise must be one of {NORMALISATIONS}, got {normalise!r}")
+        if n_states < 1:
+            raise InfantsimError(f"an action HMM needs at least one hidden state, got {n_states}")
+        self.epsilon, self.n_states, self.normalise = float(epsilon), int(n_states), normalise
+        self.min_covar, self.n_iter, self.seed = min_covar, n_iter, seed
+        self.models: list = []
+        self.sequences: list[list[np.ndarray]] = []
+
+    def __len__(self) -> int:
+        return len(self.models)
+
+    def _norm(self, loglik: float, seq: np.ndarray) -> float:
+        d = len(seq) * (seq.shape[1] if self.normalise == "frame_dim" else 1)
+        return loglik / d
+
+    def scores(self, seq: np.ndarray) -> np.ndarray:
+        """Length-normalised Viterbi log likelihood of seq under every model."""
+        seq = np.asarray(seq, dtype=float)
+        return np.array([self._norm(m.decode(seq)[0], seq) for m in self.models])
+
+    def classify(self, seq: np.ndarray) -> int:
+        return int(np.argmax(self.scores(seq)))
+
+    def observe(self, seq: np.ndarray) -> tuple[int, bool, float]:
+        """Assign seq to the best model above epsilon (retraining it) or to a new model.
+
+        Returns (action index, whether it is new, best normalised log likelihood)."""
+        seq = np.asarray(seq, dtype=float)
+        best, best_score = -1, -np.inf
+        if self.models:
+            sc = self.scores(seq)
+            best, best_score = int(np.argmax(sc)), float(sc.max())
+        if best >= 0 and best_score > self.epsilon:
+            self.sequences[best].append(seq)
+            self.models[best] = fit_hmm(self.sequences[best], self.n_states, self.min_covar,
+                                        self.n_iter, self.seed + best)
+            return best, False, best_score
+        k = len(self.models)
+        self.sequences.append([seq])
+        self.models.append(fit_hmm([seq], self.n_states, self.min_covar, self.n_iter, self.seed + k))
+        return k, True, best_score
+
+    def prototype(self, action: int) -> np.ndarray:
+        """The action's motor program: the mean of its sequences (frame by frame)."""
+        seqs = self.sequences[action]
+        n = min(len(s) for s in seqs)
+        return np.mean([s[:n] for s in seqs], axis=0)

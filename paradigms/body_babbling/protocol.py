@@ -1,0 +1,176 @@
+"""Body babbling (stage 1, the first term of Eq. 8): the learner issues motor commands
+and learns its forward model P(s'|s,a) over its own proprioceptive states.
+
+Conditions: `random` babbling (the paper's), and `goal_directed` babbling (ours): at each
+state the learner issues the command it has tried least there, so it explores where its
+model is least sure.
+
+Measures, on held-out transitions from an independent random-babbling run of the same
+body:
+* `forward_model_error`: mean total-variation distance between the learned P(.|s,a) and
+  the true one. The true distribution is estimated once per parameter set from a
+  reference run of `reference_steps` transitions with a fixed seed (default 40,000).
+* `prediction_accuracy`: share of held-out transitions whose next state is the learned
+  model's most probable one.
+Both are also written to trials.csv every `checkpoint` steps: the learning curve.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from infantsim.learner import Learner
+from infantsim.models import TabularForwardModel
+from infantsim.protocol import (Curve, Design, Measure, Paradigm, Setting, Subject,
+                                SubjectResult, parse_float, parse_int)
+
+from .env import N_COMMANDS, BodyBabblingEnv
+
+NAME = "body_babbling"
+
+SETTINGS = {
+    "babbling_steps": Setting(1000, parse_int(1), "motor commands to babble"),
+    "checkpoint": Setting(50, parse_int(1), "learning-curve spacing in steps"),
+    "held_out": Setting(1000, parse_int(10), "held-out test transitions"),
+    "reference_steps": Setting(40000, parse_int(100), "transitions that estimate the true P(s'|s,a)"),
+    "bins": Setting(8, parse_int(2, 64), "bins per joint angle"),
+    "motor_noise": Setting(0.3, parse_float(0.0, 10.0), "motor noise (SD, fraction of speed)"),
+    "alpha": Setting(0.01, parse_float(0.0, 1e6), "pseudocount per next state"),
+}
+
+MEASURES = (
+    Measure("forward_model_error", "mean total-variation distance between learned and true "
+            "P(s'|s,a) on held-out transitions"),
+    Measure("prediction_accuracy", "share of held-out transitions whose next state is the "
+            "learned model's most probable one"),
+)
+
+REFERENCE_SEED = 20070101
+
+
+def _rollout(env: BodyBabblingEnv, n: int, rng: np.random.Generator, choose=None):
+    """n transitions of random (or chosen) commands from a random start."""
+    env.reset(seed=int(rng.integers(2**63)))
+    s, out = env.body_state(), []
+    for _ in range(n):
+        a = int(rng.integers(N_COMMANDS)) if choose is None else choose(s, rng)
+        env.step({"learner": a})
+        s2 = env.body_state()
+        out.append((s, a, s2))
+        s = s2
+    return np.array(out, dtype=np.int64)
+
+
+def _env(p: dict) -> BodyBabblingEnv:
+    return BodyBabblingEnv(bins=p["bins"], motor_noise=p["motor_noise"], max_cycles=10**9)
+
+
+@functools.lru_cache(maxsize=4)
+def reference(bins: int, motor_noise: float, steps: int) -> TabularForwardModel:
+    """The true transition distribution, estimated from a long fixed-seed run."""
+    env = BodyBabblingEnv(bins=bins, motor_noise=motor_noise, max_cycles=10**9)
+    ref = TabularForwardModel(bins * bins, N_COMMANDS, alpha=0.0)
+    rng = np.random.default_rng(REFERENCE_SEED)
+    chunk = 2000
+    for _ in range(0, steps, chunk):
+        t = _rollout(env, chunk, rng)
+        ref.update(t[:, 0], t[:, 1], t[:, 2])
+    return ref
+
+
+def evaluate(model: TabularForwardModel, ref: TabularForwardModel, held_out: np.ndarray):
+    """(mean TV distance to the reference, share of next states predicted correctly)."""
+    tv, hits, cache = [], 0, {}
+    for s, a, s2 in held_out.tolist():
+        key = (s, a)
+        if key not in cache:
+            true = ref.predict(s, a)
+            learned = {o: model.prob(s, a, o) for o in set(true) | set(model.predict(s, a))}
+            # mass on states neither saw: the pseudocount spread, all of it "wrong"
+            rest = 1.0 - sum(learned.values())
+            d = 0.5 * (sum(abs(learned.get(o, 0.0) - true.get(o, 0.0)) for o in learned) + rest)
+            pred = model.predict(s, a)
+            cache[key] = (d, max(pred, key=pred.__getitem__) if pred else -1)
+        d, guess = cache[key]
+        tv.append(d)
+        hits += guess == s2
+    return float(np.mean(tv)), hits / len(held_out)
+
+
+def goal_directed(learner: Learner):
+    """Choose the command tried least at this state (ties at random)."""
+    def choose(s: int, rng: np.random.Generator) -> int:
+        n = [learner.forward.samples(s, a) for a in range(N_COMMANDS)]
+        low = min(n)
+        ties = [a for a, x in enumerate(n) if x == low]
+        return ties[int(rng.integers(len(ties)))]
+    return choose
+
+
+def run_subject(subject: Subject) -> SubjectResult:
+    p = subject.params
+    rng = np.random.default_rng(subject.seed)
+    env = _env(p)
+    n_states = p["bins"] ** 2
+    learner = Learner(n_states, N_COMMANDS, 1, TabularForwardModel(n_states, N_COMMANDS, p["alpha"]),
+                      subject.stage)
+    ref = reference(p["bins"], p["motor_noise"], p["reference_steps"])
+    held = _rollout(env, p["held_out"], rng)
+    choose = goal_directed(learner) if p["babbling"] == "goal_directed" else None
+    trials, done = [], 0
+    env.reset(seed=int(rng.integers(2**63)))
+    s = env.body_state()
+    while done < p["babbling_steps"]:
+        n = min(p["checkpoint"], p["babbling_steps"] - done)
+        for _ in range(n):      # one step at a time: goal-directed choices use what was learned
+            a = learner.babble(rng) if choose is None else choose(s, rng)
+            env.step({"learner": a})
+            s2 = env.body_state()
+            learner.learn_forward([s], [a], [s2])
+            s = s2
+        done += n
+        err, acc = evaluate(learner.forward, ref, held)
+        trials.append({"phase": "curve", "babbling_steps": done, "forward_model_error": err,
+                       "prediction_accuracy": acc})
+    return SubjectResult({"forward_model_error": err, "prediction_accuracy": acc}, trials)
+
+
+def _demo(out, seed: int = 0) -> None:
+    import io
+    from pathlib import Path
+
+    from PIL import Image
+
+    from infantsim.records import atomic_write
+    from .env import render_arm
+    rng = np.random.default_rng(seed)
+    env = BodyBabblingEnv(max_cycles=10**9)
+    env.reset(seed=seed)
+    frames, trail = [], []
+    for _ in range(120):
+        env.step({"learner": int(rng.integers(N_COMMANDS))})
+        trail.append(env.arm.hand())
+        frames.append(Image.fromarray(render_arm(env.arm, trail=trail[-40:])))
+    buf = io.BytesIO()
+    frames[0].save(buf, format="GIF", save_all=True, append_images=frames[1:], duration=100, loop=0)
+    atomic_write(Path(out), buf.getvalue())
+
+
+PARADIGM = Paradigm(
+    name=NAME,
+    title="Body babbling: learning the arm's forward model from own motor commands",
+    reference="Shon et al. (2007), section 3.1 (stage 1); Meltzoff & Moore (1997) body babbling",
+    env_id="infantsim/body_babbling-v0",
+    conditions={"random": {"babbling": "random"}, "goal_directed": {"babbling": "goal_directed"}},
+    default_conditions=("random", "goal_directed"),
+    default_ages=(-1.0,),
+    default_n=20,
+    settings=SETTINGS,
+    design=Design(measures=MEASURES, study="Shon et al. (2007): body babbling learns P(s'|s,a)",
+                  curves=(Curve("curve", "babbling_steps", "forward_model_error"),
+                          Curve("curve", "babbling_steps", "prediction_accuracy"))),
+    run_subject=run_subject,
+    demo=_demo,
+)
