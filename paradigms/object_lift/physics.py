@@ -1,0 +1,189 @@
+"""pymunk scenes for the object-lift paradigm.
+
+`LiftScene`: a frontal view with gravity. A box rests on a table, and two hands follow
+an actor's joint-angle program through forward kinematics. A hand that comes within
+`GRASP_DISTANCE` of a grasp point (a side of the box, at mid-height) grips it: a stiff
+spring (DampedSpring) and a rotary spring join the hand to the box. A grip holds only
+while its spring force stays under the hand's grip force and its torque under the
+grip torque. Otherwise the grip slips and is lost for the rest of the attempt. A hand
+grips only once it has nearly stopped (`GRASP_SPEED`), as a reaching hand does.
+
+Strength is in units of the box's weight W (ours; the paper gives none). The human grips
+with 3 W per hand and a torque of 3 W·(w/2), so one hand can lift and level the box. The
+robot grips with 0.75 W per hand and 0.5 W·(w/2), so one hand cannot lift the box. Two
+hands lift it, but a lifting acceleration of about 3 m/s² leaves a small margin: when
+one arm runs ahead of the other, that hand takes more of the load and slips. Success and
+failure come from these forces, not from a coin flip.
+
+The scene is built in world coordinates: the actor's local layout (motions.py) is mapped
+through its `Frame` (offset and a uniform scale; rotation must be 0 so that gravity points
+down the table's normal).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pymunk
+
+from infantsim.frames import Frame
+
+from .motions import BOX_H, BOX_W, FPS, SHOULDERS, fk
+
+G = 9.81
+BOX_MASS = 2.0
+SUBSTEPS = 4
+GRASP_DISTANCE = 0.03          # local metres: a hand this close to a grasp point ...
+GRASP_SPEED = 0.1              # ... and this slow (local m/s) grips it
+STRETCH_PER_WEIGHT = 0.02      # local metres of spring stretch under the box's weight
+
+
+class LiftScene:
+    def __init__(self, frame: Frame, grip: float = 3.0, torque: float = 3.0):
+        if frame.rotation != 0.0 or frame.scale[0] != frame.scale[1]:
+            raise ValueError("a physics frame needs rotation 0 and a uniform scale")
+        self.frame, self.scale = frame, frame.scale[0]
+        self.weight = BOX_MASS * G
+        self.grip_force = grip * self.weight
+        self.grip_torque = torque * self.weight * self.scale * BOX_W / 2
+        self.reset()
+
+    def reset(self) -> None:
+        sc = self.scale
+        sp = self.space = pymunk.Space()
+        sp.gravity = (0, -G)
+        ox, oy = self.frame.offset
+        table = pymunk.Segment(sp.static_body, (ox - 1.5 * sc, oy), (ox + 1.5 * sc, oy), 0.005)
+        table.friction = 0.8
+        w, h = BOX_W * sc, BOX_H * sc
+        self.box = pymunk.Body(BOX_MASS, pymunk.moment_for_box(BOX_MASS, (w, h)))
+        self.box.position = tuple(self.frame.to_world([0.0, BOX_H / 2]))
+        shape = pymunk.Poly.create_box(self.box, (w, h))
+        shape.friction = 0.8
+        sp.add(table, self.box, shape)
+        self.hands = []
+        for k in range(2):
+            hb = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+            sp.add(hb)
+            self.hands.append(hb)
+        self.grips: list[tuple | None] = [None, None]
+        self.spent = [False, False]
+        self.speed = [0.0, 0.0]
+        self.angles = np.zeros(4)
+        self._place([0.0] * 4, first=True)
+
+    def hand_world(self, k: int, angles) -> tuple[float, float]:
+        local = fk(angles[2 * k], angles[2 * k + 1], SHOULDERS[k])
+        return tuple(self.frame.to_world(local))
+
+    def _place(self, angles, first: bool = False) -> None:
+        for k, hb in enumerate(self.hands):
+            target = self.hand_world(k, angles)
+            if first:
+                hb.position = target
+                self.speed[k] = 0.0
+            else:
+                hb.velocity = ((target[0] - hb.position.x) * FPS, (target[1] - hb.position.y) * FPS)
+                self.speed[k] = hb.velocity.length / self.scale
+
+    def set_pose(self, angles) -> None:
+        """Put the hands at a program's first frame without moving anything else."""
+        self.angles = np.asarray(angles, dtype=float)
+        self._place(self.angles, first=True)
+
+    def grasp_point(self, k: int) -> tuple[float, float]:
+        side = -1 if k == 0 else 1
+        p = self.box.local_to_world((side * BOX_W * self.scale / 2, 0.0))
+        return p.x, p.y
+
+    def step(self, angles) -> None:
+        """One control frame (1/FPS s): move the hands towards the joint angles."""
+        self.angles = np.asarray(angles, dtype=float)
+        self._place(self.angles)
+        dt = 1.0 / (FPS * SUBSTEPS)
+        for _ in range(SUBSTEPS):
+            self.space.step(dt)
+            self._check_grips()
+        for hb in self.hands:
+            hb.velocity = (0, 0)
+        self._try_grasp()
+
+    def _try_grasp(self) -> None:
+        for k, hb in enumerate(self.hands):
+            if self.grips[k] is not None or self.spent[k]:
+                continue
+            gp = self.grasp_point(k)
+            if (math.dist(gp, hb.position) < GRASP_DISTANCE * self.scale
+                    and self.speed[k] < GRASP_SPEED):
+                k_lin = self.weight / (STRETCH_PER_WEIGHT * self.scale)
+                spring = pymunk.DampedSpring(hb, self.box, (0, 0), self.box.world_to_local(hb.position),
+                                             0.0, k_lin, 2.0 * math.sqrt(k_lin * BOX_MASS))
+                k_rot = 20.0 * self.grip_torque
+                rot = pymunk.DampedRotarySpring(hb, self.box, self.box.angle, k_rot,
+                                                0.1 * k_rot)
+                self.space.add(spring, rot)
+                self.grips[k] = (spring, rot)
+
+    def _check_grips(self) -> None:
+        for k, g in enumerate(self.grips):
+            if g is None:
+                continue
+            spring, rot = g
+            a = self.hands[k].local_to_world(spring.anchor_a)
+            b = self.box.local_to_world(spring.anchor_b)
+            force = spring.stiffness * (a - b).length
+            torque = abs(rot.stiffness * (self.box.angle - rot.rest_angle))
+            if force > self.grip_force or torque > self.grip_torque:
+                self.space.remove(spring, rot)
+                self.grips[k] = None
+                self.spent[k] = True
+
+    def box_pose(self) -> np.ndarray:
+        """(x, y, theta) of the box in world coordinates."""
+        p = self.box.position
+        return np.array([p.x, p.y, self.box.angle])
+
+    def run(self, program: np.ndarray) -> np.ndarray:
+        """Execute a whole program; returns the final box pose (world)."""
+        self.reset()
+        self.set_pose(program[0])
+        for row in program:
+            self.step(row)
+        return self.box_pose()
+
+
+class PushScene:
+    """Top view of the table: one hand (a disc) pushes the box; table friction is a
+    pivot and a gear joint to the static body with forces limited to mu m g."""
+
+    def __init__(self, mu: float = 0.6):
+        sp = self.space = pymunk.Space()
+        sp.gravity = (0, 0)
+        w = 0.15
+        self.box = pymunk.Body(1.0, pymunk.moment_for_box(1.0, (w, w)))
+        shape = pymunk.Poly.create_box(self.box, (w, w))
+        shape.friction = 0.5
+        sp.add(self.box, shape)
+        fr = pymunk.PivotJoint(sp.static_body, self.box, (0, 0), (0, 0))
+        fr.max_bias, fr.max_force = 0, mu * 1.0 * G
+        rf = pymunk.GearJoint(sp.static_body, self.box, 0.0, 1.0)
+        rf.max_bias, rf.max_force = 0, mu * 1.0 * G * 0.05
+        sp.add(fr, rf)
+        self.hand = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        hs = pymunk.Circle(self.hand, 0.02)
+        hs.friction = 0.5
+        sp.add(self.hand, hs)
+
+    def run(self, hand_positions: np.ndarray) -> np.ndarray:
+        """Move the hand through the positions (one per frame); returns the box's (dx, dy)."""
+        self.hand.position = tuple(hand_positions[0])
+        dt = 1.0 / (FPS * SUBSTEPS)
+        for p in hand_positions[1:]:
+            self.hand.velocity = ((p[0] - self.hand.position.x) * FPS, (p[1] - self.hand.position.y) * FPS)
+            for _ in range(SUBSTEPS):
+                self.space.step(dt)
+        self.hand.velocity = (0, 0)
+        for _ in range(40):
+            self.space.step(dt)
+        return np.array([self.box.position.x, self.box.position.y])
