@@ -13,9 +13,12 @@ Settings (ours where the paper is silent): `epsilon` = 0.0; `normalise` = "frame
 
 from __future__ import annotations
 
+import logging
 import warnings
 
 import numpy as np
+
+logging.getLogger("hmmlearn").setLevel(logging.ERROR)   # "not converging" notes on tiny data
 
 from .errors import InfantsimError
 
@@ -51,6 +54,16 @@ class ActionLibrary:
         self.min_covar, self.n_iter, self.seed = min_covar, n_iter, seed
         self.models: list = []
         self.sequences: list[list[np.ndarray]] = []
+
+    @classmethod
+    def from_labelled(cls, groups: list[list[np.ndarray]], **kw) -> ActionLibrary:
+        """One model per labelled group of sequences (supervised), e.g. for classification."""
+        lib = cls(**kw)
+        for k, seqs in enumerate(groups):
+            lib.sequences.append([np.asarray(s, dtype=float) for s in seqs])
+            lib.models.append(fit_hmm(lib.sequences[-1], lib.n_states, lib.min_covar, lib.n_iter,
+                                      lib.seed + k))
+        return lib
 
     def __len__(self) -> int:
         return len(self.models)

@@ -9,6 +9,7 @@ the CLI work for every paradigm through this shape alone.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
 from typing import Any
@@ -36,8 +37,12 @@ def parse_float(lo: float | None = None, hi: float | None = None):
             v = float(text)
         except ValueError:
             raise InfantsimError(f"--set {key}: expected a number, got {text!r}") from None
-        if v != v or (lo is not None and v < lo) or (hi is not None and v > hi):
-            raise InfantsimError(f"--set {key}: must be between {lo} and {hi}, got {text}")
+        if not math.isfinite(v):
+            raise InfantsimError(f"--set {key}: expected a finite number, got {text!r}")
+        if (lo is not None and v < lo) or (hi is not None and v > hi):
+            rng = f">= {lo:g}" if hi is None else (f"<= {hi:g}" if lo is None else
+                                                   f"between {lo:g} and {hi:g}")
+            raise InfantsimError(f"--set {key}: must be {rng}, got {text}")
         return v
     return parse
 

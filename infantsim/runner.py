@@ -56,6 +56,20 @@ def run_one(subject: Subject) -> SubjectResult:
     return registry.get(subject.paradigm).run_subject(subject)
 
 
+THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def _single_threaded() -> None:
+    """One BLAS/OpenMP thread per job: subjects are the parallel unit, and small matrices
+    (HMMs, k-means) run far slower when several processes each spin up threads. The
+    variables cover libraries loaded later (OpenMP reads them at load); threadpoolctl
+    covers those already loaded. A value the user set is kept."""
+    for v in THREAD_VARS:
+        os.environ.setdefault(v, "1")
+    from threadpoolctl import threadpool_limits
+    threadpool_limits(1)
+
+
 def default_workers() -> int:
     return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
                else (os.cpu_count() or 1))
@@ -70,12 +84,13 @@ def run_subjects(subjects: Sequence[Subject], workers: int | None = None,
     results: list[SubjectResult] = []
     try:
         if workers == 1 or len(subjects) == 1:
+            _single_threaded()
             for s in subjects:
                 results.append(run_one(s))
                 bar.update(1)
         else:
             chunk = max(1, min(16, len(subjects) // (workers * 8)))
-            with ProcessPoolExecutor(max_workers=workers) as pool:
+            with ProcessPoolExecutor(max_workers=workers, initializer=_single_threaded) as pool:
                 for r in pool.map(run_one, subjects, chunksize=chunk):
                     results.append(r)
                     bar.update(1)

@@ -6,10 +6,12 @@ y = 0, shoulders at (-0.2, 0.7) and (0.2, 0.7), upper arm and forearm 0.35 m eac
 points. A program is a (frames x 4) array of joint angles: left shoulder, left elbow,
 right shoulder, right elbow, one row per 1/40 s control frame.
 
-Lift styles (the instructor's habits; ours): which hands (right, left, both) x approach
-(high: from above; low: along the table) x lift (full: to chest height, y = 0.55; short:
-only to y = 0.3, which misses the goal state). The instructor picks each factor with the
-probabilities in `HANDS`, `APPROACH` and `LIFT`.
+Lift styles (the instructor's habits; ours): which hands (right, left, both) x elbow
+posture (down: elbows out and below the hand path; up: the other arm configuration for the
+same hand path) x approach (high: from above; low: along the table). Every style lifts
+the box to chest height (y = 0.55). The instructor picks each factor with the
+probabilities in `HANDS`, `ELBOW` and `APPROACH`. Its lifts still miss the goal now and
+then, from its own motor noise (protocol.py).
 """
 
 from __future__ import annotations
@@ -22,33 +24,34 @@ SHOULDERS = ((-0.2, 0.7), (0.2, 0.7))
 L1 = L2 = 0.35
 BOX_W, BOX_H = 0.3, 0.2
 REST = ((-0.35, 0.3), (0.35, 0.3))
-CHEST, SHORT = 0.55, 0.3
+CHEST = 0.55
 FPS = 40
 APPROACH_FRAMES, GRASP_FRAMES, LIFT_FRAMES, HOLD_FRAMES = 20, 4, 40, 8
 FRAMES = APPROACH_FRAMES + GRASP_FRAMES + LIFT_FRAMES + HOLD_FRAMES
 
 HANDS = {"right": 0.5, "both": 0.3, "left": 0.2}
 APPROACH = {"high": 0.75, "low": 0.25}
-LIFT = {"full": 0.85, "short": 0.15}
-STYLES = tuple(f"{h}_{a}_{l}" for h in HANDS for a in APPROACH for l in LIFT)
+ELBOW = {"down": 0.7, "up": 0.3}
+STYLES = tuple(f"{h}_{e}_{a}" for h in HANDS for e in ELBOW for a in APPROACH)
 PUSHES = ("forward", "left", "right")
 
 
 def style_weights(styles) -> np.ndarray:
     w = []
     for s in styles:
-        h, a, l = s.split("_")
-        w.append(HANDS[h] * APPROACH[a] * LIFT[l])
+        h, e, a = s.split("_")
+        w.append(HANDS[h] * ELBOW[e] * APPROACH[a])
     w = np.array(w)
     return w / w.sum()
 
 
-def ik(target, shoulder, side: int) -> tuple[float, float]:
-    """Joint angles (shoulder, elbow) that put the hand at target; elbows point outwards."""
+def ik(target, shoulder, side: int, elbow: str = "down") -> tuple[float, float]:
+    """Joint angles (shoulder, elbow) that put the hand at target. With elbow "down" the
+    elbows point outwards; "up" is the other solution."""
     x, y = target[0] - shoulder[0], target[1] - shoulder[1]
     r2 = min(x * x + y * y, (L1 + L2 - 1e-6) ** 2)
     d = max(-1.0, min(1.0, (r2 - L1 * L1 - L2 * L2) / (2 * L1 * L2)))
-    t2 = -side * math.acos(d)          # right arm (side +1) bends one way, left the other
+    t2 = -side * math.acos(d) * (1 if elbow == "down" else -1)
     t1 = math.atan2(y, x) - math.atan2(L2 * math.sin(t2), L1 + L2 * math.cos(t2))
     return t1, t2
 
@@ -70,7 +73,7 @@ def _segment(a, b, n):
     return np.asarray(a) + s * (np.asarray(b) - np.asarray(a))
 
 
-def hand_path(side: int, approach: str, lift: str, active: bool) -> np.ndarray:
+def hand_path(side: int, approach: str, active: bool) -> np.ndarray:
     """(FRAMES x 2) hand positions of one arm (side -1 left, +1 right)."""
     rest = np.array(REST[0 if side < 0 else 1])
     if not active:
@@ -78,7 +81,7 @@ def hand_path(side: int, approach: str, lift: str, active: bool) -> np.ndarray:
     grasp = np.array([side * BOX_W / 2, BOX_H / 2])
     via = np.array([side * 0.25, 0.45]) if approach == "high" else np.array([side * 0.32, 0.06])
     half = APPROACH_FRAMES // 2
-    top = np.array([side * BOX_W / 2, CHEST if lift == "full" else SHORT])
+    top = np.array([side * BOX_W / 2, CHEST])
     return np.concatenate([_segment(rest, via, half), _segment(via, grasp, APPROACH_FRAMES - half),
                            np.repeat(grasp[None], GRASP_FRAMES, axis=0),
                            _segment(grasp, top, LIFT_FRAMES), np.repeat(top[None], HOLD_FRAMES, axis=0)])
@@ -86,12 +89,12 @@ def hand_path(side: int, approach: str, lift: str, active: bool) -> np.ndarray:
 
 def lift_program(style: str) -> np.ndarray:
     """The noise-free joint-angle program of a lift style."""
-    hands, approach, lift = style.split("_")
+    hands, elbow, approach = style.split("_")
     cols = []
     for k, side in enumerate((-1, 1)):
         active = hands == "both" or (hands == "left") == (side < 0)
-        path = hand_path(side, approach, lift, active)
-        cols.append(np.array([ik(p, SHOULDERS[k], side) for p in path]))
+        path = hand_path(side, approach, active)
+        cols.append(np.array([ik(p, SHOULDERS[k], side, elbow if active else "down") for p in path]))
     return np.concatenate(cols, axis=1)
 
 
