@@ -121,7 +121,7 @@ def push_hand_path(direction: str) -> np.ndarray:
     d = {"forward": (0.0, 1.0), "left": (-1.0, 0.0), "right": (1.0, 0.0)}[direction]
     rest = np.array([0.15, -0.25])
     contact = -np.array(d) * 0.1           # box centre at the origin, 0.15 m wide
-    via = np.array([contact[0], -0.17])     # come round the box, not through it
+    via = np.array([contact[0] - 0.04 * d[0], -0.17])     # come round the box, not through it
     end = contact + np.array(d) * 0.12
     return np.concatenate([_segment(rest, via, 8), _segment(via, contact, 8),
                            np.repeat(contact[None], 4, axis=0), _segment(contact, end, 20)])

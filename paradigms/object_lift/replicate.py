@@ -1,0 +1,168 @@
+"""`infantsim replicate object_lift` (Figs. 8 and 9) and `infantsim demo object_lift`."""
+
+from __future__ import annotations
+
+import csv
+import io
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from infantsim.histogram import SparseHistogram  # noqa: E402
+from infantsim.records import atomic_write  # noqa: E402
+from infantsim.runner import _single_threaded, subject_seed  # noqa: E402
+from infantsim.protocol import Subject  # noqa: E402
+
+from .motions import PUSH_SHOULDER, PUSHES, fk, push_program, shift  # noqa: E402
+from .physics import PushScene  # noqa: E402
+from .protocol import PARADIGM, run_subject  # noqa: E402
+
+CELL = 0.01            # 1 cm cells, as in Fig. 9
+HALF = 0.2             # displacement images span +-20 cm
+
+
+def _save(fig, path: Path) -> None:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    atomic_write(path, buf.getvalue())
+
+
+def push_displacements(n: int, rng: np.random.Generator, p: dict) -> SparseHistogram:
+    """P(displacement cell | push) from n physical pushes of each kind (Fig. 9, right)."""
+    side = int(round(2 * HALF / CELL))
+    hist = SparseHistogram(side * side, alpha=0.0)
+    for k, d in enumerate(PUSHES):
+        base = push_program(d)
+        for _ in range(n):
+            prog = shift(np.concatenate([base, base], axis=1), (rng.normal(0, p["human_timing_noise"]),) * 2,
+                         (rng.normal(1, 0.05),) * 2)[:, :2]
+            hand = np.array([fk(a, b, PUSH_SHOULDER) for a, b in prog])
+            dx, dy = PushScene().run(hand)
+            ix = min(side - 1, max(0, int((dx + HALF) / CELL)))
+            iy = min(side - 1, max(0, int((dy + HALF) / CELL)))
+            hist.add(k, iy * side + ix)
+    return hist
+
+
+def run_one(seed: int):
+    p = PARADIGM.parameters({}, "frames_differ")
+    s = Subject(1, PARADIGM.name, "frames_differ", 18.0, 4,
+                subject_seed(seed, "object_lift/replicate", 1), p)
+    return p, run_subject(s)
+
+
+def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
+    _single_threaded()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    p, res = run_one(seed)
+    import pandas as pd
+    t = pd.DataFrame(res.trials)
+    robot = t[t.phase == "robot"].copy()
+    robot["score"] = robot.prior_loglik + robot.forward_loglik
+    prior = robot[robot.iteration == 1].sort_values("prior_loglik", ascending=False)
+    top = prior.action.tolist()[:2]
+    switched = robot[robot.chosen & robot.two_handed].action.tolist()
+    if switched and switched[0] not in top:      # also show the action the robot switches to
+        top.append(switched[0])
+    numbers = [("8", "actions discovered", str(res.measures["actions_discovered"])),
+               ("8", "switch iteration", str(res.measures["switch_iteration"])),
+               ("8", "robot success, last 20 iterations", f"{res.measures['robot_success_rate']:.2f}")]
+
+    # Fig. 8: log likelihood per iteration of the two most probable actions
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    for a in top:
+        r = robot[robot.action == a]
+        kind = "two-handed" if r.two_handed.iloc[0] else "one-handed"
+        ax.plot(r.iteration, r.score, "o-", ms=3, label=f"action {a} ({kind})")
+        for it, sc in zip(r.iteration, r.score):
+            numbers.append(("8", f"iteration {it} action {a} log P(goal|a,s) + log P(a|s)", f"{sc:.3f}"))
+    sw = res.measures["switch_iteration"]
+    if sw == sw:
+        ax.axvline(sw, color="k", ls="--", lw=1, label=f"switch (iteration {int(sw)})")
+    ax.set_xlabel("robot iteration"); ax.set_ylabel("log likelihood (Eq. 9)")
+    ax.set_title("Fig. 8: the two most probable actions (and the one switched to)")
+    ax.legend(fontsize=7)
+    _save(fig, out / "fig8_switch.png")
+
+    # Fig. 9, left: prior against forward-model likelihood at iterations 1 and 40
+    last = int(robot.iteration.max())
+    fig, axes = plt.subplots(1, 2, figsize=(7, 3.2), sharey=True)
+    for ax, it in zip(axes, (1, last)):
+        r = robot[(robot.iteration == it) & robot.action.isin(top)].set_index("action").loc[top]
+        x = np.arange(len(top))
+        ax.bar(x - 0.2, r.prior_loglik, 0.4, color="k", label="prior log P(a|s)")
+        ax.bar(x + 0.2, r.forward_loglik, 0.4, color="0.6", label="forward log P(goal|a,s)")
+        ax.set_xticks(x, [f"a{a}" + (" (2h)" if th else " (1h)") for a, th in zip(top, r.two_handed)])
+        ax.set_title(f"iteration {it}")
+        for a, pr, fw in zip(top, r.prior_loglik, r.forward_loglik):
+            numbers.append(("9 left", f"iteration {it} action {a} prior / forward", f"{pr:.3f} / {fw:.3f}"))
+    axes[0].legend(fontsize=7); axes[0].set_ylabel("log likelihood")
+    _save(fig, out / "fig9_left_prior_forward.png")
+
+    # Fig. 9, right: sparse histograms of box displacement per push
+    rng = np.random.default_rng(subject_seed(seed, "object_lift/pushes", 1))
+    hist = push_displacements(5 if quick else 20, rng, p)
+    side = int(round(2 * HALF / CELL))
+    fig, axes = plt.subplots(1, 3, figsize=(9, 3.2))
+    for k, (ax, d) in enumerate(zip(axes, PUSHES)):
+        img = hist.probs(k).reshape(side, side)
+        ax.imshow(img, cmap="gray_r", origin="lower", extent=(-HALF * 100, HALF * 100, -HALF * 100, HALF * 100))
+        ax.set_title(f"push {d}"); ax.set_xlabel("dx (cm)")
+        cells = hist.seen(k)
+        numbers.append(("9 right", f"push {d}: occupied 1 cm cells", str(len(cells))))
+        mean = np.mean([[(c % side + 0.5) * CELL - HALF, (c // side + 0.5) * CELL - HALF]
+                        for c, n in cells.items() for _ in range(int(n))], axis=0)
+        numbers.append(("9 right", f"push {d}: mean displacement (cm)", f"{mean[0] * 100:.1f}, {mean[1] * 100:.1f}"))
+    axes[0].set_ylabel("dy (cm)")
+    _save(fig, out / "fig9_right_pushes.png")
+    numbers.append(("9 right", "push classification accuracy", f"{res.measures['push_classification_accuracy']:.3f}"))
+
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["figure", "quantity", "value"])
+    w.writerows(numbers)
+    atomic_write(out / "figures.csv", buf.getvalue().encode())
+    for f, q, v in numbers:
+        if not q.startswith("iteration"):
+            print(f"Fig. {f}  {q}: {v}")
+    print(f"wrote {out}/fig8_switch.png fig9_left_prior_forward.png fig9_right_pushes.png figures.csv")
+
+
+def demo(out: Path, seed: int = 0) -> None:
+    """A GIF of the robot's tries: its first one-handed try, then its two-handed lifts."""
+    from PIL import Image
+    import cv2
+    from .env import render_scene
+    from .protocol import make_env, motor_program, new_learner, try_lifts, watch, frames_for
+    from infantsim.actions import ActionLibrary
+    _single_threaded()
+    p = PARADIGM.parameters({}, "frames_differ")
+    rng = np.random.default_rng(subject_seed(seed, "object_lift/demo", 1))
+    env = make_env(p)
+    fh, fr = frames_for(env, p)
+    learner = new_learner(p, 4)
+    lib = ActionLibrary(p["epsilon"], p["hmm_states"], p["normalise"], seed=1)
+    watch(env, learner, lib, p, fh, rng)
+    rows, chosen, success, hands2 = try_lifts(env, learner, lib, p, fr, rng)
+    frames = []
+    shown = [0] + [i for i, a in enumerate(chosen) if hands2[a]][:2]
+    for i in shown:
+        prog = motor_program(lib, chosen[i], p["smoothing"])
+        env.reset(seed=int(rng.integers(2**31)), options={"learner_start": prog[0]})
+        for row in prog[::2]:
+            env.step({"learner": row})
+            env.step({"learner": row})
+            img = render_scene(env.scenes["learner"], env.frames["learner"])
+            cv2.putText(img, f"robot try {i + 1}: action {chosen[i] + 1} "
+                        f"({'two' if hands2[chosen[i]] else 'one'}-handed)", (4, 14),
+                        cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 1)
+            frames.append(Image.fromarray(img))
+    buf = io.BytesIO()
+    frames[0].save(buf, format="GIF", save_all=True, append_images=frames[1:], duration=60, loop=0)
+    atomic_write(Path(out), buf.getvalue())
