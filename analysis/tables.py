@@ -32,6 +32,8 @@ def curve_table(curve, subjects: pd.DataFrame, trials: pd.DataFrame, factors) ->
         return [], []
     t = trials[trials["phase"] == curve.phase] if "phase" in trials else trials
     t = t.merge(subjects[["subject"] + factors], on="subject")
+    t = t.assign(**{curve.y: pd.to_numeric(t[curve.y].map(
+        lambda v: {"True": 1.0, "False": 0.0}.get(v, v) if isinstance(v, str) else v), errors="coerce")})
     groups = sorted({tuple(r) for r in t[factors].itertuples(index=False)})
     head = [curve.x] + [" ".join(fmt_level(v) for v in g) for g in groups]
     means = t.groupby([curve.x] + factors)[curve.y].mean()
@@ -68,12 +70,12 @@ def _published(t: dict) -> list[list[str]]:
             f"condition = {pub.condition}" if pub.condition else "",
             f"age = {fmt_level(pub.age_months)}" if pub.age_months is not None else "") if x)
         sim = ""
-        for r in t["rows"]:
-            if ((pub.condition is None or r.get("condition") == pub.condition) and
-                    (pub.age_months is None or r.get("age_months") == fmt_level(pub.age_months))):
-                d = r.get(pub.measure)
-                if d is not None and isinstance(pub.value, (int, float)):
-                    sim = _f(d.mean)
+        match = [r[pub.measure] for r in t["rows"] if r.get(pub.measure) is not None and
+                 (pub.condition is None or r.get("condition") == pub.condition) and
+                 (pub.age_months is None or r.get("age_months") == fmt_level(pub.age_months))]
+        n = sum(d.n for d in match)
+        if n and isinstance(pub.value, (int, float)):      # the mean over every matching subject
+            sim = _f(sum(d.mean * d.n for d in match if d.n) / n)
         value = f"{pub.value:g}" if isinstance(pub.value, (int, float)) else str(pub.value)
         out.append([pub.measure, group or "all", value, status, pub.source, sim])
     return out

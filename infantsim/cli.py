@@ -90,7 +90,8 @@ def cmd_list(args) -> int:
         print(f"  conditions: {', '.join(p.conditions)} (default: {', '.join(p.default_conditions)})")
         ages = ", ".join(f"{a:g}" for a in p.default_ages)
         stages = ", ".join(str(int(DEFAULT_TIMELINE.stage_at(a))) for a in p.default_ages)
-        print(f"  ages:       {ages} months (stages {stages}); N = {p.default_n} per group")
+        word = "stage" if len(p.default_ages) == 1 else "stages"
+        print(f"  ages:       {ages} months ({word} {stages}); N = {p.default_n} per group")
         print(f"  measures:   {', '.join(p.measures)}")
         print(f"  settings:   {', '.join(p.settings)}")
     return 0

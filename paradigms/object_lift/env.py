@@ -87,7 +87,7 @@ class ObjectLiftEnv(ParallelEnv):
         self.possible_agents = list(AGENTS)
         self.agents: list[str] = []
         self._act = spaces.Box(-math.pi, math.pi, (4,), dtype=np.float64)
-        self._obs = spaces.Box(-np.inf, np.inf, (14,), dtype=np.float64)
+        self._obs = spaces.Box(-1e3, 1e3, (14,), dtype=np.float64)   # metres and radians
         self.np_random = np.random.default_rng()
         self.cycles = 0
 

@@ -93,7 +93,7 @@ DESIGN = Design(
         Published("switch_iteration", 14, "E", source="Shon et al. 2007, Fig. 8"),
         Published("push_classification_accuracy", 1.0, "E", source="Shon et al. 2007, Fig. 9 (60/60)"),
     ),
-    curves=(Curve("robot", "iteration", "success"), Curve("robot", "iteration", "two_handed")),
+    curves=(Curve("robot", "iteration", "success"), Curve("robot", "iteration", "chose_two_handed")),
 )
 
 
@@ -174,7 +174,7 @@ def try_lifts(env: ObjectLiftEnv, learner: Learner, library: ActionLibrary, p: d
         s1 = discretise(frame_r.pose_to_local(obs["learner"][4:7]))
         fwd.robot.update([s0], [a_star], [s1])
         ok = s1 == GOAL_STATE
-        rows[-len(library) + a_star]["success"] = ok
+        rows[-len(library) + a_star].update(success=ok, chose_two_handed=hands2[a_star])
         chosen.append(a_star)
         success.append(ok)
     return rows, chosen, success, hands2

@@ -1,0 +1,62 @@
+"""Physics paradigms: one object-lift subject on one core, and env steps per second of
+the pymunk envs. Prints a table; --json FILE writes the numbers too."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+from infantsim import registry
+from infantsim.runner import _single_threaded, plan, run_one
+from paradigms.body_babbling.env import BodyBabblingEnv
+from paradigms.object_lift.env import ObjectLiftEnv
+from paradigms.object_lift.motions import lift_program
+
+
+def steps_per_second(env, actions, n: int) -> float:
+    env.reset(seed=0)
+    t = time.perf_counter()
+    for i in range(n):
+        if not env.agents:
+            env.reset(seed=i)
+        env.step(actions[i % len(actions)])
+    return n / (time.perf_counter() - t)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--subjects", type=int, default=3, help="object-lift subjects to time")
+    ap.add_argument("--json", metavar="FILE")
+    args = ap.parse_args(argv)
+    _single_threaded()
+    p = registry.get("object_lift")
+    times = []
+    for s in plan(p, args.subjects, 0, conditions=["frames_differ"]):
+        t = time.perf_counter()
+        run_one(s)
+        times.append(time.perf_counter() - t)
+    rng = np.random.default_rng(0)
+    bb = steps_per_second(BodyBabblingEnv(max_cycles=10**9),
+                          [{"learner": int(a)} for a in rng.integers(0, 9, 1000)], 20_000)
+    prog = lift_program("both_down_high")
+    ol = steps_per_second(ObjectLiftEnv(), [{"instructor": r, "learner": r} for r in prog], 5_000)
+    rows = [("object-lift subject (25 demos, 40 tries), s, worst of "
+             f"{len(times)}", f"{max(times):.2f}", "<= 10", max(times) <= 10),
+            ("body_babbling env steps per second", f"{bb:,.0f}", "", None),
+            ("object_lift env steps per second (2 scenes)", f"{ol:,.0f}", "", None)]
+    print(f"{'quantity':<58} {'value':>10} {'target':>8}  result")
+    for q, v, target, ok in rows:
+        print(f"{q:<58} {v:>10} {target:>8}  {'' if ok is None else ('pass' if ok else 'FAIL')}")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"object_lift_subject_seconds": times, "body_babbling_steps_per_second": bb,
+                       "object_lift_steps_per_second": ol}, f, indent=2)
+    return 0 if all(ok is not False for *_, ok in rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
