@@ -138,12 +138,22 @@ def test_replicate_quick(cli, tmp_path):
     assert "slope" in out
 
 
-def test_demo_gif(cli, tmp_path):
+@pytest.mark.parametrize("name", ["maze_world", "body_babbling", "object_lift"])
+def test_demo_gif(cli, tmp_path, name):
     from PIL import Image
-    status, _, err = cli("demo", "maze_world", "--out", tmp_path / "maze.gif")
+    status, _, err = cli("demo", name, "--out", tmp_path / f"{name}.gif")
     assert status == 0, err
-    im = Image.open(tmp_path / "maze.gif")
+    im = Image.open(tmp_path / f"{name}.gif")
     assert im.n_frames > 30
+
+
+def test_replicate_object_lift(cli, tmp_path):
+    status, out, err = cli("replicate", "object_lift", "--out", tmp_path, "--quick")
+    assert status == 0, err
+    for f in ("fig8_switch.png", "fig9_left_prior_forward.png", "fig9_right_pushes.png", "figures.csv"):
+        assert (tmp_path / f).stat().st_size > 0, f
+    figs = pd.read_csv(tmp_path / "figures.csv")
+    assert (figs.figure == "9 right").sum() >= 6 and "switch iteration" in set(figs.quantity)
 
 
 # ---- bad input: one line on stderr, exit 2, nothing half-written ---------------------
