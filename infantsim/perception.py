@@ -1,0 +1,198 @@
+"""Perception from images, as in the paper's architecture (Fig. 2b): feature detectors
+on the rendered stimuli. Nothing here receives the generator's parameters.
+
+* `find_face`: a skin-colour detector (HSV thresholds, largest blob).
+* `pose_likelihood`: a likelihood surface over head pan and tilt (Fig. 7b), from where
+  the nose sits in the face, under the head model below, with Gaussian pixel noise.
+* `eyes_open`: white sclera pixels in the eye band.
+* `recognise_gesture`: colour classes in the mouth region, and a hand beside the face.
+* `supramodal`: a gesture as (organ, transformation), the AIM representation that the
+  learner's own proprioception also produces.
+
+Head model (shared with the renderer in stimuli/faces.py): features on a unit sphere at
+(azimuth, elevation, radius), turned by pan about the vertical axis, then by tilt.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+GESTURES = ("neutral", "tongue_protrusion", "mouth_opening", "lip_protrusion", "finger_movement")
+SUPRAMODAL = {"neutral": ("none", "rest"), "tongue_protrusion": ("tongue", "protrude"),
+              "mouth_opening": ("mouth", "open"), "lip_protrusion": ("lips", "protrude"),
+              "finger_movement": ("fingers", "sequence")}
+# (azimuth, elevation) in radians, radius in head radii: the face sits on a sphere a
+# little smaller than the head's outline, so no feature leaves the outline at +-60 deg pan
+HEAD_FEATURES = {"nose": (0.0, -0.05, 0.8), "mouth": (0.0, -0.5, 0.8),
+                 "left_eye": (-0.42, 0.22, 0.8), "right_eye": (0.42, 0.22, 0.8),
+                 "left_brow": (-0.42, 0.42, 0.8), "right_brow": (0.42, 0.42, 0.8)}
+
+
+def supramodal(gesture: str) -> tuple[str, str]:
+    return SUPRAMODAL[gesture]
+
+
+def project(pan: float, tilt: float, az: float, el: float, r: float = 1.0):
+    """Image offset (dx right, dy up, in head radii) and depth z of a head feature."""
+    x, y, z = r * math.sin(az) * math.cos(el), r * math.sin(el), r * math.cos(az) * math.cos(el)
+    x, z = x * math.cos(pan) + z * math.sin(pan), -x * math.sin(pan) + z * math.cos(pan)
+    y, z = y * math.cos(tilt) + z * math.sin(tilt), -y * math.sin(tilt) + z * math.cos(tilt)
+    return x, y, z
+
+
+@dataclass(frozen=True)
+class Face:
+    cx: float
+    cy: float
+    radius: float
+    skin: tuple[float, float, float]     # median HSV of the skin
+    mask: np.ndarray                     # the filled face disc
+    hand: bool                           # a second skin blob beside the face
+
+
+def _skin_mask(hsv: np.ndarray) -> np.ndarray:
+    h, s, v = hsv[..., 0], hsv[..., 1], hsv[..., 2]
+    return ((h >= 2) & (h <= 24) & (s >= 45) & (s <= 175) & (v >= 120)).astype(np.uint8)
+
+
+def find_face(img: np.ndarray) -> Face | None:
+    """The largest skin-coloured blob, its enclosing circle and median skin colour."""
+    hsv = cv2.cvtColor(img, cv2.COLOR_BGR2HSV)
+    mask = cv2.morphologyEx(_skin_mask(hsv), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+    n, labels, stats, cents = cv2.connectedComponentsWithStats(mask)
+    if n < 2:
+        return None
+    order = np.argsort(stats[1:, cv2.CC_STAT_AREA])[::-1] + 1
+    main = order[0]
+    blob = (labels == main).astype(np.uint8)
+    cnts, _ = cv2.findContours(blob, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    hull = cv2.convexHull(max(cnts, key=cv2.contourArea))
+    (cx, cy), r = cv2.minEnclosingCircle(hull)
+    disc = np.zeros(mask.shape, np.uint8)
+    cv2.circle(disc, (int(round(cx)), int(round(cy))), int(round(r)), 1, -1)
+    skin = tuple(float(np.median(hsv[..., c][blob > 0])) for c in range(3))
+    hand = False        # a sizeable skin blob outside the face's circle: a hand
+    for k in order[1:]:
+        if stats[k, cv2.CC_STAT_AREA] < 0.04 * stats[main, cv2.CC_STAT_AREA]:
+            break
+        x, y = cents[k]
+        hand = hand or math.hypot(x - cx, y - cy) > 1.15 * r
+    return Face(cx, cy, r, skin, disc, bool(hand))
+
+
+def _nose(img: np.ndarray, face: Face):
+    """Centroid of nose pixels: skin hue, darker than the skin (62% of its value)."""
+    hsv = cv2.cvtColor(img, cv2.COLOR_BGR2HSV).astype(float)
+    h, s, v = hsv[..., 0], hsv[..., 1], hsv[..., 2]
+    sv = face.skin[2]
+    inner = cv2.erode(face.mask, np.ones((7, 7), np.uint8))     # not the blurred rim
+    m = ((np.abs(h - face.skin[0]) <= 6) & (v > 0.45 * sv) & (v < 0.78 * sv) & (s > 30)
+         & (inner > 0)).astype(np.uint8)
+    n, labels, stats, cents = cv2.connectedComponentsWithStats(m)
+    if n < 2:
+        return None
+    k = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))       # the nose is the largest patch
+    if stats[k, cv2.CC_STAT_AREA] < 4:
+        return None
+    return float(cents[k][0]), float(cents[k][1]), int(stats[k, cv2.CC_STAT_AREA])
+
+
+PAN_GRID = np.arange(-90.0, 90.5, 1.0)
+TILT_GRID = np.arange(-45.0, 45.5, 1.0)
+
+
+def pose_likelihood(img: np.ndarray, face: Face | None = None, sigma_px: float = 1.0,
+                    pans=PAN_GRID, tilts=TILT_GRID):
+    """Likelihood over (tilt, pan) of the nose position (Fig. 7b); None if no face/nose."""
+    face = face or find_face(img)
+    if face is None:
+        return None
+    nose = _nose(img, face)
+    if nose is None:
+        return None
+    ox, oy = (nose[0] - face.cx) / face.radius, -(nose[1] - face.cy) / face.radius
+    az, el, r = HEAD_FEATURES["nose"]
+    P, T = np.meshgrid(np.radians(pans), np.radians(tilts))
+    x, y, z = r * math.sin(az) * math.cos(el), r * math.sin(el), r * math.cos(az) * math.cos(el)
+    x1, z1 = x * np.cos(P) + z * np.sin(P), -x * np.sin(P) + z * np.cos(P)
+    y2 = y * np.cos(T) + z1 * np.sin(T)
+    s = sigma_px / face.radius
+    ll = -((x1 - ox) ** 2 + (y2 - oy) ** 2) / (2 * s * s)
+    L = np.exp(ll - ll.max())
+    return L / L.sum()
+
+
+def estimate_pose(L: np.ndarray, pans=PAN_GRID, tilts=TILT_GRID) -> tuple[float, float]:
+    """The peak of the likelihood surface, refined by a parabola through its neighbours."""
+    i, j = np.unravel_index(np.argmax(L), L.shape)
+    def refine(a, b, c):
+        d = a - 2 * b + c
+        return 0.0 if d >= 0 else 0.5 * (a - c) / d
+    lg = np.log(L + 1e-300)
+    dj = refine(lg[i, j - 1], lg[i, j], lg[i, j + 1]) if 0 < j < L.shape[1] - 1 else 0.0
+    di = refine(lg[i - 1, j], lg[i, j], lg[i + 1, j]) if 0 < i < L.shape[0] - 1 else 0.0
+    step_p, step_t = pans[1] - pans[0], tilts[1] - tilts[0]
+    return float(pans[j] + dj * step_p), float(tilts[i] + di * step_t)
+
+
+def eyes_open(img: np.ndarray, face: Face) -> bool:
+    """Open eyes show white sclera: bright, unsaturated pixels inside the face."""
+    hsv = cv2.cvtColor(img, cv2.COLOR_BGR2HSV)
+    white = (hsv[..., 1] < 45) & (hsv[..., 2] > 215) & (face.mask > 0)
+    return int(white.sum()) >= max(4, int(0.004 * math.pi * face.radius ** 2))
+
+
+def recognise_gesture(img: np.ndarray, face: Face) -> str:
+    """Which gesture the face shows, from colour classes in its lower half."""
+    if face.hand:
+        return "finger_movement"
+    hsv = cv2.cvtColor(img, cv2.COLOR_BGR2HSV).astype(float)
+    h, s, v = hsv[..., 0], hsv[..., 1], hsv[..., 2]
+    lower = np.zeros_like(face.mask)
+    y0 = int(face.cy)
+    lower[y0:, :] = face.mask[y0:, :]
+    area = math.pi * face.radius ** 2
+    lower = lower | _below(face)
+    inside = lower > 0
+    # colour classes of the mouth region: dark open mouth, pink tongue, red pursed lips
+    dark = (v < 90) & (s > 60) & (h > 150) & inside
+    pink = ((h > 150) & (h < 175)) & (s > 60) & (s < 170) & (v > 200) & inside
+    red = ((h > 172) | (h < 3)) & (s > 170) & (v > 150) & inside
+    counts = {"mouth_opening": dark.sum() / area, "tongue_protrusion": pink.sum() / area,
+              "lip_protrusion": red.sum() / area}
+    best = max(counts, key=counts.get)
+    return best if counts[best] > 0.004 else "neutral"
+
+
+def _below(face: Face) -> np.ndarray:
+    """A band just under the chin, where a protruded tongue can show."""
+    m = np.zeros_like(face.mask)
+    cv2.ellipse(m, (int(face.cx), int(face.cy + face.radius)), (int(face.radius * 0.6),
+                int(face.radius * 0.3)), 0, 0, 360, 1, -1)
+    return m
+
+
+@dataclass(frozen=True)
+class SeenObject:
+    x: float
+    y: float
+    area: float
+    hue: float
+
+
+def find_objects(img: np.ndarray, below: int = 150) -> list[SeenObject]:
+    """Saturated blobs on the table (image rows >= below), left to right."""
+    hsv = cv2.cvtColor(img, cv2.COLOR_BGR2HSV)
+    m = (hsv[..., 1] > 150) & (hsv[..., 2] > 120)
+    m[:below] = False
+    n, labels, stats, cents = cv2.connectedComponentsWithStats(m.astype(np.uint8))
+    out = []
+    for k in range(1, n):
+        if stats[k, cv2.CC_STAT_AREA] >= 40:
+            hue = float(np.median(hsv[..., 0][labels == k]))
+            out.append(SeenObject(float(cents[k][0]), float(cents[k][1]), float(stats[k, cv2.CC_STAT_AREA]), hue))
+    return sorted(out, key=lambda o: o.x)
