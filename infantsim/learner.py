@@ -21,7 +21,7 @@ import numpy as np
 
 from .errors import InfantsimError
 from .histogram import SparseHistogram
-from .stages import Stage
+from .stages import Stage, can
 
 
 def _normalise_logs(logs: list[float]) -> np.ndarray:
@@ -49,7 +49,8 @@ class Learner:
     def __init__(self, n_states: int, n_actions: int, n_goals: int, forward,
                  stage: Stage = Stage.INFERRING_INTENT, *, alpha_prior: float = 0.1,
                  alpha_state: float | None = None, alpha_goal: float = 1.0,
-                 action_selection: str = "map"):
+                 action_selection: str = "map", age_months: float | None = None,
+                 capabilities: dict | None = None):
         if action_selection not in ("map", "sample"):
             raise InfantsimError(
                 f"action_selection must be 'map' or 'sample', got {action_selection!r}")
@@ -61,7 +62,14 @@ class Learner:
             self.n_states, 1.0 / self.n_states if alpha_state is None else alpha_state)
         self.goal_prior = SparseHistogram(self.n_goals, alpha_goal)
         self.action_selection = action_selection
+        self.age_months, self.capabilities = age_months, capabilities
         self._trail: list[int] = []
+
+    def can(self, capability: str) -> bool:
+        """Finer capabilities by age (stages.DEFAULT_CAPABILITIES), e.g. "eye_cue"."""
+        if self.age_months is None:
+            raise InfantsimError("this learner has no age; pass age_months to use capabilities")
+        return can(capability, self.age_months, self.capabilities)
 
     # ---- which components are unlocked ----------------------------------------------
     @property

@@ -106,15 +106,19 @@ TILT_GRID = np.arange(-45.0, 45.5, 1.0)
 
 
 def pose_likelihood(img: np.ndarray, face: Face | None = None, sigma_px: float = 1.0,
-                    pans=PAN_GRID, tilts=TILT_GRID):
-    """Likelihood over (tilt, pan) of the nose position (Fig. 7b); None if no face/nose."""
+                    pans=PAN_GRID, tilts=TILT_GRID, jitter=(0.0, 0.0)):
+    """Likelihood over (tilt, pan) of the nose position (Fig. 7b); None if no face/nose.
+
+    sigma_px is the observer's positional noise; `jitter` (px) shifts the measured nose,
+    for an observer whose reading of the face is itself noisy."""
     face = face or find_face(img)
     if face is None:
         return None
     nose = _nose(img, face)
     if nose is None:
         return None
-    ox, oy = (nose[0] - face.cx) / face.radius, -(nose[1] - face.cy) / face.radius
+    ox = (nose[0] + jitter[0] - face.cx) / face.radius
+    oy = -(nose[1] + jitter[1] - face.cy) / face.radius
     az, el, r = HEAD_FEATURES["nose"]
     P, T = np.meshgrid(np.radians(pans), np.radians(tilts))
     x, y, z = r * math.sin(az) * math.cos(el), r * math.sin(el), r * math.cos(az) * math.cos(el)
@@ -124,6 +128,16 @@ def pose_likelihood(img: np.ndarray, face: Face | None = None, sigma_px: float =
     ll = -((x1 - ox) ** 2 + (y2 - oy) ** 2) / (2 * s * s)
     L = np.exp(ll - ll.max())
     return L / L.sum()
+
+
+def likelihood_at(L: np.ndarray, pan: float, tilt: float, pans=PAN_GRID, tilts=TILT_GRID) -> float:
+    """The surface at one (pan, tilt), bilinearly interpolated."""
+    x = np.interp(pan, pans, np.arange(len(pans)))
+    y = np.interp(tilt, tilts, np.arange(len(tilts)))
+    i0, j0 = int(min(y, len(tilts) - 2)), int(min(x, len(pans) - 2))
+    fy, fx = y - i0, x - j0
+    return float((1 - fy) * ((1 - fx) * L[i0, j0] + fx * L[i0, j0 + 1])
+                 + fy * ((1 - fx) * L[i0 + 1, j0] + fx * L[i0 + 1, j0 + 1]))
 
 
 def estimate_pose(L: np.ndarray, pans=PAN_GRID, tilts=TILT_GRID) -> tuple[float, float]:

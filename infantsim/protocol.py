@@ -124,12 +124,28 @@ class Curve:
 
 
 @dataclass(frozen=True)
+class Pattern:
+    """A published qualitative result to check: `measure` compared between two `levels`
+    of `factor` within the groups given by `at`; `expect` is "greater" (first level
+    higher, p < .05), "none" (no reliable difference, p >= .05) or "less"."""
+
+    measure: str
+    factor: str
+    levels: tuple[str, str]
+    expect: str
+    at: Mapping[str, Any]
+    source: str
+    status: str = "E"
+
+
+@dataclass(frozen=True)
 class Design:
     measures: tuple[Measure, ...]
     between: tuple[str, ...] = ("condition", "age_months")
     study: str = ""
     published: tuple[Published, ...] = ()
     curves: tuple[Curve, ...] = ()
+    patterns: tuple[Pattern, ...] = ()
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -138,7 +154,8 @@ class Design:
     def from_dict(cls, d: Mapping) -> Design:
         return cls(tuple(Measure(**m) for m in d["measures"]), tuple(d["between"]),
                    d.get("study", ""), tuple(Published(**p) for p in d.get("published", ())),
-                   tuple(Curve(**c) for c in d.get("curves", ())))
+                   tuple(Curve(**c) for c in d.get("curves", ())),
+                   tuple(Pattern(**{**x, "levels": tuple(x["levels"])}) for x in d.get("patterns", ())))
 
 
 @dataclass(frozen=True)
@@ -174,6 +191,7 @@ class Paradigm:
     design: Design
     run_subject: Callable[[Subject], SubjectResult]
     resolve: Callable[[dict], dict] = lambda p: p   # check and complete parameters
+    age_range: tuple[float, float] | None = None     # ages the paradigm accepts
     replicate: Callable[..., Any] | None = None
     demo: Callable[..., Any] | None = None
 

@@ -40,6 +40,12 @@ def plan(paradigm: Paradigm, n: int, seed: int, ages: Sequence[float] | None = N
     ages = list(paradigm.default_ages if not ages else ages)
     conditions = list(paradigm.default_conditions if not conditions else conditions)
     stages = {a: int(timeline.stage_at(a)) for a in ages}
+    if paradigm.age_range is not None:
+        lo, hi = paradigm.age_range
+        bad = [a for a in ages if not lo <= a <= hi]
+        if bad:
+            raise InfantsimError(f"age {bad[0]:g} months is outside the ages {paradigm.name} "
+                                 f"accepts ({lo:g} to {hi:g}); choose an age in that range")
     params = {c: paradigm.parameters(overrides or {}, c) for c in conditions}
     subjects, k = [], 0
     for c in conditions:

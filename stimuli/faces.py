@@ -135,7 +135,7 @@ def _finish(img: np.ndarray, rng: np.random.Generator) -> np.ndarray:
 
 # ---- gaze scenes -----------------------------------------------------------------------
 SCENE_W, SCENE_H = 320, 220
-DEPTH = 90.0               # virtual distance (px) from the face to the objects' plane
+DEPTH = 220.0              # virtual distance (px) from the face to the objects' plane
 
 
 @dataclass(frozen=True)
@@ -159,14 +159,14 @@ def sample_objects(rng: np.random.Generator, n: int) -> list[SceneObject]:
         raise InfantsimError(f"a gaze scene needs 2 to 5 objects, got {n}")
     xs = np.linspace(55, SCENE_W - 55, n) + rng.uniform(-12, 12, n)
     colours = list(COLOURS)
-    return [SceneObject(int(x), int(rng.integers(170, 200)), int(rng.integers(10, 19)),
+    return [SceneObject(int(x), int(rng.integers(170, 186)), int(rng.integers(10, 19)),
                         colours[int(rng.integers(len(colours)))]) for x in xs]
 
 
 def render_scene(face: FaceParams, objects: list[SceneObject], rng: np.random.Generator) -> np.ndarray:
     """The instructor's face (top centre) above a table with objects."""
     img = np.full((SCENE_H, SCENE_W, 3), face.background, dtype=np.uint8)
-    cv2.rectangle(img, (0, 150), (SCENE_W, SCENE_H), (95, 110, 125), -1)
+    cv2.rectangle(img, (0, 150), (SCENE_W, SCENE_H), (135, 115, 95), -1)   # a bluish table, not skin-coloured
     draw_face(img, face, rng)
     for o in objects:
         cv2.circle(img, (o.x, o.y), o.size, _hsv(COLOURS[o.colour], 220, 220), -1, cv2.LINE_AA)
