@@ -11,6 +11,7 @@ its default Yates correction for 2x2 tables) with Cramer's V.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -111,13 +112,38 @@ def compare(measure: str, kind: str, factor: str, within: str, labels, groups) -
                       float(res.statistic), float(res.pvalue), "eta2", eta2, n)
 
 
+def contrast_test(measure: str, within: str, x) -> TestResult:
+    """A within-subject contrast against 0: one-sample t (scipy.stats.ttest_1samp), d_z."""
+    x = np.asarray(x, dtype=float)
+    x = x[~np.isnan(x)]
+    n = len(x)
+    if n < 2 or np.ptp(x) == 0:
+        return TestResult(measure, "contrast vs 0", within, "none", (), math.nan, math.nan, "",
+                          math.nan, n, "no variance" if n >= 2 else "fewer than two subjects")
+    res = stats.ttest_1samp(x, 0.0)
+    return TestResult(measure, "contrast vs 0", within, "t", (float(n - 1),), float(res.statistic),
+                      float(res.pvalue), "d", float(x.mean() / x.std(ddof=1)), n)
+
+
 def design_tests(df: pd.DataFrame, measures, factors) -> list[TestResult]:
-    """Every test the between-subjects design supports, measure by measure."""
+    """Every test the between-subjects design supports, measure by measure; a
+    within-subject contrast is also tested against 0 in every group."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)   # near-constant groups: scipy says so
+        return _design_tests(df, measures, factors)
+
+
+def _design_tests(df: pd.DataFrame, measures, factors) -> list[TestResult]:
     out = []
     factors = [f for f in factors if f in df.columns]
     for m in measures:
         if m.name not in df.columns:
             continue
+        if m.kind == "contrast":
+            for key, block in df.groupby(factors, sort=True):
+                key = key if isinstance(key, tuple) else (key,)
+                within = ", ".join(f"{o} = {fmt_level(v)}" for o, v in zip(factors, key))
+                out.append(contrast_test(m.name, within, block[m.name]))
         for f in factors:
             levels = sorted(df[f].unique().tolist())
             if len(levels) < 2:
@@ -137,6 +163,48 @@ def fmt_level(v) -> str:
     if isinstance(v, float) and v.is_integer():
         return str(int(v))
     return str(v)
+
+
+def pattern_check(df: pd.DataFrame, pattern) -> tuple[str, TestResult | None]:
+    """Whether a published pattern is reproduced, with the t test behind the verdict."""
+    block = df
+    for k, v in pattern.at.items():
+        block = block[block[k] == v]
+    a = block.loc[block[pattern.factor] == pattern.levels[0], pattern.measure].to_numpy()
+    b = block.loc[block[pattern.factor] == pattern.levels[1], pattern.measure].to_numpy()
+    where = ", ".join(f"{k} = {fmt_level(v)}" for k, v in pattern.at.items())
+    t = compare(pattern.measure, "continuous", pattern.factor, where, list(pattern.levels), [a, b])
+    if t.test == "none":
+        return ("not testable", t)
+    sig = t.p < 0.05
+    ok = {"greater": sig and t.statistic > 0, "less": sig and t.statistic < 0, "none": not sig}[pattern.expect]
+    return ("reproduced" if ok else "not reproduced", t)
+
+
+def random_effects(d, v) -> dict:
+    """DerSimonian-Laird random-effects pooled estimate of effect sizes d with variances v."""
+    d, v = np.asarray(d, dtype=float), np.asarray(v, dtype=float)
+    keep = np.isfinite(d) & np.isfinite(v) & (v > 0)
+    d, v = d[keep], v[keep]
+    w = 1.0 / v
+    fixed = (w * d).sum() / w.sum()
+    q = (w * (d - fixed) ** 2).sum()
+    c = w.sum() - (w ** 2).sum() / w.sum()
+    tau2 = max(0.0, (q - (len(d) - 1)) / c) if c > 0 else 0.0
+    ws = 1.0 / (v + tau2)
+    est = (ws * d).sum() / ws.sum()
+    se = math.sqrt(1.0 / ws.sum())
+    return {"k": int(len(d)), "d": float(est), "ci_low": float(est - 1.96 * se),
+            "ci_high": float(est + 1.96 * se), "tau2": float(tau2), "Q": float(q)}
+
+
+def dz_with_variance(x) -> tuple[float, float]:
+    """d_z = mean / SD of a within-subject contrast and its sampling variance 1/n + d^2/(2n)."""
+    x = np.asarray(x, dtype=float)
+    x = x[~np.isnan(x)]
+    n = len(x)
+    d = x.mean() / x.std(ddof=1)
+    return float(d), float(1.0 / n + d * d / (2.0 * n))
 
 
 def apa_p(p: float) -> str:

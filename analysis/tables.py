@@ -17,7 +17,7 @@ import pandas as pd
 from infantsim.protocol import Design
 from infantsim.records import find_results, load_paradigm
 
-from .stats import apa, describe, design_tests, fmt_level
+from .stats import apa, describe, design_tests, fmt_level, pattern_check
 
 FORMATS = ("md", "csv", "latex", "html")
 
@@ -57,8 +57,41 @@ def paradigm_tables(manifest: dict, subjects: pd.DataFrame, trials: pd.DataFrame
         rows.append(row)
     tests = design_tests(subjects, design.measures, factors)
     curves = [(c, *curve_table(c, subjects, trials, factors)) for c in design.curves]
+    patterns = []
+    for pat in design.patterns:
+        verdict, t = pattern_check(subjects, pat)
+        expect = {"greater": f"{pat.levels[0]} > {pat.levels[1]}", "less": f"{pat.levels[0]} < {pat.levels[1]}",
+                  "none": f"no reliable {pat.levels[0]} vs {pat.levels[1]} difference"}[pat.expect]
+        where = ", ".join(f"{k} = {fmt_level(v)}" for k, v in pat.at.items())
+        patterns.append([f"{pat.source} ({pat.status})", pat.measure, where or "all", expect, verdict,
+                         apa(t) if t is not None else ""])
+    meta = None
+    if design.meta is not None:
+        from .meta import summary
+        meta = summary(design.meta, subjects, factors)
     return {"paradigm": manifest["paradigm"], "design": design, "factors": factors,
-            "rows": rows, "tests": tests, "curves": [c for c in curves if c[1]]}
+            "rows": rows, "tests": tests, "curves": [c for c in curves if c[1]],
+            "patterns": patterns, "meta": meta}
+
+
+def _meta_rows(t: dict) -> list[list[str]]:
+    m = t.get("meta")
+    if not m:
+        return []
+    rows = []
+    for key, label in (("pooled", f"published, DerSimonian-Laird random effects over "
+                        f"{m['meta'].cluster} means" if m["meta"].cluster else None),
+                       ("pooled_all", "published, DerSimonian-Laird random effects over all "
+                        "effect sizes (ignores their dependence)")):
+        if label is None:
+            continue
+        pl = m[key]
+        rows.append([label, str(pl["k"]), f"{pl['d']:.2f}", f"[{pl['ci_low']:.2f}, {pl['ci_high']:.2f}]"])
+    for s in m["simulated"]:
+        e = 1.96 * s["d_var"] ** 0.5
+        rows.append([f"{s['label']} ({m['meta'].measure}, d_z)", str(s["n"]), f"{s['d']:.2f}",
+                     f"[{s['d'] - e:.2f}, {s['d'] + e:.2f}]"])
+    return rows
 
 
 def _published(t: dict) -> list[list[str]]:
@@ -137,6 +170,10 @@ def render(t: dict, fmt: str = "md") -> str:
     thead = ["measure", "factor", "within", "test"]
     phead = ["measure", "group", "published", "status", "source", "simulated M"]
     curves = t.get("curves", [])
+    pats = t.get("patterns", [])
+    pathead = ["published pattern", "measure", "at", "expected", "result", "test"]
+    metas = _meta_rows(t)
+    metahead = ["effect sizes", "k or n", "d", "95% CI"]
     def ctitle(c):
         return f"Learning curve: mean {c.y} by {c.x} (columns: {' x '.join(t['factors'])})"
     if fmt == "md":
@@ -145,6 +182,11 @@ def render(t: dict, fmt: str = "md") -> str:
             parts += ["", "Tests", "", _md_table(thead, tests)]
         if pubs:
             parts += ["", "Published", "", _md_table(phead, pubs)]
+        if pats:
+            parts += ["", "Published patterns", "", _md_table(pathead, pats)]
+        if metas:
+            parts += ["", "Meta-analysis (forest plot: forest_plot.png in the results folder)", "",
+                      _md_table(metahead, metas)]
         for c, ch, cb in curves:
             parts += ["", ctitle(c), "", _md_table(ch, cb)]
         return "\n".join(parts) + "\n"
@@ -154,6 +196,10 @@ def render(t: dict, fmt: str = "md") -> str:
             parts.append(_latex_table(thead, tests, f"{t['paradigm']}: tests"))
         if pubs:
             parts.append(_latex_table(phead, pubs, f"{t['paradigm']}: published values"))
+        if pats:
+            parts.append(_latex_table(pathead, pats, f"{t['paradigm']}: published patterns"))
+        if metas:
+            parts.append(_latex_table(metahead, metas, f"{t['paradigm']}: meta-analysis"))
         parts += [_latex_table(ch, cb, ctitle(c)) for c, ch, cb in curves]
         return "\n\n".join(parts) + "\n"
     if fmt == "html":
@@ -162,6 +208,10 @@ def render(t: dict, fmt: str = "md") -> str:
             parts.append(_html_table(thead, tests, "tests"))
         if pubs:
             parts.append(_html_table(phead, pubs, "published values"))
+        if pats:
+            parts.append(_html_table(pathead, pats, "published patterns"))
+        if metas:
+            parts.append(_html_table(metahead, metas, "meta-analysis"))
         parts += [_html_table(ch, cb, ctitle(c)) for c, ch, cb in curves]
         return "\n".join(parts) + "\n"
     if fmt == "csv":
@@ -174,6 +224,10 @@ def render(t: dict, fmt: str = "md") -> str:
             w.writerow([t["paradigm"], "test"] + row)
         for row in pubs:
             w.writerow([t["paradigm"], "published"] + row)
+        for row in pats:
+            w.writerow([t["paradigm"], "pattern"] + row)
+        for row in metas:
+            w.writerow([t["paradigm"], "meta"] + row)
         for c, ch, cb in curves:
             w.writerow([t["paradigm"], f"curve {c.y}"] + ch)
             for row in cb:
@@ -182,10 +236,22 @@ def render(t: dict, fmt: str = "md") -> str:
     raise ValueError(fmt)
 
 
+def write_forest(t: dict, folder: Path) -> None:
+    """The forest plot beside the paradigm's records (skipped if the folder is read-only)."""
+    from .meta import forest_plot
+    try:
+        forest_plot(t["meta"], Path(folder) / "forest_plot.png")
+    except OSError:
+        pass
+
+
 def report(folder: Path, fmt: str = "md") -> str:
     """The tables of every paradigm under `folder`, in one document."""
     out = []
     for p in find_results(Path(folder)):
         manifest, subjects, trials = load_paradigm(p)
-        out.append(render(paradigm_tables(manifest, subjects, trials), fmt))
+        t = paradigm_tables(manifest, subjects, trials)
+        if t["meta"] is not None:
+            write_forest(t, p)
+        out.append(render(t, fmt))
     return "\n".join(out)

@@ -98,7 +98,7 @@ def cmd_list(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from analysis.tables import paradigm_tables, render
+    from analysis.tables import paradigm_tables, render, write_forest
     from .records import check_writable, package_versions, write_paradigm
     from .runner import plan, run_subjects, tables
 
@@ -133,7 +133,10 @@ def cmd_run(args) -> int:
             "python": sys.version.split()[0],
         }
         folder = write_paradigm(out, p.name, subj, trials, manifest)
-        print(render(paradigm_tables(manifest, subj, trials), args.format))
+        t = paradigm_tables(manifest, subj, trials)
+        if t["meta"] is not None:
+            write_forest(t, folder)
+        print(render(t, args.format))
         print(f"wrote {folder}/subjects.csv, trials.csv, manifest.json", file=sys.stderr)
     return 0
 

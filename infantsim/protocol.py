@@ -97,7 +97,8 @@ class Setting:
 class Measure:
     name: str
     description: str
-    kind: str = "continuous"        # "continuous" (t / F) or "binary" (chi-square)
+    kind: str = "continuous"   # "continuous" (t / F), "binary" (chi-square) or "contrast"
+                               # (a within-subject difference: one-sample t and d_z per group)
 
 
 @dataclass(frozen=True)
@@ -139,6 +140,17 @@ class Pattern:
 
 
 @dataclass(frozen=True)
+class MetaAnalysis:
+    """A published meta-analytic dataset (analysis/data/<dataset>.csv, columns d, d_var)
+    among which the simulated groups' `measure` effect sizes are placed (forest plot)."""
+
+    dataset: str
+    measure: str
+    description: str = ""
+    cluster: str | None = None     # pool within this column first (dependent effect sizes)
+
+
+@dataclass(frozen=True)
 class Design:
     measures: tuple[Measure, ...]
     between: tuple[str, ...] = ("condition", "age_months")
@@ -146,6 +158,7 @@ class Design:
     published: tuple[Published, ...] = ()
     curves: tuple[Curve, ...] = ()
     patterns: tuple[Pattern, ...] = ()
+    meta: MetaAnalysis | None = None
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -155,7 +168,8 @@ class Design:
         return cls(tuple(Measure(**m) for m in d["measures"]), tuple(d["between"]),
                    d.get("study", ""), tuple(Published(**p) for p in d.get("published", ())),
                    tuple(Curve(**c) for c in d.get("curves", ())),
-                   tuple(Pattern(**{**x, "levels": tuple(x["levels"])}) for x in d.get("patterns", ())))
+                   tuple(Pattern(**{**x, "levels": tuple(x["levels"])}) for x in d.get("patterns", ())),
+                   MetaAnalysis(**d["meta"]) if d.get("meta") else None)
 
 
 @dataclass(frozen=True)
