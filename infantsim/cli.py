@@ -52,6 +52,13 @@ def _build() -> argparse.ArgumentParser:
     rp.add_argument("--seed", type=int, default=0)
     rp.add_argument("--quick", action="store_true", help="fewer mazes and sizes (for tests)")
 
+    st = sub.add_parser("stimuli", help="export stimulus sets as PNGs with a CSV of parameters")
+    st_sub = st.add_subparsers(dest="stimuli_command", parser_class=_Parser, required=True)
+    ex = st_sub.add_parser("export", help="write a stimulus set to DIR")
+    ex.add_argument("dir", metavar="DIR")
+    ex.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="kind=faces|scenes, n, seed, pan, tilt, eyes_open, gesture, radius, n_objects")
+
     d = sub.add_parser("demo", help="animate one subject for teaching")
     d.add_argument("paradigm", metavar="PARADIGM")
     d.add_argument("--out", required=True, metavar="FILE.gif")
@@ -171,8 +178,18 @@ def cmd_demo(args) -> int:
     return 0
 
 
+def cmd_stimuli(args) -> int:
+    from stimuli.export import export, parse_sets
+    parse_sets(args.set)                         # bad input fails before anything is written
+    from .records import check_writable
+    check_writable(Path(args.dir).parent if str(Path(args.dir).parent) else Path("."))
+    folder = export(Path(args.dir), args.set)
+    print(f"wrote {folder}/stimuli.csv and its images", file=sys.stderr)
+    return 0
+
+
 COMMANDS = {"list": cmd_list, "run": cmd_run, "report": cmd_report,
-            "replicate": cmd_replicate, "demo": cmd_demo}
+            "replicate": cmd_replicate, "demo": cmd_demo, "stimuli": cmd_stimuli}
 
 
 def main(argv: list[str] | None = None) -> int:

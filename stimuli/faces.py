@@ -42,9 +42,9 @@ class FaceParams:
 
     def __post_init__(self):
         if not PAN_RANGE[0] <= self.pan <= PAN_RANGE[1]:
-            raise InfantsimError(f"pan {self.pan:g} is outside {PAN_RANGE[0]:g}..{PAN_RANGE[1]:g} degrees")
+            raise InfantsimError(f"pan {self.pan:g} is outside {PAN_RANGE[0]:g}..{PAN_RANGE[1]:g} degrees; give a pan in that range")
         if not TILT_RANGE[0] <= self.tilt <= TILT_RANGE[1]:
-            raise InfantsimError(f"tilt {self.tilt:g} is outside {TILT_RANGE[0]:g}..{TILT_RANGE[1]:g} degrees")
+            raise InfantsimError(f"tilt {self.tilt:g} is outside {TILT_RANGE[0]:g}..{TILT_RANGE[1]:g} degrees; give a tilt in that range")
         if self.gesture not in GESTURES:
             raise InfantsimError(f"unknown gesture {self.gesture!r}; use one of {', '.join(GESTURES)}")
         if not RADIUS_RANGE[0] <= self.radius <= RADIUS_RANGE[1]:

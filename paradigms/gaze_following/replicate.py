@@ -1,0 +1,90 @@
+"""`infantsim replicate gaze_following` (Fig. 7b) and `infantsim demo gaze_following`."""
+
+from __future__ import annotations
+
+import csv
+import io
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from infantsim.perception import PAN_GRID, TILT_GRID, estimate_pose, find_face, pose_likelihood  # noqa: E402
+from infantsim.records import atomic_write  # noqa: E402
+from infantsim.runner import subject_seed  # noqa: E402
+from stimuli.faces import render_face, sample_face  # noqa: E402
+
+
+def _save(fig, path: Path) -> None:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    atomic_write(path, buf.getvalue())
+
+
+def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng(subject_seed(seed, "gaze_following/replicate", 1))
+    f = sample_face(rng, eyes_open=True, gesture="neutral")
+    img = render_face(f, rng)
+    face = find_face(img)
+    L = pose_likelihood(img, face, sigma_px=2.0)
+    pan, tilt = estimate_pose(L)
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.8), gridspec_kw={"width_ratios": [1, 1.6]})
+    axes[0].imshow(img[..., ::-1])
+    axes[0].set_title("the face (c)"); axes[0].axis("off")
+    axes[1].imshow(L, origin="lower", cmap="gray", aspect="auto",
+                   extent=(PAN_GRID[0], PAN_GRID[-1], TILT_GRID[0], TILT_GRID[-1]))
+    axes[1].plot(f.pan, f.tilt, "kx", ms=10, mew=2, label="true pan and tilt")
+    axes[1].plot(pan, tilt, "r+", ms=10, mew=1.5, label="peak")
+    axes[1].set_xlabel("pan (degrees)"); axes[1].set_ylabel("tilt (degrees)")
+    axes[1].set_title("Fig. 7b: likelihood over head pan and tilt"); axes[1].legend(fontsize=7)
+    _save(fig, out / "fig7b_pose_likelihood.png")
+    rows = [("7b", "true pan, tilt", f"{f.pan:.2f}, {f.tilt:.2f}"),
+            ("7b", "peak pan, tilt", f"{pan:.2f}, {tilt:.2f}"),
+            ("7b", "error (degrees, larger of pan and tilt)", f"{max(abs(pan - f.pan), abs(tilt - f.tilt)):.2f}")]
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["figure", "quantity", "value"])
+    w.writerows(rows)
+    atomic_write(out / "figures.csv", buf.getvalue().encode())
+    for r in rows:
+        print(f"Fig. {r[0]}  {r[1]}: {r[2]}")
+    print(f"wrote {out}/fig7b_pose_likelihood.png figures.csv")
+
+
+def demo(out: Path, seed: int = 0) -> None:
+    """A GIF: trials of one 12-month-old, eyes open then closed, with its first looks."""
+    import cv2
+    from PIL import Image
+
+    from infantsim.histogram import SparseHistogram
+    from infantsim.learner import Learner
+    from infantsim.models import TabularForwardModel
+
+    from .env import GazeFollowingEnv
+    from .protocol import HUE_BINS, perceive_and_look
+    rng = np.random.default_rng(seed)
+    env = GazeFollowingEnv(render_mode="rgb_array")
+    learner = Learner(1, 1, 1, TabularForwardModel(1, 1), 4, age_months=12.0)
+    prior = SparseHistogram(HUE_BINS, alpha=1.0)
+    frames = []
+    for k in range(6):
+        eyes = k < 3
+        env.reset(seed=int(rng.integers(2**31)), options={"eyes_open": eyes})
+        target = int(rng.integers(env.n_objects))
+        obs, *_ = env.step({"instructor": target})
+        look, used, _, objs = perceive_and_look(obs["learner"], learner, prior, rng)
+        order = np.argsort([o.x for o in env.objects])
+        env.step({"learner": int(order[look])})
+        img = env.render().copy()
+        cap = f"eyes {'open' if eyes else 'closed'}: looks at {'target' if order[look] == target else 'distractor'}"
+        cv2.putText(img, cap, (6, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 1)
+        frames += [Image.fromarray(img)] * 4
+    buf = io.BytesIO()
+    frames[0].save(buf, format="GIF", save_all=True, append_images=frames[1:], duration=300, loop=0)
+    atomic_write(Path(out), buf.getvalue())

@@ -1,0 +1,84 @@
+"""`infantsim stimuli export DIR --set ...`: a stimulus set as PNGs with a CSV of their
+parameters, for use outside the toolkit.
+
+Keys: `kind` (faces or scenes, default faces), `n` (default 50), `seed` (default 0); for
+faces any of `pan`, `tilt`, `eyes_open`, `gesture`, `radius` fixes that parameter (the
+others are drawn at random); for scenes `n_objects` (default 2) and `eyes_open`.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from infantsim.errors import InfantsimError
+from infantsim.protocol import parse_bool, parse_choice, parse_float, parse_int
+
+from .faces import GESTURES, render_face, render_scene, sample_face, sample_objects, gaze_angles
+
+KEYS = {
+    "kind": parse_choice("faces", "scenes"), "n": parse_int(1, 100_000), "seed": parse_int(0),
+    "pan": parse_float(), "tilt": parse_float(), "eyes_open": parse_bool,
+    "gesture": parse_choice(*GESTURES), "radius": parse_int(), "n_objects": parse_int(2, 5),
+}
+
+
+def parse_sets(items: list[str]) -> dict:
+    out = {"kind": "faces", "n": 50, "seed": 0}
+    for item in items:
+        if "=" not in item:
+            raise InfantsimError(f"--set expects KEY=VALUE, got {item!r}")
+        k, v = item.split("=", 1)
+        if k not in KEYS:
+            raise InfantsimError(f"unknown --set key {k!r} for stimuli; known keys: {', '.join(KEYS)}")
+        out[k] = KEYS[k](k, v)
+    return out
+
+
+def export(folder: Path, items: list[str]) -> Path:
+    s = parse_sets(items)
+    fixed = {k: s[k] for k in ("pan", "tilt", "eyes_open", "gesture", "radius") if k in s}
+    rng = np.random.default_rng(s["seed"])
+    sample_face(np.random.default_rng(0), **fixed)          # check the fixed values first
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(dir=folder.parent, prefix=f".{folder.name}.tmp-"))
+    try:
+        rows = []
+        for i in range(s["n"]):
+            name = f"{s['kind'][:-1]}_{i:05d}.png"
+            if s["kind"] == "faces":
+                f = sample_face(rng, **fixed)
+                img, row = render_face(f, rng), f.to_row()
+            else:
+                objs = sample_objects(rng, s.get("n_objects", 2))
+                target = int(rng.integers(len(objs)))
+                from paradigms.gaze_following.env import FACE_XY
+                pan, tilt = gaze_angles(FACE_XY, objs[target])
+                f = sample_face(rng, pan=pan, tilt=tilt, gesture="neutral", radius=34,
+                                eyes_open=s.get("eyes_open", True))
+                import dataclasses
+                f = dataclasses.replace(f, cx=FACE_XY[0], cy=FACE_XY[1])
+                img = render_scene(f, objs, rng)
+                row = {**f.to_row(), "target": target + 1,
+                       "objects": ";".join(f"{o.x}/{o.y}/{o.size}/{o.colour}" for o in objs)}
+            ok, png = cv2.imencode(".png", img)
+            (tmp / name).write_bytes(png.tobytes())
+            rows.append({"file": name, **row})
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
+        w.writeheader()
+        w.writerows(rows)
+        (tmp / "stimuli.csv").write_text(buf.getvalue())
+        for p in tmp.iterdir():                               # move in, file by file
+            os.replace(p, folder / p.name)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return folder
