@@ -173,7 +173,9 @@ def pattern_check(df: pd.DataFrame, pattern) -> tuple[str, TestResult | None]:
     a = block.loc[block[pattern.factor] == pattern.levels[0], pattern.measure].to_numpy()
     b = block.loc[block[pattern.factor] == pattern.levels[1], pattern.measure].to_numpy()
     where = ", ".join(f"{k} = {fmt_level(v)}" for k, v in pattern.at.items())
-    t = compare(pattern.measure, "continuous", pattern.factor, where, list(pattern.levels), [a, b])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        t = compare(pattern.measure, "continuous", pattern.factor, where, list(pattern.levels), [a, b])
     if t.test == "none":
         return ("not testable", t)
     sig = t.p < 0.05

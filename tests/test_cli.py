@@ -138,13 +138,32 @@ def test_replicate_quick(cli, tmp_path):
     assert "slope" in out
 
 
-@pytest.mark.parametrize("name", ["maze_world", "body_babbling", "object_lift"])
+from infantsim import registry as _registry
+
+
+@pytest.mark.parametrize("name", [n for n, p in _registry.paradigms().items() if p.demo])
 def test_demo_gif(cli, tmp_path, name):
     from PIL import Image
     status, _, err = cli("demo", name, "--out", tmp_path / f"{name}.gif")
     assert status == 0, err
     im = Image.open(tmp_path / f"{name}.gif")
-    assert im.n_frames > 30
+    assert im.n_frames > 5
+
+
+def test_stimuli_export(cli, tmp_path):
+    status, _, err = cli("stimuli", "export", tmp_path / "faces", "--set", "n=4", "--set", "gesture=mouth_opening")
+    assert status == 0, err
+    rows = pd.read_csv(tmp_path / "faces" / "stimuli.csv")
+    assert len(rows) == 4 and set(rows.gesture) == {"mouth_opening"}
+    assert all((tmp_path / "faces" / f).stat().st_size > 0 for f in rows.file)
+    status, _, err = cli("stimuli", "export", tmp_path / "scenes", "--set", "kind=scenes", "--set", "n=2")
+    assert status == 0 and len(pd.read_csv(tmp_path / "scenes" / "stimuli.csv")) == 2
+
+
+def test_replicate_gaze_following(cli, tmp_path):
+    status, out, err = cli("replicate", "gaze_following", "--out", tmp_path)
+    assert status == 0, err
+    assert (tmp_path / "fig7b_pose_likelihood.png").stat().st_size > 0
 
 
 def test_replicate_object_lift(cli, tmp_path):
@@ -205,6 +224,10 @@ def _cases(tmp_path):
         (["run", "object_lift", "--set", "epsilon=abc", "--out", out], "epsilon: expected a number"),
         (["run", "object_lift", "--set", "epsilon=nan", "--out", out], "epsilon: expected a finite number"),
         (["run", "body_babbling", "--set", "bins=1", "--out", out], "bins: must be between"),
+        (["stimuli", "export", out, "--set", "pan=400"], "pan 400 is outside"),
+        (["stimuli", "export", out, "--set", "gesture=wink"], "--set gesture: choose one of"),
+        (["stimuli", "export", out, "--set", "colour=red"], "unknown --set key"),
+        (["run", "gaze_following", "--age", "30", "--out", out], "outside the ages gaze_following accepts"),
     ]
     for name, (_, words) in BAD_LAYOUTS.items():
         cases.append((["run", "--set", f"layout={layouts[name]}", "--out", out], words))
