@@ -8,9 +8,10 @@ eyes open or closed (the condition). The infant reads everything from the image:
 3. the head cue: the surface's value at each object's direction, used if the infant can
    follow a head turn, and, if it can use the eyes (from about 10 months, the capability
    timeline), only when it sees the eyes open;
-4. a prior over objects: bottom-up salience (blob area) times a prior over colour that it
-   learns for this instructor across trials (a SparseHistogram, updated with the colour of
-   the object it took the instructor to be looking at).
+4. a prior over objects: bottom-up salience (blob area) times a prior over object
+   features (colour x size bins) that it learns for this instructor across trials (a
+   SparseHistogram, updated with the features of the object it took the instructor to be
+   looking at).
 It looks at the MAP object; its first look is scored +1 (target) or -1.
 """
 
@@ -33,7 +34,8 @@ from stimuli.faces import DEPTH
 from .env import FACE_XY, GazeFollowingEnv
 
 NAME = "gaze_following"
-HUE_BINS = 6
+HUE_BINS, SIZE_BINS = 6, 3
+N_FEATURES = HUE_BINS * SIZE_BINS
 
 SETTINGS = {
     "trials": Setting(4, parse_int(1, 100), "trials per infant"),
@@ -74,8 +76,10 @@ def object_direction(face, obj) -> tuple[float, float]:
             -math.degrees(math.atan2(obj.y - face.cy, DEPTH)))
 
 
-def hue_bin(hue: float) -> int:
-    return int(hue / 180.0 * HUE_BINS) % HUE_BINS
+def feature(obj) -> int:
+    """An object's (colour, size) feature as seen: hue bin x area bin."""
+    size = min(SIZE_BINS - 1, int((math.sqrt(obj.area / math.pi) - 9.0) / 3.5))
+    return (int(obj.hue / 180.0 * HUE_BINS) % HUE_BINS) * SIZE_BINS + max(0, size)
 
 
 def perceive_and_look(img, learner: Learner, colour_prior: SparseHistogram, rng):
@@ -92,14 +96,14 @@ def perceive_and_look(img, learner: Learner, colour_prior: SparseHistogram, rng)
                 and (not learner.can("eye_cue") or eyes_open(img, face)))
     area = np.array([o.area for o in objects])
     post = area / area.sum()
-    post = post * np.array([colour_prior.prob(0, hue_bin(o.hue)) for o in objects])
+    post = post * np.array([colour_prior.prob(0, feature(o)) for o in objects])
     head = None
     if use_head:
         head = np.array([likelihood_at(L, *object_direction(face, o)) for o in objects]) + 1e-300
         post = post * head
     look = int(np.argmax(post))
     if head is not None:                       # learn what this instructor attends to
-        colour_prior.add(0, hue_bin(objects[int(np.argmax(head))].hue))
+        colour_prior.add(0, feature(objects[int(np.argmax(head))]))
     return look, use_head, pose, objects
 
 
@@ -108,7 +112,7 @@ def run_subject(subject: Subject) -> SubjectResult:
     rng = np.random.default_rng(subject.seed)
     env = GazeFollowingEnv(n_objects=p["n_objects"])
     learner = Learner(1, 1, 1, TabularForwardModel(1, 1), subject.stage, age_months=subject.age_months)
-    colour_prior = SparseHistogram(HUE_BINS, alpha=1.0)
+    colour_prior = SparseHistogram(N_FEATURES, alpha=1.0)
     eyes = p["eyes_open"]
     targets = [(subject.subject + k) % p["n_objects"] for k in range(p["trials"])]   # counterbalanced
     face = None

@@ -67,11 +67,11 @@ def demo(out: Path, seed: int = 0) -> None:
     from infantsim.models import TabularForwardModel
 
     from .env import GazeFollowingEnv
-    from .protocol import HUE_BINS, perceive_and_look
+    from .protocol import N_FEATURES, perceive_and_look
     rng = np.random.default_rng(seed)
     env = GazeFollowingEnv(render_mode="rgb_array")
     learner = Learner(1, 1, 1, TabularForwardModel(1, 1), 4, age_months=12.0)
-    prior = SparseHistogram(HUE_BINS, alpha=1.0)
+    prior = SparseHistogram(N_FEATURES, alpha=1.0)
     frames = []
     for k in range(6):
         eyes = k < 3
