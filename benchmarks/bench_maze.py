@@ -12,7 +12,6 @@ import time
 import numpy as np
 
 from infantsim.stages import Stage
-from paradigms.maze_world.dynamics import STAY
 from paradigms.maze_world.env import MazeWorldEnv
 from paradigms.maze_world.protocol import PARADIGM, imitate, instructor_run, train
 from paradigms.maze_world.replicate import SIZES, loglog_slope, scaling

@@ -11,7 +11,7 @@ import time
 import numpy as np
 
 from infantsim import registry
-from infantsim.runner import _single_threaded, plan, run_one
+from infantsim.runner import single_threaded, plan, run_one
 from paradigms.body_babbling.env import BodyBabblingEnv
 from paradigms.object_lift.env import ObjectLiftEnv
 from paradigms.object_lift.motions import lift_program
@@ -32,7 +32,7 @@ def main(argv=None) -> int:
     ap.add_argument("--subjects", type=int, default=3, help="object-lift subjects to time")
     ap.add_argument("--json", metavar="FILE")
     args = ap.parse_args(argv)
-    _single_threaded()
+    single_threaded()
     p = registry.get("object_lift")
     times = []
     for s in plan(p, args.subjects, 0, conditions=["frames_differ"]):

@@ -160,7 +160,7 @@ def cmd_replicate(args) -> int:
         raise InfantsimError(f"{p.name} has no replication of published figures")
     from .records import check_writable
     check_writable(Path(args.out))
-    p.replicate(Path(args.out), seed=args.seed, quick=args.quick)
+    p.hook("replicate")(Path(args.out), seed=args.seed, quick=args.quick)
     return 0
 
 
@@ -173,7 +173,7 @@ def cmd_demo(args) -> int:
         raise InfantsimError(f"--out must name a .gif file, got {out}")
     from .records import check_writable
     check_writable(out.parent if str(out.parent) else Path("."))
-    p.demo(out, seed=args.seed)
+    p.hook("demo")(out, seed=args.seed)
     print(f"wrote {out}", file=sys.stderr)
     return 0
 

@@ -206,8 +206,17 @@ class Paradigm:
     run_subject: Callable[[Subject], SubjectResult]
     resolve: Callable[[dict], dict] = lambda p: p   # check and complete parameters
     age_range: tuple[float, float] | None = None     # ages the paradigm accepts
-    replicate: Callable[..., Any] | None = None
-    demo: Callable[..., Any] | None = None
+    replicate: Callable[..., Any] | str | None = None   # a callable or "module:attr",
+    demo: Callable[..., Any] | str | None = None        # loaded only when used
+
+    def hook(self, name: str) -> Callable[..., Any] | None:
+        """The `replicate` or `demo` function, importing it if given as "module:attr"."""
+        h = getattr(self, name)
+        if isinstance(h, str):
+            import importlib
+            module, attr = h.split(":")
+            h = getattr(importlib.import_module(module), attr)
+        return h
 
     @property
     def measures(self) -> tuple[str, ...]:

@@ -9,6 +9,7 @@ a temporary sibling and renamed into place: it is never half-written.
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import os
 import shutil
@@ -149,3 +150,32 @@ def load_paradigm(folder: Path) -> tuple[dict, pd.DataFrame, pd.DataFrame]:
     if missing:
         raise InfantsimError(f"corrupt results in {folder}: subjects.csv lacks {', '.join(missing)}")
     return manifest, tables["subjects.csv"], tables["trials.csv"]
+
+
+def save_figure(fig, path: Path, dpi: int = 110) -> None:
+    """A matplotlib figure as PNG, written atomically; the figure is closed."""
+    import matplotlib.pyplot as plt
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
+    plt.close(fig)
+    atomic_write(path, buf.getvalue())
+
+
+def write_gif(path: Path, frames, duration_ms: int = 120) -> None:
+    """RGB frames (numpy arrays or PIL images) as a looping GIF, written atomically."""
+    from PIL import Image
+    images = [f if isinstance(f, Image.Image) else Image.fromarray(f) for f in frames]
+    buf = io.BytesIO()
+    images[0].save(buf, format="GIF", save_all=True, append_images=images[1:],
+                   duration=duration_ms, loop=0)
+    atomic_write(Path(path), buf.getvalue())
+
+
+def write_csv(path: Path, header: list[str], rows) -> None:
+    """A small CSV table (e.g. a figure's numbers), written atomically."""
+    import csv
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(header)
+    w.writerows(rows)
+    atomic_write(Path(path), buf.getvalue().encode())

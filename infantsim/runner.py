@@ -65,7 +65,7 @@ def run_one(subject: Subject) -> SubjectResult:
 THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
-def _single_threaded() -> None:
+def single_threaded() -> None:
     """One BLAS/OpenMP thread per job: subjects are the parallel unit, and small matrices
     (HMMs, k-means) run far slower when several processes each spin up threads. The
     variables cover libraries loaded later (OpenMP reads them at load); threadpoolctl
@@ -90,13 +90,13 @@ def run_subjects(subjects: Sequence[Subject], workers: int | None = None,
     results: list[SubjectResult] = []
     try:
         if workers == 1 or len(subjects) == 1:
-            _single_threaded()
+            single_threaded()
             for s in subjects:
                 results.append(run_one(s))
                 bar.update(1)
         else:
             chunk = max(1, min(16, len(subjects) // (workers * 8)))
-            with ProcessPoolExecutor(max_workers=workers, initializer=_single_threaded) as pool:
+            with ProcessPoolExecutor(max_workers=workers, initializer=single_threaded) as pool:
                 for r in pool.map(run_one, subjects, chunksize=chunk):
                     results.append(r)
                     bar.update(1)

@@ -9,6 +9,7 @@ others are drawn at random); for scenes `n_objects` (default 2) and `eyes_open`.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import os
 import shutil
@@ -21,7 +22,8 @@ import numpy as np
 from infantsim.errors import InfantsimError
 from infantsim.protocol import parse_bool, parse_choice, parse_float, parse_int
 
-from .faces import GESTURES, render_face, render_scene, sample_face, sample_objects, gaze_angles
+from .faces import (GESTURES, SCENE_FACE_XY, gaze_angles, render_face, render_scene, sample_face,
+                    sample_objects)
 
 KEYS = {
     "kind": parse_choice("faces", "scenes"), "n": parse_int(1, 100_000), "seed": parse_int(0),
@@ -60,12 +62,10 @@ def export(folder: Path, items: list[str]) -> Path:
             else:
                 objs = sample_objects(rng, s.get("n_objects", 2))
                 target = int(rng.integers(len(objs)))
-                from paradigms.gaze_following.env import FACE_XY
-                pan, tilt = gaze_angles(FACE_XY, objs[target])
+                pan, tilt = gaze_angles(SCENE_FACE_XY, objs[target])
                 f = sample_face(rng, pan=pan, tilt=tilt, gesture="neutral", radius=34,
                                 eyes_open=s.get("eyes_open", True))
-                import dataclasses
-                f = dataclasses.replace(f, cx=FACE_XY[0], cy=FACE_XY[1])
+                f = dataclasses.replace(f, cx=SCENE_FACE_XY[0], cy=SCENE_FACE_XY[1])
                 img = render_scene(f, objs, rng)
                 row = {**f.to_row(), "target": target + 1,
                        "objects": ";".join(f"{o.x}/{o.y}/{o.size}/{o.colour}" for o in objs)}

@@ -135,6 +135,7 @@ def _finish(img: np.ndarray, rng: np.random.Generator) -> np.ndarray:
 
 # ---- gaze scenes -----------------------------------------------------------------------
 SCENE_W, SCENE_H = 320, 220
+SCENE_FACE_XY = (SCENE_W // 2, 70)      # where the instructor's face sits in a gaze scene
 DEPTH = 220.0              # virtual distance (px) from the face to the objects' plane
 
 

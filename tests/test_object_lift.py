@@ -1,7 +1,6 @@
 """The object-lift results of the physics issue, from the simulation itself."""
 
 import numpy as np
-import pandas as pd
 import pytest
 
 from infantsim import registry

@@ -1,7 +1,5 @@
 """Facial imitation and gaze following results (issue 4), from the simulation itself."""
 
-import numpy as np
-import pandas as pd
 import pytest
 from scipy import stats
 

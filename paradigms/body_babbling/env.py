@@ -29,8 +29,8 @@ import numpy as np
 import pymunk
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
-from pettingzoo.utils import parallel_to_aec, wrappers
 
+from infantsim.envs import env_functions
 from infantsim.errors import InfantsimError
 
 AGENTS = ("instructor", "learner")
@@ -202,13 +202,4 @@ def render_arm(arm: Arm, size: int = 240, trail: list | None = None) -> np.ndarr
     return img
 
 
-def parallel_env(**kwargs) -> BodyBabblingEnv:
-    return BodyBabblingEnv(**kwargs)
-
-
-def raw_env(**kwargs):
-    return parallel_to_aec(parallel_env(**kwargs))
-
-
-def env(**kwargs):
-    return wrappers.OrderEnforcingWrapper(raw_env(**kwargs))
+parallel_env, raw_env, env = env_functions(BodyBabblingEnv)

@@ -138,12 +138,10 @@ def run_subject(subject: Subject) -> SubjectResult:
 
 
 def _demo(out, seed: int = 0) -> None:
-    import io
-    from pathlib import Path
-
+    """A GIF of the arm babbling, with the hand's recent path."""
     from PIL import Image
 
-    from infantsim.records import atomic_write
+    from infantsim.records import write_gif
     from .env import render_arm
     rng = np.random.default_rng(seed)
     env = BodyBabblingEnv(max_cycles=10**9)
@@ -153,9 +151,7 @@ def _demo(out, seed: int = 0) -> None:
         env.step({"learner": int(rng.integers(N_COMMANDS))})
         trail.append(env.arm.hand())
         frames.append(Image.fromarray(render_arm(env.arm, trail=trail[-40:])))
-    buf = io.BytesIO()
-    frames[0].save(buf, format="GIF", save_all=True, append_images=frames[1:], duration=100, loop=0)
-    atomic_write(Path(out), buf.getvalue())
+    write_gif(out, frames, 100)
 
 
 PARADIGM = Paradigm(

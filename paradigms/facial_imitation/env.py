@@ -25,8 +25,8 @@ import functools
 import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
-from pettingzoo.utils import parallel_to_aec, wrappers
 
+from infantsim.envs import env_functions
 from infantsim.errors import InfantsimError
 from infantsim.perception import GESTURES
 from stimuli.faces import FACE_SIZE, render_face, sample_face
@@ -121,13 +121,4 @@ class FacialImitationEnv(ParallelEnv):
         pass
 
 
-def parallel_env(**kwargs) -> FacialImitationEnv:
-    return FacialImitationEnv(**kwargs)
-
-
-def raw_env(**kwargs):
-    return parallel_to_aec(parallel_env(**kwargs))
-
-
-def env(**kwargs):
-    return wrappers.OrderEnforcingWrapper(raw_env(**kwargs))
+parallel_env, raw_env, env = env_functions(FacialImitationEnv)

@@ -174,14 +174,11 @@ def run_subject(subject: Subject) -> SubjectResult:
 
 
 def _demo(out, seed: int = 0) -> None:
-    import io
-    from pathlib import Path
-
+    """A GIF of the modelled gestures and the response periods, as the neonate sees them."""
     import cv2
     from PIL import Image
 
-    from infantsim.records import atomic_write
-    rng = np.random.default_rng(seed)
+    from infantsim.records import write_gif
     env = FacialImitationEnv(max_cycles=10**9)
     env.reset(seed=seed)
     frames = []
@@ -192,9 +189,7 @@ def _demo(out, seed: int = 0) -> None:
             cv2.putText(img, model.replace("_", " ") if k < 5 else "response period", (6, 16),
                         cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 1)
             frames.append(Image.fromarray(img[..., ::-1]))
-    buf = io.BytesIO()
-    frames[0].save(buf, format="GIF", save_all=True, append_images=frames[1:], duration=250, loop=0)
-    atomic_write(Path(out), buf.getvalue())
+    write_gif(out, frames, 250)
 
 
 PARADIGM = Paradigm(

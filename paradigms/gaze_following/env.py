@@ -26,14 +26,14 @@ import cv2
 import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
-from pettingzoo.utils import parallel_to_aec, wrappers
 
+from infantsim.envs import env_functions
 from infantsim.errors import InfantsimError
-from stimuli.faces import (SCENE_H, SCENE_W, FaceParams, gaze_angles, render_scene,
+from stimuli.faces import (SCENE_FACE_XY, SCENE_H, SCENE_W, gaze_angles, render_scene,
                            sample_face, sample_objects)
 
 AGENTS = ("instructor", "learner")
-FACE_XY = (SCENE_W // 2, 70)
+FACE_XY = SCENE_FACE_XY
 
 
 class GazeFollowingEnv(ParallelEnv):
@@ -128,13 +128,4 @@ class GazeFollowingEnv(ParallelEnv):
         pass
 
 
-def parallel_env(**kwargs) -> GazeFollowingEnv:
-    return GazeFollowingEnv(**kwargs)
-
-
-def raw_env(**kwargs):
-    return parallel_to_aec(parallel_env(**kwargs))
-
-
-def env(**kwargs):
-    return wrappers.OrderEnforcingWrapper(raw_env(**kwargs))
+parallel_env, raw_env, env = env_functions(GazeFollowingEnv)

@@ -31,7 +31,7 @@ from infantsim.protocol import (Design, Measure, Paradigm, Pattern, Published, S
 from infantsim.stages import visual_acuity_px
 from stimuli.faces import DEPTH
 
-from .env import FACE_XY, GazeFollowingEnv
+from .env import GazeFollowingEnv
 
 NAME = "gaze_following"
 HUE_BINS, SIZE_BINS = 6, 3
@@ -137,15 +137,6 @@ def run_subject(subject: Subject) -> SubjectResult:
                           "pose_error_deg": float(np.median(errors)) if errors else np.nan}, trials)
 
 
-def _replicate(*args, **kwargs):
-    from .replicate import replicate
-    return replicate(*args, **kwargs)
-
-
-def _demo(*args, **kwargs):
-    from .replicate import demo
-    return demo(*args, **kwargs)
-
 
 PARADIGM = Paradigm(
     name=NAME,
@@ -160,6 +151,6 @@ PARADIGM = Paradigm(
     design=DESIGN,
     run_subject=run_subject,
     age_range=(6.0, 24.0),
-    replicate=_replicate,
-    demo=_demo,
+    replicate="paradigms.gaze_following.replicate:replicate",
+    demo="paradigms.gaze_following.replicate:demo",
 )

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import csv
-import io
 from pathlib import Path
 
 import matplotlib
@@ -13,16 +11,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from infantsim.perception import PAN_GRID, TILT_GRID, estimate_pose, find_face, pose_likelihood  # noqa: E402
-from infantsim.records import atomic_write  # noqa: E402
+from infantsim.records import save_figure, write_csv, write_gif  # noqa: E402
 from infantsim.runner import subject_seed  # noqa: E402
 from stimuli.faces import render_face, sample_face  # noqa: E402
 
-
-def _save(fig, path: Path) -> None:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    atomic_write(path, buf.getvalue())
 
 
 def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
@@ -43,15 +35,11 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
     axes[1].plot(pan, tilt, "r+", ms=10, mew=1.5, label="peak")
     axes[1].set_xlabel("pan (degrees)"); axes[1].set_ylabel("tilt (degrees)")
     axes[1].set_title("Fig. 7b: likelihood over head pan and tilt"); axes[1].legend(fontsize=7)
-    _save(fig, out / "fig7b_pose_likelihood.png")
+    save_figure(fig, out / "fig7b_pose_likelihood.png")
     rows = [("7b", "true pan, tilt", f"{f.pan:.2f}, {f.tilt:.2f}"),
             ("7b", "peak pan, tilt", f"{pan:.2f}, {tilt:.2f}"),
             ("7b", "error (degrees, larger of pan and tilt)", f"{max(abs(pan - f.pan), abs(tilt - f.tilt)):.2f}")]
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["figure", "quantity", "value"])
-    w.writerows(rows)
-    atomic_write(out / "figures.csv", buf.getvalue().encode())
+    write_csv(out / "figures.csv", ["figure", "quantity", "value"], rows)
     for r in rows:
         print(f"Fig. {r[0]}  {r[1]}: {r[2]}")
     print(f"wrote {out}/fig7b_pose_likelihood.png figures.csv")
@@ -85,6 +73,4 @@ def demo(out: Path, seed: int = 0) -> None:
         cap = f"eyes {'open' if eyes else 'closed'}: looks at {'target' if order[look] == target else 'distractor'}"
         cv2.putText(img, cap, (6, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 1)
         frames += [Image.fromarray(img)] * 4
-    buf = io.BytesIO()
-    frames[0].save(buf, format="GIF", save_all=True, append_images=frames[1:], duration=300, loop=0)
-    atomic_write(Path(out), buf.getvalue())
+    write_gif(out, frames, 300)

@@ -37,12 +37,12 @@ import cv2
 import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
-from pettingzoo.utils import parallel_to_aec, wrappers
 
+from infantsim.envs import env_functions
 from infantsim.errors import InfantsimError
 from stimuli.mazes import Layout, load_layout
 
-from .dynamics import ACTIONS, DEFAULT_P_SUCCESS, N_ACTIONS, MazeDynamics
+from .dynamics import DEFAULT_P_SUCCESS, N_ACTIONS, MazeDynamics
 
 AGENTS = ("instructor", "learner")
 NO_ACTION = N_ACTIONS
@@ -181,14 +181,4 @@ def render_maze(layout: Layout, positions: dict[str, int] | None = None, cell: i
     return img
 
 
-def parallel_env(**kwargs) -> MazeWorldEnv:
-    return MazeWorldEnv(**kwargs)
-
-
-def raw_env(**kwargs):
-    return parallel_to_aec(parallel_env(**kwargs))
-
-
-def env(**kwargs):
-    e = raw_env(**kwargs)
-    return wrappers.OrderEnforcingWrapper(e)
+parallel_env, raw_env, env = env_functions(MazeWorldEnv)

@@ -281,15 +281,6 @@ def run_subject(subject: Subject) -> SubjectResult:
     return SubjectResult(measures, trials)
 
 
-def _replicate(*args, **kwargs):
-    from .replicate import replicate
-    return replicate(*args, **kwargs)
-
-
-def _demo(*args, **kwargs):
-    from .replicate import demo
-    return demo(*args, **kwargs)
-
 
 PARADIGM = Paradigm(
     name=NAME,
@@ -305,6 +296,6 @@ PARADIGM = Paradigm(
     design=DESIGN,
     run_subject=run_subject,
     resolve=resolve,
-    replicate=_replicate,
-    demo=_demo,
+    replicate="paradigms.maze_world.replicate:replicate",
+    demo="paradigms.maze_world.replicate:demo",
 )

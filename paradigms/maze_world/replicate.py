@@ -3,8 +3,6 @@
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 import time
 from pathlib import Path
@@ -15,12 +13,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from infantsim.records import atomic_write  # noqa: E402
+from infantsim.records import save_figure, write_csv, write_gif  # noqa: E402
 from infantsim.runner import subject_seed  # noqa: E402
 from infantsim.stages import Stage  # noqa: E402
 from stimuli.mazes import Layout, random_maze  # noqa: E402
 
-from .dynamics import ACTIONS, N_ACTIONS, STAY, ShortestPathInstructor, true_kernel  # noqa: E402
+from .dynamics import ACTIONS, N_ACTIONS, ShortestPathInstructor, true_kernel  # noqa: E402
 from .env import MazeWorldEnv, render_maze  # noqa: E402
 from .protocol import (PARADIGM, _argmax, imitate, infer_intent, instructor_run,  # noqa: E402
                        make_learner, train)
@@ -34,12 +32,6 @@ QUICK_SIZES = (5, 10, 20)
 def _params() -> dict:
     return PARADIGM.parameters({}, "standard")
 
-
-def _save(fig, path: Path) -> None:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    atomic_write(path, buf.getvalue())
 
 
 def epoch_means(post: np.ndarray, epoch: int = EPOCH) -> np.ndarray:
@@ -144,7 +136,7 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
         ax.imshow(k, cmap="gray", vmin=0, vmax=1)
         ax.set_xticks(range(5), ACTIONS); ax.set_yticks(range(5), ACTIONS)
         ax.set_xlabel("effect"); ax.set_ylabel("action"); ax.set_title(title)
-    _save(fig, out / "fig3c_kernel.png")
+    save_figure(fig, out / "fig3c_kernel.png")
     for a in range(N_ACTIONS):
         for e in range(N_ACTIONS):
             numbers.append(("3c", f"true P({ACTIONS[e]}|{ACTIONS[a]})", f"{k_true[a, e]:.4f}"))
@@ -161,7 +153,7 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
     _path(ax, layout, path, "-", f"observer ({n} steps, {'reached' if ok else 'not reached'})",
           offset=0.18)
     ax.legend(loc="lower right", fontsize=7); ax.set_title("Fig. 4a: imitation of a route to goal 1")
-    _save(fig, out / "fig4a_imitation.png")
+    save_figure(fig, out / "fig4a_imitation.png")
     numbers += [("4a", "instructor steps", str(len(demo_actions))), ("4a", "observer steps", str(n)),
                 ("4a", "observer reached goal 1", str(ok))]
 
@@ -174,7 +166,7 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
             ax.plot(range(1, len(e) + 1), e[:, g], "o-", label=f"goal {g + 1}")
         ax.set_xlabel(f"epoch ({EPOCH} steps)"); ax.set_title(title)
     axes[0].set_ylabel("P(goal)"); axes[0].legend()
-    _save(fig, out / "fig4c_intent.png")
+    save_figure(fig, out / "fig4c_intent.png")
     numbers.append(("4c", "trajectory steps", str(len(trial["actions"]))))
     for i, row in enumerate(epochs):
         numbers.append(("4c", f"epoch {i + 1} per-step posterior",
@@ -197,18 +189,14 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
         ax.imshow(m, cmap=cmap, origin="lower", vmin=0, vmax=1,
                   extent=(0.5, layout.width + 0.5, 0.5, layout.height + 0.5))
         ax.set_title(f"P({ACTIONS[a]} | s, goal 2)")
-    _save(fig, out / "fig4d_prior.png")
+    save_figure(fig, out / "fig4d_prior.png")
     start = layout.start_state
     numbers.append(("4d", "P(a | start, goal 2) N S E W X",
                     " ".join(f"{x:.3f}" for x in learner.policy(start, 1))))
 
     # Fig. 5a: learning time against the number of states
     rows = scaling(QUICK_SIZES if quick else SIZES, mazes=3 if quick else 10, seed=seed)
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["n_states", "seconds"])
-    w.writerows([(n, f"{t:.6g}") for n, t, _ in rows])
-    atomic_write(out / "scaling.csv", buf.getvalue().encode())
+    write_csv(out / "scaling.csv", ["n_states", "seconds"], [(n, f"{t:.6g}") for n, t, _ in rows])
     sizes = sorted({n for n, *_ in rows})
     means = [np.mean([t for n, t, _ in rows if n == s]) for s in sizes]
     sds = [np.std([t for n, t, _ in rows if n == s]) for s in sizes]
@@ -219,7 +207,7 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
     ax.set_xscale("log"); ax.set_yscale("log")
     ax.set_xlabel("number of states"); ax.set_ylabel("learning time (s)")
     ax.set_title(f"Fig. 5a: slope {slope:.2f} (10x10-100x100)")
-    _save(fig, out / "fig5a_scaling.png")
+    save_figure(fig, out / "fig5a_scaling.png")
     for s, m_, sd in zip(sizes, means, sds):
         steps = np.mean([k for n, _, k in rows if n == s])
         numbers.append(("5a", f"{s} states: mean seconds (SD)", f"{m_:.6f} ({sd:.6f})"))
@@ -243,18 +231,14 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
                    extent=(0.5, layout.width + 0.5, 0.5, layout.height + 0.5))
     fig.colorbar(im, ax=ax, label="entropy of P(a|s, goal 1) (nats)")
     ax.set_title("Fig. 5b: criticality (light = low entropy; brown = wall)")
-    _save(fig, out / "fig5b_entropy.png")
+    save_figure(fig, out / "fig5b_entropy.png")
     visited = sorted(set(s1))
     numbers += [("5b", "states on the training trajectory", str(len(visited))),
                 ("5b", "mean entropy on the trajectory (nats)",
                  f"{np.mean([one.action_entropy(s, 0) for s in visited]):.3f}"),
                 ("5b", "entropy off the trajectory (nats)", f"{math.log(N_ACTIONS):.3f}")]
 
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["figure", "quantity", "value"])
-    w.writerows(numbers)
-    atomic_write(out / "figures.csv", buf.getvalue().encode())
+    write_csv(out / "figures.csv", ["figure", "quantity", "value"], numbers)
     for fig_, q, v in numbers:
         if fig_ in ("4c", "5a", "4a") or q == "mean absolute error":
             print(f"Fig. {fig_}  {q}: {v}")
@@ -294,7 +278,6 @@ def _frame(layout, positions, trails, caption, post=None) -> np.ndarray:
 
 def demo(out: Path, seed: int = 0) -> None:
     """An animated GIF of one subject: a demonstration, its imitation, and intent inference."""
-    from PIL import Image
     p = _params()
     rng = np.random.default_rng(subject_seed(seed, "maze_world/demo", 1))
     learner, env, instructor, _ = train(p, Stage.INFERRING_INTENT, rng)
@@ -320,7 +303,4 @@ def demo(out: Path, seed: int = 0) -> None:
         guess = _argmax(post, rng) + 1
         frames.append(_frame(layout, {"instructor": s2}, {"instructor": states[:i + 2]},
                              f"3. inferring intent: best guess goal {guess} (true goal {g + 1})", post))
-    images = [Image.fromarray(f) for f in frames]
-    buf = io.BytesIO()
-    images[0].save(buf, format="GIF", save_all=True, append_images=images[1:], duration=120, loop=0)
-    atomic_write(Path(out), buf.getvalue())
+    write_gif(out, frames, 120)

@@ -36,8 +36,8 @@ import cv2
 import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
-from pettingzoo.utils import parallel_to_aec, wrappers
 
+from infantsim.envs import env_functions
 from infantsim.errors import InfantsimError
 from infantsim.frames import Frame
 
@@ -188,13 +188,4 @@ def render_scene(scene: LiftScene, frame: Frame, size: int = 240) -> np.ndarray:
     return img
 
 
-def parallel_env(**kwargs) -> ObjectLiftEnv:
-    return ObjectLiftEnv(**kwargs)
-
-
-def raw_env(**kwargs):
-    return parallel_to_aec(parallel_env(**kwargs))
-
-
-def env(**kwargs):
-    return wrappers.OrderEnforcingWrapper(raw_env(**kwargs))
+parallel_env, raw_env, env = env_functions(ObjectLiftEnv)

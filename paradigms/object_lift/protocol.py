@@ -147,8 +147,10 @@ def watch(env: ObjectLiftEnv, learner: Learner, library: ActionLibrary, p: dict,
 
 
 def try_lifts(env: ObjectLiftEnv, learner: Learner, library: ActionLibrary, p: dict,
-              frame_r: Frame, rng: np.random.Generator) -> tuple[list[dict], list[int], list[bool]]:
-    """Phase 2: the robot chooses by Eq. 9 and learns P_r from its own tries."""
+              frame_r: Frame, rng: np.random.Generator):
+    """Phase 2: the robot chooses by Eq. 9 and learns P_r from its own tries.
+
+    Returns (per-iteration rows, chosen actions, successes, two-handedness per action)."""
     fwd = learner.forward
     programs = [motor_program(library, a, p["smoothing"]) for a in range(len(library))]
     hands2 = [two_handed(pr) for pr in programs]
@@ -239,15 +241,6 @@ def run_subject(subject: Subject) -> SubjectResult:
     return SubjectResult(measures, trials)
 
 
-def _replicate(*args, **kwargs):
-    from .replicate import replicate
-    return replicate(*args, **kwargs)
-
-
-def _demo(*args, **kwargs):
-    from .replicate import demo
-    return demo(*args, **kwargs)
-
 
 PARADIGM = Paradigm(
     name=NAME,
@@ -261,6 +254,6 @@ PARADIGM = Paradigm(
     settings=SETTINGS,
     design=DESIGN,
     run_subject=run_subject,
-    replicate=_replicate,
-    demo=_demo,
+    replicate="paradigms.object_lift.replicate:replicate",
+    demo="paradigms.object_lift.replicate:demo",
 )

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import csv
-import io
 from pathlib import Path
 
 import matplotlib
@@ -13,8 +11,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from infantsim.histogram import SparseHistogram  # noqa: E402
-from infantsim.records import atomic_write  # noqa: E402
-from infantsim.runner import _single_threaded, subject_seed  # noqa: E402
+from infantsim.records import save_figure, write_csv, write_gif  # noqa: E402
+from infantsim.runner import single_threaded, subject_seed  # noqa: E402
 from infantsim.protocol import Subject  # noqa: E402
 
 from .motions import PUSH_SHOULDER, PUSHES, fk, push_program, shift  # noqa: E402
@@ -24,12 +22,6 @@ from .protocol import PARADIGM, run_subject  # noqa: E402
 CELL = 0.01            # 1 cm cells, as in Fig. 9
 HALF = 0.2             # displacement images span +-20 cm
 
-
-def _save(fig, path: Path) -> None:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    atomic_write(path, buf.getvalue())
 
 
 def push_displacements(n: int, rng: np.random.Generator, p: dict) -> SparseHistogram:
@@ -57,7 +49,7 @@ def run_one(seed: int):
 
 
 def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
-    _single_threaded()
+    single_threaded()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     p, res = run_one(seed)
@@ -88,7 +80,7 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
     ax.set_xlabel("robot iteration"); ax.set_ylabel("log likelihood (Eq. 9)")
     ax.set_title("Fig. 8: the two most probable actions (and the one switched to)")
     ax.legend(fontsize=7)
-    _save(fig, out / "fig8_switch.png")
+    save_figure(fig, out / "fig8_switch.png")
 
     # Fig. 9, left: prior against forward-model likelihood at iterations 1 and 40
     last = int(robot.iteration.max())
@@ -103,7 +95,7 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
         for a, pr, fw in zip(top, r.prior_loglik, r.forward_loglik):
             numbers.append(("9 left", f"iteration {it} action {a} prior / forward", f"{pr:.3f} / {fw:.3f}"))
     axes[0].legend(fontsize=7); axes[0].set_ylabel("log likelihood")
-    _save(fig, out / "fig9_left_prior_forward.png")
+    save_figure(fig, out / "fig9_left_prior_forward.png")
 
     # Fig. 9, right: sparse histograms of box displacement per push
     rng = np.random.default_rng(subject_seed(seed, "object_lift/pushes", 1))
@@ -120,14 +112,10 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
                         for c, n in cells.items() for _ in range(int(n))], axis=0)
         numbers.append(("9 right", f"push {d}: mean displacement (cm)", f"{mean[0] * 100:.1f}, {mean[1] * 100:.1f}"))
     axes[0].set_ylabel("dy (cm)")
-    _save(fig, out / "fig9_right_pushes.png")
+    save_figure(fig, out / "fig9_right_pushes.png")
     numbers.append(("9 right", "push classification accuracy", f"{res.measures['push_classification_accuracy']:.3f}"))
 
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["figure", "quantity", "value"])
-    w.writerows(numbers)
-    atomic_write(out / "figures.csv", buf.getvalue().encode())
+    write_csv(out / "figures.csv", ["figure", "quantity", "value"], numbers)
     for f, q, v in numbers:
         if not q.startswith("iteration"):
             print(f"Fig. {f}  {q}: {v}")
@@ -141,7 +129,7 @@ def demo(out: Path, seed: int = 0) -> None:
     from .env import render_scene
     from .protocol import make_env, motor_program, new_learner, try_lifts, watch, frames_for
     from infantsim.actions import ActionLibrary
-    _single_threaded()
+    single_threaded()
     p = PARADIGM.parameters({}, "frames_differ")
     rng = np.random.default_rng(subject_seed(seed, "object_lift/demo", 1))
     env = make_env(p)
@@ -163,6 +151,4 @@ def demo(out: Path, seed: int = 0) -> None:
                         f"({'two' if hands2[chosen[i]] else 'one'}-handed)", (4, 14),
                         cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 1)
             frames.append(Image.fromarray(img))
-    buf = io.BytesIO()
-    frames[0].save(buf, format="GIF", save_all=True, append_images=frames[1:], duration=60, loop=0)
-    atomic_write(Path(out), buf.getvalue())
+    write_gif(out, frames, 60)
