@@ -101,11 +101,17 @@ def _published(t: dict) -> list[list[str]]:
                   "E": "exact (E)"}.get(pub.status, pub.status)
         group = ", ".join(x for x in (
             f"condition = {pub.condition}" if pub.condition else "",
-            f"age = {fmt_level(pub.age_months)}" if pub.age_months is not None else "") if x)
+            f"age = {fmt_level(pub.age_months)}" if pub.age_months is not None else "",
+            f"ages {fmt_level(pub.age_range[0])}-{fmt_level(pub.age_range[1])}" if pub.age_range else "")
+            if x)
         sim = ""
+        def age_ok(r):
+            a = float(r.get("age_months"))
+            if pub.age_months is not None and a != pub.age_months:
+                return False
+            return pub.age_range is None or pub.age_range[0] <= a <= pub.age_range[1]
         match = [r[pub.measure] for r in t["rows"] if r.get(pub.measure) is not None and
-                 (pub.condition is None or r.get("condition") == pub.condition) and
-                 (pub.age_months is None or r.get("age_months") == fmt_level(pub.age_months))]
+                 (pub.condition is None or r.get("condition") == pub.condition) and age_ok(r)]
         n = sum(d.n for d in match)
         if n and isinstance(pub.value, (int, float)):      # the mean over every matching subject
             sim = _f(sum(d.mean * d.n for d in match if d.n) / n)

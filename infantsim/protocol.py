@@ -112,6 +112,7 @@ class Published:
     condition: str | None = None
     age_months: float | None = None
     source: str = ""
+    age_range: tuple[float, float] | None = None    # pooled ages, e.g. (12, 18)
 
 
 @dataclass(frozen=True)
@@ -165,8 +166,13 @@ class Design:
 
     @classmethod
     def from_dict(cls, d: Mapping) -> Design:
+        def published(p):
+            p = dict(p)
+            if p.get("age_range") is not None:
+                p["age_range"] = tuple(p["age_range"])
+            return Published(**p)
         return cls(tuple(Measure(**m) for m in d["measures"]), tuple(d["between"]),
-                   d.get("study", ""), tuple(Published(**p) for p in d.get("published", ())),
+                   d.get("study", ""), tuple(published(p) for p in d.get("published", ())),
                    tuple(Curve(**c) for c in d.get("curves", ())),
                    tuple(Pattern(**{**x, "levels": tuple(x["levels"])}) for x in d.get("patterns", ())),
                    MetaAnalysis(**d["meta"]) if d.get("meta") else None)

@@ -54,8 +54,10 @@ DESIGN = Design(
     measures=MEASURES,
     study="Brooks & Meltzoff (2002, 2005): gaze following with eyes open or closed",
     published=(
-        Published("prop_correct", 0.90, "S", condition="eyes_open", source=f"{B02}, 12-18 months (press figure)"),
-        Published("prop_correct", 0.46, "S", condition="eyes_closed", source=f"{B02}, 12-18 months (press figure)"),
+        Published("prop_correct", 0.90, "S", condition="eyes_open", source=f"{B02} (press figure)",
+                  age_range=(12.0, 18.0)),
+        Published("prop_correct", 0.46, "S", condition="eyes_closed", source=f"{B02} (press figure)",
+                  age_range=(12.0, 18.0)),
     ),
     patterns=(
         Pattern("looking_score", "condition", ("eyes_open", "eyes_closed"), "none", {"age_months": 9.0},
