@@ -1,0 +1,56 @@
+"""Motor programs for each toy: the target act, failed attempts, manipulation."""
+
+from __future__ import annotations
+
+from .toys import Keyframe as K
+
+# the successful act of each toy: (keyframes)
+TARGET = {
+    "dumbbell": [K(0, -0.2, 0.15, False), K(0.6, 0.045, 0.02, False), K(0.8, 0.045, 0.02, True),
+                 K(1.6, 0.25, 0.02, True), K(1.8, 0.25, 0.05, False)],
+    "box": [K(0, -0.1, 0.3, False), K(0.6, 0.0, 0.2, False), K(1.2, 0.0, 0.045, False),
+            K(1.5, 0.0, 0.045, False), K(1.8, 0.0, 0.25, False)],
+    "prong": [K(0, -0.2, 0.15, False), K(0.6, -0.15, 0.035, False), K(0.8, -0.15, 0.035, True),
+              K(1.6, 0.07, 0.26, True), K(2.0, 0.07, 0.222, True), K(2.2, 0.07, 0.222, False),
+              K(2.5, -0.1, 0.3, False)],
+    "cylinder": [K(0, -0.2, 0.15, False), K(0.6, -0.15, 0.008, False), K(0.8, -0.15, 0.008, True),
+                 K(1.6, 0.1, 0.16, True), K(1.9, 0.1, 0.14, True), K(2.0, 0.1, 0.14, False),
+                 K(2.3, -0.1, 0.3, False)],
+    "square": [K(0, -0.2, 0.15, False), K(0.6, -0.15, 0.0075, False), K(0.8, -0.15, 0.0075, True),
+               K(1.6, 0.1, 0.1, True), K(2.1, 0.1, 0.01, True), K(2.2, 0.1, 0.01, False),
+               K(2.5, -0.1, 0.3, False)],
+}
+
+
+def _shift(frames, i_from: int, dx: float = 0.0, dy: float = 0.0):
+    return [K(k.t, k.x + (dx if i >= i_from else 0), k.y + (dy if i >= i_from else 0), k.grip)
+            for i, k in enumerate(frames)]
+
+
+# failed attempts (Meltzoff 1995): hands slip, over-shoot, under-shoot. A failed attempt is
+# the target act's program with a displaced end, or with a grip too weak to hold.
+FAILED = {
+    "dumbbell": [("slip", TARGET["dumbbell"]), ("slip", TARGET["dumbbell"]), ("slip", TARGET["dumbbell"])],
+    "box": [("over", _shift(TARGET["box"], 1, dx=0.05)), ("under", _shift(TARGET["box"], 2, dy=0.07)),
+            ("over", _shift(TARGET["box"], 1, dx=-0.05))],
+    "prong": [("over", _shift(TARGET["prong"], 3, dx=-0.09)), ("under", _shift(TARGET["prong"], 3, dx=0.09)),
+              ("over", _shift(TARGET["prong"], 3, dx=-0.09))],
+    "cylinder": [("over", _shift(TARGET["cylinder"], 3, dx=0.09)), ("under", _shift(TARGET["cylinder"], 3, dx=-0.09)),
+                 ("over", _shift(TARGET["cylinder"], 3, dx=0.09))],
+    "square": [("over", _shift(TARGET["square"], 3, dx=0.035)), ("under", _shift(TARGET["square"], 3, dx=-0.035)),
+               ("over", _shift(TARGET["square"], 3, dx=0.035))],
+}
+
+# adult manipulation: the same time with the toy, not towards the goal
+MANIPULATE = {
+    "dumbbell": [K(0, -0.2, 0.15, False), K(0.6, 0.045, 0.02, False), K(0.8, 0.045, 0.02, True),
+                 K(1.2, 0.04, 0.03, True), K(1.6, 0.045, 0.02, True), K(1.8, 0.045, 0.05, False)],
+    "box": [K(0, -0.1, 0.3, False), K(0.6, -0.08, 0.11, False), K(1.2, -0.03, 0.11, False),
+            K(1.5, -0.08, 0.11, False), K(1.8, -0.1, 0.25, False)],
+    "prong": [K(0, -0.2, 0.15, False), K(0.6, -0.15, 0.035, False), K(0.8, -0.15, 0.035, True),
+              K(1.6, -0.3, 0.1, True), K(2.0, -0.3, 0.04, True), K(2.2, -0.3, 0.04, False), K(2.5, -0.1, 0.3, False)],
+    "cylinder": [K(0, -0.2, 0.15, False), K(0.6, -0.15, 0.008, False), K(0.8, -0.15, 0.008, True),
+                 K(1.6, -0.3, 0.1, True), K(1.9, -0.3, 0.03, True), K(2.0, -0.3, 0.03, False), K(2.3, -0.1, 0.3, False)],
+    "square": [K(0, -0.2, 0.15, False), K(0.6, -0.15, 0.0075, False), K(0.8, -0.15, 0.0075, True),
+               K(1.6, -0.3, 0.1, True), K(2.1, -0.3, 0.01, True), K(2.2, -0.3, 0.01, False), K(2.5, -0.1, 0.3, False)],
+}

@@ -1,0 +1,248 @@
+"""The five toys of Meltzoff (1995) in pymunk, each with its target act and a detector
+that scores the act from the physics state.
+
+Side view with gravity, metres; the table top is y = 0. A hand (a kinematic disc) moves
+through keyframes and can grip a toy part with a spring whose force is limited by the
+actor's grip strength: a grip that is too weak slips off.
+
+| toy | target act | detector |
+| --- | --- | --- |
+| dumbbell | pull the two halves apart | the halves end more than 0.10 m apart |
+| box | push the recessed button with a stick | the button goes down more than 1.5 cm |
+| prong | hang the loop on the prong | the loop rests above 0.15 m, on the prong |
+| cylinder | drop the beads into the cylinder | every bead ends inside the cylinder |
+| square | place the square over the post | the square ends around the post, on the table |
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pymunk
+
+G = 9.81
+FPS, SUBSTEPS = 40, 6
+TOYS = ("dumbbell", "box", "prong", "cylinder", "square")
+
+
+@dataclass(frozen=True)
+class Keyframe:
+    t: float                  # seconds from the start
+    x: float
+    y: float
+    grip: bool                # hold a grip from this keyframe on
+
+
+class Scene:
+    """A table, one toy, one hand. `run(keyframes, grip_force)` plays a motor program."""
+
+    def __init__(self, toy: str, size: float = 1.0):
+        if toy not in TOYS:
+            raise ValueError(f"unknown toy {toy!r}")
+        self.toy, self.size = toy, size
+        sp = self.space = pymunk.Space()
+        sp.gravity = (0, -G)
+        table = pymunk.Segment(sp.static_body, (-1, 0), (1, 0), 0.005)
+        table.friction = 0.9
+        sp.add(table)
+        self.hand = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        self.hand.position = (-0.25, 0.3)
+        tip = pymunk.Circle(self.hand, 0.006)          # the stick's tip; a hand only grips
+        tip.friction = 0.5
+        tip.sensor = toy != "box"
+        sp.add(self.hand, tip)
+        self.grip = None
+        self.parts: dict[str, pymunk.Body] = {}
+        self.joints: dict[str, pymunk.Constraint] = {}
+        self.record = {"button_depth": 0.0}
+        getattr(self, f"_build_{toy}")()
+
+    # ---- toys -------------------------------------------------------------------------
+    def _box(self, body, w, h, offset=(0, 0), friction=0.8):
+        s = pymunk.Poly.create_box(body, (w, h))
+        if offset != (0, 0):
+            s = pymunk.Poly(body, [(x + offset[0], y + offset[1]) for x, y in s.get_vertices()])
+        s.friction = friction
+        self.space.add(s)
+        return s
+
+    def _dynamic(self, name, mass, w, h, pos):
+        b = pymunk.Body(mass, pymunk.moment_for_box(mass, (w, h)))
+        b.position = pos
+        self.space.add(b)
+        self._box(b, w, h)
+        self.parts[name] = b
+        return b
+
+    def _build_dumbbell(self):
+        left = self._dynamic("left", 0.2, 0.05, 0.04, (-0.03, 0.02))
+        right = self._dynamic("right", 0.2, 0.05, 0.04, (0.03, 0.02))
+        hold = pymunk.PivotJoint(self.space.static_body, left, (-0.03, 0.02))   # the other hand holds it
+        self.space.add(hold, pymunk.GearJoint(self.space.static_body, left, 0.0, 1.0))
+        # the halves snap together: a stiff spring that lets go above 6 N
+        join = pymunk.DampedSpring(left, right, (0.025, 0.0), (-0.025, 0.0), 0.0, 2000.0, 5.0)
+        self.space.add(join)
+        self.joints.update(join=join)
+        self.break_force = 6.0
+        self.goal_site = (0.2, 0.02)
+
+    def _build_box(self):
+        s = self.space.static_body
+        for x0, x1 in ((-0.12, -0.015), (0.015, 0.12)):            # the box, with a recess
+            seg = pymunk.Poly(s, [(x0, 0), (x1, 0), (x1, 0.1), (x0, 0.1)])
+            seg.friction = 0.8
+            self.space.add(seg)
+        floor = pymunk.Poly(s, [(-0.015, 0), (0.015, 0), (0.015, 0.04), (-0.015, 0.04)])
+        self.space.add(floor)
+        button = self._dynamic("button", 0.05, 0.022, 0.02, (0.0, 0.085))
+        groove = pymunk.GrooveJoint(s, button, (0.0, 0.05), (0.0, 0.09), (0, 0))
+        spring = pymunk.DampedSpring(s, button, (0.0, 0.12), (0, 0), 0.035, 60.0, 1.0)
+        self.space.add(groove, spring, pymunk.GearJoint(s, button, 0.0, 1.0))
+        self.rest_button = 0.085
+        self.goal_site = (0.0, 0.09)
+
+    def _build_prong(self):
+        s = self.space.static_body
+        for a, b in (((0.12, 0.0), (0.12, 0.2)), ((0.12, 0.2), (0.03, 0.2)), ((0.03, 0.2), (0.03, 0.215))):
+            seg = pymunk.Segment(s, a, b, 0.004)
+            seg.friction = 0.9
+            self.space.add(seg)
+        loop = pymunk.Body(0.05, pymunk.moment_for_box(0.05, (0.036, 0.03)))
+        loop.position = (-0.15, 0.02)
+        self.space.add(loop)
+        for a, b in (((-0.018, 0.015), (0.018, 0.015)), ((-0.018, 0.015), (-0.018, -0.015)),
+                     ((0.018, 0.015), (0.018, -0.015))):
+            seg = pymunk.Segment(loop, a, b, 0.003)
+            seg.friction = 0.9
+            self.space.add(seg)
+        self.parts["loop"] = loop
+        self.goal_site = (0.07, 0.2)
+
+    def _build_cylinder(self):
+        s = self.space.static_body
+        for a, b in (((0.07, 0.0), (0.07, 0.07)), ((0.13, 0.0), (0.13, 0.07))):
+            seg = pymunk.Segment(s, a, b, 0.004)
+            seg.friction = 0.5
+            self.space.add(seg)
+        prev = None
+        for k in range(3):
+            b = pymunk.Body(0.01, pymunk.moment_for_circle(0.01, 0, 0.008))
+            b.position = (-0.15 + 0.018 * k, 0.008)
+            c = pymunk.Circle(b, 0.008)
+            c.friction = 0.6
+            self.space.add(b, c)
+            if prev is not None:
+                self.space.add(pymunk.SlideJoint(prev, b, (0, 0), (0, 0), 0.0, 0.02))
+            self.parts[f"bead{k}"] = b
+            prev = b
+        self.goal_site = (0.1, 0.1)
+
+    def _build_square(self):
+        s = self.space.static_body
+        post = pymunk.Segment(s, (0.1, 0.0), (0.1, 0.06), 0.004)
+        post.friction = 0.3
+        self.space.add(post)
+        sq = pymunk.Body(0.1, pymunk.moment_for_box(0.1, (0.06, 0.015)))
+        sq.position = (-0.15, 0.0075)
+        self.space.add(sq)
+        for dx in (-0.02, 0.02):                          # two bars, a hole between them
+            self._box(sq, 0.02, 0.015, (dx, 0.0), friction=0.3)
+        self.parts["square"] = sq
+        self.goal_site = (0.1, 0.08)
+
+    # ---- the hand -----------------------------------------------------------------------
+    def grip_point(self) -> tuple[str, tuple[float, float]]:
+        """The part a hand grips and where (the stick needs no grip)."""
+        return {"dumbbell": ("right", (0.045, 0.02)), "box": ("", (0.0, 0.0)),
+                "prong": ("loop", (-0.15, 0.035)), "cylinder": ("bead0", (-0.15, 0.008)),
+                "square": ("square", (-0.15, 0.0075))}[self.toy]
+
+    def _try_grip(self, force: float) -> None:
+        name, _ = self.grip_point()
+        if not name or self.grip is not None:
+            return
+        body = self.parts[name]
+        if (body.position - self.hand.position).length > 0.03:
+            return
+        k = 400.0
+        spring = pymunk.DampedSpring(self.hand, body, (0, 0), body.world_to_local(self.hand.position),
+                                     0.0, k, 0.5)
+        self.space.add(spring)
+        self.grip = (spring, force)
+
+    def _release(self) -> None:
+        if self.grip is not None:
+            self.space.remove(self.grip[0])
+            self.grip = None
+
+    def _check(self) -> None:
+        if self.grip is not None:
+            spring, force = self.grip
+            a = self.hand.position
+            b = spring.b.local_to_world(spring.anchor_b)
+            if spring.stiffness * (a - b).length > force:
+                self._release()                            # the hand slips off
+        if self.toy == "dumbbell" and "join" in self.joints:
+            j = self.joints["join"]
+            stretch = (j.a.local_to_world(j.anchor_a) - j.b.local_to_world(j.anchor_b)).length
+            if j.stiffness * stretch > self.break_force:
+                self.space.remove(j)
+                del self.joints["join"]
+        if self.toy == "box":
+            depth = self.rest_button - self.parts["button"].position.y
+            self.record["button_depth"] = max(self.record["button_depth"], depth)
+
+    def run(self, keyframes: list[Keyframe], grip_force: float, settle: float = 1.0) -> None:
+        """Play the motor program, then let things settle."""
+        kf = sorted(keyframes, key=lambda k: k.t)
+        self.hand.position = (kf[0].x, kf[0].y)
+        total = kf[-1].t
+        dt = 1.0 / (FPS * SUBSTEPS)
+        ts = [k.t for k in kf]
+        xs, ys = [k.x for k in kf], [k.y for k in kf]
+        for i in range(int(total * FPS)):
+            t = (i + 1) / FPS
+            target = (float(np.interp(t, ts, xs)), float(np.interp(t, ts, ys)))
+            j = max(0, int(np.searchsorted(ts, t, side="right")) - 1)
+            want_grip = kf[j].grip
+            if want_grip:
+                self._try_grip(grip_force)
+            else:
+                self._release()
+            self.hand.velocity = ((target[0] - self.hand.position.x) * FPS,
+                                  (target[1] - self.hand.position.y) * FPS)
+            for _ in range(SUBSTEPS):
+                self.space.step(dt)
+                self._check()
+        self._release()
+        self.hand.velocity = (0, 0)
+        self.hand.position = (-0.3, 0.35)
+        for _ in range(int(settle * FPS * SUBSTEPS)):
+            self.space.step(dt)
+            self._check()
+
+    # ---- the detector -------------------------------------------------------------------
+    def target_act(self) -> bool:
+        """Whether the target act happened, read from the physics state."""
+        p = self.parts
+        if self.toy == "dumbbell":
+            return (p["right"].position - p["left"].position).length > 0.10
+        if self.toy == "box":
+            return self.record["button_depth"] > 0.015
+        if self.toy == "prong":
+            lp = p["loop"].position
+            return lp.y > 0.15 and 0.03 < lp.x < 0.12 and p["loop"].velocity.length < 0.05
+        if self.toy == "cylinder":
+            return all(0.07 < b.position.x < 0.13 and b.position.y < 0.07
+                       for k, b in p.items() if k.startswith("bead"))
+        sq = p["square"].position
+        return abs(sq.x - 0.1) < 0.012 and sq.y < 0.02
+
+    def state(self) -> np.ndarray:
+        """Positions of every toy part and the hand (for observations)."""
+        parts = [b.position for _, b in sorted(self.parts.items())][:3]
+        while len(parts) < 3:
+            parts.append(pymunk.Vec2d(0, 0))
+        return np.array([c for v in parts for c in (v.x, v.y)] + [self.hand.position.x, self.hand.position.y])
