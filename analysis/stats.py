@@ -165,6 +165,26 @@ def fmt_level(v) -> str:
     return str(v)
 
 
+def planned_contrasts(df: pd.DataFrame, contrasts, factors) -> list[TestResult]:
+    """Each planned two-level comparison, within each level of the other factors."""
+    out = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        for c in contrasts:
+            others = [f for f in factors if f != c.factor and f in df.columns]
+            blocks = [((), df)] if not others else list(df.groupby(others, sort=True))
+            for key, block in blocks:
+                key = key if isinstance(key, tuple) else (key,)
+                within = ", ".join(f"{o} = {fmt_level(v)}" for o, v in zip(others, key))
+                groups = [block.loc[block[c.factor] == lev, c.measure].to_numpy() for lev in c.levels]
+                r = compare(c.measure, "continuous", f"{c.levels[0]} vs {c.levels[1]}", within,
+                            list(c.levels), groups)
+                out.append(TestResult(*[getattr(r, f) for f in ("measure", "factor", "within", "test",
+                                       "df", "statistic", "p", "effect_name", "effect", "n")],
+                                      note=(c.label + (f"; {r.note}" if r.note else "")) if c.label else r.note))
+    return out
+
+
 def pattern_check(df: pd.DataFrame, pattern) -> tuple[str, TestResult | None]:
     """Whether a published pattern is reproduced, with the t test behind the verdict."""
     block = df

@@ -17,7 +17,7 @@ import pandas as pd
 from infantsim.protocol import Design
 from infantsim.records import find_results, load_paradigm
 
-from .stats import apa, describe, design_tests, fmt_level, pattern_check
+from .stats import apa, describe, design_tests, fmt_level, pattern_check, planned_contrasts
 
 FORMATS = ("md", "csv", "latex", "html")
 
@@ -56,6 +56,7 @@ def paradigm_tables(manifest: dict, subjects: pd.DataFrame, trials: pd.DataFrame
             row[m.name] = describe(block[m.name]) if m.name in block else None
         rows.append(row)
     tests = design_tests(subjects, design.measures, factors)
+    tests += planned_contrasts(subjects, design.contrasts, factors)
     curves = [(c, *curve_table(c, subjects, trials, factors)) for c in design.curves]
     patterns = []
     for pat in design.patterns:
@@ -242,13 +243,35 @@ def render(t: dict, fmt: str = "md") -> str:
     raise ValueError(fmt)
 
 
-def write_forest(t: dict, folder: Path) -> None:
-    """The forest plot beside the paradigm's records (skipped if the folder is read-only)."""
-    from .meta import forest_plot
+def write_figures(t: dict, subjects: pd.DataFrame, folder: Path) -> None:
+    """The figures a design declares, beside the paradigm's records (skipped if read-only)."""
     try:
-        forest_plot(t["meta"], Path(folder) / "forest_plot.png")
+        if t["meta"] is not None:
+            from .meta import forest_plot
+            forest_plot(t["meta"], Path(folder) / "forest_plot.png")
+        if subjects["age_months"].nunique() > 1:
+            for m in t["design"].plot_by_age:
+                plot_by_age(subjects, m, Path(folder) / f"{m}_by_age.png")
     except OSError:
         pass
+
+
+def plot_by_age(subjects: pd.DataFrame, measure: str, path: Path) -> None:
+    """Mean and 95% CI of a measure against age, one line per condition."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from infantsim.records import save_figure
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    for cond, g in subjects.groupby("condition", sort=True):
+        ages = sorted(g["age_months"].unique())
+        d = [describe(g.loc[g["age_months"] == a, measure]) for a in ages]
+        ax.errorbar(ages, [x.mean for x in d], yerr=[[x.mean - x.ci_low if x.n > 1 else 0 for x in d],
+                                                     [x.ci_high - x.mean if x.n > 1 else 0 for x in d]],
+                    fmt="o-", capsize=3, label=str(cond))
+    ax.set_xlabel("age (months)"); ax.set_ylabel(measure); ax.legend(fontsize=7)
+    save_figure(fig, path)
 
 
 def report(folder: Path, fmt: str = "md") -> str:
@@ -257,7 +280,6 @@ def report(folder: Path, fmt: str = "md") -> str:
     for p in find_results(Path(folder)):
         manifest, subjects, trials = load_paradigm(p)
         t = paradigm_tables(manifest, subjects, trials)
-        if t["meta"] is not None:
-            write_forest(t, p)
+        write_figures(t, subjects, p)
         out.append(render(t, fmt))
     return "\n".join(out)

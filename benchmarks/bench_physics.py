@@ -44,8 +44,16 @@ def main(argv=None) -> int:
                           [{"learner": int(a)} for a in rng.integers(0, 9, 1000)], 20_000)
     prog = lift_program("both_down_high")
     ol = steps_per_second(ObjectLiftEnv(), [{"instructor": r, "learner": r} for r in prog], 5_000)
+    fi = registry.get("failed_intent")
+    fi_times = []
+    for s in plan(fi, args.subjects, 0, conditions=["demonstration_intention"]):
+        t = time.perf_counter()
+        run_one(s)
+        fi_times.append(time.perf_counter() - t)
     rows = [("object-lift subject (25 demos, 40 tries), s, worst of "
              f"{len(times)}", f"{max(times):.2f}", "<= 10", max(times) <= 10),
+            (f"failed-intent subject (5 toys), s, worst of {len(fi_times)}", f"{max(fi_times):.2f}",
+             "<= 5", max(fi_times) <= 5),
             ("body_babbling env steps per second", f"{bb:,.0f}", "", None),
             ("object_lift env steps per second (2 scenes)", f"{ol:,.0f}", "", None)]
     print(f"{'quantity':<58} {'value':>10} {'target':>8}  result")
@@ -53,7 +61,8 @@ def main(argv=None) -> int:
         print(f"{q:<58} {v:>10} {target:>8}  {'' if ok is None else ('pass' if ok else 'FAIL')}")
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({"object_lift_subject_seconds": times, "body_babbling_steps_per_second": bb,
+            json.dump({"object_lift_subject_seconds": times, "failed_intent_subject_seconds": fi_times,
+                       "body_babbling_steps_per_second": bb,
                        "object_lift_steps_per_second": ol}, f, indent=2)
     return 0 if all(ok is not False for *_, ok in rows) else 1
 

@@ -105,7 +105,7 @@ def cmd_list(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from analysis.tables import paradigm_tables, render, write_forest
+    from analysis.tables import paradigm_tables, render, write_figures
     from .records import check_writable, package_versions, write_paradigm
     from .runner import plan, run_subjects, tables
 
@@ -141,8 +141,7 @@ def cmd_run(args) -> int:
         }
         folder = write_paradigm(out, p.name, subj, trials, manifest)
         t = paradigm_tables(manifest, subj, trials)
-        if t["meta"] is not None:
-            write_forest(t, folder)
+        write_figures(t, subj, folder)
         print(render(t, args.format))
         print(f"wrote {folder}/subjects.csv, trials.csv, manifest.json", file=sys.stderr)
     return 0

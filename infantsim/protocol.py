@@ -141,6 +141,17 @@ class Pattern:
 
 
 @dataclass(frozen=True)
+class Contrast:
+    """A planned comparison of two levels of a factor (Student's t and d), within each
+    level of the other factors."""
+
+    measure: str
+    factor: str
+    levels: tuple[str, str]
+    label: str = ""
+
+
+@dataclass(frozen=True)
 class MetaAnalysis:
     """A published meta-analytic dataset (analysis/data/<dataset>.csv, columns d, d_var)
     among which the simulated groups' `measure` effect sizes are placed (forest plot)."""
@@ -160,6 +171,8 @@ class Design:
     curves: tuple[Curve, ...] = ()
     patterns: tuple[Pattern, ...] = ()
     meta: MetaAnalysis | None = None
+    contrasts: tuple[Contrast, ...] = ()
+    plot_by_age: tuple[str, ...] = ()     # measures drawn against age, per condition
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -175,7 +188,9 @@ class Design:
                    d.get("study", ""), tuple(published(p) for p in d.get("published", ())),
                    tuple(Curve(**c) for c in d.get("curves", ())),
                    tuple(Pattern(**{**x, "levels": tuple(x["levels"])}) for x in d.get("patterns", ())),
-                   MetaAnalysis(**d["meta"]) if d.get("meta") else None)
+                   MetaAnalysis(**d["meta"]) if d.get("meta") else None,
+                   tuple(Contrast(**{**c, "levels": tuple(c["levels"])}) for c in d.get("contrasts", ())),
+                   tuple(d.get("plot_by_age", ())))
 
 
 @dataclass(frozen=True)

@@ -194,34 +194,45 @@ class Scene:
             depth = self.rest_button - self.parts["button"].position.y
             self.record["button_depth"] = max(self.record["button_depth"], depth)
 
-    def run(self, keyframes: list[Keyframe], grip_force: float, settle: float = 1.0) -> None:
-        """Play the motor program, then let things settle."""
-        kf = sorted(keyframes, key=lambda k: k.t)
-        self.hand.position = (kf[0].x, kf[0].y)
-        total = kf[-1].t
+    def step_frame(self, target, grip: bool, grip_force: float) -> None:
+        """One control frame (1/FPS s): move the hand towards target, grip or let go."""
+        if grip:
+            self._try_grip(grip_force)
+        else:
+            self._release()
+        self.hand.velocity = ((target[0] - self.hand.position.x) * FPS,
+                              (target[1] - self.hand.position.y) * FPS)
         dt = 1.0 / (FPS * SUBSTEPS)
-        ts = [k.t for k in kf]
-        xs, ys = [k.x for k in kf], [k.y for k in kf]
-        for i in range(int(total * FPS)):
+        for _ in range(SUBSTEPS):
+            self.space.step(dt)
+            self._check()
+
+    def hand_path(self, keyframes: list[Keyframe]):
+        """(frame targets, grips) of a motor program, one per control frame."""
+        kf = sorted(keyframes, key=lambda k: k.t)
+        ts, xs, ys = [k.t for k in kf], [k.x for k in kf], [k.y for k in kf]
+        out = []
+        for i in range(int(kf[-1].t * FPS)):
             t = (i + 1) / FPS
-            target = (float(np.interp(t, ts, xs)), float(np.interp(t, ts, ys)))
             j = max(0, int(np.searchsorted(ts, t, side="right")) - 1)
-            want_grip = kf[j].grip
-            if want_grip:
-                self._try_grip(grip_force)
-            else:
-                self._release()
-            self.hand.velocity = ((target[0] - self.hand.position.x) * FPS,
-                                  (target[1] - self.hand.position.y) * FPS)
-            for _ in range(SUBSTEPS):
-                self.space.step(dt)
-                self._check()
+            out.append(((float(np.interp(t, ts, xs)), float(np.interp(t, ts, ys))), kf[j].grip))
+        return out
+
+    def run(self, keyframes: list[Keyframe], grip_force: float, settle: float = 1.0) -> list:
+        """Play the motor program, then let things settle; returns the hand's positions."""
+        self.hand.position = (keyframes[0].x, keyframes[0].y)
+        seen = []
+        for target, grip in self.hand_path(keyframes):
+            self.step_frame(target, grip, grip_force)
+            seen.append((self.hand.position.x, self.hand.position.y))
         self._release()
+        dt = 1.0 / (FPS * SUBSTEPS)
         self.hand.velocity = (0, 0)
         self.hand.position = (-0.3, 0.35)
         for _ in range(int(settle * FPS * SUBSTEPS)):
             self.space.step(dt)
             self._check()
+        return seen
 
     # ---- the detector -------------------------------------------------------------------
     def target_act(self) -> bool:

@@ -1,0 +1,199 @@
+"""Re-enacting intended acts (Meltzoff 1995): one simulated infant, five toys.
+
+1. Familiarisation (before the test): the infant watches adults on toys of each kind
+   (`familiar_acts` target acts and as many manipulations, in random order) and learns,
+   with the one Learner, the prior model P(a|s,g), the state model P(s|g) and the goal
+   prior P(g) over two goals: the toy's target end state, or none (just handling). Its
+   own play gives it the forward model P(s'|s,a). States are the toy's kind and the
+   hand's distance to the toy's goal site (4 bins); actions are the hand's motion
+   relative to it (towards, still, away), sampled every 0.1 s.
+2. Demonstration (by condition): the instructor's programs run in pymunk. The infant
+   infers intent with Eq. 6-8 accumulated over what it watched (the IntentTracker). The
+   Like-Me rule: it attributes goals only to a demonstrator whose body it can map onto
+   its own (a hand, `LIKE_ME`); for a device the posterior stays at its prior.
+3. Response, about 20 s per toy: the stage decides what the infant does, never the
+   condition.
+   * Stage 4 (it has P(g)): if P(target | watched) > 0.5, it re-enacts the inferred goal
+     with its own target act.
+   * Below stage 4: it re-enacts the end state it saw reached, if the toy was seen in its
+     target state; otherwise it repeats the surface movement it saw.
+   * Otherwise it plays: `play_attempts` attempts, each its target act with probability
+     `play_target_rate`, else a manipulation.
+   Every act runs in pymunk with the infant's motor noise; the detector scores it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from infantsim.learner import Learner
+from infantsim.models import TabularForwardModel
+from infantsim.protocol import (Contrast, Design, Measure, Paradigm, Published, Setting,
+                                Subject, SubjectResult, parse_float, parse_int)
+
+from .acts import FAILED, MANIPULATE, TARGET
+from .toys import TOYS, Keyframe, Scene
+
+NAME = "failed_intent"
+BINS = 4
+N_STATES, N_ACTIONS, N_GOALS = len(TOYS) * BINS, 3, 2   # toy kind x distance bin; towards/still/away; target/none
+TARGET_GOAL, NO_GOAL = 0, 1
+LIKE_ME = {"hand"}                          # bodies the infant can map onto its own
+HUMAN_GRIP, SLIP_GRIP, INFANT_GRIP = 20.0, 3.0, 20.0
+PERIOD = 20.0                               # seconds of response per toy
+DEMOS = {"demonstration_target": "target", "demonstration_intention": "failed",
+         "adult_manipulation": "manipulate", "baseline": None, "device": "failed"}
+
+SETTINGS = {
+    "familiar_acts": Setting(8, parse_int(1, 1000), "watched target acts (and manipulations) per toy kind before the test"),
+    "play_attempts": Setting(3, parse_int(0, 20), "attempts in a response period without an inferred goal"),
+    "play_target_rate": Setting(0.07, parse_float(0.0, 1.0), "P(a play attempt is the target act)"),
+    "motor_noise": Setting(0.008, parse_float(0.0, 0.1), "SD (m) of the infant's keyframe positions"),
+    "threshold": Setting(0.5, parse_float(0.0, 1.0), "P(target goal) above which the infant re-enacts it"),
+}
+
+MEASURES = tuple([Measure("target_acts", "target acts produced, 0-5")]
+                 + [Measure(f"target_act_{t}", f"1 if the {t} target act was produced", "binary") for t in TOYS]
+                 + [Measure(f"latency_{t}", f"seconds to the first {t} target act") for t in TOYS])
+
+M95 = "Meltzoff (1995), Exp. 1"
+DESIGN = Design(
+    measures=MEASURES,
+    study="Meltzoff (1995): re-enactment of intended acts by 18-month-olds",
+    published=(
+        Published("target_acts", 3.8, "A", condition="demonstration_target", age_months=18.0, source=M95),
+        Published("target_acts", 3.5, "A", condition="demonstration_intention", age_months=18.0, source=M95),
+        Published("target_acts", 1.2, "A", condition="adult_manipulation", age_months=18.0, source=M95),
+        Published("target_acts", 0.9, "A", condition="baseline", age_months=18.0, source=M95),
+    ),
+    # the planned comparisons of Exp. 1, and Exp. 2's human against device
+    contrasts=(
+        Contrast("target_acts", "condition", ("demonstration_intention", "demonstration_target"), "Exp. 1: DI vs DT"),
+        Contrast("target_acts", "condition", ("demonstration_intention", "baseline"), "Exp. 1: DI vs BL"),
+        Contrast("target_acts", "condition", ("demonstration_intention", "adult_manipulation"), "Exp. 1: DI vs AM"),
+        Contrast("target_acts", "condition", ("demonstration_target", "baseline"), "Exp. 1: DT vs BL"),
+        Contrast("target_acts", "condition", ("demonstration_target", "adult_manipulation"), "Exp. 1: DT vs AM"),
+        Contrast("target_acts", "condition", ("demonstration_intention", "device"), "Exp. 2: human vs device"),
+    ),
+    plot_by_age=("target_acts",),
+)
+
+
+def noisy(frames, rng, sd: float):
+    return [Keyframe(k.t, k.x + rng.normal(0, sd), k.y + rng.normal(0, sd), k.grip) for k in frames]
+
+
+def perceive(scene: Scene, hand_path) -> tuple[list[int], list[int]]:
+    """States (the toy's kind x the hand's distance bin to its goal site) and actions
+    (towards/still/away), per 0.1 s: what is learned is about objects of that kind."""
+    gx, gy = scene.goal_site
+    base = TOYS.index(scene.toy) * BINS
+    d = [np.hypot(x - gx, y - gy) for x, y in hand_path[::4]]
+    states = [base + (0 if v < 0.03 else 1 if v < 0.07 else 2 if v < 0.15 else 3) for v in d]
+    actions = [0 if b - a < -0.004 else 2 if b - a > 0.004 else 1 for a, b in zip(d, d[1:])]
+    return states, actions
+
+
+def act(toy: str, frames, grip: float) -> tuple[bool, list]:
+    s = Scene(toy)
+    path = s.run(frames, grip)
+    return s.target_act(), path
+
+
+def familiarise(learner: Learner, p: dict, rng) -> None:
+    """Watch adults on toys of each kind; play with them oneself (forward model)."""
+    for toy in TOYS:
+        kinds = ["target"] * p["familiar_acts"] + ["manipulate"] * p["familiar_acts"]
+        for k in rng.permutation(kinds):
+            frames = TARGET[toy] if k == "target" else MANIPULATE[toy]
+            _, path = act(toy, noisy(frames, rng, 0.004), HUMAN_GRIP)
+            states, actions = perceive(Scene(toy), path)
+            goal = TARGET_GOAL if k == "target" else NO_GOAL
+            learner.watch(states, actions, goal)
+            learner.observe_goal(goal)
+            learner.learn_forward(states[:-1], actions, states[1:])
+
+
+def infer(learner: Learner, paths, toy: str, body: str) -> float:
+    """P(target goal | what was watched); the Like-Me rule gates goal attribution."""
+    tracker = learner.intent_tracker()
+    post = np.exp(np.array(learner.goal_logprior()))
+    post = post / post.sum()
+    if body not in LIKE_ME:
+        return float(post[TARGET_GOAL])
+    for path in paths:
+        states, actions = perceive(Scene(toy), path)
+        for s, a, s2 in zip(states[:-1], actions, states[1:]):
+            post = tracker.update(s, a, s2)
+    return float(post[TARGET_GOAL])
+
+
+def run_subject(subject: Subject) -> SubjectResult:
+    p = subject.params
+    rng = np.random.default_rng(subject.seed)
+    learner = Learner(N_STATES, N_ACTIONS, N_GOALS, TabularForwardModel(N_STATES, N_ACTIONS, 0.1),
+                      subject.stage, age_months=subject.age_months)
+    familiarise(learner, p, rng)
+    demo = DEMOS[p["demonstration"]]
+    body = p["demonstrator"]
+    measures, trials, total = {}, [], 0
+    for toy in TOYS:
+        paths, seen_target = [], False
+        if demo is not None:
+            programs = {"target": [("target", TARGET[toy])] * 3, "failed": FAILED[toy],
+                        "manipulate": [("manipulate", MANIPULATE[toy])] * 3}[demo]
+            for kind, frames in programs:
+                ok, path = act(toy, noisy(frames, rng, 0.002), SLIP_GRIP if kind == "slip" else HUMAN_GRIP)
+                paths.append(path)
+                seen_target = seen_target or ok
+        p_goal = infer(learner, paths, toy, body) if demo is not None else np.nan
+        # what the infant does: its stage decides
+        if learner.has_goal_prior and demo is not None and p_goal > p["threshold"]:
+            plan, why = ["target"] * 3, "re-enacts the inferred goal"
+        elif not learner.has_goal_prior and seen_target:
+            plan, why = ["target"] * 3, "re-enacts the end state it saw"
+        elif not learner.has_goal_prior and demo is not None and body in LIKE_ME:
+            plan, why = ["copy"] * 3, "repeats the movement it saw"
+        else:
+            plan = ["target" if rng.random() < p["play_target_rate"] else "manipulate"
+                    for _ in range(p["play_attempts"])]
+            why = "plays"
+        t, latency, done = 2.0, np.nan, False
+        for k, kind in enumerate(plan):
+            frames = {"target": TARGET[toy], "manipulate": MANIPULATE[toy],
+                      "copy": (programs[k % len(programs)][1] if demo else MANIPULATE[toy])}[kind]
+            grip = SLIP_GRIP if kind == "copy" and demo == "failed" and programs[k % 3][0] == "slip" else INFANT_GRIP
+            ok, _ = act(toy, noisy(frames, rng, p["motor_noise"]), grip)
+            if ok and not done and t <= PERIOD:
+                latency, done = t + frames[-1].t, True
+            t += frames[-1].t + 2.0
+            if done or t > PERIOD:
+                break
+        measures[f"target_act_{toy}"] = float(done)
+        measures[f"latency_{toy}"] = latency
+        total += done
+        trials.append({"toy": toy, "p_target_goal": p_goal, "response": why, "target_act": done,
+                       "latency": latency, "demonstration_reached_target": seen_target})
+    measures["target_acts"] = float(total)
+    return SubjectResult(measures, trials)
+
+
+PARADIGM = Paradigm(
+    name=NAME,
+    title="Failed-intent re-enactment: 18-month-olds do what the adult meant to do",
+    reference="Meltzoff (1995), Exps. 1-2; Shon et al. (2007), sections 2.3 and 3.1",
+    env_id="infantsim/failed_intent-v0",
+    conditions={"demonstration_target": {"demonstration": "demonstration_target", "demonstrator": "hand"},
+                "demonstration_intention": {"demonstration": "demonstration_intention", "demonstrator": "hand"},
+                "adult_manipulation": {"demonstration": "adult_manipulation", "demonstrator": "hand"},
+                "baseline": {"demonstration": "baseline", "demonstrator": "hand"},
+                "device": {"demonstration": "device", "demonstrator": "device"}},
+    default_conditions=("demonstration_target", "demonstration_intention", "adult_manipulation",
+                        "baseline", "device"),
+    default_ages=(18.0,),
+    default_n=40,
+    settings=SETTINGS,
+    design=DESIGN,
+    run_subject=run_subject,
+    demo="paradigms.failed_intent.replicate:demo",
+)
