@@ -14,7 +14,9 @@
 3. Response, about 20 s per toy: the stage decides what the infant does, never the
    condition.
    * Stage 4 (it has P(g)): if P(target | watched) > 0.5, it re-enacts the inferred goal
-     with its own target act.
+     through its own motor models (a second Learner over its programs for the toy, target
+     act or manipulation: the forward model from its own tries in play, the prior from the
+     adults it watched), choosing the program by Eq. 5 towards the toy's target state.
    * Below stage 4: it re-enacts the end state it saw reached, if the toy was seen in its
      target state; otherwise it repeats the surface movement it saw.
    * Otherwise it plays: `play_attempts` attempts, each its target act with probability
@@ -50,6 +52,7 @@ SETTINGS = {
     "play_target_rate": Setting(0.07, parse_float(0.0, 1.0), "P(a play attempt is the target act)"),
     "motor_noise": Setting(0.008, parse_float(0.0, 0.1), "SD (m) of the infant's keyframe positions"),
     "threshold": Setting(0.5, parse_float(0.0, 1.0), "P(target goal) above which the infant re-enacts it"),
+    "own_tries": Setting(2, parse_int(0, 100), "tries of each own program per toy kind in play"),
 }
 
 MEASURES = tuple([Measure("target_acts", "target acts produced, 0-5")]
@@ -100,18 +103,35 @@ def act(toy: str, frames, grip: float) -> tuple[bool, list]:
     return s.target_act(), path
 
 
-def familiarise(learner: Learner, p: dict, rng) -> None:
-    """Watch adults on toys of each kind; play with them oneself (forward model)."""
+PROGRAMS = ("target", "manipulate")       # the infant's own motor programs for a toy
+
+
+def motor_state(toy: str, reached: bool = False) -> int:
+    """The toy as the infant's motor models see it: untouched, or in its target state."""
+    return 2 * TOYS.index(toy) + int(reached)
+
+
+def familiarise(learner: Learner, p: dict, rng, motor: Learner | None = None) -> None:
+    """Watch adults on toys of each kind (intent models), and try one's own programs on
+    them (the motor models: P(end state | program) and P(program | toy, goal))."""
     for toy in TOYS:
         kinds = ["target"] * p["familiar_acts"] + ["manipulate"] * p["familiar_acts"]
         for k in rng.permutation(kinds):
             frames = TARGET[toy] if k == "target" else MANIPULATE[toy]
-            _, path = act(toy, noisy(frames, rng, 0.004), HUMAN_GRIP)
+            ok, path = act(toy, noisy(frames, rng, 0.004), HUMAN_GRIP)
             states, actions = perceive(Scene(toy), path)
             goal = TARGET_GOAL if k == "target" else NO_GOAL
             learner.watch(states, actions, goal)
             learner.observe_goal(goal)
             learner.learn_forward(states[:-1], actions, states[1:])
+            if motor is not None:
+                motor.watch([motor_state(toy), motor_state(toy, ok)], [PROGRAMS.index(k)], goal)
+        if motor is not None:
+            for _ in range(p.get("own_tries", 2)):
+                for a, k in enumerate(PROGRAMS):
+                    frames = TARGET[toy] if k == "target" else MANIPULATE[toy]
+                    ok, _ = act(toy, noisy(frames, rng, p["motor_noise"]), INFANT_GRIP)
+                    motor.learn_forward([motor_state(toy)], [a], [motor_state(toy, ok)])
 
 
 def infer(learner: Learner, paths, toy: str, body: str) -> float:
@@ -133,7 +153,9 @@ def run_subject(subject: Subject) -> SubjectResult:
     rng = np.random.default_rng(subject.seed)
     learner = Learner(N_STATES, N_ACTIONS, N_GOALS, TabularForwardModel(N_STATES, N_ACTIONS, 0.1),
                       subject.stage, age_months=subject.age_months)
-    familiarise(learner, p, rng)
+    motor = Learner(2 * len(TOYS), len(PROGRAMS), N_GOALS,
+                    TabularForwardModel(2 * len(TOYS), len(PROGRAMS), 0.1), subject.stage)
+    familiarise(learner, p, rng, motor)
     demo = DEMOS[p["demonstration"]]
     body = p["demonstrator"]
     measures, trials, total = {}, [], 0
@@ -149,7 +171,9 @@ def run_subject(subject: Subject) -> SubjectResult:
         p_goal = infer(learner, paths, toy, body) if demo is not None else np.nan
         # what the infant does: its stage decides
         if learner.has_goal_prior and demo is not None and p_goal > p["threshold"]:
-            plan, why = ["target"] * 3, "re-enacts the inferred goal"
+            # through its own forward model and prior: Eq. 5 towards the toy's target state
+            post = motor.action_posterior(motor_state(toy), motor_state(toy, True), TARGET_GOAL)
+            plan, why = [PROGRAMS[int(np.argmax(post))]] * 3, "re-enacts the inferred goal"
         elif not learner.has_goal_prior and seen_target:
             plan, why = ["target"] * 3, "re-enacts the end state it saw"
         elif not learner.has_goal_prior and demo is not None and body in LIKE_ME:
