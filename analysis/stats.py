@@ -171,6 +171,8 @@ def planned_contrasts(df: pd.DataFrame, contrasts, factors) -> list[TestResult]:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         for c in contrasts:
+            if c.factor not in df or not set(c.levels) <= set(df[c.factor]):
+                continue                      # a run without one of the levels: nothing to compare
             others = [f for f in factors if f != c.factor and f in df.columns]
             blocks = [((), df)] if not others else list(df.groupby(others, sort=True))
             for key, block in blocks:
