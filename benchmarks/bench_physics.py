@@ -27,29 +27,29 @@ def steps_per_second(env, actions, n: int) -> float:
     return n / (time.perf_counter() - t)
 
 
+def subject_seconds(paradigm: str, condition: str, n: int) -> list[float]:
+    """Seconds per simulated subject, one at a time on this core."""
+    out = []
+    for s in plan(registry.get(paradigm), n, 0, conditions=[condition]):
+        t = time.perf_counter()
+        run_one(s)
+        out.append(time.perf_counter() - t)
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--subjects", type=int, default=3, help="object-lift subjects to time")
+    ap.add_argument("--subjects", type=int, default=3, help="subjects of each paradigm to time")
     ap.add_argument("--json", metavar="FILE")
     args = ap.parse_args(argv)
     single_threaded()
-    p = registry.get("object_lift")
-    times = []
-    for s in plan(p, args.subjects, 0, conditions=["frames_differ"]):
-        t = time.perf_counter()
-        run_one(s)
-        times.append(time.perf_counter() - t)
+    times = subject_seconds("object_lift", "frames_differ", args.subjects)
     rng = np.random.default_rng(0)
     bb = steps_per_second(BodyBabblingEnv(max_cycles=10**9),
                           [{"learner": int(a)} for a in rng.integers(0, 9, 1000)], 20_000)
     prog = lift_program("both_down_high")
     ol = steps_per_second(ObjectLiftEnv(), [{"instructor": r, "learner": r} for r in prog], 5_000)
-    fi = registry.get("failed_intent")
-    fi_times = []
-    for s in plan(fi, args.subjects, 0, conditions=["demonstration_intention"]):
-        t = time.perf_counter()
-        run_one(s)
-        fi_times.append(time.perf_counter() - t)
+    fi_times = subject_seconds("failed_intent", "demonstration_intention", args.subjects)
     rows = [("object-lift subject (25 demos, 40 tries), s, worst of "
              f"{len(times)}", f"{max(times):.2f}", "<= 10", max(times) <= 10),
             (f"failed-intent subject (5 toys), s, worst of {len(fi_times)}", f"{max(fi_times):.2f}",
