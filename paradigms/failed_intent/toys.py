@@ -16,7 +16,6 @@ actor's grip strength: a grip that is too weak slips off.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
