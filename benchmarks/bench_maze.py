@@ -95,17 +95,15 @@ def main(argv=None) -> int:
         ("env steps per second", f"{sps:,.0f}", ">= 20,000", sps >= 20_000),
     ]
     print()
-    print(f"{'quantity':<42} {'value':>10} {'target':>10}  result")
-    for q, v, target, ok in table:
-        res = "" if ok is None else ("pass" if ok else "FAIL")
-        print(f"{q:<42} {v:>10} {target:>10}  {res}")
+    from targets import print_targets
+    status = print_targets(table)
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"scaling": out_sizes, "slope_10x10_100x100": slope,
                        "decision_us": decision * 1e6, "intent_update_us": intent * 1e6,
                        "env_steps_per_second": sps, "python": sys.version.split()[0],
                        "machine": platform.machine()}, f, indent=2)
-    return 0 if all(ok is not False for *_, ok in table) else 1
+    return status
 
 
 if __name__ == "__main__":

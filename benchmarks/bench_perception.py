@@ -49,13 +49,12 @@ def main(argv=None) -> int:
             ("eyes-open detection", f"{m['eyes_open_accuracy']:.3f}", ">= 0.95", m["eyes_open_accuracy"] >= 0.95),
             ("gesture recognition", f"{m['gesture_accuracy']:.3f}", ">= 0.95", m["gesture_accuracy"] >= 0.95),
             ("images per second (render + read)", f"{m['images_per_second']:.0f}", "", None)]
-    print(f"{'quantity (' + str(args.faces) + ' fresh faces)':<42} {'value':>8} {'target':>8}  result")
-    for q, v, t, ok in rows:
-        print(f"{q:<42} {v:>8} {t:>8}  {'' if ok is None else ('pass' if ok else 'FAIL')}")
+    from targets import print_targets
+    status = print_targets(rows, f"quantity ({args.faces} fresh faces)")
     if args.json:
         with open(args.json, "w") as f:
             json.dump(m, f, indent=2)
-    return 0 if all(ok is not False for *_, ok in rows) else 1
+    return status
 
 
 if __name__ == "__main__":

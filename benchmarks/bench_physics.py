@@ -56,15 +56,14 @@ def main(argv=None) -> int:
              "<= 5", max(fi_times) <= 5),
             ("body_babbling env steps per second", f"{bb:,.0f}", "", None),
             ("object_lift env steps per second (2 scenes)", f"{ol:,.0f}", "", None)]
-    print(f"{'quantity':<58} {'value':>10} {'target':>8}  result")
-    for q, v, target, ok in rows:
-        print(f"{q:<58} {v:>10} {target:>8}  {'' if ok is None else ('pass' if ok else 'FAIL')}")
+    from targets import print_targets
+    status = print_targets(rows)
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"object_lift_subject_seconds": times, "failed_intent_subject_seconds": fi_times,
                        "body_babbling_steps_per_second": bb,
                        "object_lift_steps_per_second": ol}, f, indent=2)
-    return 0 if all(ok is not False for *_, ok in rows) else 1
+    return status
 
 
 if __name__ == "__main__":
