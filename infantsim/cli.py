@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 from . import registry
-from .errors import InfantsimError
+from .errors import InfantsimError, Interrupted
 from .stages import DEFAULT_TIMELINE, Timeline
 
 
@@ -31,7 +31,16 @@ def _build() -> argparse.ArgumentParser:
     r.add_argument("--subjects", type=int, help="subjects per condition x age (default: the paradigm's)")
     r.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
     r.add_argument("--out", default="results", help="output folder (default: results)")
-    r.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    r.add_argument("--workers", type=int, default=None,
+                   help="worker processes (default: all cores; with --backend dask, the "
+                   "LocalCluster's workers)")
+    r.add_argument("--backend", choices=("local", "dask"), default="local",
+                   help="local process pool (default) or dask.distributed")
+    r.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="with --backend dask: an existing cluster, e.g. tcp://host:8786 "
+                   "(default: start a LocalCluster)")
+    r.add_argument("--overwrite", action="store_true",
+                   help="replace results in --out made with other parameters")
     r.add_argument("--age", type=float, nargs="+", metavar="MONTHS", help="ages in months")
     r.add_argument("--condition", nargs="+", metavar="C", help="conditions to run")
     r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
@@ -105,9 +114,10 @@ def cmd_list(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from analysis.tables import paradigm_tables, render, write_figures
-    from .records import check_writable, package_versions, write_paradigm
-    from .runner import plan, run_subjects, tables
+    """Plan and check everything first; then run each paradigm's missing subjects into its
+    part store, and merge the parts into the paradigm folder."""
+    from .records import PartStore, check_writable, key_difference, package_versions, run_key
+    from .runner import plan
 
     names = args.paradigms or list(registry.paradigms())
     paradigms = [registry.get(n) for n in names]
@@ -115,7 +125,16 @@ def cmd_run(args) -> int:
     sets = _split_sets(args.set, names)
     if args.workers is not None and args.workers < 1:
         raise InfantsimError(f"--workers must be >= 1, got {args.workers}")
-    plans = []
+    if args.scheduler is not None and args.backend != "dask":
+        raise InfantsimError("--scheduler needs --backend dask")
+    if args.backend == "dask":
+        try:
+            import dask.distributed  # noqa: F401
+        except ImportError:
+            raise InfantsimError("--backend dask needs dask.distributed; install it with "
+                                 "pip install 'infantsim[dask]'") from None
+    out = Path(args.out)
+    jobs = []
     for p in paradigms:
         if args.condition:
             bad = [c for c in args.condition if c not in p.conditions]
@@ -123,28 +142,102 @@ def cmd_run(args) -> int:
                 raise InfantsimError(f"unknown condition {bad[0]!r} for {p.name}; choose from "
                                      + ", ".join(p.conditions))
         n = p.default_n if args.subjects is None else args.subjects
-        plans.append((p, n, plan(p, n, args.seed, args.age, args.condition, sets[p.name], timeline)))
-    out = Path(args.out)
-    check_writable(out)
-    for p, n, subjects in plans:
-        results = run_subjects(subjects, args.workers, progress=not args.no_progress, desc=p.name)
-        subj, trials = tables(subjects, results, p.measures)
+        subjects = plan(p, n, args.seed, args.age, args.condition, sets[p.name], timeline)
         manifest = {
             "paradigm": p.name, "command": ["infantsim"] + sys.argv[1:], "seed": args.seed,
             "subjects_per_group": n,
             "conditions": list(dict.fromkeys(s.condition for s in subjects)),
             "ages": list(dict.fromkeys(s.age_months for s in subjects)),
-            "timeline": timeline.to_text(), "workers": args.workers,
+            "timeline": timeline.to_text(), "workers": args.workers, "backend": args.backend,
             "params": {s.condition: dict(s.params) for s in subjects},
             "design": p.design.to_dict(), "versions": package_versions(),
-            "python": sys.version.split()[0],
+            "infantsim": package_versions()["infantsim"], "python": sys.version.split()[0],
         }
-        folder = write_paradigm(out, p.name, subj, trials, manifest)
-        t = paradigm_tables(manifest, subj, trials)
-        write_figures(t, subj, folder)
-        print(render(t, args.format))
-        print(f"wrote {folder}/subjects.csv, trials.csv, manifest.json", file=sys.stderr)
+        jobs.append((p, subjects, manifest))
+    check_writable(out)
+    for p, _, manifest in jobs:             # refuse a folder holding another run, up front
+        if args.overwrite:
+            continue
+        store, key = PartStore(out, p.name), run_key(manifest)
+        old = store.key()
+        where = store.folder
+        if old is None and (out / p.name / "manifest.json").exists():
+            old, where = _stored_run(out / p.name), out / p.name
+        diff = None if old is None else key_difference(old, key)
+        if diff is not None:
+            raise InfantsimError(f"{where} holds a run with {diff}; use another --out, or add "
+                                 "--overwrite to replace it")
+    for p, subjects, manifest in jobs:
+        _run_paradigm(args, out, p, subjects, manifest)
     return 0
+
+
+def _stored_run(folder: Path) -> dict:
+    import json
+    from .records import run_key
+    try:
+        return run_key(json.loads((folder / "manifest.json").read_text()))
+    except (OSError, ValueError, AttributeError):
+        return {}
+
+
+def _run_paradigm(args, out: Path, p, subjects, manifest) -> None:
+    import contextlib
+    import signal
+    from .records import PartStore, run_key, write_paradigm
+    from .runner import execute, progress_bar
+
+    store, final = PartStore(out, p.name), out / p.name
+    if args.overwrite:
+        store.remove()
+    elif store.key() is None and (final / "manifest.json").exists():
+        print(f"{p.name}: all {len(subjects)} subjects are already in {final}; nothing to run",
+              file=sys.stderr)
+        _print_tables(final, args.format)
+        return
+    store.prepare(run_key(manifest))
+    done, damaged = store.finished(subjects)
+    if damaged:
+        print(f"{p.name}: {damaged} part file(s) were truncated or corrupt; re-running those "
+              "subjects", file=sys.stderr)
+    if done:
+        print(f"{p.name}: resuming; {len(done)} of {len(subjects)} subjects are already done",
+              file=sys.stderr)
+    todo = [s for s in subjects if s.subject not in done]
+    by_number = {s.subject: s for s in todo}
+    bar = progress_bar(len(subjects), p.name, not args.no_progress, initial=len(done))
+
+    def stop(signum, frame):
+        raise KeyboardInterrupt
+    # Ctrl-C and SIGTERM stop cleanly (also when started in the background, where a shell
+    # leaves SIGINT ignored)
+    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        with contextlib.closing(execute(todo, args.workers, args.backend, args.scheduler)) as results:
+            for k, r in results:
+                store.write(by_number[k], r.measures, r.trials)
+                bar.update(1)
+    except KeyboardInterrupt:
+        bar.close()
+        raise Interrupted(f"stopped; {store.count()} of {len(subjects)} {p.name} subjects are "
+                          f"saved in {store.folder}; run the same command again to finish") from None
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        bar.close()
+    folder = write_paradigm(out, p.name, store.tables(subjects, p.measures), manifest)
+    store.remove()
+    print(f"wrote {folder}/subjects.csv, trials.csv, manifest.json", file=sys.stderr)
+    _print_tables(folder, args.format)
+
+
+def _print_tables(folder: Path, fmt: str) -> None:
+    from analysis.tables import paradigm_tables, render, write_figures
+    from .records import load_paradigm
+    manifest, subj, trials = load_paradigm(folder)
+    t = paradigm_tables(manifest, subj, trials)
+    write_figures(t, subj, folder)
+    print(render(t, fmt))
 
 
 def cmd_report(args) -> int:
@@ -198,6 +291,9 @@ def main(argv: list[str] | None = None) -> int:
     except InfantsimError as e:
         print(f"infantsim: error: {e}", file=sys.stderr)
         return 2
+    except Interrupted as e:
+        print(f"infantsim: {e}", file=sys.stderr)
+        return 130
     except KeyboardInterrupt:
         print("infantsim: interrupted", file=sys.stderr)
         return 130

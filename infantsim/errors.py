@@ -11,3 +11,7 @@ class LayoutError(InfantsimError):
     def __init__(self, source: str, line: int, column: int, message: str):
         self.source, self.line, self.column = source, line, column
         super().__init__(f"{source}:{line}:{column}: {message}")
+
+
+class Interrupted(Exception):
+    """Ctrl-C or SIGTERM stopped a run; the message says what was kept and how to resume."""

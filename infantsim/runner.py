@@ -7,11 +7,16 @@ returns them in subject order and the tables are byte-identical for any `--worke
 
 from __future__ import annotations
 
+import itertools
 import os
+import signal
 import sys
+import threading
+import time
 import zlib
-from collections.abc import Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Iterable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 
 import numpy as np
 import pandas as pd
@@ -62,18 +67,43 @@ def run_one(subject: Subject) -> SubjectResult:
     return registry.get(subject.paradigm).run_subject(subject)
 
 
+def run_chunk(chunk: Sequence[Subject]) -> list[tuple[int, SubjectResult]]:
+    """Run a few subjects in one job (fewer round trips for fast paradigms)."""
+    single_threaded()
+    return [(s.subject, run_one(s)) for s in chunk]
+
+
 THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+_single = False
 
 
 def single_threaded() -> None:
     """One BLAS/OpenMP thread per job: subjects are the parallel unit, and small matrices
     (HMMs, k-means) run far slower when several processes each spin up threads. The
     variables cover libraries loaded later (OpenMP reads them at load); threadpoolctl
-    covers those already loaded. A value the user set is kept."""
+    covers those already loaded. A value the user set is kept. Done once per process."""
+    global _single
+    if _single:
+        return
     for v in THREAD_VARS:
         os.environ.setdefault(v, "1")
     from threadpoolctl import threadpool_limits
     threadpool_limits(1)
+    _single = True
+
+
+def _worker_init() -> None:
+    """Worker processes leave Ctrl-C to the main process, which stops them cleanly, and
+    exit if the main process dies (kill -9) rather than linger as orphans."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    single_threaded()
+    parent = os.getppid()
+
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+    threading.Thread(target=watch, daemon=True).start()
 
 
 def default_workers() -> int:
@@ -81,34 +111,126 @@ def default_workers() -> int:
                else (os.cpu_count() or 1))
 
 
-def run_subjects(subjects: Sequence[Subject], workers: int | None = None,
-                 progress: bool = True, desc: str = "") -> list[SubjectResult]:
+BACKENDS = ("local", "dask")
+
+
+def chunks(subjects: Sequence[Subject], workers: int) -> list[list[Subject]]:
+    """Jobs of up to 16 subjects, at least 8 jobs per worker when there are enough."""
+    size = max(1, min(16, len(subjects) // (workers * 8)))
+    return [list(subjects[i:i + size]) for i in range(0, len(subjects), size)]
+
+
+def execute(subjects: Sequence[Subject], workers: int | None = None, backend: str = "local",
+            scheduler: str | None = None) -> Iterator[tuple[int, SubjectResult]]:
+    """(subject number, result) for every subject, in the order they finish.
+
+    `local` runs in this process (1 worker) or a process pool; `dask` runs on
+    dask.distributed: a LocalCluster of `workers` processes, or the cluster at
+    `scheduler`. At most a few jobs per worker are in flight, so memory does not grow
+    with the batch, and an interrupt loses only the subjects being run.
+    """
     workers = default_workers() if workers is None else int(workers)
     if workers < 1:
         raise InfantsimError(f"--workers must be >= 1, got {workers}")
-    bar = _progress(len(subjects), desc, progress)
-    results: list[SubjectResult] = []
+    if backend not in BACKENDS:
+        raise InfantsimError(f"unknown --backend {backend!r}; choose local or dask")
+    if scheduler is not None and backend != "dask":
+        raise InfantsimError("--scheduler needs --backend dask")
+    if not subjects:
+        return
+    if backend == "dask":
+        yield from _execute_dask(subjects, workers, scheduler)
+    elif workers == 1 or len(subjects) == 1:
+        single_threaded()
+        for s in subjects:
+            yield s.subject, run_one(s)
+    else:
+        yield from _execute_pool(subjects, workers)
+
+
+def _execute_pool(subjects, workers):
+    jobs = iter(chunks(subjects, workers))
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_init)
+    pending = set()
     try:
-        if workers == 1 or len(subjects) == 1:
-            single_threaded()
-            for s in subjects:
-                results.append(run_one(s))
-                bar.update(1)
+        for job in itertools.islice(jobs, 2 * workers):
+            pending.add(pool.submit(run_chunk, job))
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for f in done:
+                yield from f.result()
+                nxt = next(jobs, None)
+                if nxt is not None:
+                    pending.add(pool.submit(run_chunk, nxt))
+    except BrokenProcessPool:
+        raise InfantsimError("a worker process died (out of memory?); finished subjects are "
+                             "kept: run the same command again to finish") from None
+    finally:
+        if pending:            # interrupted: stop the workers now, not after their jobs
+            for f in pending:
+                f.cancel()
+            for proc in list(getattr(pool, "_processes", {}).values()):
+                proc.terminate()
+        pool.shutdown(wait=not pending, cancel_futures=True)
+
+
+def _execute_dask(subjects, workers, scheduler):
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise InfantsimError("--backend dask needs dask.distributed; install it with "
+                             "pip install 'infantsim[dask]'") from None
+    import logging
+    cluster = None
+    try:
+        if scheduler is None:
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=logging.ERROR)
+            client = Client(cluster)
         else:
-            chunk = max(1, min(16, len(subjects) // (workers * 8)))
-            with ProcessPoolExecutor(max_workers=workers, initializer=single_threaded) as pool:
-                for r in pool.map(run_one, subjects, chunksize=chunk):
-                    results.append(r)
-                    bar.update(1)
+            client = Client(scheduler, timeout="10s")
+    except (OSError, TimeoutError, ValueError) as e:
+        if cluster is not None:
+            cluster.close()
+        where = f"the Dask scheduler at {scheduler}" if scheduler else "a Dask LocalCluster"
+        raise InfantsimError(f"cannot start or reach {where} ({e}); check --scheduler") from None
+    n_workers = max(1, len(client.scheduler_info().get("workers", {})) or workers)
+    jobs = iter(chunks(subjects, n_workers))
+    running = as_completed()
+    try:
+        for job in itertools.islice(jobs, 2 * n_workers):
+            running.add(client.submit(run_chunk, job, pure=False))
+        for f in running:
+            yield from f.result()
+            f.release()
+            nxt = next(jobs, None)
+            if nxt is not None:
+                running.add(client.submit(run_chunk, nxt, pure=False))
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def run_subjects(subjects: Sequence[Subject], workers: int | None = None,
+                 progress: bool = True, desc: str = "", backend: str = "local",
+                 scheduler: str | None = None) -> list[SubjectResult]:
+    """Run a batch in memory; results in subject order (for tests and figure scripts)."""
+    bar = progress_bar(len(subjects), desc, progress)
+    got: dict[int, SubjectResult] = {}
+    try:
+        for k, r in execute(subjects, workers, backend, scheduler):
+            got[k] = r
+            bar.update(1)
     finally:
         bar.close()
-    return results
+    return [got[s.subject] for s in subjects]
 
 
-def _progress(total: int, desc: str, enabled: bool):
+def progress_bar(total: int, desc: str, enabled: bool, initial: int = 0):
     from tqdm import tqdm
     return tqdm(total=total, desc=desc, unit="subject", disable=None if enabled else True,
-                file=sys.stderr, leave=False)
+                file=sys.stderr, leave=False, initial=initial)
 
 
 def tables(subjects: Sequence[Subject], results: Iterable[SubjectResult],
