@@ -53,7 +53,9 @@ def paradigm_tables(manifest: dict, subjects: pd.DataFrame, trials: pd.DataFrame
         row = {f: fmt_level(v) for f, v in zip(factors, key)}
         row["stage"] = ",".join(str(s) for s in sorted(block["stage"].unique()))
         for m in design.measures:
-            row[m.name] = describe(block[m.name]) if m.name in block else None
+            # a measure this group does not record (all missing) gets no row
+            has = m.name in block and block[m.name].notna().any()
+            row[m.name] = describe(block[m.name]) if has else None
         rows.append(row)
     tests = design_tests(subjects, design.measures, factors)
     tests += planned_contrasts(subjects, design.contrasts, factors)

@@ -68,7 +68,7 @@ def test_same_seed_same_subject():
     p = registry.get("maze_world")
     a = run_subjects(plan(p, 2, 7, ages=[18]), workers=1, progress=False)
     b = run_subjects(plan(p, 2, 7, ages=[18]), workers=1, progress=False)
-    assert [r.measures for r in a] == [r.measures for r in b]
+    assert [repr(r.measures) for r in a] == [repr(r.measures) for r in b]   # NaN-safe
 
 
 def test_fig4c_claim_rate_across_30_seeds():

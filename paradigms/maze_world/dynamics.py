@@ -95,3 +95,16 @@ class ShortestPathInstructor:
             return int(u / self.epsilon * N_ACTIONS) % N_ACTIONS
         moves = self._best[goal][cell]
         return moves[0] if len(moves) == 1 else moves[int(rng.integers(len(moves)))]
+
+
+def inverse_planner(layout: Layout, p_success=DEFAULT_P_SUCCESS, beta: float = 2.0,
+                    gamma: float = 0.25, goal_prior=None):
+    """The BST (2009) observer of this maze: it knows the true dynamics and plans for each
+    goal (value iteration over the cells that can reach it)."""
+    from infantsim.inverse_planning import InversePlanner
+    dyn = MazeDynamics(layout, p_success)
+    next_state = np.asarray(dyn._next).reshape(layout.n_states, N_ACTIONS)
+    active = np.stack([distances_from(layout.free, g).ravel() >= 0
+                       for g in layout.goals])
+    return InversePlanner(next_state, true_kernel(p_success), layout.goal_states, active,
+                          beta=beta, gamma=gamma, goal_prior=goal_prior)

@@ -15,7 +15,9 @@
    `max_steps` steps, choosing actions with Eq. 5 (see `Learner.desired_next_state`).
 4. Intent inference: `intent_trials` fresh instructor trajectories, each towards a goal
    drawn from `goal_prior`; at every step the learner computes the per-step posterior
-   (Eq. 8, the paper's) and the accumulated one (our variant).
+   (Eq. 8, the paper's) and the accumulated one (our variant). With `observer=bip`
+   (condition `bip`), Bayesian inverse planning (Baker, Saxe & Tenenbaum 2009; it knows
+   the true dynamics and goal prior) reads the same trajectories, M1 and M2.
 """
 
 from __future__ import annotations
@@ -35,7 +37,8 @@ from infantsim.protocol import (Design, Measure, Paradigm, Published, Setting, S
                                 parse_int, parse_list, parse_text)
 from stimuli.mazes import Layout, load_layout, open_field
 
-from .dynamics import DEFAULT_P_SUCCESS, N_ACTIONS, STAY, ShortestPathInstructor, true_kernel
+from .dynamics import (DEFAULT_P_SUCCESS, N_ACTIONS, STAY, ShortestPathInstructor,
+                       inverse_planner, true_kernel)
 from .env import MazeWorldEnv
 
 NAME = "maze_world"
@@ -64,6 +67,12 @@ SETTINGS = {
     "alpha_prior": Setting(0.1, parse_float(0.0, 1e6), "pseudocount per action of P(a|s,g)"),
     "alpha_forward": Setting(0.1, parse_float(0.0, 1e6),
                              "pseudocount per effect of the forward model"),
+    "observer": Setting("greedy", parse_choice("greedy", "bip"),
+                        "bip adds Bayesian inverse planning (Baker, Saxe & Tenenbaum 2009) "
+                        "on the same watched trajectories"),
+    "bip_beta": Setting(2.0, parse_float(0.0, 100.0), "inverse planning: Boltzmann rationality"),
+    "bip_gamma": Setting(0.25, parse_float(0.0, 1.0),
+                         "inverse planning M2: probability that the goal switches per step"),
 }
 
 MEASURES = (
@@ -73,6 +82,10 @@ MEASURES = (
             "true one, per-step Eq. 8 (the paper's)"),
     Measure("intent_accuracy_accumulated", "the same, accumulated over the trajectory "
             "(our variant)"),
+    Measure("bip_accuracy_m1", "the same for Bayesian inverse planning, one goal per "
+            "trajectory (BST 2009 M1; observer=bip only)"),
+    Measure("bip_accuracy_m2", "the same for inverse planning with goal switches "
+            "(BST 2009 M2; observer=bip only)"),
     Measure("forward_model_error", "mean absolute difference between the learned and the "
             "true action-outcome kernel (Fig. 3c)"),
 )
@@ -241,9 +254,22 @@ def train(p: dict, stage: int, rng: np.random.Generator):
     return learner, env, instructor, trials
 
 
+@functools.lru_cache(maxsize=8)
+def _planner(layout: str, p_success: tuple, beta: float, gamma: float, goal_prior: tuple):
+    """Planning depends on the maze and the observer only: done once per process."""
+    return inverse_planner(_layout(layout), p_success, beta, gamma, goal_prior)
+
+
 def run_subject(subject: Subject) -> SubjectResult:
     p = subject.params
     rng = np.random.default_rng(subject.seed)
+    bip = None
+    if p["observer"] == "bip":
+        bip = _planner(p["layout"], tuple(p["p_success"]), p["bip_beta"], p["bip_gamma"],
+                       tuple(p["goal_prior"]))
+        # its own stream for tie-breaks, so the trajectories are those of the greedy run
+        bip_rng = np.random.default_rng(np.random.SeedSequence(subject.seed, spawn_key=(1,)))
+    bip_ok = {"M1": 0, "M2": 0}
     learner, env, instructor, trials = train(p, subject.stage, rng)
     layout = env.layout
 
@@ -266,9 +292,17 @@ def run_subject(subject: Subject) -> SubjectResult:
         n_steps += len(per)
         n_ok += hit
         n_ok_acc += hit_acc
-        trials.append({"phase": "intent", "goal": g + 1, "reached": ok, "steps": len(per),
-                       "intent_accuracy": hit / max(len(per), 1),
-                       "intent_accuracy_accumulated": hit_acc / max(len(per), 1)})
+        row = {"phase": "intent", "goal": g + 1, "reached": ok, "steps": len(per),
+               "intent_accuracy": hit / max(len(per), 1),
+               "intent_accuracy_accumulated": hit_acc / max(len(per), 1)}
+        if bip is not None:
+            seen = actions if p["actions_observed"] else None
+            for model in ("M1", "M2"):
+                post = bip.posteriors(states, seen, model)
+                h = sum(_argmax(x, bip_rng) == g for x in post)
+                bip_ok[model] += h
+                row[f"bip_accuracy_{model.lower()}"] = h / max(len(per), 1)
+        trials.append(row)
 
     err = float(np.abs(learner.forward.kernel() - true_kernel(p["p_success"])).mean())
     measures = {
@@ -276,6 +310,8 @@ def run_subject(subject: Subject) -> SubjectResult:
         "imitation_steps": float(np.mean(steps)) if steps else float("nan"),
         "intent_accuracy": n_ok / max(n_steps, 1),
         "intent_accuracy_accumulated": n_ok_acc / max(n_steps, 1),
+        "bip_accuracy_m1": bip_ok["M1"] / max(n_steps, 1) if bip else float("nan"),
+        "bip_accuracy_m2": bip_ok["M2"] / max(n_steps, 1) if bip else float("nan"),
         "forward_model_error": err,
     }
     return SubjectResult(measures, trials)
@@ -288,7 +324,7 @@ PARADIGM = Paradigm(
     reference="Shon, Storz, Meltzoff & Rao (2007), section 4.1, Figs. 3-5",
     env_id="infantsim/maze_world-v0",
     conditions={"standard": {}, "states_only": {"actions_observed": False},
-                "maze_babbling": {"babbling_arena": "maze"}},
+                "maze_babbling": {"babbling_arena": "maze"}, "bip": {"observer": "bip"}},
     default_conditions=("standard",),
     default_ages=(-1.0, 0.0, 9.0, 18.0),
     default_n=30,
