@@ -1,0 +1,186 @@
+"""Batches at scale: the same bytes on every backend, resuming, interrupts, damaged parts."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from infantsim import registry
+
+EXE = str(Path(sys.executable).parent / "infantsim")
+# the cheapest batch that still gives every worker several subjects: 2 groups x 2
+SMALL = {name: ["--subjects", "2", "--age", str(registry.get(name).default_ages[0]),
+                "--condition", *list(registry.get(name).default_conditions)[:2]]
+         for name in registry.paradigms()}
+CHEAP = {"object_lift": ["demos=8", "iterations=8", "push_train=2", "push_demos=4"],
+         "body_babbling": ["reference_steps=4000", "babbling_steps=300", "held_out=200"]}
+for name, sets in CHEAP.items():
+    for item in sets:
+        SMALL[name] += ["--set", item]
+
+
+@pytest.fixture(scope="module")
+def dask_cluster():
+    distributed = pytest.importorskip("dask.distributed")
+    import logging
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                       dashboard_address=None, silence_logs=logging.ERROR)
+    yield cluster.scheduler_address
+    cluster.close()
+
+
+@pytest.mark.parametrize("name", sorted(SMALL))
+def test_every_backend_gives_the_same_bytes(cli, tmp_path, dask_cluster, name):
+    runs = {"w1": ["--workers", "1"], "w2": ["--workers", "2"],
+            "dask": ["--backend", "dask", "--scheduler", dask_cluster]}
+    for label, extra in runs.items():
+        status, _, err = cli("run", name, "--out", tmp_path / label, "--seed", "11",
+                             "--no-progress", *SMALL[name], *extra)
+        assert status == 0, err
+    for fname in ("subjects.csv", "trials.csv"):
+        ref = (tmp_path / "w1" / name / fname).read_bytes()
+        for label in ("w2", "dask"):
+            assert (tmp_path / label / name / fname).read_bytes() == ref, (label, fname)
+
+
+def test_dask_local_cluster_by_default(cli, tmp_path):
+    pytest.importorskip("dask.distributed")
+    args = ["run", "maze_world", "--subjects", "6", "--age", "18", "--no-progress"]
+    assert cli(*args, "--out", tmp_path / "a", "--workers", "2")[0] == 0
+    status, _, err = cli(*args, "--out", tmp_path / "b", "--backend", "dask", "--workers", "2")
+    assert status == 0, err
+    assert ((tmp_path / "a/maze_world/subjects.csv").read_bytes()
+            == (tmp_path / "b/maze_world/subjects.csv").read_bytes())
+
+
+def test_missing_dask_is_a_clear_error(cli, tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "dask.distributed", None)      # as if not installed
+    status, _, err = cli("run", "maze_world", "--backend", "dask", "--out", tmp_path)
+    assert status == 2 and "pip install 'infantsim[dask]'" in err and err.count("\n") == 1
+    status, _, err = cli("run", "maze_world", "--scheduler", "tcp://x:1", "--out", tmp_path)
+    assert status == 2 and "--scheduler needs --backend dask" in err
+
+
+# ---- resuming ----------------------------------------------------------------------
+ARGS = ["run", "maze_world", "--subjects", "200", "--age", "18", "--seed", "4",
+        "--workers", "2", "--no-progress"]
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """An uninterrupted 200-subject maze batch."""
+    out = tmp_path_factory.mktemp("ref")
+    r = subprocess.run([EXE, *ARGS, "--out", str(out)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return out / "maze_world"
+
+
+def _start_and_stop(out: Path, sig: int, after: int = 30):
+    """Start the batch, send `sig` once `after` subjects are saved; returns the process."""
+    proc = subprocess.Popen([EXE, *ARGS, "--out", str(out)], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
+    parts = out / "maze_world.parts"
+    deadline = time.time() + 120
+    while time.time() < deadline and proc.poll() is None:
+        if parts.is_dir() and len(list(parts.glob("subject-*.part"))) >= after:
+            break
+        time.sleep(0.05)
+    assert proc.poll() is None, "the batch finished before it could be stopped"
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    return proc, err
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT, signal.SIGTERM],
+                         ids=["kill-9", "SIGINT", "SIGTERM"])
+def test_stopped_batch_resumes_to_the_same_bytes(tmp_path, reference, sig):
+    proc, err = _start_and_stop(tmp_path, sig)
+    saved = len(list((tmp_path / "maze_world.parts").glob("subject-*.part")))
+    assert 30 <= saved < 200
+    assert not (tmp_path / "maze_world").exists()              # nothing half-written
+    if sig != signal.SIGKILL:
+        assert proc.returncode == 130
+        assert "Traceback" not in err and err.count("\n") == 1
+        assert "run the same command again" in err and f"{saved} of 200" in err
+    r = subprocess.run([EXE, *ARGS, "--out", str(tmp_path)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert f"{saved} of 200 subjects are already done" in r.stderr
+    subj = (tmp_path / "maze_world" / "subjects.csv").read_text().splitlines()
+    numbers = [int(line.split(",")[0]) for line in subj[1:]]
+    assert numbers == list(range(1, 201))                      # all, each exactly once
+    for fname in ("subjects.csv", "trials.csv"):
+        assert (tmp_path / "maze_world" / fname).read_bytes() == (reference / fname).read_bytes()
+    assert not (tmp_path / "maze_world.parts").exists()
+    time.sleep(1.0)                    # orphaned workers (kill -9) notice and leave
+    ps = subprocess.run(["ps", "-eo", "args"], capture_output=True, text=True).stdout
+    assert str(tmp_path) not in ps
+
+
+def _interrupted(cli, out, monkeypatch, after: int, extra=()):
+    """Run in-process and stop it (as Ctrl-C would) after `after` subjects."""
+    import infantsim.runner as runner
+    real = runner.execute
+
+    def stops(*a, **k):
+        for i, item in enumerate(real(*a, **k)):
+            if i == after:
+                raise KeyboardInterrupt
+            yield item
+    monkeypatch.setattr(runner, "execute", stops)
+    status, _, err = cli("run", "maze_world", "--subjects", "10", "--age", "18", "--workers",
+                         "1", "--no-progress", "--out", out, *extra)
+    monkeypatch.setattr(runner, "execute", real)
+    return status, err
+
+
+def test_damaged_parts_are_detected_and_rerun(cli, tmp_path, monkeypatch):
+    args = ["run", "maze_world", "--subjects", "10", "--age", "18", "--workers", "1",
+            "--no-progress"]
+    assert cli(*args, "--out", tmp_path / "ref")[0] == 0
+    status, err = _interrupted(cli, tmp_path / "cut", monkeypatch, after=6)
+    assert status == 130 and "6 of 10" in err
+    parts = tmp_path / "cut" / "maze_world.parts"
+    a, b, c = sorted(parts.glob("subject-*.part"))[:3]
+    a.write_bytes(a.read_bytes()[:40])                          # truncated
+    data = bytearray(b.read_bytes())
+    data[20] ^= 1                                               # one flipped bit
+    b.write_bytes(bytes(data))
+    c.write_bytes(b"")                                          # empty
+    (parts / ".subject-0000009.part.x.tmp").write_bytes(b"half")   # a killed write
+    status, _, err = cli(*args, "--out", tmp_path / "cut")
+    assert status == 0, err
+    assert "3 part file(s) were truncated or corrupt" in err and "3 of 10" in err
+    for fname in ("subjects.csv", "trials.csv"):
+        assert ((tmp_path / "cut/maze_world" / fname).read_bytes()
+                == (tmp_path / "ref/maze_world" / fname).read_bytes())
+
+
+def test_other_parameters_are_refused_by_name_unless_overwrite(cli, tmp_path, monkeypatch):
+    out = tmp_path / "o"
+    base = ["run", "maze_world", "--subjects", "3", "--age", "18", "--no-progress",
+            "--workers", "1", "--out", out]
+    assert cli(*base)[0] == 0
+    cases = [(["--seed", "5"], "--seed 0 (this command: --seed 5)"),
+             (["--set", "epsilon=0.2"], "--set epsilon=0.1 in condition standard"),
+             (["--subjects", "4"], "--subjects 3 (this command: --subjects 4)")]
+    for extra, words in cases:
+        status, _, err = cli(*base, *extra)
+        assert status == 2 and words in err and "--overwrite" in err, err
+        assert err.count("\n") == 1
+    before = (out / "maze_world" / "subjects.csv").read_bytes()
+    status, _, err = cli(*base)                                 # same run: nothing to do
+    assert status == 0 and "nothing to run" in err
+    assert (out / "maze_world" / "subjects.csv").read_bytes() == before
+    status, _, err = cli(*base, "--seed", "5", "--overwrite")
+    assert status == 0, err
+    assert (out / "maze_world" / "subjects.csv").read_bytes() != before
+    # an interrupted run is protected the same way
+    status, _ = _interrupted(cli, tmp_path / "p", monkeypatch, after=2)
+    assert status == 130
+    status, _, err = cli("run", "maze_world", "--subjects", "10", "--age", "18", "--seed", "1",
+                         "--no-progress", "--out", tmp_path / "p")
+    assert status == 2 and "maze_world.parts holds a run with --seed 0" in err
