@@ -284,12 +284,18 @@ COMMANDS = {"list": cmd_list, "run": cmd_run, "report": cmd_report,
             "replicate": cmd_replicate, "demo": cmd_demo, "stimuli": cmd_stimuli}
 
 
+def _printable(text: str) -> str:
+    """Escape control characters (a user's argument may hold any), so a message stays on
+    one line."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 def main(argv: list[str] | None = None) -> int:
     try:
         args = _build().parse_args(argv)
         return COMMANDS[args.command](args)
     except InfantsimError as e:
-        print(f"infantsim: error: {e}", file=sys.stderr)
+        print(f"infantsim: error: {_printable(str(e))}", file=sys.stderr)
         return 2
     except Interrupted as e:
         print(f"infantsim: {e}", file=sys.stderr)

@@ -1,0 +1,216 @@
+"""Property-based tests (hypothesis): every parser and the command line as a whole either
+succeed or refuse with one line that names the fault; they never crash."""
+
+import contextlib
+import io
+import math
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import assume, event, given, strategies as st
+
+from infantsim import registry
+from infantsim.errors import InfantsimError
+from infantsim.learner import Learner
+from infantsim.models import TabularForwardModel
+from infantsim.protocol import SubjectResult
+from infantsim.stages import Stage, Timeline
+from stimuli.mazes import parse_layout, random_maze
+
+PARADIGMS = registry.paradigms()
+KEYS = sorted((name, key) for name, p in PARADIGMS.items() for key in p.settings)
+# texts that sit on the edges of what parsers accept
+EDGES = ["", " ", "0", "1", "-1", "2", "0.5", "1e309", "-1e309", "nan", "inf", "true", "no",
+         "1,2", "0.2,0.3,0.5", "1,,2", ",", "paper", "map", "sample", "bip", "open", "maze",
+         "right_down_high", "9" * 30, "1_000", "0x10", "é", "a=b", "\x00"]
+texts = st.one_of(st.sampled_from(EDGES), st.text(max_size=20))
+
+
+def one_line(e: Exception) -> bool:
+    return "\n" not in str(e) and len(str(e)) > 0
+
+
+@pytest.mark.parametrize("name,key", KEYS, ids=[f"{n}.{k}" for n, k in KEYS])
+@given(text=texts)
+def test_every_set_parser_parses_or_names_its_key(name, key, text):
+    setting = PARADIGMS[name].settings[key]
+    try:
+        value = setting.parse(key, text)
+    except InfantsimError as e:
+        assert one_line(e) and key in str(e)
+    else:
+        if isinstance(value, float):
+            assert math.isfinite(value)
+
+
+@given(name=st.sampled_from(sorted(PARADIGMS)), data=st.data())
+def test_settings_together_resolve_or_refuse(name, data):
+    """Any mix of --set values, in any condition: parameters, or a one-line refusal."""
+    p = PARADIGMS[name]
+    keys = data.draw(st.lists(st.sampled_from(sorted(p.settings)), max_size=4, unique=True))
+    overrides = {k: data.draw(texts) for k in keys}
+    condition = data.draw(st.sampled_from(sorted(p.conditions)))
+    try:
+        params = p.parameters(overrides, condition)
+    except InfantsimError as e:
+        assert one_line(e)
+    else:
+        assert set(p.settings) <= set(params)
+
+
+@given(st.one_of(st.text(max_size=30), st.lists(st.floats(allow_nan=True), max_size=7)
+                 .map(lambda v: ",".join(map(str, v)))))
+def test_timeline_parses_or_refuses(text):
+    try:
+        t = Timeline.parse(text)
+    except InfantsimError as e:
+        assert one_line(e)
+    else:
+        assert t.to_text() and Timeline.parse(t.to_text()) == t
+
+
+@given(st.lists(st.one_of(st.text(max_size=15),
+                          st.builds("{}={}".format, st.sampled_from(
+                              ["kind", "n", "seed", "pan", "tilt", "eyes_open", "gesture",
+                               "radius", "n_objects", "colour"]), texts)), max_size=4))
+def test_stimulus_sets_parse_or_refuse(items):
+    from stimuli.export import parse_sets
+    try:
+        parse_sets(items)
+    except InfantsimError as e:
+        assert one_line(e)
+
+
+@given(st.text(max_size=80))
+def test_layout_parser_never_crashes_on_any_text(text):
+    from infantsim.errors import LayoutError
+    try:
+        lay = parse_layout(text, "any.txt")
+    except LayoutError as e:
+        assert e.line >= 1 and e.column >= 1 and one_line(e)
+    else:
+        assert parse_layout(lay.to_text()).goals == lay.goals
+
+
+@given(st.integers(3, 25), st.integers(3, 25), st.integers(1, 4), st.integers(0, 2**32))
+def test_random_mazes_round_trip_through_the_text_format(w, h, k, seed):
+    assume(w * h > 2 * k + 4)
+    try:
+        lay = random_maze(w, h, k, np.random.default_rng(seed))
+    except InfantsimError:
+        return                                   # too small for k goals: refused, fine
+    again = parse_layout(lay.to_text())
+    assert (again.free == lay.free).all() and again.goals == lay.goals
+    assert again.start == lay.start
+
+
+counts = st.lists(st.tuples(st.integers(0, 3), st.integers(0, 3), st.integers(0, 3),
+                            st.integers(0, 2)), max_size=25)
+
+
+@given(counts, st.floats(0.0, 2.0), st.floats(0.0, 2.0), st.booleans(), st.data())
+def test_learner_posteriors_never_nan_even_with_zero_counts(seen, a_fwd, a_pri, observed, data):
+    """Eq. 5 and Eq. 8 (and the accumulated variant) stay distributions when histograms
+    are empty and pseudocounts are 0, where naive products would be 0/0."""
+    forward = TabularForwardModel(4, 4, alpha=a_fwd)
+    lrn = Learner(4, 4, 3, forward, Stage.INFERRING_INTENT, alpha_prior=a_pri)
+    for s, a, s2, g in seen:
+        lrn.learn_forward([s], [a], [s2])
+        lrn.watch([s, s2], [a], g)
+        lrn.observe_goal(g)
+    s, a, s2, g = data.draw(st.tuples(st.integers(0, 3), st.integers(0, 3),
+                                      st.integers(0, 3), st.integers(0, 2)))
+    post = lrn.action_posterior(s, s2, g)
+    intent = lrn.intent(s, a if observed else None, s2)
+    tracker = lrn.intent_tracker()
+    acc = [tracker.update(s, a if observed else None, s2) for _ in range(3)][-1]
+    for p in (post, intent, acc):
+        assert np.all(np.isfinite(p)) and np.all(p >= 0) and p.sum() == pytest.approx(1.0)
+    e = lrn.action_entropy(s, g)
+    assert 0.0 <= e <= math.log(4) + 1e-9
+
+
+# ---- the command line as a whole ----------------------------------------------------
+def _fake_execute(subjects, *args, **kwargs):
+    """Stand-in for the subjects themselves (tested per paradigm): instant, seeded records,
+    so every generated command line exercises planning, records, merging and tables."""
+    for s in subjects:
+        rng = np.random.default_rng(s.seed)
+        p = registry.get(s.paradigm)
+        yield s.subject, SubjectResult({m: float(rng.random()) for m in p.measures},
+                                       [{"phase": "x", "value": float(rng.random())}])
+
+
+def _fake_hook(self, name):
+    return lambda *a, **k: None
+
+
+values = {
+    "--subjects": ["1", "2", "0", "-1", "x", "1.5", ""],
+    "--seed": ["0", "7", "-1", "x", "99999999999999999999"],
+    "--age": ["18", "0", "-1", "9", "0.5", "400", "nan", "inf", "x"],
+    "--condition": sorted({c for p in PARADIGMS.values() for c in p.conditions}) + ["zzz"],
+    "--set": [f"{k}={v}" for _, k in KEYS[::3] for v in ("1", "0", "x")] + ["a", "=", "k="],
+    "--timeline": ["-3,0,9,18,36", "1,2", "x", "5,4,3,2,1", "-3,0,9,18,nan"],
+    "--workers": ["1", "0", "-2", "x"],
+    "--backend": ["local", "dask", "slurm"],
+    "--scheduler": ["tcp://127.0.0.1:1"],
+    "--format": ["md", "csv", "latex", "html", "pdf"],
+    "--quick": [], "--no-progress": [], "--overwrite": [], "--help": [],
+}
+words = st.one_of(st.sampled_from(sorted(PARADIGMS) + ["nope", "export", "-", "--"]),
+                  st.text(max_size=8))
+
+
+@st.composite
+def argv(draw):
+    cmd = draw(st.sampled_from(["list", "run", "run", "run", "report", "replicate", "demo",
+                                "stimuli", "frobnicate", ""]))
+    out = [cmd] if cmd else []
+    for _ in range(draw(st.integers(0, 6))):
+        if draw(st.booleans()):
+            flag = draw(st.sampled_from(sorted(values) + ["--out", "--bogus"]))
+            out.append(flag)
+            if flag == "--out":
+                out.append(draw(st.sampled_from(["OUT", "OUT/sub", "FILE", "FILE/x", "OUT/a.gif"])))
+            elif values.get(flag):
+                out.append(draw(st.sampled_from(values[flag])))
+        else:
+            out.append(draw(words))
+    if draw(st.booleans()) and "--out" not in out and cmd in ("run", "replicate", "demo"):
+        out += ["--out", "OUT" if cmd != "demo" else "OUT/a.gif"]
+    return out
+
+
+@given(argv())
+def test_any_command_line_succeeds_or_exits_2_with_one_line(monkeypatch_session, args):
+    from infantsim.cli import main
+    with tempfile.TemporaryDirectory() as tmp:
+        (Path(tmp) / "FILE").write_text("x")
+        args = [a.replace("OUT", f"{tmp}/out").replace("FILE", f"{tmp}/FILE") for a in args]
+        out, err = io.StringIO(), io.StringIO()
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                status = main(args)
+            except SystemExit as e:             # --help: argparse prints usage, exits 0
+                status = e.code
+        err = err.getvalue()
+        event(f"{args[0] if args else '(none)'} -> {status}")
+        assert "Traceback" not in err
+        assert status in (0, 2), (args, status, err)
+        if status == 2:
+            lines = err.strip().splitlines()
+            assert len(lines) == 1 and lines[0].startswith("infantsim: error: "), (args, err)
+
+
+@pytest.fixture(scope="module")
+def monkeypatch_session():
+    import infantsim.runner as runner
+    from infantsim.protocol import Paradigm
+    mp = pytest.MonkeyPatch()
+    mp.setattr(runner, "execute", _fake_execute)
+    mp.setattr(Paradigm, "hook", _fake_hook)
+    yield mp
+    mp.undo()
