@@ -38,7 +38,7 @@ class SparseHistogram:
         condition is treated as uniform, so no probability is ever NaN.
     """
 
-    __slots__ = ("n_outcomes", "alpha", "_rows", "_totals", "_denom_unseen")
+    __slots__ = ("n_outcomes", "alpha", "_rows", "_totals", "_frozen")
 
     def __init__(self, n_outcomes: int, alpha: float = 1.0):
         if int(n_outcomes) < 1:
@@ -49,10 +49,12 @@ class SparseHistogram:
         self.alpha = float(alpha)
         self._rows: dict[int, dict[int, float]] = {}
         self._totals: dict[int, float] = {}
+        self._frozen = None          # sorted arrays for vectorised reads; reset on learning
 
     # ---- learning -------------------------------------------------------------------
     def add(self, condition: int, outcome: int, weight: float = 1.0) -> None:
         """Add one (weighted) observation; the scalar fast path."""
+        self._frozen = None
         row = self._rows.get(condition)
         if row is None:
             row = self._rows[condition] = {}
@@ -71,6 +73,7 @@ class SparseHistogram:
         if o.min() < 0 or o.max() >= self.n_outcomes:
             raise InfantsimError(f"outcome outside the declared support 0..{self.n_outcomes - 1}")
         w = np.ones(c.size) if weights is None else np.asarray(weights, dtype=float).ravel()
+        self._frozen = None
         keys, inverse = np.unique(c * self.n_outcomes + o, return_inverse=True)
         sums = np.bincount(inverse, weights=w)
         conds, outs = np.divmod(keys, self.n_outcomes)
@@ -110,6 +113,34 @@ class SparseHistogram:
             p[list(row)] += list(row.values())
         z = p.sum()
         return p / z if z > 0 else np.full(self.n_outcomes, 1.0 / self.n_outcomes)
+
+    def probs_at(self, conditions, outcomes) -> np.ndarray:
+        """P(outcome | condition) for arrays of pairs at once: the same numbers as `prob`,
+        read from sorted arrays (built once after learning) with np.searchsorted."""
+        if self._frozen is None:
+            n = self.n_outcomes
+            keys = np.array([c * n + o for c, row in self._rows.items() for o in row], np.int64)
+            vals = np.array([v for row in self._rows.values() for v in row.values()], float)
+            order = np.argsort(keys)
+            conds = np.fromiter(self._totals, np.int64, len(self._totals))
+            tots = np.fromiter(self._totals.values(), float, len(self._totals))
+            corder = np.argsort(conds)
+            self._frozen = (keys[order], vals[order], conds[corder], tots[corder])
+        keys, vals, conds, tots = self._frozen
+        c = np.asarray(conditions, dtype=np.int64)
+        o = np.asarray(outcomes, dtype=np.int64)
+        k = self.n_outcomes
+        if keys.size == 0:
+            return np.full(np.broadcast(c, o).shape, 1.0 / k)
+        want = c * k + o
+        i = np.minimum(np.searchsorted(keys, want), keys.size - 1)
+        count = np.where(keys[i] == want, vals[i], 0.0)
+        j = np.minimum(np.searchsorted(conds, c), conds.size - 1)
+        seen = conds[j] == c
+        denom = np.where(seen, tots[j], 0.0) + self.alpha * k
+        with np.errstate(divide="ignore", invalid="ignore"):
+            p = (count + self.alpha) / denom
+        return np.where(seen & (denom > 0.0), p, 1.0 / k)
 
     def log_prob(self, condition: int, outcome: int) -> float:
         p = self.prob(condition, outcome)

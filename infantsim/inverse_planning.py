@@ -77,30 +77,36 @@ class InversePlanner:
         self.q = q
         self.log_policy = beta * q - logsumexp(beta * q, axis=2, keepdims=True)
 
-    def step_loglik(self, s: int, a: int | None, s2: int) -> np.ndarray:
-        """log P(a | s, g) per goal, or log P(s' | s, g) when the action is unseen."""
-        if a is not None:
-            return self.log_policy[:, s, a]
-        p_next = (self.effect_probs * (self.next_state[s] == s2)).sum(axis=1)   # P(s'|s,a)
-        with np.errstate(divide="ignore"):
-            return logsumexp(self.log_policy[:, s, :], b=p_next[None, :], axis=1)
+    def step_loglik(self, states, actions=None) -> np.ndarray:
+        """log P(a_t | s_t, g) per goal and step, shape (goals, steps); when actions are
+        unseen, log P(s_t+1 | s_t, g) = log sum_a P(s_t+1|s_t,a) P(a|s_t,g). A step that
+        no goal explains (impossible under the dynamics) carries no evidence (0)."""
+        s = np.asarray(states[:-1], dtype=np.intp)
+        if actions is not None:
+            ll = self.log_policy[:, s, np.asarray(actions, dtype=np.intp)]
+        else:
+            s2 = np.asarray(states[1:], dtype=np.intp)
+            hits = self.next_state[s] == s2[:, None]                       # (T, E)
+            p_next = hits.astype(float) @ self.effect_probs.T               # (T, A)
+            with np.errstate(divide="ignore"):
+                ll = logsumexp(self.log_policy[:, s, :] + np.log(p_next)[None], axis=2)
+        ll = ll.copy()
+        ll[:, ~np.isfinite(ll).any(axis=0)] = 0.0
+        return ll
 
     def posteriors(self, states, actions=None, model: str = "M1") -> np.ndarray:
         """The online goal posterior after each observed step, shape (steps, goals)."""
         if model not in ("M1", "M2"):
             raise InfantsimError(f"inverse-planning model must be M1 or M2, got {model!r}")
-        steps = len(states) - 1
-        acts = [None] * steps if actions is None else list(actions)
-        out = np.empty((steps, len(self.goal_states)))
-        log_b = self.log_prior.copy()
-        switch = np.log(self.gamma * self.prior) if self.gamma > 0 else None
-        for t in range(steps):
-            if model == "M2" and switch is not None:
-                stay = np.log1p(-self.gamma) + log_b if self.gamma < 1 else np.full_like(log_b, -np.inf)
-                log_b = np.logaddexp(stay, switch + logsumexp(log_b))
-            log_b = log_b + self.step_loglik(states[t], acts[t], states[t + 1])
-            z = logsumexp(log_b)
-            # a step no goal explains (impossible under the dynamics): start again
-            log_b = log_b - z if np.isfinite(z) else self.log_prior.copy()
-            out[t] = np.exp(log_b)
+        ll = self.step_loglik(states, actions)
+        if model == "M1":          # one goal: the running product of likelihoods
+            logs = self.log_prior[:, None] + np.cumsum(ll, axis=1)
+            return np.exp(logs - logsumexp(logs, axis=0, keepdims=True)).T
+        out = np.empty((ll.shape[1], len(self.goal_states)))
+        lik = np.exp(ll - ll.max(axis=0, keepdims=True))                     # per step
+        b = self.prior.copy()
+        for t in range(ll.shape[1]):   # forward filter: switch with prob gamma, then see
+            b = ((1.0 - self.gamma) * b + self.gamma * self.prior) * lik[:, t]
+            b /= b.sum()
+            out[t] = b
         return out

@@ -24,6 +24,19 @@ from .histogram import SparseHistogram
 from .stages import Stage, can
 
 
+LOG_FLOOR = -745.0     # log of a zero probability: below the log of any float > 0
+
+
+def _log(p: float) -> float:
+    """log p, with a zero (possible when a pseudocount is 0) floored at LOG_FLOOR."""
+    return math.log(p) if p > 0.0 else LOG_FLOOR
+
+
+def _logs(p: np.ndarray) -> np.ndarray:
+    with np.errstate(divide="ignore"):
+        return np.where(p > 0.0, np.log(p), LOG_FLOOR)
+
+
 def _normalise_logs(logs: list[float]) -> np.ndarray:
     m = max(logs)
     if m == -math.inf:
@@ -204,33 +217,53 @@ class Learner:
         fwd = self.forward.prob
         if a is not None:
             pf = fwd(s, a, s_next)
-            lf = math.log(pf) if pf > 0.0 else -745.0
+            lf = _log(pf)
         else:
             fa = [fwd(s, b, s_next) for b in range(self.n_actions)]
         for g in range(self.n_goals):
             c = self._code(s, g)
             if a is not None:
-                l = lf + (math.log(self.prior.prob(c, a)) if self.has_prior_model else 0.0)
+                l = lf + (_log(self.prior.prob(c, a)) if self.has_prior_model else 0.0)
             elif self.has_prior_model:
                 m = sum(fb * self.prior.prob(c, b) for b, fb in enumerate(fa))
-                l = math.log(m) if m > 0.0 else -745.0
+                l = _log(m)
             else:
                 m = sum(fa) / self.n_actions
-                l = math.log(m) if m > 0.0 else -745.0
+                l = _log(m)
             if state_term and self.has_state_model:
-                l += math.log(self.state_model.prob(g, s))
+                l += _log(self.state_model.prob(g, s))
             logs.append(l)
         return logs
 
     def goal_logprior(self) -> list[float]:
         if not self.has_goal_prior:
             return [0.0] * self.n_goals
-        return [math.log(self.goal_prior.prob(0, g)) for g in range(self.n_goals)]
+        return [_log(self.goal_prior.prob(0, g)) for g in range(self.n_goals)]
 
     def intent(self, s: int, a: int | None, s_next: int) -> np.ndarray:
         """Per-step goal posterior P(g|s,a,s') of Eq. 8 (the paper's version)."""
         lp = self.goal_logprior()
         return _normalise_logs([x + y for x, y in zip(self.intent_loglik(s, a, s_next), lp)])
+
+    def intent_trajectory(self, states, actions) -> np.ndarray:
+        """Eq. 8 at every step of a watched trajectory, shape (steps, goals): the same
+        posteriors as calling `intent` step by step, with the histogram reads vectorised.
+        With actions observed, P(s'|s,a) is the same for every goal and cancels in the
+        normalisation, so it is not read; with actions unseen this falls back to `intent`."""
+        if actions is None:
+            return np.array([self.intent(s, None, s2) for s, s2 in zip(states[:-1], states[1:])])
+        s = np.asarray(states[:-1], dtype=np.int64)[:, None]
+        g = np.arange(self.n_goals)[None, :]
+        logs = np.zeros((s.shape[0], self.n_goals))
+        if self.has_prior_model:
+            a = np.asarray(actions, dtype=np.int64)[:, None]
+            logs += _logs(self.prior.probs_at(self._code(s, g), a))
+        if self.has_state_model:
+            logs += _logs(self.state_model.probs_at(g, s))
+        logs += np.asarray(self.goal_logprior())[None, :]
+        logs -= logs.max(axis=1, keepdims=True)
+        p = np.exp(logs)
+        return p / p.sum(axis=1, keepdims=True)
 
     def intent_tracker(self) -> IntentTracker:
         """Accumulated (sequential Bayes) goal posterior over a trajectory: our variant."""
@@ -266,7 +299,7 @@ class IntentTracker:
         if self.log_post is None:
             self.log_post = lrn.goal_logprior()
             if lrn.has_state_model:
-                self.log_post = [x + math.log(lrn.state_model.prob(g, s))
+                self.log_post = [x + _log(lrn.state_model.prob(g, s))
                                  for g, x in enumerate(self.log_post)]
         ll = lrn.intent_loglik(s, a, s_next, state_term=False)
         post = [x + y for x, y in zip(self.log_post, ll)]

@@ -110,7 +110,10 @@ counts = st.lists(st.tuples(st.integers(0, 3), st.integers(0, 3), st.integers(0,
                             st.integers(0, 2)), max_size=25)
 
 
-@given(counts, st.floats(0.0, 2.0), st.floats(0.0, 2.0), st.booleans(), st.data())
+alphas = st.one_of(st.just(0.0), st.floats(0.0, 2.0))
+
+
+@given(counts, alphas, alphas, st.booleans(), st.data())
 def test_learner_posteriors_never_nan_even_with_zero_counts(seen, a_fwd, a_pri, observed, data):
     """Eq. 5 and Eq. 8 (and the accumulated variant) stay distributions when histograms
     are empty and pseudocounts are 0, where naive products would be 0/0."""
@@ -126,7 +129,9 @@ def test_learner_posteriors_never_nan_even_with_zero_counts(seen, a_fwd, a_pri, 
     intent = lrn.intent(s, a if observed else None, s2)
     tracker = lrn.intent_tracker()
     acc = [tracker.update(s, a if observed else None, s2) for _ in range(3)][-1]
-    for p in (post, intent, acc):
+    batch = lrn.intent_trajectory([s, s2], [a] if observed else None)[0]
+    assert np.allclose(batch, intent, atol=1e-9)
+    for p in (post, intent, acc, batch):
         assert np.all(np.isfinite(p)) and np.all(p >= 0) and p.sum() == pytest.approx(1.0)
     e = lrn.action_entropy(s, g)
     assert 0.0 <= e <= math.log(4) + 1e-9
