@@ -18,6 +18,7 @@
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import platform
 import resource
@@ -51,19 +52,25 @@ def _watch(env, instructor, p, rng, n):
     return out
 
 
-def compare(learner, layout, p, tests, learn_seconds: float) -> dict:
+def compare(learner, layout, p, tests, learn_seconds: float, repeats: int = 3) -> dict:
     """Both observers on the same trajectories: accuracy (MAP goal = true goal, per step)
-    and seconds, with inverse planning's planning timed separately."""
+    and seconds, the best of `repeats` (planning: one run when it takes over 2 s). Each
+    greedy repeat starts from a fresh copy of the learner, so the one-off freeze of its
+    histograms for vectorised reads is timed every time."""
     steps = sum(len(a) for _, a, _ in tests)
-    t0 = time.perf_counter()
-    greedy = [learner.intent_trajectory(s, a) for s, a, _ in tests]
-    t_greedy = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    bip = inverse_planner(layout, p["p_success"], goal_prior=p["goal_prior"])
-    t_plan = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    m1 = [bip.posteriors(s, a, "M1") for s, a, _ in tests]
-    t_m1 = time.perf_counter() - t0
+    t_greedy = t_plan = t_m1 = float("inf")
+    for r in range(repeats):
+        fresh = copy.deepcopy(learner)
+        t0 = time.perf_counter()
+        greedy = [fresh.intent_trajectory(s, a) for s, a, _ in tests]
+        t_greedy = min(t_greedy, time.perf_counter() - t0)
+        if r == 0 or t_plan < 2.0:
+            t0 = time.perf_counter()
+            bip = inverse_planner(layout, p["p_success"], goal_prior=p["goal_prior"])
+            t_plan = min(t_plan, time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        m1 = [bip.posteriors(s, a, "M1") for s, a, _ in tests]
+        t_m1 = min(t_m1, time.perf_counter() - t0)
     m2 = [bip.posteriors(s, a, "M2") for s, a, _ in tests]
 
     def acc(posts):
@@ -166,7 +173,7 @@ def minigrid_sps(steps: int) -> float | None:
 
 # ---- 3. batches through the command line -------------------------------------------
 WRAPPER = """import resource, subprocess, sys
-r = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL)
+r = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 print(r.returncode, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)"""
 
 

@@ -114,24 +114,29 @@ class SparseHistogram:
         z = p.sum()
         return p / z if z > 0 else np.full(self.n_outcomes, 1.0 / self.n_outcomes)
 
+    DENSE_LIMIT = 1 << 22     # up to 4M cells (32 MB), reads go through a dense table
+    # (the last row, beyond every condition seen, is the uniform of an unseen condition)
+
     def probs_at(self, conditions, outcomes) -> np.ndarray:
-        """P(outcome | condition) for arrays of pairs at once: the same numbers as `prob`,
-        read from sorted arrays (built once after learning) with np.searchsorted."""
-        if self._frozen is None:
-            n = self.n_outcomes
-            keys = np.array([c * n + o for c, row in self._rows.items() for o in row], np.int64)
-            vals = np.array([v for row in self._rows.values() for v in row.values()], float)
-            order = np.argsort(keys)
-            conds = np.fromiter(self._totals, np.int64, len(self._totals))
-            tots = np.fromiter(self._totals.values(), float, len(self._totals))
-            corder = np.argsort(conds)
-            self._frozen = (keys[order], vals[order], conds[corder], tots[corder])
-        keys, vals, conds, tots = self._frozen
+        """P(outcome | condition) for arrays of pairs at once: the same numbers as `prob`.
+
+        The first read after learning freezes the counts: into a dense table of
+        probabilities when the conditions seen span few enough cells, otherwise into
+        sorted keys read with np.searchsorted. The dict of counts stays the one record."""
         c = np.asarray(conditions, dtype=np.int64)
         o = np.asarray(outcomes, dtype=np.int64)
         k = self.n_outcomes
-        if keys.size == 0:
-            return np.full(np.broadcast(c, o).shape, 1.0 / k)
+        if self._frozen is None:
+            self._frozen = self._freeze()
+        kind, *arrays = self._frozen
+        shape = np.broadcast(c, o).shape
+        if kind == "empty":
+            return np.full(shape, 1.0 / k)
+        if kind == "dense":        # the table's last row is the uniform of unseen rows
+            (table,) = arrays
+            last = table.shape[0] - 1
+            return table[np.where((c >= 0) & (c < last), c, last), o]
+        keys, vals, conds, tots = arrays
         want = c * k + o
         i = np.minimum(np.searchsorted(keys, want), keys.size - 1)
         count = np.where(keys[i] == want, vals[i], 0.0)
@@ -141,6 +146,31 @@ class SparseHistogram:
         with np.errstate(divide="ignore", invalid="ignore"):
             p = (count + self.alpha) / denom
         return np.where(seen & (denom > 0.0), p, 1.0 / k)
+
+    def _freeze(self):
+        k = self.n_outcomes
+        if not self._rows:
+            return ("empty",)
+        pairs = [(c * k + o, v) for c, row in self._rows.items() for o, v in row.items()]
+        keys = np.fromiter((x for x, _ in pairs), np.int64, len(pairs))
+        vals = np.fromiter((v for _, v in pairs), float, len(pairs))
+        conds = np.fromiter(self._totals, np.int64, len(self._totals))
+        tots = np.fromiter(self._totals.values(), float, len(self._totals))
+        span = int(conds.max()) + 1
+        if conds.min() >= 0 and span * k <= self.DENSE_LIMIT:
+            counts = np.zeros((span + 1) * k)
+            counts[keys] = vals
+            total = np.zeros(span + 1)
+            total[conds] = tots
+            denom = total + self.alpha * k
+            with np.errstate(divide="ignore", invalid="ignore"):
+                table = (counts.reshape(span + 1, k) + self.alpha) / denom[:, None]
+            seen = np.zeros(span + 1, dtype=bool)
+            seen[conds] = True
+            table[~(seen & (denom > 0.0))] = 1.0 / k
+            return ("dense", table)
+        order, corder = np.argsort(keys), np.argsort(conds)
+        return ("sorted", keys[order], vals[order], conds[corder], tots[corder])
 
     def log_prob(self, condition: int, outcome: int) -> float:
         p = self.prob(condition, outcome)

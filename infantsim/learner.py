@@ -252,18 +252,18 @@ class Learner:
         normalisation, so it is not read; with actions unseen this falls back to `intent`."""
         if actions is None:
             return np.array([self.intent(s, None, s2) for s, s2 in zip(states[:-1], states[1:])])
-        s = np.asarray(states[:-1], dtype=np.int64)[:, None]
-        g = np.arange(self.n_goals)[None, :]
-        logs = np.zeros((s.shape[0], self.n_goals))
+        # goals x steps: reductions over a few long rows are fast in numpy
+        s = np.asarray(states[:-1], dtype=np.int64)[None, :]
+        g = np.arange(self.n_goals)[:, None]
+        logs = np.zeros((self.n_goals, s.shape[1]))
         if self.has_prior_model:
-            a = np.asarray(actions, dtype=np.int64)[:, None]
+            a = np.asarray(actions, dtype=np.int64)[None, :]
             logs += _logs(self.prior.probs_at(self._code(s, g), a))
         if self.has_state_model:
             logs += _logs(self.state_model.probs_at(g, s))
-        logs += np.asarray(self.goal_logprior())[None, :]
-        logs -= logs.max(axis=1, keepdims=True)
-        p = np.exp(logs)
-        return p / p.sum(axis=1, keepdims=True)
+        logs += np.asarray(self.goal_logprior())[:, None]
+        p = np.exp(logs - logs.max(axis=0))
+        return (p / p.sum(axis=0)).T
 
     def intent_tracker(self) -> IntentTracker:
         """Accumulated (sequential Bayes) goal posterior over a trajectory: our variant."""

@@ -75,3 +75,23 @@ def test_posteriors_are_distributions(data, alpha, cond):
     assert math.isfinite(e) and -1e-12 <= e <= math.log(5) + 1e-9
     ref = -sum(x * math.log(x) for x in p if x > 0)
     assert e == pytest.approx(ref, abs=1e-9)
+
+
+@given(obs, st.floats(0.0, 5.0), st.lists(st.tuples(st.integers(-2, 8), st.integers(0, 4)),
+                                          min_size=1, max_size=20), st.booleans())
+def test_vectorised_reads_equal_scalar_reads(data, alpha, queries, sparse):
+    """probs_at (dense table or sorted keys) gives exactly what prob gives."""
+    h = SparseHistogram(5, alpha)
+    for c, o, w in data:
+        h.add(c, o, w)
+    c, o = np.array(queries).T
+    limit = SparseHistogram.DENSE_LIMIT
+    SparseHistogram.DENSE_LIMIT = 0 if sparse else limit     # 0: the sorted-keys path
+    try:
+        got = h.probs_at(c, o)
+    finally:
+        SparseHistogram.DENSE_LIMIT = limit
+    want = [h.prob(int(ci), int(oi)) for ci, oi in queries]
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=0)
+    h.add(0, 1, 2.0)                            # learning again unfreezes
+    assert h.probs_at([0], [1])[0] == pytest.approx(h.prob(0, 1))

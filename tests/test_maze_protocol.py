@@ -88,3 +88,16 @@ def test_full_replication(tmp_path):
     sc = pd.read_csv(tmp_path / "scaling.csv")
     assert sorted(sc.n_states.unique()) == [25, 100, 225, 400, 625, 2500, 10000]
     assert (sc.groupby("n_states").size() == 10).all()
+
+
+@pytest.mark.parametrize("stage", [2, 3, 4])
+def test_trajectory_intent_equals_step_by_step(stage):
+    """Learner.intent_trajectory (vectorised, for benchmarks) = Learner.intent per step."""
+    from paradigms.maze_world.protocol import infer_intent, instructor_run, train
+    p = registry.get("maze_world").parameters({}, "standard")
+    rng = np.random.default_rng(stage)
+    learner, env, instructor, _ = train(p, stage, rng)
+    for g in range(3):
+        states, actions, _ = instructor_run(env, instructor, g, rng)
+        per, _ = infer_intent(learner, states, actions, True)
+        np.testing.assert_allclose(learner.intent_trajectory(states, actions), per, atol=1e-12)
