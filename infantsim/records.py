@@ -327,6 +327,10 @@ def find_results(folder: Path) -> list[Path]:
         return [folder]
     found = sorted(p for p in folder.iterdir() if p.is_dir() and (p / "manifest.json").exists())
     if not found:
+        unfinished = sorted(folder.glob("*.parts"))
+        if unfinished:
+            raise InfantsimError(f"{unfinished[0]} holds an unfinished run; run the same "
+                                 "`infantsim run` command again to finish it")
         raise InfantsimError(f"no results in {folder}: expected {folder}/<paradigm>/manifest.json "
                              f"and subjects.csv; run `infantsim run --out {folder}` first")
     return found

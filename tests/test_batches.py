@@ -143,6 +143,8 @@ def test_damaged_parts_are_detected_and_rerun(cli, tmp_path, monkeypatch):
     assert cli(*args, "--out", tmp_path / "ref")[0] == 0
     status, err = _interrupted(cli, tmp_path / "cut", monkeypatch, after=6)
     assert status == 130 and "6 of 10" in err
+    status, _, err = cli("report", tmp_path / "cut")
+    assert status == 2 and "holds an unfinished run" in err
     parts = tmp_path / "cut" / "maze_world.parts"
     a, b, c = sorted(parts.glob("subject-*.part"))[:3]
     a.write_bytes(a.read_bytes()[:40])                          # truncated
