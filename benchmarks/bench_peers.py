@@ -21,7 +21,6 @@ import argparse
 import copy
 import json
 import platform
-import resource
 import subprocess
 import sys
 import tempfile
@@ -229,6 +228,8 @@ def main(argv=None) -> int:
                     help="watched trajectories per maze (default 10)")
     ap.add_argument("--json", metavar="FILE", help="also write the numbers as JSON")
     ap.add_argument("--skip-batches", action="store_true", help="only parts 1 and 2")
+    ap.add_argument("--repeats", type=int, default=3,
+                    help="interleaved repeats of each 1,000-subject batch (default 3)")
     args = ap.parse_args(argv)
     sizes = (10, 20) if args.quick else SIZES
     mazes = 2 if args.quick else args.mazes
@@ -264,18 +265,25 @@ def main(argv=None) -> int:
             tmp = Path(tmp)
             runs = {"local_1": (n_small, ["--workers", "1"]),
                     "local_2": (n_small, ["--workers", "2"]),
-                    "dask_2": (n_small, ["--workers", "2", "--backend", "dask"]),
-                    "local_2_large": (n_large, ["--workers", "2"])}
-            for label, (n, extra) in runs.items():
-                batches[label] = batch(n, tmp / label, extra)
-                b = batches[label]
+                    "dask_2": (n_small, ["--workers", "2", "--backend", "dask"])}
+            # interleaved repeats, the fastest kept: this machine's neighbours are noisy
+            for r in range(args.repeats):
+                for label, (n, extra) in runs.items():
+                    out = tmp / f"{label}-{r}"
+                    b = batch(n, out, extra)
+                    if label not in batches or b["seconds"] < batches[label]["seconds"]:
+                        batches[label] = b
+            batches["local_2_large"] = batch(n_large, tmp / "large", ["--workers", "2"])
+            for label, b in batches.items():
                 tree = "" if b["peak_tree_mib"] is None else f", tree {b['peak_tree_mib']:.0f} MiB"
-                print(f"   {label:<14} {n:>6} subjects {b['seconds']:>7.1f} s "
-                      f"({b['subjects_per_second']:.0f}/s), peak process {b['peak_process_mib']:.0f} MiB{tree}")
-            same = all((tmp / k / "maze_world/subjects.csv").read_bytes()
-                       == (tmp / "local_1/maze_world/subjects.csv").read_bytes()
-                       for k in ("local_2", "dask_2"))
-            print(f"   subjects.csv byte-identical across local 1, local 2 and dask: {same}\n")
+                print(f"   {label:<14} {b['subjects']:>6} subjects {b['seconds']:>7.1f} s "
+                      f"({b['subjects_per_second']:.0f}/s), peak process "
+                      f"{b['peak_process_mib']:.0f} MiB{tree}")
+            print(f"   ({n_small:,}-subject batches: the fastest of {args.repeats} interleaved runs)")
+            same = all((tmp / f"{k}-{r}" / "maze_world/subjects.csv").read_bytes()
+                       == (tmp / "local_1-0/maze_world/subjects.csv").read_bytes()
+                       for k in runs for r in range(args.repeats))
+            print(f"   subjects.csv byte-identical across every local 1, local 2 and dask run: {same}\n")
         batches["identical"] = same
 
     rows = []

@@ -193,7 +193,7 @@ def _execute_dask(subjects, workers, scheduler):
             client = Client(cluster)
         else:
             client = Client(scheduler, timeout="5s")
-    except (OSError, TimeoutError, ValueError) as e:
+    except (OSError, TimeoutError, ValueError, RuntimeError) as e:
         if cluster is not None:
             cluster.close()
         where = f"the Dask scheduler at {scheduler}" if scheduler else "a Dask LocalCluster"
