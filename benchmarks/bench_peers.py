@@ -219,6 +219,22 @@ def batch(n: int, out: Path, extra: list[str]) -> dict:
             "peak_tree_mib": peak_tree[0] / 2**20 if peak_tree[0] else None}
 
 
+def compute_scaling(n: int = 200) -> float:
+    """The machine's own ceiling: the same maze subjects computed in 1 process and in a
+    pool of 2, with no records, files or start-up (run_chunk only)."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from infantsim.runner import plan, run_chunk
+    subjects = plan(PARADIGM, n, 0, ages=[18])
+    jobs = [subjects[i:i + 10] for i in range(0, n, 10)]
+    with ProcessPoolExecutor(1) as one, ProcessPoolExecutor(2) as two:
+        list(one.map(run_chunk, jobs[:1]))                # warm: imports, caches
+        list(two.map(run_chunk, jobs[:2]))
+        t1 = _timed(lambda: list(one.map(run_chunk, jobs)))
+        t2 = _timed(lambda: list(two.map(run_chunk, jobs)))
+    return t1 / t2
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true",
@@ -267,10 +283,13 @@ def main(argv=None) -> int:
                     "local_2": (n_small, ["--workers", "2"]),
                     "dask_2": (n_small, ["--workers", "2", "--backend", "dask"])}
             # interleaved repeats, the fastest kept: this machine's neighbours are noisy
+            ceilings, seconds = [], {k: [] for k in runs}
             for r in range(args.repeats):
+                ceilings.append(compute_scaling(50 if args.quick else 200))
                 for label, (n, extra) in runs.items():
                     out = tmp / f"{label}-{r}"
                     b = batch(n, out, extra)
+                    seconds[label].append(b["seconds"])
                     if label not in batches or b["seconds"] < batches[label]["seconds"]:
                         batches[label] = b
             batches["local_2_large"] = batch(n_large, tmp / "large", ["--workers", "2"])
@@ -279,12 +298,18 @@ def main(argv=None) -> int:
                 print(f"   {label:<14} {b['subjects']:>6} subjects {b['seconds']:>7.1f} s "
                       f"({b['subjects_per_second']:.0f}/s), peak process "
                       f"{b['peak_process_mib']:.0f} MiB{tree}")
-            print(f"   ({n_small:,}-subject batches: the fastest of {args.repeats} interleaved runs)")
+            print(f"   ({n_small:,}-subject batches: the fastest of {args.repeats} interleaved runs; "
+                  "all runs, s: " + "; ".join(f"{k} " + ", ".join(f"{x:.1f}" for x in v)
+                                             for k, v in seconds.items()) + ")")
+            print("   the machine's own 2-process compute scaling (no I/O), each repeat: "
+                  + ", ".join(f"{c:.2f}" for c in ceilings))
             same = all((tmp / f"{k}-{r}" / "maze_world/subjects.csv").read_bytes()
                        == (tmp / "local_1-0/maze_world/subjects.csv").read_bytes()
                        for k in runs for r in range(args.repeats))
             print(f"   subjects.csv byte-identical across every local 1, local 2 and dask run: {same}\n")
         batches["identical"] = same
+        batches["all_seconds"] = seconds
+        batches["compute_scaling"] = ceilings
 
     rows = []
     at50 = intent.get("50x50")
@@ -302,6 +327,8 @@ def main(argv=None) -> int:
         ov = batches["dask_2"]["seconds"] / batches["local_2"]["seconds"] - 1
         mem = batches["local_2_large"]["peak_process_mib"] / batches["local_2"]["peak_process_mib"]
         rows += [("2 workers / 1 worker speed-up", f"{sp:.2f}", ">= 1.7", sp >= 1.7),
+                 ("  the machine's compute scaling (median)",
+                  f"{np.median(batches['compute_scaling']):.2f}", "", None),
                  ("Dask overhead over the local pool", f"{ov:+.0%}", "<= 20%", ov <= 0.2),
                  (f"peak memory {n_large:,} / {n_small:,} subjects", f"{mem:.2f}", "<= 1.5",
                   mem <= 1.5),
