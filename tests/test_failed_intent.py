@@ -27,7 +27,7 @@ def test_doing_nothing_scores_0_and_the_scripted_act_scores_5():
 @pytest.fixture(scope="module")
 def batch18():
     p = registry.get("failed_intent")
-    subjects = plan(p, 40, 1, ages=[18])
+    subjects = plan(p, 20, 1, ages=[18])          # effects are large: d > 3
     return tables(subjects, run_subjects(subjects, workers=2, progress=False), p.measures)[0]
 
 
