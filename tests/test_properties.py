@@ -219,3 +219,38 @@ def monkeypatch_session():
     mp.setattr(Paradigm, "hook", _fake_hook)
     yield mp
     mp.undo()
+
+
+# ---- real subjects under any valid settings ---------------------------------------------
+maze_settings = st.fixed_dictionaries({
+    "babbling_steps": st.integers(0, 150).map(str),
+    "p_success": st.sampled_from(["0.9,0.9,0.7,0.7,0.9", "1,1,1,1,1", "0,0.25,0.7,1,0.5"]),
+    "max_steps": st.integers(1, 60).map(str),
+    "actions_observed": st.sampled_from(["true", "false"]),
+    "goal_observations": st.integers(0, 10).map(str),
+    "intent_trials": st.integers(1, 2).map(str),
+    "epsilon": st.sampled_from(["0", "0.1", "1"]),
+    "babbling_arena": st.sampled_from(["open", "maze"]),
+    "action_selection": st.sampled_from(["map", "sample"]),
+    "alpha_prior": st.sampled_from(["0", "0.1", "5"]),
+    "alpha_forward": st.sampled_from(["0", "0.1"]),
+    "observer": st.sampled_from(["greedy", "bip"]),
+    "bip_beta": st.sampled_from(["0", "2"]),
+    "bip_gamma": st.sampled_from(["0", "0.25", "1"]),
+    "demos": st.sampled_from(["0,0,0", "1,0,2", "3,4,3"]),
+})
+
+
+@given(maze_settings, st.sampled_from([-1.0, 0.0, 9.0, 18.0]), st.integers(0, 2**31))
+def test_a_maze_subject_runs_under_any_valid_settings(settings_, age, seed):
+    """The real subject, not a stand-in: measures are numbers in range or NaN (nothing to
+    measure), never an exception, whatever valid settings and age."""
+    from infantsim.runner import plan
+    p = PARADIGMS["maze_world"]
+    [subject] = plan(p, 1, seed, ages=[age], overrides=settings_)
+    m = p.run_subject(subject).measures
+    for k in ("imitation_success", "intent_accuracy", "intent_accuracy_accumulated"):
+        assert 0.0 <= m[k] <= 1.0, (k, m[k])
+    for k in ("bip_accuracy_m1", "bip_accuracy_m2"):
+        assert math.isnan(m[k]) if settings_["observer"] == "greedy" else 0 <= m[k] <= 1
+    assert 0.0 <= m["forward_model_error"] <= 1.0

@@ -254,7 +254,7 @@ def train(p: dict, stage: int, rng: np.random.Generator):
     return learner, env, instructor, trials
 
 
-@functools.lru_cache(maxsize=8)
+@functools.lru_cache(maxsize=32)
 def _planner(layout: str, p_success: tuple, beta: float, gamma: float, goal_prior: tuple):
     """Planning depends on the maze and the observer only: done once per process."""
     return inverse_planner(_layout(layout), p_success, beta, gamma, goal_prior)
