@@ -42,7 +42,7 @@ def parse_float(lo: float | None = None, hi: float | None = None):
         if (lo is not None and v < lo) or (hi is not None and v > hi):
             rng = f">= {lo:g}" if hi is None else (f"<= {hi:g}" if lo is None else
                                                    f"between {lo:g} and {hi:g}")
-            raise InfantsimError(f"--set {key}: must be {rng}, got {text}")
+            raise InfantsimError(f"--set {key}: must be {rng}, got {v:g}")
         return v
     return parse
 

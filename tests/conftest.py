@@ -1,12 +1,17 @@
+import os
+
 import pytest
 from hypothesis import HealthCheck, settings
 
 from infantsim.cli import main
 
 # every property suite runs at least 200 examples, in CI too; no deadline (CI machines vary)
+# (HYPOTHESIS_PROFILE=thorough runs 10x as many, to hunt before a release)
 settings.register_profile("infantsim", max_examples=200, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
-settings.load_profile("infantsim")
+settings.register_profile("thorough", max_examples=2000, deadline=None,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "infantsim"))
 
 
 @pytest.fixture
