@@ -4,6 +4,10 @@
 `manifest.json` (command, parameters, design, versions, seed, and the SHA-256 of each
 table, so a loader can refuse files that do not match). A paradigm folder is written to
 a temporary sibling and renamed into place: it is never half-written.
+
+While a run works, `PartStore` keeps one part file per finished subject in
+`DIR/<paradigm>.parts/`; a rerun of the same command completes only the missing ones, and
+the final tables are streamed from the parts.
 """
 
 from __future__ import annotations

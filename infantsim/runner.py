@@ -1,8 +1,9 @@
 """Batch runs: every simulated subject is an independent job with its own seed.
 
 A subject's seed comes from (run seed, paradigm, subject number) through numpy's
-SeedSequence, so results do not depend on how jobs are spread over workers: the pool
-returns them in subject order and the tables are byte-identical for any `--workers`.
+SeedSequence, so results do not depend on where a job runs. `execute` yields results as
+they finish, on the local pool or on Dask; the records are merged in subject order, so
+the tables are byte-identical for any `--workers` or `--backend`.
 """
 
 from __future__ import annotations

@@ -1,6 +1,5 @@
 """Batches at scale: the same bytes on every backend, resuming, interrupts, damaged parts."""
 
-import os
 import signal
 import subprocess
 import sys
