@@ -72,7 +72,9 @@ class Timeline:
         return cls(tuple(vals[:4]), vals[4])
 
     def to_text(self) -> str:
-        return ",".join(f"{v:g}" for v in self.onsets + (self.end,))
+        """The --timeline text; it parses back to the same timeline (exact floats)."""
+        return ",".join(f"{v:g}" if float(f"{v:g}") == v else repr(float(v))
+                        for v in self.onsets + (self.end,))
 
 
 DEFAULT_TIMELINE = Timeline()

@@ -5,9 +5,10 @@ from hypothesis import HealthCheck, settings
 
 from infantsim.cli import main
 
-# every property suite runs at least 200 examples, in CI too; no deadline (CI machines vary)
-# (HYPOTHESIS_PROFILE=thorough runs 10x as many, to hunt before a release)
-settings.register_profile("infantsim", max_examples=200, deadline=None,
+# Every property suite runs at least 200 examples, in CI too, with no deadline (CI machines
+# vary). The default run is derandomized: the same examples every time, so a landing
+# cannot fail on luck. HYPOTHESIS_PROFILE=thorough draws 2,000 fresh ones each, to hunt.
+settings.register_profile("infantsim", max_examples=200, deadline=None, derandomize=True,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.register_profile("thorough", max_examples=2000, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
