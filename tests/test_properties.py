@@ -196,7 +196,8 @@ def test_any_command_line_succeeds_or_exits_2_with_one_line(monkeypatch_session,
         (Path(tmp) / "FILE").write_text("x")
         args = [a.replace("OUT", f"{tmp}/out").replace("FILE", f"{tmp}/FILE") for a in args]
         out, err = io.StringIO(), io.StringIO()
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        with (contextlib.chdir(tmp), contextlib.redirect_stdout(out),   # relative paths too
+              contextlib.redirect_stderr(err)):
             try:
                 status = main(args)
             except SystemExit as e:             # --help: argparse prints usage, exits 0
