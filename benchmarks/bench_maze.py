@@ -7,7 +7,6 @@ import argparse
 import json
 import platform
 import sys
-import time
 
 import numpy as np
 
@@ -15,16 +14,7 @@ from infantsim.stages import Stage
 from paradigms.maze_world.env import MazeWorldEnv
 from paradigms.maze_world.protocol import PARADIGM, imitate, instructor_run, train
 from paradigms.maze_world.replicate import SIZES, loglog_slope, scaling
-
-
-def best_of(fn, repeats: int = 5) -> float:
-    """The fastest of `repeats` timings of fn() in seconds (the least disturbed run)."""
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
+from targets import best_of, print_targets
 
 
 def decision_and_intent(seed: int = 0):
@@ -95,7 +85,6 @@ def main(argv=None) -> int:
         ("env steps per second", f"{sps:,.0f}", ">= 20,000", sps >= 20_000),
     ]
     print()
-    from targets import print_targets
     status = print_targets(table)
     if args.json:
         with open(args.json, "w") as f:

@@ -37,6 +37,7 @@ from paradigms.maze_world.env import MazeWorldEnv
 from paradigms.maze_world.protocol import (PARADIGM, babble, instructor_run, make_learner,
                                            train)
 from stimuli.mazes import random_maze
+from targets import best_of, print_targets, timed
 
 SIZES = (10, 20, 50, 100)
 
@@ -129,16 +130,6 @@ def summarise(rows: list[dict]) -> dict:
 
 
 # ---- 2. env steps per second ----------------------------------------------------------
-def _best(fn, repeats=3):
-    return min(_timed(fn) for _ in range(repeats))
-
-
-def _timed(fn):
-    t = time.perf_counter()
-    fn()
-    return time.perf_counter() - t
-
-
 def maze_env_sps(steps: int) -> float:
     env = MazeWorldEnv("paper", max_cycles=10**9)
     acts = np.random.default_rng(0).integers(0, 5, (steps, 2)).tolist()
@@ -149,7 +140,7 @@ def maze_env_sps(steps: int) -> float:
             if not env.agents:
                 env.reset()
             env.step({"instructor": a, "learner": b})
-    return steps / _best(run)
+    return steps / best_of(run, 3)
 
 
 def minigrid_sps(steps: int) -> float | None:
@@ -167,7 +158,7 @@ def minigrid_sps(steps: int) -> float | None:
             _, _, term, trunc, _ = env.step(a)
             if term or trunc:
                 env.reset()
-    return steps / _best(run)
+    return steps / best_of(run, 3)
 
 
 # ---- 3. batches through the command line -------------------------------------------
@@ -230,8 +221,8 @@ def compute_scaling(n: int = 200) -> float:
     with ProcessPoolExecutor(1) as one, ProcessPoolExecutor(2) as two:
         list(one.map(run_chunk, jobs[:1]))                # warm: imports, caches
         list(two.map(run_chunk, jobs[:2]))
-        t1 = _timed(lambda: list(one.map(run_chunk, jobs)))
-        t2 = _timed(lambda: list(two.map(run_chunk, jobs)))
+        t1 = timed(lambda: list(one.map(run_chunk, jobs)))
+        t2 = timed(lambda: list(two.map(run_chunk, jobs)))
     return t1 / t2
 
 
@@ -338,8 +329,6 @@ def main(argv=None) -> int:
             tm = batches["local_2_large"]["peak_tree_mib"] / batches["local_2"]["peak_tree_mib"]
             rows.append((f"peak tree memory {n_large:,} / {n_small:,}", f"{tm:.2f}", "<= 1.5",
                          tm <= 1.5))
-    sys.path.insert(0, str(Path(__file__).parent))
-    from targets import print_targets
     status = print_targets(rows)
     if args.json:
         Path(args.json).write_text(json.dumps({

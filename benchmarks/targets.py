@@ -1,4 +1,19 @@
-"""The table every benchmark prints: quantity, value, target, pass/FAIL."""
+"""What every benchmark shares: the timing helpers and the table it prints (quantity,
+value, target, pass/FAIL)."""
+
+import time
+
+
+def timed(fn) -> float:
+    """Seconds one call of fn() takes."""
+    t = time.perf_counter()
+    fn()
+    return time.perf_counter() - t
+
+
+def best_of(fn, repeats: int = 5) -> float:
+    """The fastest of `repeats` timings of fn() in seconds (the least disturbed run)."""
+    return min(timed(fn) for _ in range(repeats))
 
 
 def print_targets(rows, title: str = "quantity") -> int:

@@ -117,22 +117,13 @@ def cmd_run(args) -> int:
     """Plan and check everything first; then run each paradigm's missing subjects into its
     part store, and merge the parts into the paradigm folder."""
     from .records import PartStore, check_writable, key_difference, package_versions, run_key
-    from .runner import plan
+    from .runner import check_backend, plan
 
     names = args.paradigms or list(registry.paradigms())
     paradigms = [registry.get(n) for n in names]
     timeline = Timeline.parse(args.timeline) if args.timeline else DEFAULT_TIMELINE
     sets = _split_sets(args.set, names)
-    if args.workers is not None and args.workers < 1:
-        raise InfantsimError(f"--workers must be >= 1, got {args.workers}")
-    if args.scheduler is not None and args.backend != "dask":
-        raise InfantsimError("--scheduler needs --backend dask")
-    if args.backend == "dask":
-        try:
-            import dask.distributed  # noqa: F401
-        except ImportError:
-            raise InfantsimError("--backend dask needs dask.distributed; install it with "
-                                 "pip install 'infantsim[dask]'") from None
+    check_backend(args.workers, args.backend, args.scheduler)
     out = Path(args.out)
     jobs = []
     for p in paradigms:
@@ -218,7 +209,6 @@ def _run_paradigm(args, out: Path, p, subjects, manifest) -> None:
                 store.write(by_number[k], r.measures, r.trials)
                 bar.update(1)
     except KeyboardInterrupt:
-        bar.close()
         raise Interrupted(f"stopped; {store.count()} of {len(subjects)} {p.name} subjects are "
                           f"saved in {store.folder}; run the same command again to finish") from None
     finally:

@@ -122,6 +122,22 @@ def chunks(subjects: Sequence[Subject], workers: int) -> list[list[Subject]]:
     return [list(subjects[i:i + size]) for i in range(0, len(subjects), size)]
 
 
+def check_backend(workers: int | None, backend: str, scheduler: str | None) -> None:
+    """Refuse an impossible backend choice (callers check before any work is done)."""
+    if workers is not None and int(workers) < 1:
+        raise InfantsimError(f"--workers must be >= 1, got {workers}")
+    if backend not in BACKENDS:
+        raise InfantsimError(f"unknown --backend {backend!r}; choose local or dask")
+    if scheduler is not None and backend != "dask":
+        raise InfantsimError("--scheduler needs --backend dask")
+    if backend == "dask":
+        try:
+            import dask.distributed  # noqa: F401
+        except ImportError:
+            raise InfantsimError("--backend dask needs dask.distributed; install it with "
+                                 "pip install 'infantsim[dask]'") from None
+
+
 def execute(subjects: Sequence[Subject], workers: int | None = None, backend: str = "local",
             scheduler: str | None = None) -> Iterator[tuple[int, SubjectResult]]:
     """(subject number, result) for every subject, in the order they finish.
@@ -131,13 +147,8 @@ def execute(subjects: Sequence[Subject], workers: int | None = None, backend: st
     `scheduler`. At most a few jobs per worker are in flight, so memory does not grow
     with the batch, and an interrupt loses only the subjects being run.
     """
+    check_backend(workers, backend, scheduler)
     workers = default_workers() if workers is None else int(workers)
-    if workers < 1:
-        raise InfantsimError(f"--workers must be >= 1, got {workers}")
-    if backend not in BACKENDS:
-        raise InfantsimError(f"unknown --backend {backend!r}; choose local or dask")
-    if scheduler is not None and backend != "dask":
-        raise InfantsimError("--scheduler needs --backend dask")
     if not subjects:
         return
     if backend == "dask":
@@ -177,12 +188,9 @@ def _execute_pool(subjects, workers):
 
 
 def _execute_dask(subjects, workers, scheduler):
-    try:
-        from dask.distributed import Client, LocalCluster, as_completed
-    except ImportError:
-        raise InfantsimError("--backend dask needs dask.distributed; install it with "
-                             "pip install 'infantsim[dask]'") from None
     import logging
+
+    from dask.distributed import Client, LocalCluster, as_completed   # checked in execute
     cluster = None
     try:
         if scheduler is None:
