@@ -201,6 +201,13 @@ class SparseHistogram:
                 h -= unseen * p * math.log(p)
         return min(max(h, 0.0), math.log(k))
 
+    def evidence(self) -> float:
+        """Observations per free parameter over the conditions seen, N / (C (K - 1)): how
+        far what was learned has moved from the pseudocount prior. 0 before any data."""
+        if not self._rows:
+            return 0.0
+        return sum(self._totals.values()) / (len(self._rows) * max(self.n_outcomes - 1, 1))
+
     def conditions(self) -> list[int]:
         return list(self._rows)
 

@@ -1,16 +1,27 @@
-"""The one Bayesian learner of Shon, Storz, Meltzoff & Rao (2007), gated by stage.
+"""The one Bayesian learner of Shon, Storz, Meltzoff & Rao (2007).
 
-Components (all `SparseHistogram`s) and the stage that unlocks each (see `stages`):
+Its four components (all `SparseHistogram`s) are the four terms of Eq. 8:
 
-* forward model P(s'|s,a), from the learner's own babbling ........... stage 1
-* prior model P(a|s,g), the instructor's policy, from watching ........ stage 2
-* state model P(s|g), which states "look right" for a goal ............ stage 3
-* goal prior P(g), how often the instructor picks each goal ........... stage 4
+* forward model P(s'|s,a), from the learner's own babbling ........... term 1
+* prior model P(a|s,g), the instructor's policy, from watching ........ term 2
+* state model P(s|g), which states "look right" for a goal ............ term 3
+* goal prior P(g), how often the instructor picks each goal ........... term 4
 
-A locked component neither learns nor is used. In Eq. 8 a locked term is dropped
-(treated as uniform over goals). What a learner does without its prior model (stage 1):
-it cannot imitate, so it keeps babbling (uniformly random actions), and its goal
-posterior is flat (the forward model cancels across goals), so its goal guess is chance.
+Two accounts of development, one algorithm:
+
+* experience (the default; the paper's thesis, section 2.2). The learner always has and
+  always learns all four components. A term is *usable* once its evidence, observations
+  per free parameter over what it has seen (`SparseHistogram.evidence`), reaches
+  `usable_evidence`: one criterion for all four. With `gate="evidence"` a term enters
+  Eq. 5 and Eq. 8 once usable; with `gate="none"` every term is always used (fully
+  Bayesian). The stage is then a measurement: the number of leading terms that are
+  usable (`stage`), 0 to 4.
+* maturation (the paper's age timeline, `stage=` given). A locked component neither learns
+  nor is used; in Eq. 8 a locked term is dropped (treated as uniform over goals).
+
+Either way, a learner that does not use its prior model cannot imitate, so it keeps
+babbling (uniformly random actions), and its goal posterior is flat (the forward-model
+term cancels across goals), so its goal guess is chance.
 """
 
 from __future__ import annotations
@@ -25,6 +36,7 @@ from .stages import Stage, can
 
 
 LOG_FLOOR = -745.0     # log of a zero probability: below the log of any float > 0
+TERMS = ("forward", "prior", "state", "goal")     # the four terms of Eq. 8, in order
 
 
 def _log(p: float) -> float:
@@ -51,32 +63,50 @@ class Learner:
     Parameters (defaults are ours; the paper does not state them)
     ----------
     forward : a forward model (`TabularForwardModel` or `EgocentricForwardModel`).
+    stage : None (the default) for development from experience; a `Stage` for the
+        maturation account, which locks the terms above it.
     alpha_prior : pseudocount per action of P(a|s,g). 0.1: a state seen once in a
         demonstration already puts ~70% of the mass on the demonstrated action (|A| = 5).
     alpha_state : pseudocount per state of P(s|g); default 1/n_states, i.e. one
         observation's worth spread over all states, whatever the size of the world.
     alpha_goal : pseudocount per goal of P(g). 1.0 (Laplace).
+    goal_space : the number of goals P(g) is a distribution over (default n_goals). The
+        paper's goals are states (s_G), so a world whose every state could be a goal has
+        goal_space = n_states; the learner scores only its n_goals candidate goals, and the
+        posterior over them does not depend on goal_space (the normaliser cancels). It
+        sets how much data P(g) needs to count as usable.
+    usable_evidence : the one criterion: observations per free parameter at which a term
+        counts as usable (default 1: at least one observation per free parameter).
+    gate : "evidence" (a term is used once usable) or "none" (always used).
     action_selection : "map" (the MAP action of Eq. 5) or "sample" (probability matching).
     """
 
     def __init__(self, n_states: int, n_actions: int, n_goals: int, forward,
-                 stage: Stage = Stage.INFERRING_INTENT, *, alpha_prior: float = 0.1,
+                 stage: Stage | int | None = None, *, alpha_prior: float = 0.1,
                  alpha_state: float | None = None, alpha_goal: float = 1.0,
-                 action_selection: str = "map", age_months: float | None = None,
-                 capabilities: dict | None = None):
+                 goal_space: int | None = None, usable_evidence: float = 1.0,
+                 gate: str = "evidence", action_selection: str = "map",
+                 age_months: float | None = None, capabilities: dict | None = None):
         if action_selection not in ("map", "sample"):
             raise InfantsimError(
                 f"action_selection must be 'map' or 'sample', got {action_selection!r}")
+        if gate not in ("evidence", "none"):
+            raise InfantsimError(f"gate must be 'evidence' or 'none', got {gate!r}")
+        if not (usable_evidence >= 0 and math.isfinite(usable_evidence)):
+            raise InfantsimError(f"usable_evidence must be a finite number >= 0, got {usable_evidence}")
         self.n_states, self.n_actions, self.n_goals = int(n_states), int(n_actions), int(n_goals)
-        self.stage = Stage(stage)
+        self.maturation = stage is not None
+        self._stage = Stage(stage) if stage is not None else None
         self.forward = forward
         self.prior = SparseHistogram(self.n_actions, alpha_prior)
         self.state_model = SparseHistogram(
             self.n_states, 1.0 / self.n_states if alpha_state is None else alpha_state)
-        self.goal_prior = SparseHistogram(self.n_goals, alpha_goal)
+        self.goal_prior = SparseHistogram(max(self.n_goals, int(goal_space or 0)), alpha_goal)
+        self.usable_evidence, self.gate = float(usable_evidence), gate
         self.action_selection = action_selection
         self.age_months, self.capabilities = age_months, capabilities
         self._trail: list[int] = []
+        self._uses: tuple[bool, bool, bool] | None = None     # cache, reset on learning
 
     def can(self, capability: str) -> bool:
         """Finer capabilities by age (stages.DEFAULT_CAPABILITIES), e.g. "eye_cue"."""
@@ -84,18 +114,61 @@ class Learner:
             raise InfantsimError("this learner has no age; pass age_months to use capabilities")
         return can(capability, self.age_months, self.capabilities)
 
-    # ---- which components are unlocked ----------------------------------------------
-    @property
-    def has_prior_model(self) -> bool:
-        return self.stage >= Stage.BODY_IMITATION
+    # ---- evidence, and which terms are used -----------------------------------------
+    def evidence(self) -> dict[str, float]:
+        """Each term's evidence: observations per free parameter over what it has seen."""
+        fwd = self.forward.evidence() if hasattr(self.forward, "evidence") else 0.0
+        return {"forward": fwd, "prior": self.prior.evidence(),
+                "state": self.state_model.evidence(), "goal": self.goal_prior.evidence()}
+
+    def usable(self) -> dict[str, bool]:
+        """Whether each term's evidence meets the criterion (`usable_evidence`)."""
+        return {t: e >= self.usable_evidence and e > 0.0 for t, e in self.evidence().items()}
 
     @property
-    def has_state_model(self) -> bool:
-        return self.stage >= Stage.OBJECT_IMITATION
+    def stage(self) -> int:
+        """Maturation: the given stage. Experience: the stage reached, the number of
+        leading terms of Eq. 8 that are usable (0-4), a measurement of what was learned."""
+        if self.maturation:
+            return int(self._stage)
+        n = 0
+        for ok in self.usable().values():
+            if not ok:
+                break
+            n += 1
+        return n
+
+    def _learned(self) -> None:
+        self._uses = None
+
+    def _terms_used(self) -> tuple[bool, bool, bool]:
+        if self._uses is None:
+            if self.maturation:
+                st = self._stage
+                self._uses = (st >= Stage.BODY_IMITATION, st >= Stage.OBJECT_IMITATION,
+                              st >= Stage.INFERRING_INTENT)
+            elif self.gate == "none":
+                self._uses = (True, True, True)
+            else:
+                u = self.usable()
+                self._uses = (u["prior"], u["state"], u["goal"])
+        return self._uses
 
     @property
-    def has_goal_prior(self) -> bool:
-        return self.stage >= Stage.INFERRING_INTENT
+    def uses_prior_model(self) -> bool:
+        return self._terms_used()[0]
+
+    @property
+    def uses_state_model(self) -> bool:
+        return self._terms_used()[1]
+
+    @property
+    def uses_goal_prior(self) -> bool:
+        return self._terms_used()[2]
+
+    def _learns(self, k: int) -> bool:
+        """Maturation locks learning too; from experience every term always learns."""
+        return not self.maturation or self._terms_used()[k]
 
     def _code(self, s: int, g: int) -> int:
         return s * self.n_goals + g
@@ -108,6 +181,7 @@ class Learner:
     def learn_forward(self, states, actions, next_states) -> None:
         """Update P(s'|s,a) from the learner's own transitions (vectorised)."""
         self.forward.update(states, actions, next_states)
+        self._learned()
 
     def watch(self, states, actions, goal: int) -> None:
         """Learn from one watched trajectory s_0..s_T towards `goal`.
@@ -117,7 +191,7 @@ class Learner:
         (an online EM step with the current prior model).
         """
         states = np.asarray(states, dtype=np.int64)
-        if self.has_prior_model and len(states) > 1:
+        if self._learns(0) and len(states) > 1:
             codes = states[:-1] * self.n_goals + goal
             if actions is not None:
                 self.prior.update(codes, actions)
@@ -126,20 +200,22 @@ class Learner:
                     for a, w in enumerate(self.action_posterior(s, s2, goal)):
                         if w > 0.0:
                             self.prior.add(c, a, float(w))
-        if self.has_state_model:
+        if self._learns(1):
             self.state_model.update(np.full(len(states), goal), states)
+        self._learned()
 
     def observe_goal(self, goal: int) -> None:
         """Count one goal the instructor was seen to choose (learns P(g))."""
-        if self.has_goal_prior:
+        if self._learns(2):
             self.goal_prior.add(0, goal)
+            self._learned()
 
     # ---- action selection, Eq. 1-5 --------------------------------------------------
     def action_posterior(self, s: int, s_next: int, g: int) -> np.ndarray:
         """P(a|s,s',g) ∝ P(s'|s,a) P(a|s,g), Eq. 5. Uniform if no action can reach s'."""
         c = self._code(s, g)
         fwd, pri = self.forward.prob, self.prior.prob
-        w = [fwd(s, a, s_next) * (pri(c, a) if self.has_prior_model else 1.0)
+        w = [fwd(s, a, s_next) * (pri(c, a) if self.uses_prior_model else 1.0)
              for a in range(self.n_actions)]
         z = sum(w)
         if z <= 0.0:
@@ -177,7 +253,7 @@ class Learner:
             pred.pop(s, None)
             if pred:
                 return max(pred, key=pred.__getitem__)
-        if self.has_state_model:
+        if self.uses_state_model:
             best, best_n = None, 0.0
             for a in range(self.n_actions):
                 for s2 in self.forward.predict(s, a):
@@ -192,7 +268,7 @@ class Learner:
 
     def act(self, s: int, g: int, rng: np.random.Generator) -> int:
         """Choose an action at s when imitating towards goal g (Eq. 5, MAP or sampled)."""
-        if not self.has_prior_model:
+        if not self.uses_prior_model:
             return self.babble(rng)
         self._record(s)
         target = self.desired_next_state(s, g)
@@ -223,20 +299,20 @@ class Learner:
         for g in range(self.n_goals):
             c = self._code(s, g)
             if a is not None:
-                l = lf + (_log(self.prior.prob(c, a)) if self.has_prior_model else 0.0)
-            elif self.has_prior_model:
+                l = lf + (_log(self.prior.prob(c, a)) if self.uses_prior_model else 0.0)
+            elif self.uses_prior_model:
                 m = sum(fb * self.prior.prob(c, b) for b, fb in enumerate(fa))
                 l = _log(m)
             else:
                 m = sum(fa) / self.n_actions
                 l = _log(m)
-            if state_term and self.has_state_model:
+            if state_term and self.uses_state_model:
                 l += _log(self.state_model.prob(g, s))
             logs.append(l)
         return logs
 
     def goal_logprior(self) -> list[float]:
-        if not self.has_goal_prior:
+        if not self.uses_goal_prior:
             return [0.0] * self.n_goals
         return [_log(self.goal_prior.prob(0, g)) for g in range(self.n_goals)]
 
@@ -256,10 +332,10 @@ class Learner:
         s = np.asarray(states[:-1], dtype=np.int64)[None, :]
         g = np.arange(self.n_goals)[:, None]
         logs = np.zeros((self.n_goals, s.shape[1]))
-        if self.has_prior_model:
+        if self.uses_prior_model:
             a = np.asarray(actions, dtype=np.int64)[None, :]
             logs += _logs(self.prior.probs_at(self._code(s, g), a))
-        if self.has_state_model:
+        if self.uses_state_model:
             logs += _logs(self.state_model.probs_at(g, s))
         logs += np.asarray(self.goal_logprior())[:, None]
         p = np.exp(logs - logs.max(axis=0))
@@ -298,7 +374,7 @@ class IntentTracker:
         lrn = self.learner
         if self.log_post is None:
             self.log_post = lrn.goal_logprior()
-            if lrn.has_state_model:
+            if lrn.uses_state_model:
                 self.log_post = [x + _log(lrn.state_model.prob(g, s))
                                  for g, x in enumerate(self.log_post)]
         ll = lrn.intent_loglik(s, a, s_next, state_term=False)

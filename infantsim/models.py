@@ -37,6 +37,9 @@ class TabularForwardModel:
     def samples(self, s: int, a: int) -> float:
         return self.hist.total(s * self.n_actions + a)
 
+    def evidence(self) -> float:
+        return self.hist.evidence()
+
 
 class GridBody:
     """A body on a width x height grid; effects are the displacements N, S, E, W, X.
@@ -124,6 +127,9 @@ class EgocentricForwardModel:
     def samples(self, s: int, a: int) -> float:
         return self.hist.total(a)
 
+    def evidence(self) -> float:
+        return self.hist.evidence()
+
 
 class WatchedAndOwnForwardModel:
     """The robot's forward model of section 4.3: P_h learned by watching the instructor and
@@ -147,6 +153,9 @@ class WatchedAndOwnForwardModel:
 
     def samples(self, s: int, a: int) -> float:
         return max(self.human.samples(s, a), self.robot.samples(s, a))
+
+    def evidence(self) -> float:
+        return max(self.human.evidence(), self.robot.evidence())
 
     def predict(self, s: int, a: int) -> dict[int, float]:
         return (self.human if self.uses_human(s, a) else self.robot).predict(s, a)

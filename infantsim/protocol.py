@@ -201,7 +201,7 @@ class Subject:
     paradigm: str
     condition: str
     age_months: float
-    stage: int
+    stage: int | None         # the maturation account's stage; None: measured from experience
     seed: int
     params: Mapping[str, Any]
 

@@ -27,6 +27,7 @@ import numpy as np
 import pandas as pd
 
 from .errors import InfantsimError
+from .development import RECORD_COLUMNS
 from .protocol import Subject
 
 SUBJECT_COLUMNS = ["subject", "paradigm", "condition", "age_months", "stage", "seed"]
@@ -291,13 +292,14 @@ class PartStore:
     def tables(self, subjects: Sequence[Subject], measures: Sequence[str]) -> dict:
         """subjects.csv and trials.csv as streams over the parts, in subject order. Trial
         columns are their union in first-seen order (one extra pass to find them)."""
-        subj_header = SUBJECT_COLUMNS + list(measures)
+        extra = development_columns(subjects)
+        subj_header = SUBJECT_COLUMNS + list(measures) + extra
 
         def subject_rows():
             for s in subjects:
                 m = self._need(s)["measures"]
-                yield [s.subject, s.paradigm, s.condition, s.age_months, s.stage, s.seed,
-                       *(m.get(k) for k in measures)]
+                yield [s.subject, s.paradigm, s.condition, s.age_months, m.get("stage", s.stage),
+                       s.seed, *(m.get(k) for k in measures), *(m.get(k) for k in extra)]
 
         columns = {"subject": None}
         for s in subjects:
@@ -320,6 +322,11 @@ class PartStore:
             raise InfantsimError(f"part file for subject {s.subject} in {self.folder} changed "
                                  "during the merge; run the same command again")
         return rec
+
+
+def development_columns(subjects: Sequence[Subject]) -> list[str]:
+    """The evidence and milestone columns, for paradigms built on the experience schedule."""
+    return list(RECORD_COLUMNS) if subjects and "development" in subjects[0].params else []
 
 
 def find_results(folder: Path) -> list[Path]:

@@ -26,7 +26,7 @@ import pandas as pd
 from . import registry
 from .errors import InfantsimError
 from .protocol import Paradigm, Subject, SubjectResult
-from .records import SUBJECT_COLUMNS
+from .records import SUBJECT_COLUMNS, development_columns
 from .stages import DEFAULT_TIMELINE, Timeline
 
 
@@ -46,7 +46,6 @@ def plan(paradigm: Paradigm, n: int, seed: int, ages: Sequence[float] | None = N
         raise InfantsimError(f"--seed must be a whole number >= 0, got {seed}")
     ages = list(paradigm.default_ages if not ages else ages)
     conditions = list(paradigm.default_conditions if not conditions else conditions)
-    stages = {a: int(timeline.stage_at(a)) for a in ages}
     if paradigm.age_range is not None:
         lo, hi = paradigm.age_range
         bad = [a for a in ages if not lo <= a <= hi]
@@ -54,12 +53,16 @@ def plan(paradigm: Paradigm, n: int, seed: int, ages: Sequence[float] | None = N
             raise InfantsimError(f"age {bad[0]:g} months is outside the ages {paradigm.name} "
                                  f"accepts ({lo:g} to {hi:g}); choose an age in that range")
     params = {c: paradigm.parameters(overrides or {}, c) for c in conditions}
+    # the maturation account reads the stage off the timeline; from experience the stage
+    # is measured after the subject has run (None here)
+    stages = {(c, a): (None if params[c].get("development") == "experience"
+                       else int(timeline.stage_at(a))) for c in conditions for a in ages}
     subjects, k = [], 0
     for c in conditions:
         for a in ages:
             for _ in range(int(n)):
                 k += 1
-                subjects.append(Subject(k, paradigm.name, c, float(a), stages[a],
+                subjects.append(Subject(k, paradigm.name, c, float(a), stages[c, a],
                                         subject_seed(seed, paradigm.name, k), params[c]))
     return subjects
 
@@ -250,14 +253,16 @@ def tables(subjects: Sequence[Subject], results: Iterable[SubjectResult],
            measures: Sequence[str]) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Tidy tables: one row per subject and one row per trial."""
     rows, trial_rows = [], []
+    extra = development_columns(subjects)
     for s, r in zip(subjects, results):
         row = {"subject": s.subject, "paradigm": s.paradigm, "condition": s.condition,
-               "age_months": s.age_months, "stage": s.stage, "seed": s.seed}
-        row.update({m: r.measures.get(m, np.nan) for m in measures})
+               "age_months": s.age_months, "stage": r.measures.get("stage", s.stage),
+               "seed": s.seed}
+        row.update({m: r.measures.get(m, np.nan) for m in list(measures) + extra})
         rows.append(row)
         for t in r.trials:
             trial_rows.append({"subject": s.subject, **t})
-    subj = pd.DataFrame(rows, columns=SUBJECT_COLUMNS + list(measures))
+    subj = pd.DataFrame(rows, columns=SUBJECT_COLUMNS + list(measures) + extra)
     trials = pd.DataFrame(trial_rows)
     if trials.empty:
         trials = pd.DataFrame(columns=["subject"])

@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from infantsim import development
 from infantsim.errors import InfantsimError
 from infantsim.learner import Learner
 from infantsim.models import EgocentricForwardModel, GridBody
@@ -73,6 +74,7 @@ SETTINGS = {
     "bip_beta": Setting(2.0, parse_float(0.0, 100.0), "inverse planning: Boltzmann rationality"),
     "bip_gamma": Setting(0.25, parse_float(0.0, 1.0),
                          "inverse planning M2: probability that the goal switches per step"),
+    **development.SETTINGS,
 }
 
 MEASURES = (
@@ -147,20 +149,25 @@ def resolve(params: dict) -> dict:
     return p
 
 
-def make_learner(layout: Layout, stage: int, p: dict) -> Learner:
+def make_learner(layout: Layout, stage: int | None, p: dict) -> Learner:
+    """The maze learner. Its goals are cells (the paper's s_G), so P(g) is over every cell
+    of the maze (goal_space = |S|); it scores the layout's goals."""
     body = GridBody(layout.width, layout.height)
     forward = EgocentricForwardModel(body, N_ACTIONS, alpha=p["alpha_forward"])
     return Learner(layout.n_states, N_ACTIONS, len(layout.goals), forward, stage,
-                   alpha_prior=p["alpha_prior"], action_selection=p["action_selection"])
+                   alpha_prior=p["alpha_prior"], action_selection=p["action_selection"],
+                   goal_space=layout.n_states, usable_evidence=p.get("usable_evidence", 1.0),
+                   gate=p.get("gate", "evidence"))
 
 
 def _env_seed(rng: np.random.Generator) -> int:
     return int(rng.integers(2**63))
 
 
-def babble(learner: Learner, layout: Layout, p: dict, rng: np.random.Generator) -> None:
-    """Stage 1 for everyone: learn the forward model from own random commands."""
-    steps = p["babbling_steps"]
+def babble(learner: Learner, layout: Layout, p: dict, rng: np.random.Generator,
+           steps: int | None = None) -> None:
+    """Learn the forward model from own random commands (`babbling_steps` by default)."""
+    steps = p["babbling_steps"] if steps is None else steps
     if steps == 0:
         return
     if p["babbling_arena"] == "open":
@@ -254,6 +261,36 @@ def train(p: dict, stage: int, rng: np.random.Generator):
     return learner, env, instructor, trials
 
 
+def live(p: dict, age: float, rng: np.random.Generator):
+    """Development from experience: the infant lives `age` months of the schedule, month
+    by month. Babbling is own commands in the open field (or the maze); a watched action
+    is one instructor trajectory towards a goal the instructor chose by its P(g),
+    labelled by the goal cell it was seen to end on; a watched goal choice is one count
+    of P(g). The maze has no objects, so object play adds nothing here. Returns
+    (learner, env, instructor, trials, development columns)."""
+    layout = _layout(p["layout"])
+    learner = make_learner(layout, None, p)
+    env = MazeWorldEnv(layout, p["p_success"], max_cycles=p["max_steps"])
+    instructor = ShortestPathInstructor(layout, p["epsilon"])
+    goal_of = {c: g for g, c in enumerate(layout.goal_states)}
+    k, seen = len(layout.goals), p["actions_observed"]
+    marks, trials = development.Milestones(), []
+    for month_end, got in development.schedule_of(p).lifetime(age, rng):
+        babble(learner, layout, p, rng, got["babbling"])
+        for g in rng.choice(k, size=got["watched_actions"], p=p["goal_prior"]).tolist():
+            states, actions, reached = instructor_run(env, instructor, g, rng)
+            label = goal_of.get(states[-1])
+            if label is not None:
+                learner.watch(states, actions if seen else None, label)
+        for g in rng.choice(k, size=got["watched_goals"], p=p["goal_prior"]).tolist():
+            learner.observe_goal(g)
+        marks.check(learner, month_end)
+        trials.append({"phase": "development", "age_months": month_end,
+                       **{f"n_{kind}": n for kind, n in got.items()},
+                       **{f"evidence_{t}": e for t, e in learner.evidence().items()}})
+    return learner, env, instructor, trials, marks.record(learner)
+
+
 @functools.lru_cache(maxsize=32)
 def _planner(layout: str, p_success: tuple, beta: float, gamma: float, goal_prior: tuple):
     """Planning depends on the maze and the observer only: done once per process."""
@@ -270,7 +307,10 @@ def run_subject(subject: Subject) -> SubjectResult:
         # its own stream for tie-breaks, so the trajectories are those of the greedy run
         bip_rng = np.random.default_rng(np.random.SeedSequence(subject.seed, spawn_key=(1,)))
     bip_ok = {"M1": 0, "M2": 0}
-    learner, env, instructor, trials = train(p, subject.stage, rng)
+    if development.is_experience(p):
+        learner, env, instructor, trials, dev = live(p, subject.age_months, rng)
+    else:
+        (learner, env, instructor, trials), dev = train(p, subject.stage, rng), {}
     layout = env.layout
 
     reached, steps = [], []
@@ -313,6 +353,7 @@ def run_subject(subject: Subject) -> SubjectResult:
         "bip_accuracy_m1": bip_ok["M1"] / max(n_steps, 1) if bip else float("nan"),
         "bip_accuracy_m2": bip_ok["M2"] / max(n_steps, 1) if bip else float("nan"),
         "forward_model_error": err,
+        **dev,
     }
     return SubjectResult(measures, trials)
 
@@ -326,12 +367,13 @@ PARADIGM = Paradigm(
     conditions={"standard": {}, "states_only": {"actions_observed": False},
                 "maze_babbling": {"babbling_arena": "maze"}, "bip": {"observer": "bip"}},
     default_conditions=("standard",),
-    default_ages=(-1.0, 0.0, 9.0, 18.0),
+    default_ages=(-1.0, 0.0, 3.0, 6.0, 9.0, 12.0, 18.0, 24.0),
     default_n=30,
     settings=SETTINGS,
     design=DESIGN,
     run_subject=run_subject,
     resolve=resolve,
+    age_range=(development.PRENATAL_START, 36.0),
     replicate="paradigms.maze_world.replicate:replicate",
     demo="paradigms.maze_world.replicate:demo",
 )
