@@ -34,7 +34,7 @@ Sleep Med Rev 16:213): 14.6 h at 0-2 months, 13.6 h at 3-5, 12.6 h at 6-11, 12.9
 count 4 active hours a day (ours).
 
 Sampling rates (simulated episodes per hour of the activity, ours, one per kind): 1 motor
-command; 0.1 watched demonstrations (one every 10 hours of watching hands act); 0.5 own
+command; 0.1 watched demonstrations (one every 10 hours of watching hands act); 0.05 own
 tries on objects; 1 watched goal choice. They only make a lifetime tractable to simulate;
 the same numbers serve every paradigm, and the sensitivity table of the report halves
 and doubles each.
@@ -64,7 +64,7 @@ EXPERIENCE_CV = 0.25
 _SLEEP = ((1.0, 14.6), (4.0, 13.6), (8.5, 12.6), (17.5, 12.9), (24.0, 12.0))
 PRENATAL_ACTIVE_HOURS = 4.0
 
-EPISODES_PER_HOUR = {"babbling": 1.0, "watched_actions": 0.1, "object_play": 0.5,
+EPISODES_PER_HOUR = {"babbling": 1.0, "watched_actions": 0.1, "object_play": 0.05,
                      "watched_goals": 1.0}
 
 
@@ -145,8 +145,8 @@ def parse_factor(key: str, text: str) -> float:
     return parse_float(0.0, 100.0)(key, text)
 
 
-# settings every paradigm built on the schedule accepts (merged into its own)
-SETTINGS = {
+# settings of the two accounts, for every paradigm whose learner has the four terms
+MODE_SETTINGS = {
     "development": Setting("experience", parse_choice("experience", "maturation"),
                            "experience: age is accumulated experience and the stage is "
                            "measured; maturation: the paper's age timeline gates the terms"),
@@ -156,6 +156,10 @@ SETTINGS = {
     "gate": Setting("evidence", parse_choice("evidence", "none"),
                     "evidence: a term enters Eq. 5 and Eq. 8 once usable; none: every term "
                     "is always used (fully Bayesian)"),
+}
+# ... and for paradigms whose subjects live the schedule before the test
+SETTINGS = {
+    **MODE_SETTINGS,
     **{f"experience.{k}": Setting(1.0, parse_factor, f"scale the schedule's {k.replace('_', ' ')} "
                                   "(0 removes it)") for k in KINDS},
 }

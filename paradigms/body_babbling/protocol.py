@@ -21,6 +21,7 @@ import functools
 
 import numpy as np
 
+from infantsim import development
 from infantsim.learner import Learner
 from infantsim.models import TabularForwardModel
 from infantsim.protocol import (Curve, Design, Measure, Paradigm, Setting, Subject,
@@ -38,6 +39,9 @@ SETTINGS = {
     "bins": Setting(8, parse_int(2, 64), "bins per joint angle"),
     "motor_noise": Setting(0.3, parse_float(0.0, 10.0), "motor noise (SD, fraction of speed)"),
     "alpha": Setting(0.01, parse_float(0.0, 1e6), "pseudocount per next state"),
+    # no schedule here: the protocol is the experience. Every term is always used (Eq. 5
+    # and Eq. 9 as written); the stage is measured from what was learned
+    **{k: development.MODE_SETTINGS[k] for k in ("development", "usable_evidence")},
 }
 
 MEASURES = (
@@ -115,7 +119,7 @@ def run_subject(subject: Subject) -> SubjectResult:
     env = _env(p)
     n_states = p["bins"] ** 2
     learner = Learner(n_states, N_COMMANDS, 1, TabularForwardModel(n_states, N_COMMANDS, p["alpha"]),
-                      subject.stage)
+                      subject.stage, usable_evidence=p.get("usable_evidence", 1.0), gate="none")
     ref = reference(p["bins"], p["motor_noise"], p["reference_steps"])
     held = _rollout(env, p["held_out"], rng)
     choose = goal_directed(learner) if p["babbling"] == "goal_directed" else None
@@ -134,7 +138,10 @@ def run_subject(subject: Subject) -> SubjectResult:
         err, acc = evaluate(learner.forward, ref, held)
         trials.append({"phase": "curve", "babbling_steps": done, "forward_model_error": err,
                        "prediction_accuracy": acc})
-    return SubjectResult({"forward_model_error": err, "prediction_accuracy": acc}, trials)
+    measures = {"forward_model_error": err, "prediction_accuracy": acc}
+    if development.is_experience(p):
+        measures.update(development.Milestones().record(learner))
+    return SubjectResult(measures, trials)
 
 
 def _demo(out, seed: int = 0) -> None:

@@ -54,3 +54,20 @@ MANIPULATE = {
     "square": [K(0, -0.2, 0.15, False), K(0.6, -0.15, 0.0075, False), K(0.8, -0.15, 0.0075, True),
                K(1.6, -0.3, 0.1, True), K(2.1, -0.3, 0.01, True), K(2.2, -0.3, 0.01, False), K(2.5, -0.1, 0.3, False)],
 }
+
+
+def familiar_target(toy) -> list:
+    """The target act of a familiarisation toy: carry the block onto its site."""
+    bx, sx, sy = toy.block_x, toy.site_x, toy.site_y
+    top = max(sy, 0.07) + 0.06
+    return [K(0, bx - 0.05, 0.15, False), K(0.5, bx, 0.016, False), K(0.7, bx, 0.016, True),
+            K(1.2, bx, top, True), K(1.7, sx, top, True), K(2.1, sx, sy + 0.017, True),
+            K(2.2, sx, sy + 0.017, False), K(2.5, sx - 0.1, 0.25, False)]
+
+
+def familiar_manipulate(toy) -> list:
+    """Handling a familiarisation toy for as long, away from its site."""
+    bx = toy.block_x
+    return [K(0, bx - 0.05, 0.15, False), K(0.5, bx, 0.016, False), K(0.7, bx, 0.016, True),
+            K(1.2, bx - 0.04, 0.09, True), K(1.7, bx + 0.02, 0.06, True), K(2.1, bx - 0.02, 0.016, True),
+            K(2.2, bx - 0.02, 0.016, False), K(2.5, bx - 0.1, 0.25, False)]

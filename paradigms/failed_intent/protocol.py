@@ -28,10 +28,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from infantsim import development
 from infantsim.learner import Learner
 from infantsim.models import TabularForwardModel
 from infantsim.protocol import (Contrast, Design, Measure, Paradigm, Published, Setting,
-                                Subject, SubjectResult, parse_float, parse_int)
+                                Subject, SubjectResult, parse_choice, parse_float, parse_int)
 
 from .acts import FAILED, MANIPULATE, TARGET
 from .toys import TOYS, Keyframe, Scene
@@ -53,9 +54,25 @@ SETTINGS = {
     "motor_noise": Setting(0.008, parse_float(0.0, 0.1), "SD (m) of the infant's keyframe positions"),
     "threshold": Setting(0.5, parse_float(0.0, 1.0), "P(target goal) above which the infant re-enacts it"),
     "own_tries": Setting(2, parse_int(0, 100), "tries of each own program per toy kind in play"),
+    "intent": Setting("per_step", parse_choice("per_step", "accumulated"),
+                      "experience: the goal read off the watched attempts, the mean of per-step "
+                      "Eq. 8 (the paper's) or accumulated over them (our variant)"),
+    "adult_goal_rate": Setting(0.5, parse_float(0.0, 1.0),
+                               "experience: share of the adults' everyday acts on objects that "
+                               "complete the object's act (the rest is handling)"),
+    **development.SETTINGS,
 }
 
+THRESHOLDS = (0.3, 0.4, 0.5, 0.6, 0.7)      # the sweep of the decision threshold
+
+
+def sweep_measure(th: float) -> str:
+    return f"target_acts_threshold_{int(round(th * 100))}"
+
+
 MEASURES = tuple([Measure("target_acts", "target acts produced, 0-5")]
+                 + [Measure(sweep_measure(t), f"target acts had the decision threshold been {t:g} "
+                            "(experience mode)") for t in THRESHOLDS]
                  + [Measure(f"target_act_{t}", f"1 if the {t} target act was produced", "binary") for t in TOYS]
                  + [Measure(f"latency_{t}", f"seconds to the first {t} target act") for t in TOYS])
 
@@ -77,6 +94,8 @@ DESIGN = Design(
         Contrast("target_acts", "condition", ("demonstration_target", "baseline"), "Exp. 1: DT vs BL"),
         Contrast("target_acts", "condition", ("demonstration_target", "adult_manipulation"), "Exp. 1: DT vs AM"),
         Contrast("target_acts", "condition", ("demonstration_intention", "device"), "Exp. 2: human vs device"),
+        *(Contrast(sweep_measure(t), "condition", ("demonstration_intention", "device"),
+                   f"Exp. 2: human vs device, threshold {t:g}") for t in THRESHOLDS),
     ),
     plot_by_age=("target_acts",),
 )
@@ -148,7 +167,10 @@ def infer(learner: Learner, paths, toy: str, body: str) -> float:
     return float(post[TARGET_GOAL])
 
 
-def run_subject(subject: Subject) -> SubjectResult:
+def run_maturation(subject: Subject) -> SubjectResult:
+    """The paper's age timeline (`development=maturation`): the earlier protocol, kept as
+    the alternative hypothesis. Familiarisation on the test toys, the Like-Me label rule
+    and the stage rule decide what the infant does."""
     p = subject.params
     rng = np.random.default_rng(subject.seed)
     learner = Learner(N_STATES, N_ACTIONS, N_GOALS, TabularForwardModel(N_STATES, N_ACTIONS, 0.1),
@@ -170,13 +192,13 @@ def run_subject(subject: Subject) -> SubjectResult:
                 seen_target = seen_target or ok
         p_goal = infer(learner, paths, toy, body) if demo is not None else np.nan
         # what the infant does: its stage decides
-        if learner.has_goal_prior and demo is not None and p_goal > p["threshold"]:
+        if learner.uses_goal_prior and demo is not None and p_goal > p["threshold"]:
             # through its own forward model and prior: Eq. 5 towards the toy's target state
             post = motor.action_posterior(motor_state(toy), motor_state(toy, True), TARGET_GOAL)
             plan, why = [PROGRAMS[int(np.argmax(post))]] * 3, "re-enacts the inferred goal"
-        elif not learner.has_goal_prior and seen_target:
+        elif not learner.uses_goal_prior and seen_target:
             plan, why = ["target"] * 3, "re-enacts the end state it saw"
-        elif not learner.has_goal_prior and demo is not None and body in LIKE_ME:
+        elif not learner.uses_goal_prior and demo is not None and body in LIKE_ME:
             plan, why = ["copy"] * 3, "repeats the movement it saw"
         else:
             plan = ["target" if rng.random() < p["play_target_rate"] else "manipulate"
@@ -200,6 +222,15 @@ def run_subject(subject: Subject) -> SubjectResult:
                        "latency": latency, "demonstration_reached_target": seen_target})
     measures["target_acts"] = float(total)
     return SubjectResult(measures, trials)
+
+
+from .experience import run_experience  # noqa: E402
+
+
+def run_subject(subject: Subject) -> SubjectResult:
+    if development.is_experience(subject.params):
+        return run_experience(subject)
+    return run_maturation(subject)
 
 
 PARADIGM = Paradigm(

@@ -24,6 +24,30 @@ import pymunk
 G = 9.81
 FPS, SUBSTEPS = 40, 6
 TOYS = ("dumbbell", "box", "prong", "cylinder", "square")
+# familiarisation toys, never the test toys: a block to put on a platform, a block to drop
+# into a cup; their geometry is drawn anew for every episode (`FamiliarToy`)
+FAMILIAR = ("platform", "cup")
+# the part an act moves, and where that part is when the act is done (m)
+PART = {"dumbbell": "right", "box": "button", "prong": "loop", "cylinder": "bead0",
+        "square": "square", "platform": "block", "cup": "block"}
+PART_SITE = {"dumbbell": (0.2, 0.02), "box": (0.0, 0.065), "prong": (0.07, 0.2),
+             "cylinder": (0.1, 0.02), "square": (0.1, 0.0075)}
+
+
+@dataclass(frozen=True)
+class FamiliarToy:
+    """A familiarisation toy: a block at `block_x` on the table and a site at
+    (`site_x`, `site_y`): the top of a platform, or the floor of a cup."""
+
+    kind: str
+    block_x: float
+    site_x: float
+    site_y: float
+
+    @classmethod
+    def draw(cls, kind: str, rng) -> FamiliarToy:
+        return cls(kind, float(rng.uniform(-0.22, -0.12)), float(rng.uniform(0.06, 0.2)),
+                   float(rng.uniform(0.03, 0.12)) if kind == "platform" else 0.0)
 
 
 @dataclass(frozen=True)
@@ -37,8 +61,11 @@ class Keyframe:
 class Scene:
     """A table, one toy, one hand. `run(keyframes, grip_force)` plays a motor program."""
 
-    def __init__(self, toy: str, size: float = 1.0):
-        if toy not in TOYS:
+    def __init__(self, toy: str | FamiliarToy, size: float = 1.0):
+        self.familiar = toy if isinstance(toy, FamiliarToy) else None
+        if self.familiar is not None:
+            toy = self.familiar.kind
+        elif toy not in TOYS:
             raise ValueError(f"unknown toy {toy!r}")
         self.toy, self.size = toy, size
         sp = self.space = pymunk.Space()
@@ -57,6 +84,7 @@ class Scene:
         self.joints: dict[str, pymunk.Constraint] = {}
         self.record = {"button_depth": 0.0}
         getattr(self, f"_build_{toy}")()
+        self.part_site = PART_SITE.get(toy, getattr(self, "goal_site", None))
 
     # ---- toys -------------------------------------------------------------------------
     def _box(self, body, w, h, offset=(0, 0), friction=0.8):
@@ -151,9 +179,30 @@ class Scene:
         self.parts["square"] = sq
         self.goal_site = (0.1, 0.08)
 
+    def _build_platform(self):
+        f = self.familiar
+        top = f.site_y
+        plat = pymunk.Poly(self.space.static_body, [(f.site_x - 0.04, 0), (f.site_x + 0.04, 0),
+                                                    (f.site_x + 0.04, top), (f.site_x - 0.04, top)])
+        plat.friction = 0.9
+        self.space.add(plat)
+        self._dynamic("block", 0.1, 0.03, 0.03, (f.block_x, 0.015))
+        self.goal_site = (f.site_x, top + 0.015)
+
+    def _build_cup(self):
+        f = self.familiar
+        for x in (f.site_x - 0.035, f.site_x + 0.035):
+            seg = pymunk.Segment(self.space.static_body, (x, 0.0), (x, 0.07), 0.004)
+            seg.friction = 0.5
+            self.space.add(seg)
+        self._dynamic("block", 0.1, 0.03, 0.03, (f.block_x, 0.015))
+        self.goal_site = (f.site_x, 0.015)
+
     # ---- the hand -----------------------------------------------------------------------
     def grip_point(self) -> tuple[str, tuple[float, float]]:
         """The part a hand grips and where (the stick needs no grip)."""
+        if self.familiar is not None:
+            return "block", (self.familiar.block_x, 0.015)
         return {"dumbbell": ("right", (0.045, 0.02)), "box": ("", (0.0, 0.0)),
                 "prong": ("loop", (-0.15, 0.035)), "cylinder": ("bead0", (-0.15, 0.008)),
                 "square": ("square", (-0.15, 0.0075))}[self.toy]
@@ -218,12 +267,16 @@ class Scene:
         return out
 
     def run(self, keyframes: list[Keyframe], grip_force: float, settle: float = 1.0) -> list:
-        """Play the motor program, then let things settle; returns the hand's positions."""
+        """Play the motor program, then let things settle; returns the hand's positions.
+        `self.seen` holds, per control frame, (hand x, y, moved part x, y, held)."""
         self.hand.position = (keyframes[0].x, keyframes[0].y)
-        seen = []
+        seen, self.seen = [], []
+        part = self.parts[PART[self.toy]]
         for target, grip in self.hand_path(keyframes):
             self.step_frame(target, grip, grip_force)
             seen.append((self.hand.position.x, self.hand.position.y))
+            self.seen.append((self.hand.position.x, self.hand.position.y, part.position.x,
+                              part.position.y, self.grip is not None or self.toy == "box"))
         self._release()
         dt = 1.0 / (FPS * SUBSTEPS)
         self.hand.velocity = (0, 0)
@@ -247,6 +300,10 @@ class Scene:
         if self.toy == "cylinder":
             return all(0.07 < b.position.x < 0.13 and b.position.y < 0.07
                        for k, b in p.items() if k.startswith("bead"))
+        if self.familiar is not None:
+            b, (sx, sy) = p["block"].position, self.goal_site
+            wide = 0.04 if self.toy == "platform" else 0.03
+            return abs(b.x - sx) < wide and abs(b.y - sy) < 0.01 and p["block"].velocity.length < 0.05
         sq = p["square"].position
         return abs(sq.x - 0.1) < 0.012 and sq.y < 0.02
 

@@ -30,6 +30,7 @@ from scipy.ndimage import gaussian_filter1d
 from infantsim.actions import NORMALISATIONS, ActionLibrary
 from infantsim.errors import InfantsimError
 from infantsim.frames import IDENTITY, Frame
+from infantsim import development
 from infantsim.learner import Learner
 from infantsim.models import WatchedAndOwnForwardModel
 from infantsim.protocol import (Curve, Design, Measure, Paradigm, Published, Setting,
@@ -74,6 +75,9 @@ SETTINGS = {
     "max_actions": Setting(32, parse_int(2, 1000), "capacity of the action library"),
     "push_train": Setting(5, parse_int(1), "training pushes per direction"),
     "push_demos": Setting(20, parse_int(1), "classified pushes per direction"),
+    # no schedule here: the protocol is the experience. Every term is always used (Eq. 5
+    # and Eq. 9 as written); the stage is measured from what was learned
+    **{k: development.MODE_SETTINGS[k] for k in ("development", "usable_evidence")},
 }
 
 MEASURES = (
@@ -211,9 +215,10 @@ def frames_for(env: ObjectLiftEnv, p: dict) -> tuple[Frame, Frame]:
     return IDENTITY, IDENTITY
 
 
-def new_learner(p: dict, stage: int) -> Learner:
+def new_learner(p: dict, stage: int | None) -> Learner:
     fwd = WatchedAndOwnForwardModel(N_BOX_STATES, p["max_actions"])
-    return Learner(N_BOX_STATES, p["max_actions"], 1, fwd, stage)
+    return Learner(N_BOX_STATES, p["max_actions"], 1, fwd, stage,
+                   usable_evidence=p.get("usable_evidence", 1.0), gate="none")
 
 
 def run_subject(subject: Subject) -> SubjectResult:
@@ -238,6 +243,8 @@ def run_subject(subject: Subject) -> SubjectResult:
         "robot_success_rate": float(np.mean(success[-20:])),
         "push_classification_accuracy": classify_pushes(p, rng),
     }
+    if development.is_experience(p):
+        measures.update(development.Milestones().record(learner))
     return SubjectResult(measures, trials)
 
 
