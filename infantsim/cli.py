@@ -105,9 +105,13 @@ def cmd_list(args) -> int:
         print(f"  reference:  {p.reference}")
         print(f"  conditions: {', '.join(p.conditions)} (default: {', '.join(p.default_conditions)})")
         ages = ", ".join(f"{a:g}" for a in p.default_ages)
-        stages = ", ".join(str(int(DEFAULT_TIMELINE.stage_at(a))) for a in p.default_ages)
-        word = "stage" if len(p.default_ages) == 1 else "stages"
-        print(f"  ages:       {ages} months ({word} {stages}); N = {p.default_n} per group")
+        if "development" in p.settings:
+            stages = "stage measured from experience"
+        else:
+            word = "stage" if len(p.default_ages) == 1 else "stages"
+            stages = word + " " + ", ".join(str(int(DEFAULT_TIMELINE.stage_at(a)))
+                                            for a in p.default_ages)
+        print(f"  ages:       {ages} months ({stages}); N = {p.default_n} per group")
         print(f"  measures:   {', '.join(p.measures)}")
         print(f"  settings:   {', '.join(p.settings)}")
     return 0

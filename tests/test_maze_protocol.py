@@ -1,4 +1,8 @@
-"""The maze-world results the foundation issue asks for, from the simulation itself."""
+"""The maze-world results the foundation issue asks for, from the simulation itself.
+
+These run the paper's protocol (500 babbling steps, 10 demonstrations) under the paper's
+age timeline, `development=maturation`: its stepped results must still hold. The
+development-from-experience results are in test_development.py."""
 
 from pathlib import Path
 
@@ -12,6 +16,7 @@ DATA = Path(__file__).parent / "data"
 
 
 def batch(ages, n=30, seed=1, **sets):
+    sets.setdefault("development", "maturation")
     p = registry.get("maze_world")
     subjects = plan(p, n, seed, ages=ages, overrides={k: str(v) for k, v in sets.items()})
     results = run_subjects(subjects, workers=2, progress=False)

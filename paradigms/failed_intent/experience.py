@@ -216,7 +216,7 @@ def run_experience(subject: Subject) -> SubjectResult:
     demo, who = DEMOS[p["demonstration"]], p["demonstrator"]
     # the motor program Eq. 5 picks towards the part at its site, and the play policy
     pursue = int(np.argmax(motor.action_posterior(0, 1, TARGET_GOAL)))
-    play = motor.policy(0, NO_GOAL) if motor.uses_prior_model else np.full(2, 0.5)
+    play = motor.policy(0, NO_GOAL)        # uniform until it has watched adults handle toys
     measures, trials = {}, []
     totals = {t: 0 for t in THRESHOLDS}
     total = 0

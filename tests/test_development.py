@@ -1,0 +1,106 @@
+"""Development from experience (issue 10): what emerges from the schedule, never an age gate."""
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from infantsim import registry
+from infantsim.development import KINDS, Schedule, awake_hours
+from infantsim.runner import plan, run_subjects, tables
+
+ROOT = Path(__file__).resolve().parent.parent
+AGES = [0, 3, 6, 9, 12, 18, 24]
+
+
+def run(name, ages, n, seed=1, conditions=None, **sets):
+    p = registry.get(name)
+    subjects = plan(p, n, seed, ages=ages, conditions=conditions,
+                    overrides={k: str(v) for k, v in sets.items()})
+    return tables(subjects, run_subjects(subjects, workers=2, progress=False), p.measures)[0]
+
+
+@pytest.fixture(scope="module")
+def maze():
+    return run("maze_world", AGES, 30)
+
+
+def test_schedule_accumulates_and_scales():
+    s = Schedule()
+    for k in KINDS:
+        amounts = [s.expected(k, a) for a in (-3, 0, 6, 12, 24)]
+        assert all(b >= a for a, b in zip(amounts, amounts[1:])), k
+        assert amounts[-1] > 0
+    assert Schedule({"watched_actions": 0.0}).expected("watched_actions", 24) == 0.0
+    assert Schedule({"babbling": 2.0}).expected("babbling", 12) == pytest.approx(
+        2 * s.expected("babbling", 12))
+    assert 8 < awake_hours(1) < awake_hours(24) < 13
+
+
+def test_maze_intent_rises_gradually(maze):
+    m = maze.groupby("age_months")["intent_accuracy"].mean().reindex(AGES).to_numpy()
+    steps = np.diff(m)
+    assert steps.min() >= -0.03, m
+    rise = m[-1] - m[0]
+    assert rise > 0.3, m
+    assert steps.max() <= 0.6 * rise, m
+
+
+def test_maze_terms_become_usable_in_the_papers_order(maze):
+    old = maze[maze.age_months == 24]
+    ages = [old[f"usable_age_{t}"].mean() for t in ("forward", "prior", "state", "goal")]
+    assert all(np.isfinite(ages)), ages
+    assert ages[0] < ages[1] < ages[2] < ages[3], ages
+
+
+def test_stage_is_measured_and_varies_within_an_age(maze):
+    varied = maze.groupby("age_months")["stage"].nunique()
+    assert (varied > 1).any()
+    assert maze.groupby("age_months")["stage"].mean().is_monotonic_increasing
+
+
+def test_deprivation_is_one_setting():
+    none = run("maze_world", [18], 10, **{"experience.watched_actions": 0})
+    assert none.imitation_success.mean() == 0.0
+    assert none.stage.max() <= 1
+    # without watched actions it can only guess the goal it saw chosen most (P(g) = 0.67)
+    assert none.intent_accuracy.mean() < 0.75
+
+
+def test_no_age_or_stage_gate_in_the_code():
+    """Nothing in infantsim/ or paradigms/ decides behaviour from an age, a stage onset or
+    a capability, except the maturation account and the two social paradigms."""
+    # stages.py and learner.py hold the maturation account; runner.py gives a maturation
+    # subject its timeline stage; cli.py shows it in `infantsim list`
+    allowed = {"infantsim/stages.py", "infantsim/learner.py", "infantsim/runner.py",
+               "infantsim/cli.py",
+               "paradigms/gaze_following/protocol.py", "paradigms/gaze_following/replicate.py",
+               "paradigms/facial_imitation/protocol.py"}
+    gate = re.compile(r"stage_at\(|\.can\(|can\(\"|\bStage\.[A-Z_]+\s*[<>]|\.stage\s*[<>]=?|"
+                      r"age_months\s*[<>]=?|uses_(prior_model|state_model|goal_prior)|"
+                      r"has_(prior_model|state_model|goal_prior)")
+    found = []
+    for folder in ("infantsim", "paradigms"):
+        for f in sorted((ROOT / folder).rglob("*.py")):
+            rel = f.relative_to(ROOT).as_posix()
+            for i, line in enumerate(f.read_text().splitlines(), 1):
+                if gate.search(line) and rel not in allowed:
+                    if rel == "paradigms/failed_intent/protocol.py" and in_maturation(f, i):
+                        continue
+                    found.append(f"{rel}:{i}: {line.strip()}")
+    assert not found, "\n".join(found)
+
+
+def in_maturation(path, line):
+    """Whether a line of failed_intent/protocol.py lies inside run_maturation."""
+    text = path.read_text().splitlines()
+    start = next(i for i, l in enumerate(text, 1) if l.startswith("def run_maturation"))
+    end = next(i for i, l in enumerate(text, 1) if i > start and l.startswith("def "))
+    return start < line < end
+
+
+def test_maturation_keeps_the_timeline_stage():
+    m = run("maze_world", [-1, 0, 9, 18], 3, development="maturation")
+    assert m.groupby("age_months")["stage"].first().tolist() == [1, 2, 3, 4]
