@@ -27,7 +27,8 @@ def test_doing_nothing_scores_0_and_the_scripted_act_scores_5():
 @pytest.fixture(scope="module")
 def batch18():
     p = registry.get("failed_intent")
-    subjects = plan(p, 20, 1, ages=[18])          # effects are large: d > 3
+    # the paper's age timeline (development=maturation): the earlier, stepped results
+    subjects = plan(p, 20, 1, ages=[18], overrides={"development": "maturation"})
     return tables(subjects, run_subjects(subjects, workers=2, progress=False), p.measures)[0]
 
 
@@ -50,7 +51,8 @@ def test_18_month_olds_re_enact_what_was_meant(batch18):
 
 def test_12_month_olds_need_stage_4_for_the_unseen_goal(batch18):
     p = registry.get("failed_intent")
-    subjects = plan(p, 20, 2, ages=[12], conditions=["demonstration_intention"])
+    subjects = plan(p, 20, 2, ages=[12], conditions=["demonstration_intention"],
+                    overrides={"development": "maturation"})
     s12 = tables(subjects, run_subjects(subjects, workers=2, progress=False), p.measures)[0]
     assert s12.target_acts.mean() <= _g(batch18, "demonstration_intention").mean() - 2.0
 
@@ -68,3 +70,87 @@ def test_like_me_rule():
     prior = prior / prior.sum()
     assert infer(lrn, [path], "box", "device") == pytest.approx(prior[0])   # no goal for a device
     assert infer(lrn, [path], "box", "hand") > 0.9                          # a goal for a person
+
+
+# ---- development from experience (the default) ---------------------------------------
+def _experience(ages, n, conditions=None, **sets):
+    p = registry.get("failed_intent")
+    subjects = plan(p, n, 1, ages=ages, conditions=conditions,
+                    overrides={k: str(v) for k, v in sets.items()})
+    return tables(subjects, run_subjects(subjects, workers=2, progress=False), p.measures)[0]
+
+
+@pytest.fixture(scope="module")
+def lived18():
+    return _experience([18], 12)
+
+
+def test_familiarisation_never_shows_the_test_toys(monkeypatch):
+    from paradigms.failed_intent import experience
+    from paradigms.failed_intent.toys import FamiliarToy
+    seen = []
+    real = experience.Scene
+
+    def spy(toy, *a, **k):
+        seen.append(toy)
+        return real(toy, *a, **k)
+    monkeypatch.setattr(experience, "Scene", spy)
+    p = registry.get("failed_intent").parameters({}, "demonstration_intention")
+    experience.live(p, 18.0, np.random.default_rng(0))
+    assert seen and all(isinstance(t, FamiliarToy) for t in seen)
+
+
+def test_like_me_is_a_graded_body_correspondence():
+    from paradigms.failed_intent.experience import BodyModel, body_points
+    from paradigms.failed_intent.toys import Scene
+    from paradigms.failed_intent.acts import FAILED
+    rng = np.random.default_rng(0)
+    s = Scene("box")
+    s.run(FAILED["box"][0][1], 20.0)
+    body = BodyModel()
+    assert body.correspondence(body_points(s.seen, "hand", rng)) == 0.0     # no body model yet
+    body.babble(500, rng)
+    hand = body.correspondence(body_points(s.seen, "hand", rng))
+    device = body.correspondence(body_points(s.seen, "device", rng))
+    assert hand > 0.7 and device < 0.05
+
+
+def test_experienced_18_month_olds_re_enact_and_not_for_a_device(lived18):
+    s = lived18
+    di, dt = _g(s, "demonstration_intention"), _g(s, "demonstration_target")
+    for group in (di, dt):
+        for control in ("baseline", "adult_manipulation"):
+            c = _g(s, control)
+            assert group.mean() - c.mean() >= 1.5
+            assert stats.ttest_ind(group, c, equal_var=False).pvalue < 0.001
+    dev = _g(s, "device")
+    assert di.mean() - dev.mean() >= 1.5 and stats.ttest_ind(di, dev, equal_var=False).pvalue < 0.001
+
+
+def test_no_watched_actions_no_re_enactment():
+    s = _experience([18], 10, conditions=["demonstration_intention", "baseline"],
+                    **{"experience.watched_actions": 0})
+    assert abs(_g(s, "demonstration_intention").mean() - _g(s, "baseline").mean()) <= 0.5
+
+
+# Disagreements that remain (README, "Development from experience"): strict, so that they
+# report when the model starts to meet them.
+@pytest.mark.xfail(strict=True, reason="from experience DI falls short of DT by about 1.6 acts")
+def test_di_within_one_act_of_dt(lived18):
+    assert abs(_g(lived18, "demonstration_intention").mean()
+               - _g(lived18, "demonstration_target").mean()) <= 1.0
+
+
+@pytest.mark.xfail(strict=True, reason="at thresholds >= 0.6 DI re-enactment collapses too")
+def test_device_below_di_at_every_threshold(lived18):
+    from paradigms.failed_intent.protocol import THRESHOLDS, sweep_measure
+    for th in THRESHOLDS:
+        di = lived18[lived18.condition == "demonstration_intention"][sweep_measure(th)]
+        dev = lived18[lived18.condition == "device"][sweep_measure(th)]
+        assert di.mean() - dev.mean() >= 1.5, th
+
+
+@pytest.mark.xfail(strict=True, reason="the generic 24-state world is learned by 6 months: no age effect")
+def test_12_month_olds_below_18_from_experience(lived18):
+    s12 = _experience([12], 12, conditions=["demonstration_intention"])
+    assert s12.target_acts.mean() <= _g(lived18, "demonstration_intention").mean() - 1.0
