@@ -43,6 +43,29 @@ def curve_table(curve, subjects: pd.DataFrame, trials: pd.DataFrame, factors) ->
     return head, body
 
 
+TERMS = ("forward", "prior", "state", "goal")
+
+
+def trajectory_table(subjects: pd.DataFrame) -> tuple[list, list]:
+    """The developmental trajectory, by age over all conditions: the mean stage reached,
+    each term's mean evidence (observations per free parameter) and the share of infants
+    for whom it is usable (`usable_age_*` not missing), then the mean age at which each
+    term first counted as usable, among those for whom it did. Empty without the columns."""
+    if "evidence_forward" not in subjects or subjects["evidence_forward"].isna().all():
+        return [], []
+    head = (["age_months", "N", "stage M"] + [f"evidence {t}" for t in TERMS]
+            + [f"usable {t} %" for t in TERMS])
+    body = []
+    for age, g in subjects.groupby("age_months", sort=True):
+        body.append([fmt_level(age), str(len(g)), _f(g["stage"].astype(float).mean())]
+                    + [_f(g[f"evidence_{t}"].mean()) for t in TERMS]
+                    + [f"{100 * g[f'usable_age_{t}'].notna().mean():.0f}" for t in TERMS])
+    first = ["first usable, mean age", "", ""] + [""] * len(TERMS) + [
+        (_f(subjects[f"usable_age_{t}"].mean(), 1) if subjects[f"usable_age_{t}"].notna().any() else "never")
+        for t in TERMS]
+    return head, body + [first]
+
+
 def paradigm_tables(manifest: dict, subjects: pd.DataFrame, trials: pd.DataFrame | None = None) -> dict:
     """The numbers of one paradigm's table: descriptives, tests, published values, curves."""
     design = Design.from_dict(manifest["design"])
@@ -60,6 +83,7 @@ def paradigm_tables(manifest: dict, subjects: pd.DataFrame, trials: pd.DataFrame
     tests = design_tests(subjects, design.measures, factors)
     tests += planned_contrasts(subjects, design.contrasts, factors)
     curves = [(c, *curve_table(c, subjects, trials, factors)) for c in design.curves]
+    trajectory = trajectory_table(subjects)
     patterns = []
     for pat in design.patterns:
         verdict, t = pattern_check(subjects, pat)
@@ -74,6 +98,7 @@ def paradigm_tables(manifest: dict, subjects: pd.DataFrame, trials: pd.DataFrame
         meta = summary(design.meta, subjects, factors)
     return {"paradigm": manifest["paradigm"], "design": design, "factors": factors,
             "rows": rows, "tests": tests, "curves": [c for c in curves if c[1]],
+            "trajectory": trajectory,
             "patterns": patterns, "meta": meta}
 
 
@@ -185,6 +210,10 @@ def render(t: dict, fmt: str = "md") -> str:
     metahead = ["effect sizes", "k or n", "d", "95% CI"]
     def ctitle(c):
         return f"Learning curve: mean {c.y} by {c.x} (columns: {' x '.join(t['factors'])})"
+    trh, trb = t.get("trajectory", ([], []))
+    trtitle = ("Developmental trajectory: stage reached, evidence per term (observations per "
+               "free parameter) and % of infants for whom each term is usable "
+               "(development.png in the results folder)")
     if fmt == "md":
         parts = [f"## {title}", "", _md_table(head, body)]
         if tests:
@@ -198,6 +227,8 @@ def render(t: dict, fmt: str = "md") -> str:
                       _md_table(metahead, metas)]
         for c, ch, cb in curves:
             parts += ["", ctitle(c), "", _md_table(ch, cb)]
+        if trh:
+            parts += ["", trtitle, "", _md_table(trh, trb)]
         return "\n".join(parts) + "\n"
     if fmt == "latex":
         parts = [_latex_table(head, body, title)]
@@ -210,6 +241,8 @@ def render(t: dict, fmt: str = "md") -> str:
         if metas:
             parts.append(_latex_table(metahead, metas, f"{t['paradigm']}: meta-analysis"))
         parts += [_latex_table(ch, cb, ctitle(c)) for c, ch, cb in curves]
+        if trh:
+            parts.append(_latex_table(trh, trb, trtitle))
         return "\n\n".join(parts) + "\n"
     if fmt == "html":
         parts = [f"<h2>{html.escape(title)}</h2>", _html_table(head, body, title)]
@@ -222,6 +255,8 @@ def render(t: dict, fmt: str = "md") -> str:
         if metas:
             parts.append(_html_table(metahead, metas, "meta-analysis"))
         parts += [_html_table(ch, cb, ctitle(c)) for c, ch, cb in curves]
+        if trh:
+            parts.append(_html_table(trh, trb, trtitle))
         return "\n".join(parts) + "\n"
     if fmt == "csv":
         buf = io.StringIO()
@@ -237,6 +272,10 @@ def render(t: dict, fmt: str = "md") -> str:
             w.writerow([t["paradigm"], "pattern"] + row)
         for row in metas:
             w.writerow([t["paradigm"], "meta"] + row)
+        if trh:
+            w.writerow([t["paradigm"], "trajectory"] + trh)
+            for row in trb:
+                w.writerow([t["paradigm"], "trajectory"] + row)
         for c, ch, cb in curves:
             w.writerow([t["paradigm"], f"curve {c.y}"] + ch)
             for row in cb:
@@ -251,6 +290,8 @@ def write_figures(t: dict, subjects: pd.DataFrame, folder: Path) -> None:
         if t["meta"] is not None:
             from .meta import forest_plot
             forest_plot(t["meta"], Path(folder) / "forest_plot.png")
+        if t.get("trajectory", ([], []))[0] and subjects["age_months"].nunique() > 1:
+            plot_development(subjects, Path(folder) / "development.png")
         if subjects["age_months"].nunique() > 1:
             for m in t["design"].plot_by_age:
                 plot_by_age(subjects, m, Path(folder) / f"{m}_by_age.png")
@@ -273,6 +314,31 @@ def plot_by_age(subjects: pd.DataFrame, measure: str, path: Path) -> None:
                                                      [x.ci_high - x.mean if x.n > 1 else 0 for x in d]],
                     fmt="o-", capsize=3, label=str(cond))
     ax.set_xlabel("age (months)"); ax.set_ylabel(measure); ax.legend(fontsize=7)
+    save_figure(fig, path)
+
+
+def plot_development(subjects: pd.DataFrame, path: Path) -> None:
+    """Left: each term's evidence against age (log scale), with the usable criterion when
+    the manifest's value is 1. Right: the mean stage reached, with the range over infants."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from infantsim.records import save_figure
+    ages = sorted(subjects["age_months"].unique())
+    g = subjects.groupby("age_months")
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.6))
+    for t, mark in zip(TERMS, "osD^"):
+        m = g[f"evidence_{t}"].mean().reindex(ages)
+        a1.plot(ages, m.clip(lower=1e-3), marker=mark, label=f"P term: {t}")
+    a1.axhline(1.0, color="grey", ls="--", lw=1, label="usable (default criterion)")
+    a1.set_yscale("log"); a1.set_xlabel("age (months)")
+    a1.set_ylabel("evidence (observations per free parameter)"); a1.legend(fontsize=7)
+    st = g["stage"].agg(["mean", "min", "max"]).reindex(ages).astype(float)
+    a2.fill_between(ages, st["min"], st["max"], alpha=0.2, label="range over infants")
+    a2.plot(ages, st["mean"], "o-", label="mean stage reached")
+    a2.set_ylim(-0.2, 4.2); a2.set_xlabel("age (months)"); a2.set_ylabel("stage reached (0-4)")
+    a2.legend(fontsize=7)
     save_figure(fig, path)
 
 
