@@ -82,7 +82,7 @@ def _experience(ages, n, conditions=None, **sets):
 
 @pytest.fixture(scope="module")
 def lived18():
-    return _experience([18], 12)
+    return _experience([18], 20)
 
 
 def test_familiarisation_never_shows_the_test_toys(monkeypatch):
@@ -133,24 +133,27 @@ def test_no_watched_actions_no_re_enactment():
     assert abs(_g(s, "demonstration_intention").mean() - _g(s, "baseline").mean()) <= 0.5
 
 
-# Disagreements that remain (README, "Development from experience"): strict, so that they
-# report when the model starts to meet them.
-@pytest.mark.xfail(strict=True, reason="from experience DI falls short of DT by about 1.6 acts")
-def test_di_within_one_act_of_dt(lived18):
+def test_di_within_one_act_of_dt_and_device_below_at_every_threshold(lived18):
+    from paradigms.failed_intent.protocol import THRESHOLDS, sweep_measure
     assert abs(_g(lived18, "demonstration_intention").mean()
                - _g(lived18, "demonstration_target").mean()) <= 1.0
-
-
-@pytest.mark.xfail(strict=True, reason="at thresholds >= 0.6 DI re-enactment collapses too")
-def test_device_below_di_at_every_threshold(lived18):
-    from paradigms.failed_intent.protocol import THRESHOLDS, sweep_measure
     for th in THRESHOLDS:
         di = lived18[lived18.condition == "demonstration_intention"][sweep_measure(th)]
         dev = lived18[lived18.condition == "device"][sweep_measure(th)]
         assert di.mean() - dev.mean() >= 1.5, th
+        assert stats.ttest_ind(di, dev, equal_var=False).pvalue < 0.001, th
 
 
-@pytest.mark.xfail(strict=True, reason="the generic 24-state world is learned by 6 months: no age effect")
+def test_re_enactment_grows_with_watched_experience():
+    s = _experience([6, 18], 10, conditions=["demonstration_intention"])
+    assert _g(s[s.age_months == 6], "demonstration_intention").mean() < \
+        _g(s[s.age_months == 18], "demonstration_intention").mean() - 1.0
+
+
+# A disagreement that remains (README, "Development from experience"): strict, so that it
+# reports when the model starts to meet it.
+@pytest.mark.xfail(strict=True, reason="from experience re-enactment is in place by 12 months, "
+                   "infants' between 12 and 18 (Bellagamba & Tomasello 1999)")
 def test_12_month_olds_below_18_from_experience(lived18):
     s12 = _experience([12], 12, conditions=["demonstration_intention"])
     assert s12.target_acts.mean() <= _g(lived18, "demonstration_intention").mean() - 1.0

@@ -140,7 +140,7 @@ def run_subject(subject: Subject) -> SubjectResult:
             if u < p["base_rate"]:
                 a = int(rng.integers(1, n))
             elif u < p["base_rate"] + (1 - p["base_rate"]) * p["attempt_rate"]:
-                if p["supramodal"] and target != 0 and learner.has_prior_model:
+                if p["supramodal"] and target != 0 and learner.uses_prior_model:
                     post = learner.action_posterior(0, target, 0)     # Eq. 5, s = neutral
                     post[0] = 0.0                                     # an attempt moves something
                     a = int(np.argmax(post))

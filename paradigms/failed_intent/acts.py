@@ -4,6 +4,21 @@ from __future__ import annotations
 
 from .toys import Keyframe as K
 
+HUMAN_GRIP, SLIP_GRIP, INFANT_GRIP = 20.0, 3.0, 20.0    # N: a slip is a 3 N grip
+PERIOD = 20.0                               # seconds of response per toy
+DEMOS = {"demonstration_target": "target", "demonstration_intention": "failed",
+         "adult_manipulation": "manipulate", "baseline": None, "device": "failed"}
+THRESHOLDS = (0.3, 0.4, 0.5, 0.6, 0.7)      # the sweep of the decision threshold
+
+
+def sweep_measure(th: float) -> str:
+    return f"target_acts_threshold_{int(round(th * 100))}"
+
+
+def noisy(frames, rng, sd: float):
+    """A motor program with Gaussian noise (SD `sd` m) on every keyframe's position."""
+    return [K(k.t, k.x + rng.normal(0, sd), k.y + rng.normal(0, sd), k.grip) for k in frames]
+
 # the successful act of each toy: (keyframes)
 TARGET = {
     "dumbbell": [K(0, -0.2, 0.15, False), K(0.6, 0.045, 0.02, False), K(0.8, 0.045, 0.02, True),

@@ -50,16 +50,16 @@ import numpy as np
 
 from infantsim import development
 from infantsim.learner import Learner
-from infantsim.models import TabularForwardModel
+from infantsim.models import EgocentricForwardModel, TabularForwardModel
 from infantsim.protocol import Subject, SubjectResult
 
-from .acts import FAILED, MANIPULATE, TARGET, familiar_manipulate, familiar_target
-from .protocol import (DEMOS, HUMAN_GRIP, INFANT_GRIP, PERIOD, SLIP_GRIP, THRESHOLDS, noisy,
-                       sweep_measure)
+from .acts import (DEMOS, FAILED, HUMAN_GRIP, INFANT_GRIP, MANIPULATE, PERIOD, SLIP_GRIP, TARGET,
+                   THRESHOLDS, familiar_manipulate, familiar_target, noisy, sweep_measure)
 from .toys import FAMILIAR, TOYS, FamiliarToy, Scene
 
-HAND_BINS, PART_BINS = (0.03, 0.07, 0.15), (0.02, 0.06)
-N_STATES = (len(HAND_BINS) + 1) * (len(PART_BINS) + 1) * 2
+HAND_BINS = (0.015, 0.03, 0.05, 0.08, 0.12, 0.18)   # m, the hand's distance to the site
+PART_BINS = (0.01, 0.02, 0.04, 0.07, 0.11)          # m, the moved part's distance to it
+N_STATES = (len(HAND_BINS) + 1) * (len(PART_BINS) + 1) * 2 * 4   # x held x quadrant
 N_ACTIONS, N_GOALS, TARGET_GOAL, NO_GOAL = 3, 2, 0, 1
 CARRY, HANDLE = 0, 1                        # the infant's own motor programs
 POINT_NOISE = 0.003                         # SD (m) of seeing a body point
@@ -69,15 +69,41 @@ RAIL = (-0.5, 0.45)                         # the device: a carriage on a rail, 
 
 
 def perceive(seen, site) -> tuple[list[int], list[int]]:
-    """Generic states and actions, every 0.1 s, from (hand x, y, part x, y, held) frames."""
+    """Generic states and actions, every 0.1 s, from (hand x, y, part x, y, held) frames:
+    the hand's distance to the site, the part's, whether the hand holds the part, and the
+    quadrant (above or below, left or right of the site) the hand is in."""
     f = seen[::4]
     dh = [math.hypot(x - site[0], y - site[1]) for x, y, *_ in f]
     dp = [math.hypot(px - site[0], py - site[1]) for _, _, px, py, _ in f]
-    states = [(int(np.searchsorted(HAND_BINS, a)) * (len(PART_BINS) + 1)
-               + int(np.searchsorted(PART_BINS, b))) * 2 + int(held)
-              for a, b, (*_, held) in zip(dh, dp, f)]
+    states = []
+    for (x, y, _, _, held), a, b in zip(f, dh, dp):
+        quad = 2 * int(y >= site[1]) + int(x >= site[0])
+        code = int(np.searchsorted(HAND_BINS, a)) * (len(PART_BINS) + 1) + int(np.searchsorted(PART_BINS, b))
+        states.append((code * 2 + int(held)) * 4 + quad)
     actions = [0 if b - a < -0.004 else 2 if b - a > 0.004 else 1 for a, b in zip(dh, dh[1:])]
     return states, actions
+
+
+class HandBody:
+    """The infant's own hand in these states, for an egocentric forward model (as in the
+    maze): a command moves the hand one distance bin nearer the site, leaves it, or moves
+    it one bin away (effects 0, 1, 2); the rest of the state stays. A transition that
+    changes more is not a single effect and is not learned from."""
+
+    n_effects = 3
+    HAND = (len(PART_BINS) + 1) * 2 * 4       # the stride of the hand bin in a state code
+
+    def apply(self, s: int, e: int) -> int:
+        h = s // self.HAND + (e - 1)
+        return s if not 0 <= h <= len(HAND_BINS) else s + (e - 1) * self.HAND
+
+    def effect(self, s: int, s_next: int) -> int:
+        return int(self.effects(np.array([s]), np.array([s_next]))[0])
+
+    def effects(self, s, s_next) -> np.ndarray:
+        s, s_next = np.asarray(s), np.asarray(s_next)
+        d, rest = s_next // self.HAND - s // self.HAND, s_next % self.HAND == s % self.HAND
+        return np.where(rest & (np.abs(d) <= 1), d + 1, -1)
 
 
 def act(toy, frames, grip: float):
@@ -148,7 +174,7 @@ class BodyModel:
 
 def new_learners(p: dict) -> tuple[Learner, Learner]:
     kw = dict(usable_evidence=p["usable_evidence"], gate=p["gate"])
-    learner = Learner(N_STATES, N_ACTIONS, N_GOALS, TabularForwardModel(N_STATES, N_ACTIONS, 0.1),
+    learner = Learner(N_STATES, N_ACTIONS, N_GOALS, EgocentricForwardModel(HandBody(), N_ACTIONS, 0.1),
                       None, goal_space=N_STATES, **kw)
     motor = Learner(2, 2, N_GOALS, TabularForwardModel(2, 2, 0.1), None, **kw)
     return learner, motor
@@ -183,16 +209,29 @@ def live(p: dict, age: float, rng) -> tuple[Learner, Learner, BodyModel, dict]:
 
 
 def intent(learner: Learner, watched, how: str) -> float:
-    """P(target | the watched attempts) by Eq. 6-8 (per-step mean, or accumulated)."""
+    """P(target | the watched attempts) by Eq. 6-8: the mean of the per-step posteriors
+    (per_step; the paper's Fig. 4c averages them over epochs), the learner's own model of
+    the watched steps as independent draws, P(g) prod_t P(a_t|s_t,g) P(s_t|g) (product),
+    or the accumulated variant that counts the state model once (accumulated)."""
     if how == "accumulated":
         tracker, post = learner.intent_tracker(), None
         for states, actions in watched:
             for s, a, s2 in zip(states[:-1], actions, states[1:]):
                 post = tracker.update(s, a, s2)
         return 0.5 if post is None else float(post[TARGET_GOAL])
-    steps = [learner.intent_trajectory(states, actions)[:, TARGET_GOAL]
-             for states, actions in watched if len(states) > 1]
-    return float(np.concatenate(steps).mean()) if steps else 0.5
+    steps = [learner.intent_trajectory(states, actions) for states, actions in watched
+             if len(states) > 1]
+    if not steps:
+        return 0.5
+    post = np.concatenate(steps)
+    if how == "per_step":
+        return float(post[:, TARGET_GOAL].mean())
+    # product: per-step posteriors share one P(g); divide it out of all but one
+    with np.errstate(divide="ignore"):
+        logs = np.log(np.clip(post, 1e-300, None)).sum(axis=0)
+        prior = np.log(np.clip(np.exp(learner.goal_logprior()), 1e-300, None))
+    logs -= (len(post) - 1) * (prior - prior.max())
+    return float(1.0 / (1.0 + np.exp(logs[NO_GOAL] - logs[TARGET_GOAL])))
 
 
 def respond(toy: str, plan: list[int], p: dict, rng) -> tuple[bool, float]:

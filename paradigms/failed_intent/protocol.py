@@ -34,18 +34,16 @@ from infantsim.models import TabularForwardModel
 from infantsim.protocol import (Contrast, Design, Measure, Paradigm, Published, Setting,
                                 Subject, SubjectResult, parse_choice, parse_float, parse_int)
 
-from .acts import FAILED, MANIPULATE, TARGET
-from .toys import TOYS, Keyframe, Scene
+from .acts import (DEMOS, FAILED, HUMAN_GRIP, INFANT_GRIP, MANIPULATE, PERIOD, SLIP_GRIP, TARGET,
+                   THRESHOLDS, noisy, sweep_measure)
+from .experience import run_experience
+from .toys import TOYS, Scene
 
 NAME = "failed_intent"
 BINS = 4
 N_STATES, N_ACTIONS, N_GOALS = len(TOYS) * BINS, 3, 2   # toy kind x distance bin; towards/still/away; target/none
 TARGET_GOAL, NO_GOAL = 0, 1
 LIKE_ME = {"hand"}                          # bodies the infant can map onto its own
-HUMAN_GRIP, SLIP_GRIP, INFANT_GRIP = 20.0, 3.0, 20.0
-PERIOD = 20.0                               # seconds of response per toy
-DEMOS = {"demonstration_target": "target", "demonstration_intention": "failed",
-         "adult_manipulation": "manipulate", "baseline": None, "device": "failed"}
 
 SETTINGS = {
     "familiar_acts": Setting(8, parse_int(1, 1000), "watched target acts (and manipulations) per toy kind before the test"),
@@ -54,21 +52,15 @@ SETTINGS = {
     "motor_noise": Setting(0.008, parse_float(0.0, 0.1), "SD (m) of the infant's keyframe positions"),
     "threshold": Setting(0.5, parse_float(0.0, 1.0), "P(target goal) above which the infant re-enacts it"),
     "own_tries": Setting(2, parse_int(0, 100), "tries of each own program per toy kind in play"),
-    "intent": Setting("per_step", parse_choice("per_step", "accumulated"),
-                      "experience: the goal read off the watched attempts, the mean of per-step "
-                      "Eq. 8 (the paper's) or accumulated over them (our variant)"),
+    "intent": Setting("product", parse_choice("product", "per_step", "accumulated"),
+                      "experience: how the goal is read off the watched attempts: product (the "
+                      "learner's per-step model, Eq. 8 terms multiplied over steps), per_step "
+                      "(the mean of per-step Eq. 8 posteriors) or accumulated (IntentTracker)"),
     "adult_goal_rate": Setting(0.5, parse_float(0.0, 1.0),
                                "experience: share of the adults' everyday acts on objects that "
                                "complete the object's act (the rest is handling)"),
     **development.SETTINGS,
 }
-
-THRESHOLDS = (0.3, 0.4, 0.5, 0.6, 0.7)      # the sweep of the decision threshold
-
-
-def sweep_measure(th: float) -> str:
-    return f"target_acts_threshold_{int(round(th * 100))}"
-
 
 MEASURES = tuple([Measure("target_acts", "target acts produced, 0-5")]
                  + [Measure(sweep_measure(t), f"target acts had the decision threshold been {t:g} "
@@ -99,10 +91,6 @@ DESIGN = Design(
     ),
     plot_by_age=("target_acts",),
 )
-
-
-def noisy(frames, rng, sd: float):
-    return [Keyframe(k.t, k.x + rng.normal(0, sd), k.y + rng.normal(0, sd), k.grip) for k in frames]
 
 
 def perceive(scene: Scene, hand_path) -> tuple[list[int], list[int]]:
@@ -222,9 +210,6 @@ def run_maturation(subject: Subject) -> SubjectResult:
                        "latency": latency, "demonstration_reached_target": seen_target})
     measures["target_acts"] = float(total)
     return SubjectResult(measures, trials)
-
-
-from .experience import run_experience  # noqa: E402
 
 
 def run_subject(subject: Subject) -> SubjectResult:
