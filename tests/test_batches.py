@@ -65,8 +65,9 @@ def test_missing_dask_is_a_clear_error(cli, tmp_path, monkeypatch):
 
 
 # ---- resuming ----------------------------------------------------------------------
+# the paper's protocol (maturation) keeps subjects quick: these tests are about stopping
 ARGS = ["run", "maze_world", "--subjects", "200", "--age", "18", "--seed", "4",
-        "--workers", "2", "--no-progress"]
+        "--workers", "2", "--no-progress", "--set", "development=maturation"]
 
 
 @pytest.fixture(scope="module")

@@ -40,7 +40,10 @@ def test_run_writes_tidy_tables(runs):
               "intent_accuracy_accumulated", "forward_model_error"):
         assert m in subj.columns
     assert len(subj) == 8 and subj["subject"].is_unique
-    assert set(subj["stage"]) == {2, 4}
+    # the stage is measured: at birth nothing watched yet (stage 1), at 18 months all four
+    assert set(subj.loc[subj.age_months == 0, "stage"]) == {1}
+    assert set(subj.loc[subj.age_months == 18, "stage"]) == {4}
+    assert {"evidence_prior", "usable_age_goal"} <= set(subj.columns)
     trials = pd.read_csv(folder / "trials.csv")
     assert {"subject", "phase", "goal", "reached", "steps"} <= set(trials.columns)
     manifest = json.loads((folder / "manifest.json").read_text())

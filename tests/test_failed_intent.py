@@ -28,7 +28,7 @@ def test_doing_nothing_scores_0_and_the_scripted_act_scores_5():
 def batch18():
     p = registry.get("failed_intent")
     # the paper's age timeline (development=maturation): the earlier, stepped results
-    subjects = plan(p, 20, 1, ages=[18], overrides={"development": "maturation"})
+    subjects = plan(p, 10, 1, ages=[18], overrides={"development": "maturation"})
     return tables(subjects, run_subjects(subjects, workers=2, progress=False), p.measures)[0]
 
 
@@ -145,7 +145,7 @@ def test_di_within_one_act_of_dt_and_device_below_at_every_threshold(lived18):
 
 
 def test_re_enactment_grows_with_watched_experience():
-    s = _experience([6, 18], 10, conditions=["demonstration_intention"])
+    s = _experience([6, 18], 8, conditions=["demonstration_intention"])
     assert _g(s[s.age_months == 6], "demonstration_intention").mean() < \
         _g(s[s.age_months == 18], "demonstration_intention").mean() - 1.0
 

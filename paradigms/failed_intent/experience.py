@@ -7,16 +7,19 @@ their target acts, before the test.
 
 What it learns, with the one Learner:
 * watched actions: an adult completes a familiar toy's act (share `adult_goal_rate`) or
-  handles it. States generalise across toys: the hand's distance to the toy's site (4
-  bins) x the moved part's distance to the site (3 bins) x whether the hand holds it.
-  Actions: the hand moves towards the site, stays, or moves away (every 0.1 s). So the
-  prior model P(a|s,g) and the state model P(s|g) are about hands, parts and sites, not
-  about any one toy. Goals: the part at its site (target) or none (handling); goals are
-  object states, so P(g) is over every state (goal_space = 24).
+  handles it. States generalise across toys: the hand's distance to the toy's site (7
+  bins) x the moved part's distance to the site (6 bins) x whether the hand holds it x
+  the quadrant of the hand around the site: 336 states. Actions: the hand moves towards
+  the site, stays, or moves away (every 0.1 s). So the prior model P(a|s,g) and the
+  state model P(s|g) are about hands, parts and sites, not about any one toy. Goals: the
+  part at its site (target) or none (handling); goals are object states, so P(g) is over
+  every state (goal_space = 336) for the evidence criterion.
 * watched goal choices: one count of P(g) each (what the adult was seen to choose).
 * object play: own tries of its two motor programs on familiar toys, carry (the part to
-  the site) and handle. They teach the forward model of its own hand, and its motor
-  models: P(part at site | program) and, from the watched adults, P(program | goal).
+  the site) and handle. They teach the forward model of its own hand (egocentric, as in
+  the maze: a command moves the hand a bin nearer, leaves it, or a bin away; `HandBody`),
+  and its motor models: P(part at site | program) and, from the watched adults,
+  P(program | goal).
 * babbling: its own arm's postures, seen and felt. They teach its body model: how much
   the lengths of its own limbs seem to vary (perception noise; its limbs are rigid).
 
@@ -27,9 +30,12 @@ At the test, on each novel toy:
    model, a chain of rigid links, reproduces the watched motion: dev is the RMS relative
    change of the watched link lengths, sigma_own that of its own limbs in babbling.
    Without babbling there is no body model, and rho = 0.
-2. Intent, Eq. 6-8. The goal posterior along the watched attempts: the mean of the per-step
-   posteriors (the paper's Eq. 8; `intent=accumulated` for our variant). Only an agent
-   has goals; a thing moves for no goal, so P(target | watched) = rho x P(target | Eq. 8).
+2. Intent, Eq. 6-8. The goal posterior from the watched attempts (`intent`): by default
+   the learner's own model of what it watched, the per-step terms of Eq. 8 multiplied
+   over the steps with P(g) once (`product`); `per_step` averages the per-step posteriors
+   instead (as the paper's Fig. 4c does over epochs), and `accumulated` is the
+   IntentTracker variant, which counts P(s|g) only for the first state. Only an agent has
+   goals; a thing moves for no goal, so P(target | watched) = rho x P(target | Eq. 8).
 3. Response, about 20 s. If P(target | watched) > `threshold`, the infant pursues the target
    through its own motor models: Eq. 5 picks the program most likely to bring the part to
    the site, argmax P(at site | program) P(program | target). Otherwise its goal is none,

@@ -1,5 +1,13 @@
 """Re-enacting intended acts (Meltzoff 1995): one simulated infant, five toys.
 
+Two accounts of development (`--set development=`):
+* experience (the default): `experience.py`. The infant lives its months of the shared
+  experience schedule on other toys, and everything it does follows from what it learned.
+* maturation: the earlier protocol below, kept as the alternative hypothesis: the age
+  timeline gives the stage, and the stage rule and the Like-Me label rule decide.
+
+The maturation protocol:
+
 1. Familiarisation (before the test): the infant watches adults on toys of each kind
    (`familiar_acts` target acts and as many manipulations, in random order) and learns,
    with the one Learner, the prior model P(a|s,g), the state model P(s|g) and the goal

@@ -1,0 +1,82 @@
+"""Sensitivity of the headline age effects to the experience schedule's rates.
+
+`python -m analysis.sensitivity [--out DIR] [--subjects N] [--seed S]` runs, for every kind
+of experience with its rate halved, as set and doubled (`experience.KIND=0.5|1|2`):
+
+* the maze (ages 0, 3, 6, 9, 12, 18 and 24 months): per-step intent accuracy at 0, 9 and
+  24 months, the largest step between adjacent ages as a share of the rise from 0 to 24,
+  and the mean age at which each term first counts as usable;
+* failed intent, demonstration-intention (ages 6, 12 and 18 months): mean target acts.
+
+It prints a markdown table and writes `sensitivity.csv` (atomically) to DIR.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from infantsim import registry
+from infantsim.development import KINDS, TERMS
+from infantsim.records import atomic_write, table_bytes
+from infantsim.runner import plan, run_subjects, tables
+
+MAZE_AGES = (0, 3, 6, 9, 12, 18, 24)
+FI_AGES = (6, 12, 18)
+
+
+def _run(name: str, ages, n: int, seed: int, conditions=None, **sets) -> pd.DataFrame:
+    p = registry.get(name)
+    subjects = plan(p, n, seed, ages=list(ages), conditions=conditions,
+                    overrides={k: str(v) for k, v in sets.items()})
+    return tables(subjects, run_subjects(subjects, progress=False), p.measures)[0]
+
+
+def row(kind: str | None, factor: float, n: int, seed: int) -> dict:
+    sets = {} if kind is None else {f"experience.{kind}": factor}
+    maze = _run("maze_world", MAZE_AGES, n, seed, **sets)
+    m = maze.groupby("age_months")["intent_accuracy"].mean().reindex(MAZE_AGES).to_numpy()
+    rise = m[-1] - m[0]
+    out = {"kind": kind or "(as set)", "factor": factor,
+           "maze intent 0": m[0], "maze intent 9": m[3], "maze intent 24": m[-1],
+           "largest step share": float(np.diff(m).max() / rise) if rise > 0 else float("nan")}
+    old = maze[maze.age_months == MAZE_AGES[-1]]
+    for t in TERMS:
+        out[f"usable age {t}"] = old[f"usable_age_{t}"].mean()
+    fi = _run("failed_intent", FI_AGES, max(4, n // 3), seed,
+              conditions=["demonstration_intention"], **sets)
+    for a in FI_AGES:
+        out[f"DI {a}"] = fi.loc[fi.age_months == a, "target_acts"].mean()
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m analysis.sensitivity", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", default="sensitivity")
+    ap.add_argument("--subjects", type=int, default=30)
+    ap.add_argument("--seed", type=int, default=1)
+    a = ap.parse_args(argv)
+    rows = [row(None, 1.0, a.subjects, a.seed)]
+    for kind in KINDS:
+        for f in (0.5, 2.0):
+            rows.append(row(kind, f, a.subjects, a.seed))
+            print(f"done {kind} x {f:g}", file=sys.stderr)
+    df = pd.DataFrame(rows)
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write(out / "sensitivity.csv", table_bytes(df))
+    head = list(df.columns)
+    print("| " + " | ".join(head) + " |")
+    print("|" + "---|" * len(head))
+    for r in df.itertuples(index=False):
+        print("| " + " | ".join(f"{v:.2f}" if isinstance(v, float) else str(v) for v in r) + " |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
