@@ -58,6 +58,7 @@ from .protocol import Setting, parse_choice, parse_float
 KINDS = ("babbling", "watched_actions", "object_play", "watched_goals")
 DAYS_PER_MONTH = 30.44
 PRENATAL_START = -6.0          # months: the schedule begins here
+SCHEDULE_END = 36.0            # months: the oldest age the schedule describes
 EXPERIENCE_CV = 0.25
 
 # (age in months, mean hours of sleep) at the midpoints of Galland et al.'s (2012) bands
@@ -139,6 +140,12 @@ class Schedule:
                 before[k] = now
             out.append((a, month))
         return out
+
+
+def check_age(age: float) -> None:
+    if not (PRENATAL_START <= float(age) <= SCHEDULE_END):
+        raise InfantsimError(f"age {age:g} months is outside the experience schedule "
+                             f"({PRENATAL_START:g} to {SCHEDULE_END:g}); choose an age in that range")
 
 
 def parse_factor(key: str, text: str) -> float:

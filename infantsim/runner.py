@@ -23,7 +23,7 @@ from concurrent.futures.process import BrokenProcessPool
 import numpy as np
 import pandas as pd
 
-from . import registry
+from . import development, registry
 from .errors import InfantsimError
 from .protocol import Paradigm, Subject, SubjectResult
 from .records import SUBJECT_COLUMNS, development_columns
@@ -55,6 +55,10 @@ def plan(paradigm: Paradigm, n: int, seed: int, ages: Sequence[float] | None = N
     params = {c: paradigm.parameters(overrides or {}, c) for c in conditions}
     # the maturation account reads the stage off the timeline; from experience the stage
     # is measured after the subject has run (None here)
+    for c in conditions:
+        if params[c].get("development") == "experience":
+            for a in ages:
+                development.check_age(a)
     stages = {(c, a): (None if params[c].get("development") == "experience"
                        else int(timeline.stage_at(a))) for c in conditions for a in ages}
     subjects, k = [], 0

@@ -223,7 +223,7 @@ def monkeypatch_session():
 
 
 # ---- real subjects under any valid settings ---------------------------------------------
-maze_settings = st.fixed_dictionaries({
+MAZE_SETTINGS = {
     "babbling_steps": st.integers(0, 150).map(str),
     "p_success": st.sampled_from(["0.9,0.9,0.7,0.7,0.9", "1,1,1,1,1", "0,0.25,0.7,1,0.5"]),
     "max_steps": st.integers(1, 60).map(str),
@@ -239,10 +239,21 @@ maze_settings = st.fixed_dictionaries({
     "bip_beta": st.sampled_from(["0", "2"]),
     "bip_gamma": st.sampled_from(["0", "0.25", "1"]),
     "demos": st.sampled_from(["0,0,0", "1,0,2", "3,4,3"]),
+    "development": st.just("maturation"),      # the protocol's amounts are maturation's
+}
+maze_settings = st.fixed_dictionaries(MAZE_SETTINGS)
+experience_settings = st.fixed_dictionaries({
+    **{k: v for k, v in MAZE_SETTINGS.items()
+       if k not in ("babbling_steps", "goal_observations", "demos", "development")},
+    "gate": st.sampled_from(["evidence", "none"]),
+    "usable_evidence": st.sampled_from(["0", "1", "1000"]),
+    **{f"experience.{k}": st.sampled_from(["0", "0.05", "0.3"])
+       for k in ("babbling", "watched_actions", "object_play", "watched_goals")},
 })
 
 
-@given(maze_settings, st.sampled_from([-1.0, 0.0, 9.0, 18.0]), st.integers(0, 2**31))
+@given(st.one_of(maze_settings, experience_settings), st.sampled_from([-1.0, 0.0, 9.0, 18.0]),
+       st.integers(0, 2**31))
 def test_a_maze_subject_runs_under_any_valid_settings(settings_, age, seed):
     """The real subject, not a stand-in: measures are numbers in range or NaN (nothing to
     measure), never an exception, whatever valid settings and age."""

@@ -37,6 +37,7 @@ from __future__ import annotations
 import numpy as np
 
 from infantsim import development
+from infantsim.errors import InfantsimError
 from infantsim.learner import Learner
 from infantsim.models import TabularForwardModel
 from infantsim.protocol import (Contrast, Design, Measure, Paradigm, Published, Setting,
@@ -54,21 +55,45 @@ TARGET_GOAL, NO_GOAL = 0, 1
 LIKE_ME = {"hand"}                          # bodies the infant can map onto its own
 
 SETTINGS = {
-    "familiar_acts": Setting(8, parse_int(1, 1000), "watched target acts (and manipulations) per toy kind before the test"),
+    "familiar_acts": Setting(None, parse_int(1, 1000), "maturation: watched target acts (and "
+                             "manipulations) of each test toy before the test (default 8)"),
     "play_attempts": Setting(3, parse_int(0, 20), "attempts in a response period without an inferred goal"),
-    "play_target_rate": Setting(0.07, parse_float(0.0, 1.0), "P(a play attempt is the target act)"),
+    "play_target_rate": Setting(None, parse_float(0.0, 1.0),
+                                "maturation: P(a play attempt is the target act) (default 0.07)"),
     "motor_noise": Setting(0.008, parse_float(0.0, 0.1), "SD (m) of the infant's keyframe positions"),
     "threshold": Setting(0.5, parse_float(0.0, 1.0), "P(target goal) above which the infant re-enacts it"),
-    "own_tries": Setting(2, parse_int(0, 100), "tries of each own program per toy kind in play"),
-    "intent": Setting("product", parse_choice("product", "per_step", "accumulated"),
+    "own_tries": Setting(None, parse_int(0, 100),
+                         "maturation: tries of each own program per test toy in play (default 2)"),
+    "intent": Setting(None, parse_choice("product", "per_step", "accumulated"),
                       "experience: how the goal is read off the watched attempts: product (the "
-                      "learner's per-step model, Eq. 8 terms multiplied over steps), per_step "
-                      "(the mean of per-step Eq. 8 posteriors) or accumulated (IntentTracker)"),
-    "adult_goal_rate": Setting(0.5, parse_float(0.0, 1.0),
+                      "learner's per-step model, Eq. 8 terms multiplied over steps; the default), "
+                      "per_step (the mean of per-step Eq. 8 posteriors) or accumulated "
+                      "(IntentTracker)"),
+    "adult_goal_rate": Setting(None, parse_float(0.0, 1.0),
                                "experience: share of the adults' everyday acts on objects that "
-                               "complete the object's act (the rest is handling)"),
+                               "complete the object's act, the rest is handling (default 0.5)"),
     **development.SETTINGS,
 }
+# settings of one account only (None: not set), and their defaults
+MATURATION_ONLY = {"familiar_acts": 8, "play_target_rate": 0.07, "own_tries": 2}
+EXPERIENCE_ONLY = {"intent": "product", "adult_goal_rate": 0.5}
+
+
+def resolve(params: dict) -> dict:
+    """Refuse a setting of the other account, then fill in the defaults."""
+    p = dict(params)
+    mine, other = ((EXPERIENCE_ONLY, MATURATION_ONLY) if development.is_experience(p)
+                   else (MATURATION_ONLY, EXPERIENCE_ONLY))
+    wrong = [k for k in other if p[k] is not None]
+    if wrong:
+        mode = "maturation" if other is MATURATION_ONLY else "experience"
+        raise InfantsimError(f"--set {wrong[0]} applies with --set development={mode} only; "
+                             "drop it, or choose that account")
+    for k, v in {**mine, **other}.items():
+        if p[k] is None:
+            p[k] = v
+    return p
+
 
 MEASURES = tuple([Measure("target_acts", "target acts produced, 0-5")]
                  + [Measure(sweep_measure(t), f"target acts had the decision threshold been {t:g} "
@@ -243,5 +268,6 @@ PARADIGM = Paradigm(
     settings=SETTINGS,
     design=DESIGN,
     run_subject=run_subject,
+    resolve=resolve,
     demo="paradigms.failed_intent.replicate:demo",
 )

@@ -49,15 +49,17 @@ SETTINGS = {
     "goal_prior": Setting(None, parse_list(parse_float(0.0, 1.0)),
                           "P(g) of the instructor, one per goal (default: the layout's, else uniform)"),
     "demos": Setting(None, parse_list(parse_int(0)),
-                     "demonstrations per goal (default: the layout's, else 10 split evenly)"),
-    "babbling_steps": Setting(500, parse_int(0), "random motor commands before watching"),
+                     "the paper's protocol: demonstrations per goal (default: the layout's, "
+                     "else 10 split evenly)"),
+    "babbling_steps": Setting(None, parse_int(0), "the paper's protocol: random motor commands "
+                              "before watching (default 500)"),
     "p_success": Setting(list(DEFAULT_P_SUCCESS), parse_list(parse_float(0.0, 1.0), 5),
                          "P(intended effect) for N, S, E, W, X"),
     "max_steps": Setting(200, parse_int(1), "step limit of every trajectory"),
     "actions_observed": Setting(True, parse_bool,
                                 "whether the learner sees the instructor's actions"),
-    "goal_observations": Setting(100, parse_int(0),
-                                 "watched goal choices from which P(g) is learned"),
+    "goal_observations": Setting(None, parse_int(0), "the paper's protocol: watched goal "
+                                 "choices from which P(g) is learned (default 100)"),
     "imitation_trials": Setting(1, parse_int(1), "imitation trials per goal"),
     "intent_trials": Setting(10, parse_int(1), "instructor trajectories for intent inference"),
     "epsilon": Setting(0.1, parse_float(0.0, 1.0), "the instructor's lapse rate"),
@@ -124,9 +126,23 @@ def _layout_defaults(spec: str) -> dict:
         raise InfantsimError(f"layout sidecar {side} is not valid JSON: {e}") from None
 
 
+# the paper's protocol (maturation and `replicate`): its amounts of experience, which the
+# schedule sets from experience (None: the layout's demonstrations)
+PROTOCOL = {"babbling_steps": 500, "demos": None, "goal_observations": 100}
+
+
 def resolve(params: dict) -> dict:
     """Load the layout, fill derived defaults and check that everything fits together."""
     p = dict(params)
+    set_here = [key for key in PROTOCOL if p[key] is not None]
+    if development.is_experience(p) and set_here:
+        raise InfantsimError(
+            f"--set {set_here[0]} sets the paper's protocol, which runs with "
+            "--set development=maturation; from experience the amounts come from the "
+            "schedule: scale them with --set experience.KIND=FACTOR")
+    for key, default in PROTOCOL.items():
+        if p[key] is None and default is not None:
+            p[key] = default
     layout = _layout(p["layout"])
     k = len(layout.goals)
     side = _layout_defaults(p["layout"])
@@ -373,7 +389,7 @@ PARADIGM = Paradigm(
     design=DESIGN,
     run_subject=run_subject,
     resolve=resolve,
-    age_range=(development.PRENATAL_START, 36.0),
+    age_range=(development.PRENATAL_START, development.SCHEDULE_END),
     replicate="paradigms.maze_world.replicate:replicate",
     demo="paradigms.maze_world.replicate:demo",
 )
