@@ -50,7 +50,7 @@ def trajectory_table(subjects: pd.DataFrame) -> tuple[list, list]:
     """The developmental trajectory, by age over all conditions: the mean stage reached,
     each term's mean evidence (observations per free parameter) and the share of infants
     for whom it is usable (`usable_age_*` not missing), then the mean age at which each
-    term first counted as usable, among those for whom it did. Empty without the columns."""
+    term first counted as usable in the oldest group's lives. Empty without the columns."""
     if "evidence_forward" not in subjects or subjects["evidence_forward"].isna().all():
         return [], []
     head = (["age_months", "N", "stage M"] + [f"evidence {t}" for t in TERMS]
@@ -60,8 +60,12 @@ def trajectory_table(subjects: pd.DataFrame) -> tuple[list, list]:
         body.append([fmt_level(age), str(len(g)), _f(g["stage"].astype(float).mean())]
                     + [_f(g[f"evidence_{t}"].mean()) for t in TERMS]
                     + [f"{100 * g[f'usable_age_{t}'].notna().mean():.0f}" for t in TERMS])
-    first = ["first usable, mean age", "", ""] + [""] * len(TERMS) + [
-        (_f(subjects[f"usable_age_{t}"].mean(), 1) if subjects[f"usable_age_{t}"].notna().any() else "never")
+    # milestones from the oldest infants, whose lives span the others' (younger ones are
+    # censored at their age); "never" if no infant of that age got there
+    oldest = subjects[subjects["age_months"] == subjects["age_months"].max()]
+    first = [f"first usable, mean age of the {fmt_level(oldest['age_months'].iloc[0])}-month-olds",
+             "", ""] + [""] * len(TERMS) + [
+        (_f(oldest[f"usable_age_{t}"].mean(), 1) if oldest[f"usable_age_{t}"].notna().any() else "never")
         for t in TERMS]
     return head, body + [first]
 

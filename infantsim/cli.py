@@ -84,8 +84,11 @@ def _split_sets(items: list[str], names: list[str]) -> dict[str, dict[str, str]]
         key, value = item.split("=", 1)
         key = key.strip()
         targets = names
-        if "." in key:
-            pname, key = key.split(".", 1)
+        # PARADIGM.KEY scopes a key to one paradigm; keys may hold dots themselves
+        # (experience.KIND), so a prefix that is no paradigm's name belongs to the key
+        pname = key.split(".", 1)[0] if "." in key else None
+        if pname is not None and (pname in per or pname in registry.paradigms()):
+            key = key.split(".", 1)[1]
             if pname not in per:
                 raise InfantsimError(f"--set {pname}.{key}: {pname!r} is not among the paradigms run")
             targets = [pname]

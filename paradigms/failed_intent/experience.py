@@ -39,8 +39,10 @@ At the test, on each novel toy:
 3. Response, about 20 s. If P(target | watched) > `threshold`, the infant pursues the target
    through its own motor models: Eq. 5 picks the program most likely to bring the part to
    the site, argmax P(at site | program) P(program | target). Otherwise its goal is none,
-   and it plays: each attempt a program drawn from P(program | none), its prior for
-   handling. With no demonstration there is nothing to infer, and it plays. The response is
+   and it plays: it handles the toy, `play_attempts` times. Carrying needs a destination,
+   and only a goal gives one, so without a goal the infant does not carry the part
+   anywhere in particular. With no demonstration there is nothing to infer, and it
+   plays. The response is
    also scored at every threshold of `THRESHOLDS` (the sweep), from the same physics.
 
 The means of carrying are the infant's own skill, written as the adult's target-act
@@ -259,9 +261,8 @@ def run_experience(subject: Subject) -> SubjectResult:
     rng = np.random.default_rng(subject.seed)
     learner, motor, body, dev = live(p, subject.age_months, rng)
     demo, who = DEMOS[p["demonstration"]], p["demonstrator"]
-    # the motor program Eq. 5 picks towards the part at its site, and the play policy
+    # the motor program Eq. 5 picks towards the part at its site
     pursue = int(np.argmax(motor.action_posterior(0, 1, TARGET_GOAL)))
-    play = motor.policy(0, NO_GOAL)        # uniform until it has watched adults handle toys
     measures, trials = {}, []
     totals = {t: 0 for t in THRESHOLDS}
     total = 0
@@ -280,7 +281,7 @@ def run_experience(subject: Subject) -> SubjectResult:
         # both possible responses run from their own streams, so every threshold of the
         # sweep is scored from the same physics
         plans = {"pursue": [pursue] * 3,
-                 "play": [int(rng.random() >= play[CARRY]) for _ in range(p["play_attempts"])]}
+                 "play": [HANDLE] * p["play_attempts"]}
         seeds = rng.integers(2**63, size=2)
         outcome = {k: respond(toy, plan, p, np.random.default_rng(int(sd)))
                    for (k, plan), sd in zip(plans.items(), seeds)}
