@@ -104,3 +104,24 @@ def in_maturation(path, line):
 def test_maturation_keeps_the_timeline_stage():
     m = run("maze_world", [-1, 0, 9, 18], 3, development="maturation")
     assert m.groupby("age_months")["stage"].first().tolist() == [1, 2, 3, 4]
+
+
+def test_report_has_the_trajectory_and_its_figure(tmp_path):
+    from infantsim.cli import main
+    assert main(["run", "maze_world", "--subjects", "3", "--age", "0", "12", "--seed", "2",
+                 "--no-progress", "--workers", "1", "--out", str(tmp_path)]) == 0
+    from analysis.tables import report
+    text = report(tmp_path)
+    assert "Developmental trajectory" in text and "first usable" in text
+    assert (tmp_path / "maze_world" / "development.png").stat().st_size > 0
+    csv_text = report(tmp_path, "csv")
+    assert ",trajectory," in csv_text
+
+
+def test_experience_setting_is_a_key_not_a_paradigm(tmp_path):
+    from infantsim.cli import main
+    assert main(["run", "maze_world", "--subjects", "2", "--age", "18", "--no-progress",
+                 "--workers", "1", "--set", "experience.watched_actions=0",
+                 "--out", str(tmp_path)]) == 0
+    subj = pd.read_csv(tmp_path / "maze_world" / "subjects.csv")
+    assert (subj.evidence_prior == 0).all()
