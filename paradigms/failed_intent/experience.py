@@ -285,7 +285,8 @@ def run_experience(subject: Subject) -> SubjectResult:
         seeds = rng.integers(2**63, size=2)
         outcome = {k: respond(toy, plan, p, np.random.default_rng(int(sd)))
                    for (k, plan), sd in zip(plans.items(), seeds)}
-        choice = lambda th: "pursue" if demo is not None and p_goal > th else "play"  # noqa: E731
+        def choice(th: float, p_goal: float = p_goal) -> str:
+            return "pursue" if demo is not None and p_goal > th else "play"
         for th in THRESHOLDS:
             totals[th] += outcome[choice(th)][0]
         done, latency = outcome[choice(p["threshold"])]
