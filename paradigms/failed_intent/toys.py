@@ -259,12 +259,10 @@ class Scene:
         """(frame targets, grips) of a motor program, one per control frame."""
         kf = sorted(keyframes, key=lambda k: k.t)
         ts, xs, ys = [k.t for k in kf], [k.x for k in kf], [k.y for k in kf]
-        out = []
-        for i in range(int(kf[-1].t * FPS)):
-            t = (i + 1) / FPS
-            j = max(0, int(np.searchsorted(ts, t, side="right")) - 1)
-            out.append(((float(np.interp(t, ts, xs)), float(np.interp(t, ts, ys))), kf[j].grip))
-        return out
+        t = np.array([(i + 1) / FPS for i in range(int(kf[-1].t * FPS))])   # vectorised
+        j = np.maximum(0, np.searchsorted(ts, t, side="right") - 1)
+        x, y = np.interp(t, ts, xs).tolist(), np.interp(t, ts, ys).tolist()
+        return [((a, b), kf[k].grip) for a, b, k in zip(x, y, j.tolist())]
 
     def run(self, keyframes: list[Keyframe], grip_force: float, settle: float = 1.0) -> list:
         """Play the motor program, then let things settle; returns the hand's positions.
