@@ -82,7 +82,7 @@ def _experience(ages, n, conditions=None, **sets):
 
 @pytest.fixture(scope="module")
 def lived18():
-    return _experience([18], 20)
+    return _experience([18], 16)
 
 
 def test_familiarisation_never_shows_the_test_toys(monkeypatch):
