@@ -238,8 +238,8 @@ class Learner:
 
         * At a state seen in demonstrations for g: the instructor's most probable
           successor other than s, argmax_{s'!=s} sum_a P(s'|s,a) P(a|s,g).
-        * Elsewhere, with the state model (stage >= 3): the successor that looks most
-          right for g, argmax P(s'|g) over the states its forward model can reach.
+        * Elsewhere, when it uses its state model: the successor that looks most right
+          for g, argmax P(s'|g) over the states its forward model can reach.
         * Otherwise: the previous state on its own trail (retrace towards where the
           demonstrations were), or None when there is nowhere to go back to.
         """

@@ -86,7 +86,9 @@ DEFAULT_CAPABILITIES = {"head_following": 6.0, "eye_cue": 10.0}
 
 
 def can(capability: str, age_months: float, onsets: dict | None = None) -> bool:
-    """Whether a learner of this age has the capability (see DEFAULT_CAPABILITIES)."""
+    """Whether a learner of this age has the capability (see DEFAULT_CAPABILITIES): an age
+    gate of the maturation kind, used only by the gaze-following paradigm until its cues
+    are learned from experience (issue 11)."""
     table = DEFAULT_CAPABILITIES if onsets is None else onsets
     if capability not in table:
         raise InfantsimError(f"unknown capability {capability!r}; known: {', '.join(table)}")

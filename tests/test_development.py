@@ -70,35 +70,29 @@ def test_deprivation_is_one_setting():
 
 
 def test_no_age_or_stage_gate_in_the_code():
-    """Nothing in infantsim/ or paradigms/ decides behaviour from an age, a stage onset or
-    a capability, except the maturation account and the two social paradigms."""
-    # stages.py and learner.py hold the maturation account; runner.py gives a maturation
-    # subject its timeline stage; cli.py shows it in `infantsim list`
+    """Nothing in infantsim/ or paradigms/ decides behaviour from an age, a stage onset, a
+    capability or a demonstrator's label, except the maturation account and the two
+    social paradigms (issue 11 removes theirs)."""
+    # stages.py, learner.py and failed_intent/maturation.py hold the maturation account;
+    # runner.py gives a maturation subject its timeline stage; cli.py shows it in `list`
     allowed = {"infantsim/stages.py", "infantsim/learner.py", "infantsim/runner.py",
-               "infantsim/cli.py",
+               "infantsim/cli.py", "paradigms/failed_intent/maturation.py",
                "paradigms/gaze_following/protocol.py", "paradigms/gaze_following/replicate.py",
                "paradigms/facial_imitation/protocol.py"}
     gate = re.compile(r"stage_at\(|\.can\(|can\(\"|\bStage\.[A-Z_]+\s*[<>]|\.stage\s*[<>]=?|"
                       r"age_months\s*[<>]=?|uses_(prior_model|state_model|goal_prior)|"
-                      r"has_(prior_model|state_model|goal_prior)")
+                      r"has_(prior_model|state_model|goal_prior)|\bLIKE_ME\b|"
+                      r"p\[\"(condition|demonstrator)\"\]\s*(==|!=|in\b)")
     found = []
     for folder in ("infantsim", "paradigms"):
         for f in sorted((ROOT / folder).rglob("*.py")):
             rel = f.relative_to(ROOT).as_posix()
+            if rel in allowed:
+                continue
             for i, line in enumerate(f.read_text().splitlines(), 1):
-                if gate.search(line) and rel not in allowed:
-                    if rel == "paradigms/failed_intent/protocol.py" and in_maturation(f, i):
-                        continue
+                if gate.search(line):
                     found.append(f"{rel}:{i}: {line.strip()}")
     assert not found, "\n".join(found)
-
-
-def in_maturation(path, line):
-    """Whether a line of failed_intent/protocol.py lies inside run_maturation."""
-    text = path.read_text().splitlines()
-    start = next(i for i, l in enumerate(text, 1) if l.startswith("def run_maturation"))
-    end = next(i for i, l in enumerate(text, 1) if i > start and l.startswith("def "))
-    return start < line < end
 
 
 def test_maturation_keeps_the_timeline_stage():

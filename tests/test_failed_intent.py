@@ -60,7 +60,7 @@ def test_12_month_olds_need_stage_4_for_the_unseen_goal(batch18):
 def test_like_me_rule():
     from infantsim.learner import Learner
     from infantsim.models import TabularForwardModel
-    from paradigms.failed_intent.protocol import N_ACTIONS, N_GOALS, N_STATES, act, familiarise, infer
+    from paradigms.failed_intent.maturation import N_ACTIONS, N_GOALS, N_STATES, act, familiarise, infer
     from paradigms.failed_intent.acts import FAILED
     rng = np.random.default_rng(0)
     lrn = Learner(N_STATES, N_ACTIONS, N_GOALS, TabularForwardModel(N_STATES, N_ACTIONS, 0.1), 4)

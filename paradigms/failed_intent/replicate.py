@@ -12,7 +12,7 @@ from infantsim.records import write_gif
 
 from .acts import FAILED, TARGET
 from .env import draw_scene
-from .protocol import HUMAN_GRIP, INFANT_GRIP, SLIP_GRIP, noisy
+from .acts import HUMAN_GRIP, INFANT_GRIP, SLIP_GRIP, noisy
 from .toys import Scene
 
 
