@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from infantsim.learner import TERMS
 from infantsim.protocol import Design
 from infantsim.records import find_results, load_paradigm
 
@@ -41,9 +42,6 @@ def curve_table(curve, subjects: pd.DataFrame, trials: pd.DataFrame, factors) ->
     for x in sorted(t[curve.x].unique()):
         body.append([fmt_level(x)] + [_f(means.get((x,) + g, float("nan")), 3) for g in groups])
     return head, body
-
-
-TERMS = ("forward", "prior", "state", "goal")
 
 
 def trajectory_table(subjects: pd.DataFrame) -> tuple[list, list]:

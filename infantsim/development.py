@@ -46,6 +46,7 @@ with mean 1 and coefficient of variation `EXPERIENCE_CV` (0.25, ours).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -53,6 +54,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import InfantsimError
+from .learner import TERMS
 from .protocol import Setting, parse_choice, parse_float
 
 KINDS = ("babbling", "watched_actions", "object_play", "watched_goals")
@@ -92,8 +94,10 @@ def share(kind: str, age: float) -> float:
     raise InfantsimError(f"unknown kind of experience {kind!r}; known: {', '.join(KINDS)}")
 
 
+@functools.lru_cache(maxsize=4096)
 def hours(kind: str, age: float, step: float = 0.05) -> float:
-    """Cumulative hours of a kind of experience from the schedule's start to `age`."""
+    """Cumulative hours of a kind of experience from the schedule's start to `age` (cached:
+    every subject's life asks for the same month ends)."""
     if age <= PRENATAL_START:
         return 0.0
     n = max(1, int(math.ceil((age - PRENATAL_START) / step)))
@@ -181,7 +185,6 @@ def is_experience(params: Mapping) -> bool:
     return params.get("development") == "experience"
 
 
-TERMS = ("forward", "prior", "state", "goal")      # the four terms of Eq. 8, in order
 RECORD_COLUMNS = tuple([f"evidence_{t}" for t in TERMS] + [f"usable_age_{t}" for t in TERMS])
 
 

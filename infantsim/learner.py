@@ -117,8 +117,7 @@ class Learner:
     # ---- evidence, and which terms are used -----------------------------------------
     def evidence(self) -> dict[str, float]:
         """Each term's evidence: observations per free parameter over what it has seen."""
-        fwd = self.forward.evidence() if hasattr(self.forward, "evidence") else 0.0
-        return {"forward": fwd, "prior": self.prior.evidence(),
+        return {"forward": self.forward.evidence(), "prior": self.prior.evidence(),
                 "state": self.state_model.evidence(), "goal": self.goal_prior.evidence()}
 
     def usable(self) -> dict[str, bool]:
@@ -328,6 +327,13 @@ class Learner:
         normalisation, so it is not read; with actions unseen this falls back to `intent`."""
         if actions is None:
             return np.array([self.intent(s, None, s2) for s, s2 in zip(states[:-1], states[1:])])
+        logs = self._step_logliks(states, actions) + np.asarray(self.goal_logprior())[:, None]
+        p = np.exp(logs - logs.max(axis=0))
+        return (p / p.sum(axis=0)).T
+
+    def _step_logliks(self, states, actions) -> np.ndarray:
+        """log P(a_t|s_t,g) + log P(s_t|g), goals x steps, with the terms in use (Eq. 8
+        without P(g); P(s'|s,a) is the same for every goal with actions seen)."""
         # goals x steps: reductions over a few long rows are fast in numpy
         s = np.asarray(states[:-1], dtype=np.int64)[None, :]
         g = np.arange(self.n_goals)[:, None]
@@ -337,9 +343,17 @@ class Learner:
             logs += _logs(self.prior.probs_at(self._code(s, g), a))
         if self.uses_state_model:
             logs += _logs(self.state_model.probs_at(g, s))
-        logs += np.asarray(self.goal_logprior())[:, None]
-        p = np.exp(logs - logs.max(axis=0))
-        return (p / p.sum(axis=0)).T
+        return logs
+
+    def goal_posterior_product(self, trajectories) -> np.ndarray:
+        """P(g | watched trajectories) under the learner's own model of what it watched, the
+        steps as independent draws: P(g) prod_t P(a_t|s_t,g) P(s_t|g), the per-step terms of
+        Eq. 8 multiplied, P(g) once (our variant beside per-step Eq. 8; actions seen)."""
+        logs = np.asarray(self.goal_logprior(), dtype=float)
+        for states, actions in trajectories:
+            if len(states) > 1:
+                logs = logs + self._step_logliks(states, actions).sum(axis=1)
+        return _normalise_logs(logs.tolist())
 
     def intent_tracker(self) -> IntentTracker:
         """Accumulated (sequential Bayes) goal posterior over a trajectory: our variant."""

@@ -53,14 +53,14 @@ def plan(paradigm: Paradigm, n: int, seed: int, ages: Sequence[float] | None = N
             raise InfantsimError(f"age {bad[0]:g} months is outside the ages {paradigm.name} "
                                  f"accepts ({lo:g} to {hi:g}); choose an age in that range")
     params = {c: paradigm.parameters(overrides or {}, c) for c in conditions}
-    # the maturation account reads the stage off the timeline; from experience the stage
-    # is measured after the subject has run (None here)
-    for c in conditions:
-        if params[c].get("development") == "experience":
-            for a in ages:
-                development.check_age(a)
-    stages = {(c, a): (None if params[c].get("development") == "experience"
-                       else int(timeline.stage_at(a))) for c in conditions for a in ages}
+    def stage(c, a):
+        """The maturation account reads the stage off the timeline; from experience it
+        is measured after the subject has run (None here), within the schedule's ages."""
+        if development.is_experience(params[c]):
+            development.check_age(a)
+            return None
+        return int(timeline.stage_at(a))
+    stages = {(c, a): stage(c, a) for c in conditions for a in ages}
     subjects, k = [], 0
     for c in conditions:
         for a in ages:

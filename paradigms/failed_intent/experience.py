@@ -80,15 +80,15 @@ def perceive(seen, site) -> tuple[list[int], list[int]]:
     """Generic states and actions, every 0.1 s, from (hand x, y, part x, y, held) frames:
     the hand's distance to the site, the part's, whether the hand holds the part, and the
     quadrant (above or below, left or right of the site) the hand is in."""
-    f = seen[::4]
-    dh = [math.hypot(x - site[0], y - site[1]) for x, y, *_ in f]
-    dp = [math.hypot(px - site[0], py - site[1]) for _, _, px, py, _ in f]
-    states = []
-    for (x, y, _, _, held), a, b in zip(f, dh, dp):
-        quad = 2 * int(y >= site[1]) + int(x >= site[0])
-        code = int(np.searchsorted(HAND_BINS, a)) * (len(PART_BINS) + 1) + int(np.searchsorted(PART_BINS, b))
-        states.append((code * 2 + int(held)) * 4 + quad)
-    actions = [0 if b - a < -0.004 else 2 if b - a > 0.004 else 1 for a, b in zip(dh, dh[1:])]
+    f = np.array(seen[::4], dtype=float)
+    x, y, px, py, held = f.T
+    dh = np.hypot(x - site[0], y - site[1])
+    dp = np.hypot(px - site[0], py - site[1])
+    code = np.searchsorted(HAND_BINS, dh) * (len(PART_BINS) + 1) + np.searchsorted(PART_BINS, dp)
+    quad = 2 * (y >= site[1]) + (x >= site[0])
+    states = ((code * 2 + held.astype(int)) * 4 + quad).tolist()
+    step = np.diff(dh)
+    actions = np.where(step < -0.004, 0, np.where(step > 0.004, 2, 1)).tolist()
     return states, actions
 
 
@@ -188,6 +188,14 @@ def new_learners(p: dict) -> tuple[Learner, Learner]:
     return learner, motor
 
 
+def familiar_act(toy: FamiliarToy, carry: bool, noise: float, grip: float, rng):
+    """A carry (the part to its site) or a handling of a familiarisation toy, perceived:
+    (done, states, actions)."""
+    frames = familiar_target(toy) if carry else familiar_manipulate(toy)
+    ok, scene = act(toy, noisy(frames, rng, noise), grip)
+    return ok, *perceive(scene.seen, scene.part_site)
+
+
 def live(p: dict, age: float, rng) -> tuple[Learner, Learner, BodyModel, dict]:
     """The infant's months before the test, on familiarisation toys only."""
     learner, motor = new_learners(p)
@@ -197,9 +205,7 @@ def live(p: dict, age: float, rng) -> tuple[Learner, Learner, BodyModel, dict]:
         for _ in range(got["watched_actions"]):
             toy = FamiliarToy.draw(FAMILIAR[int(rng.integers(len(FAMILIAR)))], rng)
             goal = TARGET_GOAL if rng.random() < p["adult_goal_rate"] else NO_GOAL
-            frames = familiar_target(toy) if goal == TARGET_GOAL else familiar_manipulate(toy)
-            ok, scene = act(toy, noisy(frames, rng, 0.004), HUMAN_GRIP)
-            states, actions = perceive(scene.seen, scene.part_site)
+            ok, states, actions = familiar_act(toy, goal == TARGET_GOAL, 0.004, HUMAN_GRIP, rng)
             learner.watch(states, actions, goal)
             motor.watch([0, int(ok)], [CARRY if goal == TARGET_GOAL else HANDLE], goal)
         for _ in range(got["watched_goals"]):
@@ -207,9 +213,7 @@ def live(p: dict, age: float, rng) -> tuple[Learner, Learner, BodyModel, dict]:
         for _ in range(got["object_play"]):
             toy = FamiliarToy.draw(FAMILIAR[int(rng.integers(len(FAMILIAR)))], rng)
             prog = int(rng.integers(2))
-            frames = familiar_target(toy) if prog == CARRY else familiar_manipulate(toy)
-            ok, scene = act(toy, noisy(frames, rng, p["motor_noise"]), INFANT_GRIP)
-            states, actions = perceive(scene.seen, scene.part_site)
+            ok, states, actions = familiar_act(toy, prog == CARRY, p["motor_noise"], INFANT_GRIP, rng)
             learner.learn_forward(states[:-1], actions, states[1:])
             motor.learn_forward([0], [prog], [int(ok)])
         marks.check(learner, month_end)
@@ -231,15 +235,9 @@ def intent(learner: Learner, watched, how: str) -> float:
              if len(states) > 1]
     if not steps:
         return 0.5
-    post = np.concatenate(steps)
     if how == "per_step":
-        return float(post[:, TARGET_GOAL].mean())
-    # product: per-step posteriors share one P(g); divide it out of all but one
-    with np.errstate(divide="ignore"):
-        logs = np.log(np.clip(post, 1e-300, None)).sum(axis=0)
-        prior = np.log(np.clip(np.exp(learner.goal_logprior()), 1e-300, None))
-    logs -= (len(post) - 1) * (prior - prior.max())
-    return float(1.0 / (1.0 + np.exp(logs[NO_GOAL] - logs[TARGET_GOAL])))
+        return float(np.concatenate(steps)[:, TARGET_GOAL].mean())
+    return float(learner.goal_posterior_product(watched)[TARGET_GOAL])
 
 
 def respond(toy: str, plan: list[int], p: dict, rng) -> tuple[bool, float]:

@@ -217,21 +217,33 @@ def instructor_run(env: MazeWorldEnv, instructor: ShortestPathInstructor, goal: 
     return states, actions, False
 
 
+def watch_one(learner: Learner, env: MazeWorldEnv, instructor, goal: int, p: dict,
+              rng: np.random.Generator) -> tuple[bool, int]:
+    """Watch one instructor trajectory towards `goal`, labelled by the goal cell the
+    learner saw it end on (one that ends elsewhere is not learned from)."""
+    states, actions, reached = instructor_run(env, instructor, goal, rng)
+    goals = env.layout.goal_states
+    label = goals.index(states[-1]) if states[-1] in goals else None
+    if label is not None:
+        learner.watch(states, actions if p["actions_observed"] else None, label)
+    return reached, len(actions)
+
+
+def observe_goal_choices(learner: Learner, p: dict, n: int, rng: np.random.Generator) -> None:
+    """`n` goal choices of the instructor, drawn from its P(g), each one count of P(g)."""
+    for g in rng.choice(len(p["goal_prior"]), size=n, p=p["goal_prior"]).tolist():
+        learner.observe_goal(g)
+
+
 def watch_demonstrations(learner: Learner, env: MazeWorldEnv, instructor, p: dict,
                          rng: np.random.Generator) -> list[dict]:
-    goal_of = {c: g for g, c in enumerate(env.layout.goal_states)}
     trials = []
     for g, count in enumerate(p["demos"]):
         for _ in range(count):
-            states, actions, reached = instructor_run(env, instructor, g, rng)
-            label = goal_of.get(states[-1])      # the goal the learner saw reached
-            if label is not None:
-                learner.watch(states, actions if p["actions_observed"] else None, label)
+            reached, steps = watch_one(learner, env, instructor, g, p, rng)
             trials.append({"phase": "demonstration", "goal": g + 1, "reached": reached,
-                           "steps": len(actions)})
-    k = len(p["goal_prior"])
-    for g in rng.choice(k, size=p["goal_observations"], p=p["goal_prior"]).tolist():
-        learner.observe_goal(g)
+                           "steps": steps})
+    observe_goal_choices(learner, p, p["goal_observations"], rng)
     return trials
 
 
@@ -288,18 +300,12 @@ def live(p: dict, age: float, rng: np.random.Generator):
     learner = make_learner(layout, None, p)
     env = MazeWorldEnv(layout, p["p_success"], max_cycles=p["max_steps"])
     instructor = ShortestPathInstructor(layout, p["epsilon"])
-    goal_of = {c: g for g, c in enumerate(layout.goal_states)}
-    k, seen = len(layout.goals), p["actions_observed"]
     marks, trials = development.Milestones(), []
     for month_end, got in development.schedule_of(p).lifetime(age, rng):
         babble(learner, layout, p, rng, got["babbling"])
-        for g in rng.choice(k, size=got["watched_actions"], p=p["goal_prior"]).tolist():
-            states, actions, reached = instructor_run(env, instructor, g, rng)
-            label = goal_of.get(states[-1])
-            if label is not None:
-                learner.watch(states, actions if seen else None, label)
-        for g in rng.choice(k, size=got["watched_goals"], p=p["goal_prior"]).tolist():
-            learner.observe_goal(g)
+        for g in rng.choice(len(layout.goals), size=got["watched_actions"], p=p["goal_prior"]).tolist():
+            watch_one(learner, env, instructor, g, p, rng)
+        observe_goal_choices(learner, p, got["watched_goals"], rng)
         marks.check(learner, month_end)
         trials.append({"phase": "development", "age_months": month_end,
                        **{f"n_{kind}": n for kind, n in got.items()},
