@@ -96,8 +96,9 @@ def paradigm_tables(manifest: dict, subjects: pd.DataFrame, trials: pd.DataFrame
                          apa(t) if t is not None else ""])
     meta = None
     if design.meta is not None:
-        from .meta import summary
+        from .meta import by_age, summary
         meta = summary(design.meta, subjects, factors)
+        meta["by_age"] = by_age(meta, subjects)
     return {"paradigm": manifest["paradigm"], "design": design, "factors": factors,
             "rows": rows, "tests": tests, "curves": [c for c in curves if c[1]],
             "trajectory": trajectory,
@@ -210,6 +211,10 @@ def render(t: dict, fmt: str = "md") -> str:
     pathead = ["published pattern", "measure", "at", "expected", "result", "test"]
     metas = _meta_rows(t)
     metahead = ["effect sizes", "k or n", "d", "95% CI"]
+    from .meta import by_age_rows
+    agehead, ages = by_age_rows((t.get("meta") or {}).get("by_age", []))
+    agetitle = ("Meta-analysis by age: each account beside the infants of that age "
+                "(forest_by_age.png)")
     def ctitle(c):
         return f"Learning curve: mean {c.y} by {c.x} (columns: {' x '.join(t['factors'])})"
     trh, trb = t.get("trajectory", ([], []))
@@ -227,6 +232,8 @@ def render(t: dict, fmt: str = "md") -> str:
         if metas:
             parts += ["", "Meta-analysis (forest plot: forest_plot.png in the results folder)", "",
                       _md_table(metahead, metas)]
+        if ages:
+            parts += ["", agetitle, "", _md_table(agehead, ages)]
         for c, ch, cb in curves:
             parts += ["", ctitle(c), "", _md_table(ch, cb)]
         if trh:
@@ -242,6 +249,8 @@ def render(t: dict, fmt: str = "md") -> str:
             parts.append(_latex_table(pathead, pats, f"{t['paradigm']}: published patterns"))
         if metas:
             parts.append(_latex_table(metahead, metas, f"{t['paradigm']}: meta-analysis"))
+        if ages:
+            parts.append(_latex_table(agehead, ages, f"{t['paradigm']}: meta-analysis by age"))
         parts += [_latex_table(ch, cb, ctitle(c)) for c, ch, cb in curves]
         if trh:
             parts.append(_latex_table(trh, trb, trtitle))
@@ -256,6 +265,8 @@ def render(t: dict, fmt: str = "md") -> str:
             parts.append(_html_table(pathead, pats, "published patterns"))
         if metas:
             parts.append(_html_table(metahead, metas, "meta-analysis"))
+        if ages:
+            parts.append(_html_table(agehead, ages, "meta-analysis by age"))
         parts += [_html_table(ch, cb, ctitle(c)) for c, ch, cb in curves]
         if trh:
             parts.append(_html_table(trh, trb, trtitle))
@@ -274,6 +285,10 @@ def render(t: dict, fmt: str = "md") -> str:
             w.writerow([t["paradigm"], "pattern"] + row)
         for row in metas:
             w.writerow([t["paradigm"], "meta"] + row)
+        if ages:
+            w.writerow([t["paradigm"], "meta by age"] + agehead)
+            for row in ages:
+                w.writerow([t["paradigm"], "meta by age"] + row)
         if trh:
             w.writerow([t["paradigm"], "trajectory"] + trh)
             for row in trb:
@@ -290,8 +305,10 @@ def write_figures(t: dict, subjects: pd.DataFrame, folder: Path) -> None:
     """The figures a design declares, beside the paradigm's records (skipped if read-only)."""
     try:
         if t["meta"] is not None:
-            from .meta import forest_plot
+            from .meta import forest_by_age, forest_plot
             forest_plot(t["meta"], Path(folder) / "forest_plot.png")
+            if t["meta"].get("by_age"):
+                forest_by_age(t["meta"]["by_age"], Path(folder) / "forest_by_age.png")
         if t.get("trajectory", ([], []))[0] and subjects["age_months"].nunique() > 1:
             plot_development(subjects, Path(folder) / "development.png")
         if subjects["age_months"].nunique() > 1:

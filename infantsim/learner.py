@@ -32,7 +32,7 @@ import numpy as np
 
 from .errors import InfantsimError
 from .histogram import SparseHistogram
-from .stages import Stage, can
+from .stages import Stage
 
 
 LOG_FLOOR = -745.0     # log of a zero probability: below the log of any float > 0
@@ -85,8 +85,7 @@ class Learner:
                  stage: Stage | int | None = None, *, alpha_prior: float = 0.1,
                  alpha_state: float | None = None, alpha_goal: float = 1.0,
                  goal_space: int | None = None, usable_evidence: float = 1.0,
-                 gate: str = "evidence", action_selection: str = "map",
-                 age_months: float | None = None, capabilities: dict | None = None):
+                 gate: str = "evidence", action_selection: str = "map"):
         if action_selection not in ("map", "sample"):
             raise InfantsimError(
                 f"action_selection must be 'map' or 'sample', got {action_selection!r}")
@@ -104,15 +103,8 @@ class Learner:
         self.goal_prior = SparseHistogram(max(self.n_goals, int(goal_space or 0)), alpha_goal)
         self.usable_evidence, self.gate = float(usable_evidence), gate
         self.action_selection = action_selection
-        self.age_months, self.capabilities = age_months, capabilities
         self._trail: list[int] = []
         self._uses: tuple[bool, bool, bool] | None = None     # cache, reset on learning
-
-    def can(self, capability: str) -> bool:
-        """Finer capabilities by age (stages.DEFAULT_CAPABILITIES), e.g. "eye_cue"."""
-        if self.age_months is None:
-            raise InfantsimError("this learner has no age; pass age_months to use capabilities")
-        return can(capability, self.age_months, self.capabilities)
 
     # ---- evidence, and which terms are used -----------------------------------------
     def evidence(self) -> dict[str, float]:

@@ -69,6 +69,14 @@ def find_face(img: np.ndarray) -> Face | None:
     order = np.argsort(stats[1:, cv2.CC_STAT_AREA])[::-1] + 1
     main = order[0]
     blob = (labels == main).astype(np.uint8)
+    # a band across the face (an occluder) splits its skin: the skin just above and below
+    # the main blob, within the same columns, belongs to the same face
+    bridged = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((17, 3), np.uint8))
+    n2, labels2 = cv2.connectedComponents(bridged)
+    if n2 > 1:
+        ids = labels2[blob > 0]
+        if ids.size:
+            blob = (labels2 == np.bincount(ids).argmax()).astype(np.uint8) & (mask > 0).astype(np.uint8) | blob
     cnts, _ = cv2.findContours(blob, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     hull = cv2.convexHull(max(cnts, key=cv2.contourArea))
     (cx, cy), r = cv2.minEnclosingCircle(hull)
@@ -160,6 +168,22 @@ def eyes_open(img: np.ndarray, face: Face) -> bool:
     return int(white.sum()) >= max(4, int(0.004 * math.pi * face.radius ** 2))
 
 
+EYE_CUES = ("open", "closed", "covered")
+
+
+def eye_cue(img: np.ndarray, face: Face) -> str:
+    """What the eyes show: open (sclera seen), covered (no sclera, and a dark unsaturated-
+    to-blue cloth over the upper face, where the eyes are) or closed."""
+    if eyes_open(img, face):
+        return "open"
+    hsv = cv2.cvtColor(img, cv2.COLOR_BGR2HSV)
+    rows = np.arange(img.shape[0])[:, None]
+    upper = (rows > face.cy - 0.8 * face.radius) & (rows < face.cy + 0.1 * face.radius)
+    cloth = (hsv[..., 0] >= 95) & (hsv[..., 0] <= 130) & (hsv[..., 1] > 90) & (hsv[..., 2] < 130)
+    area = int((cloth & upper & (face.mask > 0)).sum())
+    return "covered" if area >= 0.03 * math.pi * face.radius ** 2 else "closed"
+
+
 def recognise_gesture(img: np.ndarray, face: Face) -> str:
     """Which gesture the face shows, from colour classes in its lower half."""
     if face.hand:
@@ -210,3 +234,25 @@ def find_objects(img: np.ndarray, below: int = 150) -> list[SeenObject]:
             hue = float(np.median(hsv[..., 0][labels == k]))
             out.append(SeenObject(float(cents[k][0]), float(cents[k][1]), float(stats[k, cv2.CC_STAT_AREA]), hue))
     return sorted(out, key=lambda o: o.x)
+
+
+# ---- the infant's visual acuity: the one function of age in the gaze paradigm --------
+NEWBORN_CPD = 0.69          # Brown & Yamamoto (1986): acuity cards at 39-40 weeks' gestation
+CPD_PER_MONTH = 0.47        # Gilmore et al. (2025): Teller Acuity Card studies pooled, binocular
+ADULT_CPD = 30.0
+VIEWING_DISTANCE_CM = 100.0   # ours: the adult sits across a table (Brooks & Meltzoff 2002)
+FACE_RADIUS_CM = 9.0          # ours: an adult head's half-width
+
+
+def acuity_cpd(age_months: float) -> float:
+    """Grating acuity (cycles per degree) at an age after birth: linear growth from the
+    newborn value at the pooled rate of Teller Acuity Card studies, up to adult acuity."""
+    return min(ADULT_CPD, NEWBORN_CPD + CPD_PER_MONTH * max(0.0, float(age_months)))
+
+
+def acuity_sigma_px(age_months: float, face_radius_px: float = 34.0) -> float:
+    """The acuity limit as positional noise in our images: half a cycle at the infant's
+    acuity (the finest detail it resolves), in pixels of a face of the given radius seen at
+    VIEWING_DISTANCE_CM; at least 1 px (the renderer's own noise)."""
+    deg_per_px = math.degrees(math.atan(FACE_RADIUS_CM / VIEWING_DISTANCE_CM)) / face_radius_px
+    return max(1.0, 0.5 / acuity_cpd(age_months) / deg_per_px)

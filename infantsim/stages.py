@@ -78,25 +78,3 @@ class Timeline:
 
 
 DEFAULT_TIMELINE = Timeline()
-
-# Finer capabilities within the stages, by age of onset in months (approximate, from
-# ../shared/reference/infant-studies.md): infants follow a head turn from about 6 months
-# and use the eyes as a cue from about 10 months (Brooks & Meltzoff 2005).
-DEFAULT_CAPABILITIES = {"head_following": 6.0, "eye_cue": 10.0}
-
-
-def can(capability: str, age_months: float, onsets: dict | None = None) -> bool:
-    """Whether a learner of this age has the capability (see DEFAULT_CAPABILITIES): an age
-    gate of the maturation kind, used only by the gaze-following paradigm until its cues
-    are learned from experience (issue 11)."""
-    table = DEFAULT_CAPABILITIES if onsets is None else onsets
-    if capability not in table:
-        raise InfantsimError(f"unknown capability {capability!r}; known: {', '.join(table)}")
-    return age_months >= table[capability]
-
-
-def visual_acuity_px(age_months: float) -> float:
-    """The infant's positional noise (pixels, SD) in reading a face at our stimulus scale:
-    3 + 40 exp(-(age - 6) / 3) px: about 18 px at 9 months, 8 at 12, 4 at 18 (ours;
-    acuity and face processing improve through the first two years)."""
-    return 3.0 + 40.0 * math.exp(-(age_months - 6.0) / 3.0)

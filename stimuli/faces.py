@@ -8,6 +8,10 @@ skin hue 5..20 (opencv's 0..180 scale), saturation 60..150, value 140..230.
 
 Gestures (Meltzoff & Moore 1977): neutral, tongue_protrusion, mouth_opening,
 lip_protrusion, finger_movement (a hand beside the face, fingers extended in turn).
+
+Occluders (Brooks & Meltzoff 2002, Exp. 2): a dark band around the head, over the eyes
+(`blindfold`) or over the forehead, above the brows (`headband`); the same cloth, so
+the two differ only in where it sits.
 """
 
 from __future__ import annotations
@@ -25,6 +29,10 @@ PAN_RANGE, TILT_RANGE = (-60.0, 60.0), (-30.0, 30.0)
 RADIUS_RANGE = (30, 44)
 FACE_SIZE = 160
 COLOURS = {"red": 0, "yellow": 28, "green": 60, "blue": 110, "purple": 140}   # opencv hues
+OCCLUDERS = ("none", "blindfold", "headband")
+CLOTH = (70, 40, 25)                 # BGR: a dark navy cloth, neither skin nor sclera
+# (elevation of the band's centre, half-height) in head radii on the face sphere
+BAND = {"blindfold": (0.22, 0.16), "headband": (0.66, 0.13)}
 
 
 @dataclass(frozen=True)
@@ -39,6 +47,7 @@ class FaceParams:
     skin: tuple[int, int, int] = (12, 110, 190)      # HSV
     background: int = 120
     finger_phase: int = 0
+    occluder: str = "none"
 
     def __post_init__(self):
         if not PAN_RANGE[0] <= self.pan <= PAN_RANGE[1]:
@@ -47,6 +56,8 @@ class FaceParams:
             raise InfantsimError(f"tilt {self.tilt:g} is outside {TILT_RANGE[0]:g}..{TILT_RANGE[1]:g} degrees; give a tilt in that range")
         if self.gesture not in GESTURES:
             raise InfantsimError(f"unknown gesture {self.gesture!r}; use one of {', '.join(GESTURES)}")
+        if self.occluder not in OCCLUDERS:
+            raise InfantsimError(f"unknown occluder {self.occluder!r}; use one of {', '.join(OCCLUDERS)}")
         if not RADIUS_RANGE[0] <= self.radius <= RADIUS_RANGE[1]:
             raise InfantsimError(f"face radius {self.radius} is outside {RADIUS_RANGE[0]}..{RADIUS_RANGE[1]} px")
 
@@ -96,6 +107,8 @@ def draw_face(img: np.ndarray, f: FaceParams, rng: np.random.Generator | None = 
                 cv2.circle(img, (u, v), max(1, int(r * 0.045)), (20, 20, 20), -1)
             else:
                 cv2.line(img, (u - w, v), (u + w, v), (40, 40, 50), 2)
+    if f.occluder != "none":
+        _band(img, f, pan, tilt)
     (u, v), z = at("nose")
     nose = tuple(int(c * 0.62) for c in skin)
     cv2.ellipse(img, (u, v), (max(2, int(r * 0.09)), max(3, int(r * 0.12))), 0, 0, 360, nose, -1)
@@ -120,6 +133,25 @@ def draw_face(img: np.ndarray, f: FaceParams, rng: np.random.Generator | None = 
             cv2.line(img, (x, hy), (x, hy - int(r * 0.2) - length), skin, max(2, int(r * 0.07)))
 
 
+def _band(img: np.ndarray, f: FaceParams, pan: float, tilt: float) -> None:
+    """A cloth band around the head at the occluder's height, clipped to the head's disc:
+    the visible part of a ring of the sphere between two elevations."""
+    el, half = BAND[f.occluder]
+    pts = []
+    for e, azs in ((el + half, np.linspace(-1.6, 1.6, 33)), (el - half, np.linspace(1.6, -1.6, 33))):
+        for az in azs:
+            dx, dy, z = project(pan, tilt, float(az), e, 0.8)
+            if z > -0.05:
+                pts.append((int(round(f.cx + f.radius * dx)), int(round(f.cy - f.radius * dy))))
+    if len(pts) < 3:
+        return
+    band = np.zeros(img.shape[:2], np.uint8)
+    cv2.fillPoly(band, [np.array(pts, np.int32)], 1)
+    disc = np.zeros(img.shape[:2], np.uint8)
+    cv2.circle(disc, (f.cx, f.cy), f.radius, 1, -1)
+    img[(band & disc) > 0] = CLOTH
+
+
 def render_face(f: FaceParams, rng: np.random.Generator) -> np.ndarray:
     """A FACE_SIZE x FACE_SIZE BGR image of the face, with pixel noise and a little blur."""
     img = np.full((FACE_SIZE, FACE_SIZE, 3), f.background, dtype=np.uint8)
@@ -129,8 +161,10 @@ def render_face(f: FaceParams, rng: np.random.Generator) -> np.ndarray:
 
 def _finish(img: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     img = cv2.GaussianBlur(img, (3, 3), 0.6)
-    noise = rng.normal(0.0, 4.0, img.shape)
-    return np.clip(img.astype(float) + noise, 0, 255).astype(np.uint8)
+    noise = rng.standard_normal(img.shape, dtype=np.float32)     # SD 4 grey levels
+    noise *= 4.0
+    noise += img
+    return np.clip(noise, 0, 255, out=noise).astype(np.uint8)
 
 
 # ---- gaze scenes -----------------------------------------------------------------------

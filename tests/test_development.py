@@ -71,14 +71,12 @@ def test_deprivation_is_one_setting():
 
 def test_no_age_or_stage_gate_in_the_code():
     """Nothing in infantsim/ or paradigms/ decides behaviour from an age, a stage onset, a
-    capability or a demonstrator's label, except the maturation account and the two
-    social paradigms (issue 11 removes theirs)."""
+    capability or a demonstrator's label, except the maturation account. The social
+    paradigms have none left (issue 11): gaze following's only function of age is acuity."""
     # stages.py, learner.py and failed_intent/maturation.py hold the maturation account;
     # runner.py gives a maturation subject its timeline stage; cli.py shows it in `list`
     allowed = {"infantsim/stages.py", "infantsim/learner.py", "infantsim/runner.py",
-               "infantsim/cli.py", "paradigms/failed_intent/maturation.py",
-               "paradigms/gaze_following/protocol.py", "paradigms/gaze_following/replicate.py",
-               "paradigms/facial_imitation/protocol.py"}
+               "infantsim/cli.py", "paradigms/failed_intent/maturation.py"}
     gate = re.compile(r"stage_at\(|\.can\(|can\(\"|\bStage\.[A-Z_]+\s*[<>]|\.stage\s*[<>]=?|"
                       r"age_months\s*[<>]=?|uses_(prior_model|state_model|goal_prior)|"
                       r"has_(prior_model|state_model|goal_prior)|\bLIKE_ME\b|"

@@ -8,7 +8,7 @@ and then responds.
 | Registered as      | `infantsim/facial_imitation-v0` (parallel)                    |
 | Agents             | `instructor` (the adult model), `learner` (the neonate)       |
 | Action space       | instructor `Discrete(5)`: show neutral, tongue protrusion, mouth opening, lip protrusion, finger movement; learner `Discrete(5)`: relax, or move the tongue, mouth, lips or fingers |
-| Observation space  | learner: `Dict(image=Box(0, 255, (160, 160, 3), uint8), proprioception=Discrete(5))`: the adult's face as rendered, and its own face's configuration; instructor: `MultiDiscrete([5])`, the neonate's face |
+| Observation space  | learner: `Dict(image=Box(0, 255, (160, 160, 3), uint8), proprioception=Discrete(5))`: the adult's face as rendered (a new frame when she acts, the same while she holds still: instructor action `None`), and its own face's configuration; instructor: `MultiDiscrete([5])`, the neonate's face |
 | Render modes       | `rgb_array`, `ansi`                                            |
 
 The neonate's face (ours): a motor command for an organ produces that organ's gesture with
@@ -52,7 +52,7 @@ class FacialImitationEnv(ParallelEnv):
                      "instructor": spaces.MultiDiscrete([N])}
         self._act = spaces.Discrete(N)
         self.np_random = np.random.default_rng()
-        self.shown, self.own, self.cycles = 0, 0, 0
+        self.shown, self.own, self.cycles, self.frame = 0, 0, 0, None
 
     @functools.lru_cache(maxsize=None)
     def observation_space(self, agent):
@@ -70,8 +70,12 @@ class FacialImitationEnv(ParallelEnv):
                                 finger_phase=int(rng.integers(5)))
         return render_face(f, rng)
 
-    def _observe(self) -> dict:
-        return {"learner": {"image": self._image(), "proprioception": self.own},
+    def _observe(self, new_frame: bool = True) -> dict:
+        # the adult's face is drawn anew when she acts; while she holds still (no
+        # instructor action this step) the neonate sees the same frame
+        if new_frame or self.frame is None:
+            self.frame = self._image()
+        return {"learner": {"image": self.frame.copy(), "proprioception": self.own},
                 "instructor": np.array([self.own], dtype=np.int64)}
 
     def reset(self, seed=None, options=None):
@@ -79,7 +83,7 @@ class FacialImitationEnv(ParallelEnv):
             self.np_random = np.random.default_rng(seed)
         o = options or {}
         self.face = o.get("face") or sample_face(self.np_random, pan=0.0, tilt=0.0, gesture="neutral")
-        self.shown, self.own, self.cycles = 0, 0, 0
+        self.shown, self.own, self.cycles, self.frame = 0, 0, 0, None
         self.agents = list(AGENTS)
         obs = self._observe()
         return {a: obs[a] for a in self.agents}, {a: {} for a in self.agents}
@@ -105,7 +109,7 @@ class FacialImitationEnv(ParallelEnv):
         self.cycles += 1
         done = self.cycles >= self.max_cycles
         live = list(self.agents)
-        obs = self._observe()
+        obs = self._observe(actions.get("instructor") is not None)
         self.agents = [] if done else live
         return ({a: obs[a] for a in live}, {a: 0.0 for a in live}, {a: False for a in live},
                 {a: done for a in live}, {a: {} for a in live})

@@ -1,23 +1,42 @@
-"""Neonatal facial imitation, Meltzoff & Moore's within-subject design.
+"""Neonatal facial imitation, Meltzoff & Moore's within-subject design: one learner, two
+accounts of where its correspondence between seen and felt gestures comes from.
 
-Each simulated neonate sees the four gestures (tongue protrusion, mouth opening, lip
+Each simulated infant sees the four gestures (tongue protrusion, mouth opening, lip
 protrusion, sequential finger movement) in counterbalanced order (a Latin square over
 subjects). Each gesture is modelled for `model_steps` steps and followed by a response
 period of `response_steps` steps with a neutral face. A simulated coder, blind to the
-modelled gesture, scores the frequency of each gesture the neonate makes.
+modelled gesture, scores the frequency of each gesture the infant makes.
 
-The neonate first babbles with its face (`babbling_steps` random commands, prenatal and
-early): its forward model P(s'|s,a) maps motor commands to face configurations.
+Before the test the infant lives its age of the shared experience schedule
+(`infantsim.development`), from 6 months before birth:
+* babbling: each episode is one motor command of its face or fingers; what its face made
+  comes back by proprioception, which teaches the forward model P(felt s'|s, a). After
+  birth, a finger movement it makes is seen as well (with probability `sees_own_hand`).
+* watched actions: face-to-face play; the adult's expression is seen (rendered and read
+  from the image), and with probability `imitated_share` it is an imitation of the
+  gesture the infant has just made, otherwise another expression.
 
-Responses, step by step: with probability `base_rate` a spontaneous gesture (a random
-command); otherwise, aroused by the model, with probability `attempt_rate` an attempt.
-* condition `aim` (AIM): the learner recognises the modelled gesture in the images, maps
-  it into the supramodal space (organ x transformation) and picks the command that best
-  reaches it, by Eq. 5: argmax_a P(target | s, a) P(a | s). Its proprioception reports the
-  gesture its face made, in the same space; the transition updates its forward model, so
-  a wrong command is corrected on the next attempt.
-* condition `no_matching`: no supramodal mapping. Arousal alone raises the rate of
-  random gestures (the account behind Oostenbroek et al. 2016).
+The correspondence is a histogram P(felt gesture | seen gesture) (the one representation
+of a learned distribution). The two accounts differ only in where it comes from:
+* `aim` (Meltzoff & Moore's active intermodal mapping): present at birth, as
+  `innate_strength` observations on the diagonal (seen organ x transformation = felt).
+* `associative` (associative sequence learning, Ray & Heyes 2011; `no_matching` is its
+  old name): none at birth; it is learned only from the experience above, the pairs of a
+  felt gesture and a seen one that co-occur when the infant sees its own hand or is
+  imitated.
+Both accounts learn from the same experience.
+
+The test, the same for both: the modelled gesture is read from the images; the
+correspondence maps it to a felt target (its MAP; ties broken at random). Watching the
+model also trains the prior model P(a|s,g) where the paper puts it, from watching the
+instructor (section 2.1): the instructor's step neutral -> target is watched with its
+action unseen, and Eq. 5's posterior gives soft counts. Responses, step by step: with
+probability `base_rate` a spontaneous gesture (a random command); otherwise, aroused by
+the model, with probability `attempt_rate` an attempt at the target by Eq. 5,
+argmax_a P(target | s, a) P(a | s, target). Proprioception reports the gesture the face
+made; the transition updates the forward model, so a wrong command is corrected on the
+next attempt. With no correspondence (associative at birth) the target is a guess, and
+the attempts match at chance.
 
 The coder (ours): scores a gesture with probability `coder_detection` (0.9) and labels it
 right with probability `coder_accuracy` (0.85, else another gesture); it adds false
@@ -30,6 +49,8 @@ from collections import Counter
 
 import numpy as np
 
+from infantsim import development
+from infantsim.histogram import SparseHistogram
 from infantsim.learner import Learner
 from infantsim.models import TabularForwardModel
 from infantsim.perception import GESTURES, find_face, recognise_gesture, supramodal
@@ -40,12 +61,13 @@ from .env import FacialImitationEnv
 
 NAME = "facial_imitation"
 MODELLED = GESTURES[1:]                       # the four gestures Meltzoff & Moore modelled
+FINGERS = GESTURES.index("finger_movement")
 CODES = {"tongue_protrusion": "tp", "mouth_opening": "mo", "lip_protrusion": "lp",
          "finger_movement": "fm"}
 SPACE = [supramodal(g) for g in GESTURES]     # supramodal states, indexed like GESTURES
+WEEK = 7.0 / development.DAYS_PER_MONTH       # months
 
 SETTINGS = {
-    "babbling_steps": Setting(6, parse_int(0), "face babbling commands before testing"),
     "model_steps": Setting(6, parse_int(1), "steps each gesture is modelled"),
     "response_steps": Setting(20, parse_int(1), "steps of each response period"),
     "attempt_rate": Setting(0.3, parse_float(0.0, 1.0), "P(gesture attempt) per response step"),
@@ -54,6 +76,13 @@ SETTINGS = {
     "coder_detection": Setting(0.9, parse_float(0.0, 1.0), "P(the coder scores a gesture)"),
     "coder_accuracy": Setting(0.85, parse_float(0.0, 1.0), "P(the coder labels it right)"),
     "coder_false_alarms": Setting(0.01, parse_float(0.0, 1.0), "coder false alarms per step"),
+    "innate_strength": Setting(10.0, parse_float(0.0, 1e6), "aim: observations' worth of the "
+                               "supramodal map present at birth, per gesture"),
+    "imitated_share": Setting(0.25, parse_float(0.0, 1.0), "share of the adult's expressions in "
+                              "face-to-face play that imitate the infant's last gesture (ours)"),
+    "sees_own_hand": Setting(0.5, parse_float(0.0, 1.0), "P(after birth, a finger movement of its "
+                             "own is also seen) (ours)"),
+    **development.SETTINGS,
 }
 
 MEASURES = tuple(
@@ -61,7 +90,9 @@ MEASURES = tuple(
      for m in MODELLED for g in MODELLED]
     + [Measure(f"contrast_{CODES[g]}", f"{g}: frequency after its own model minus the mean "
                "after the other models (within subject)", "contrast") for g in MODELLED]
-    + [Measure("matching_contrast", "mean of the four matching contrasts", "contrast")])
+    + [Measure("matching_contrast", "mean of the four matching contrasts", "contrast"),
+       Measure("correspondence_diagonal", "mean P(felt g | seen g) over the four gestures at the "
+               "test: how much of the seen-felt correspondence the infant has")])
 
 DESIGN = Design(
     measures=MEASURES,
@@ -113,26 +144,88 @@ def perceive_model(images) -> int:
     return GESTURES.index(g)
 
 
+def correspondence(p: dict) -> SparseHistogram:
+    """P(felt gesture | seen gesture): at birth the supramodal map (aim), or nothing."""
+    c = SparseHistogram(len(GESTURES), alpha=1.0)
+    if p["correspondence"] == "innate" and p["innate_strength"] > 0:
+        for g in range(1, len(GESTURES)):
+            c.add(g, g, p["innate_strength"])
+    return c
+
+
+def seen_gesture(env: FacialImitationEnv, gesture: int) -> int:
+    """What the infant sees of one adult expression: rendered and read from the image."""
+    env.shown = gesture
+    img = env._image()
+    face = find_face(img)
+    return GESTURES.index(recognise_gesture(img, face)) if face is not None else 0
+
+
+def live(p: dict, age: float, env: FacialImitationEnv, learner: Learner,
+         corr: SparseHistogram, rng) -> dict:
+    """The infant's life before the test: babbling (and, after birth, its own hand seen)
+    and face-to-face play in which it is sometimes imitated."""
+    n = len(GESTURES)
+    pairs = Counter()
+    for month_end, got in development.schedule_of(p).lifetime(age, rng):
+        born = month_end > 0.0
+        k = got["babbling"]
+        if k:
+            # the env's face (`FacialImitationEnv.move`), a month of commands at once
+            a = rng.integers(1, n, k)
+            other = rng.integers(1, n - 1, k)
+            felt = np.where(rng.random(k) < p["motor_precision"], a, other + (other >= a))
+            learner.learn_forward(np.zeros(k, dtype=np.int64), a, felt)
+            if born:
+                seen = int(((felt == FINGERS) & (rng.random(k) < p["sees_own_hand"])).sum())
+                if seen:
+                    corr.add(FINGERS, FINGERS, float(seen))
+                    pairs["own hand"] += seen
+        if not born:
+            continue
+        for _ in range(got["watched_actions"]):
+            felt = int(rng.integers(1, n))             # the gesture the infant has just made
+            shown = felt if rng.random() < p["imitated_share"] else int(rng.integers(1, n))
+            seen = seen_gesture(env, shown)
+            if seen:
+                corr.add(seen, felt)
+                pairs["imitated" if shown == felt else "not imitated"] += 1
+    return {f"pairs_{k.replace(' ', '_')}": float(v) for k, v in pairs.items()}
+
+
+def felt_target(corr: SparseHistogram, seen: int, rng) -> int:
+    """The felt gesture a seen one maps to: the MAP of P(felt | seen), ties at random."""
+    if seen == 0:
+        return 0
+    post = corr.probs(seen)[1:]
+    best = np.flatnonzero(post >= post.max() - 1e-12)
+    return int(best[int(rng.integers(len(best)))]) + 1
+
+
 def run_subject(subject: Subject) -> SubjectResult:
     p = subject.params
     rng = np.random.default_rng(subject.seed)
     n = len(GESTURES)
     env = FacialImitationEnv(motor_precision=p["motor_precision"], max_cycles=10**9)
-    learner = Learner(n, n, 1, TabularForwardModel(n, n, alpha=0.5), subject.stage)
-    obs, _ = env.reset(seed=int(rng.integers(2**63)))
-    for _ in range(p["babbling_steps"]):                 # the face babbles: s = neutral
-        a = int(rng.integers(1, n))
-        obs, *_ = env.step({"learner": a})
-        learner.learn_forward([0], [a], [int(obs["learner"]["proprioception"])])
+    learner = Learner(n, n, n, TabularForwardModel(n, n, alpha=0.5), subject.stage,
+                      usable_evidence=p["usable_evidence"], gate=p["gate"])
+    env.reset(seed=int(rng.integers(2**63)))
+    corr = correspondence(p)
+    lived = live(p, subject.age_months, env, learner, corr, rng)
+    env.shown, env.own = 0, 0
     coder = Coder(p, rng)
     order = [MODELLED[(subject.subject + k) % 4] for k in range(4)]   # Latin square
-    freq, trials = {}, []
+    freq, trials = {}, [{"phase": "life", **lived}]
     for period, model in enumerate(order):
         images = []
         for _ in range(p["model_steps"]):
             obs, *_ = env.step({"instructor": GESTURES.index(model), "learner": 0})
             images.append(obs["learner"]["image"])
-        target = perceive_model(images)             # a supramodal state, never the label
+        seen = perceive_model(images)               # what it saw, never the label
+        target = felt_target(corr, seen, rng)
+        if target:                                  # watching the instructor: the prior model
+            for _ in images:
+                learner.watch([0, target], None, target)
         env.step({"instructor": 0, "learner": 0})
         produced, attempt = [], 0
         for _ in range(p["response_steps"]):
@@ -140,29 +233,31 @@ def run_subject(subject: Subject) -> SubjectResult:
             if u < p["base_rate"]:
                 a = int(rng.integers(1, n))
             elif u < p["base_rate"] + (1 - p["base_rate"]) * p["attempt_rate"]:
-                if p["supramodal"] and target != 0 and learner.uses_prior_model:
-                    post = learner.action_posterior(0, target, 0)     # Eq. 5, s = neutral
-                    post[0] = 0.0                                     # an attempt moves something
+                if target:
+                    post = learner.action_posterior(0, target, target)     # Eq. 5, s = neutral
+                    post[0] = 0.0                                          # an attempt moves something
                     a = int(np.argmax(post))
                 else:
                     a = int(rng.integers(1, n))
                 attempt += 1
             else:
                 a = 0
-            obs, *_ = env.step({"instructor": 0, "learner": a})
+            obs, *_ = env.step({"instructor": None, "learner": a})    # she holds a neutral face
             made = int(obs["learner"]["proprioception"])
             produced.append(made)
             if a:
                 learner.learn_forward([0], [a], [made])            # proprioceptive feedback
                 if u >= p["base_rate"]:
                     trials.append({"phase": "attempt", "period": period + 1, "model": CODES[model],
-                                   "attempt": attempt, "matched": SPACE[made] == SPACE[target]
-                                   and target != 0, "target_seen": GESTURES[target]})
+                                   "attempt": attempt, "matched": SPACE[made] == SPACE[seen]
+                                   and seen != 0, "target_seen": GESTURES[seen],
+                                   "felt_target": GESTURES[target]})
         coded = coder.score(produced)
         for g in MODELLED:
             freq[f"freq_{CODES[g]}_after_{CODES[model]}"] = float(coded[GESTURES.index(g)])
         trials.append({"phase": "period", "period": period + 1, "model": CODES[model],
-                       "target_seen": GESTURES[target], "gestures_made": sum(1 for g in produced if g)})
+                       "target_seen": GESTURES[seen], "felt_target": GESTURES[target],
+                       "gestures_made": sum(1 for g in produced if g)})
     m = dict(freq)
     for g in MODELLED:
         c = CODES[g]
@@ -170,6 +265,9 @@ def run_subject(subject: Subject) -> SubjectResult:
         others = [freq[f"freq_{c}_after_{CODES[o]}"] for o in MODELLED if o != g]
         m[f"contrast_{c}"] = own - float(np.mean(others))
     m["matching_contrast"] = float(np.mean([m[f"contrast_{CODES[g]}"] for g in MODELLED]))
+    m["correspondence_diagonal"] = float(np.mean([corr.prob(g, g) for g in range(1, n)]))
+    if development.is_experience(p):
+        m.update(development.Milestones().record(learner))
     return SubjectResult(m, trials)
 
 
@@ -194,12 +292,14 @@ def _demo(out, seed: int = 0) -> None:
 
 PARADIGM = Paradigm(
     name=NAME,
-    title="Facial imitation: neonates match modelled gestures (AIM) or not",
+    title="Facial imitation: neonates match modelled gestures, by AIM or by association",
     reference="Meltzoff & Moore (1977, 1983); Oostenbroek et al. (2016); Shon et al. (2007), section 2.1",
     env_id="infantsim/facial_imitation-v0",
-    conditions={"aim": {"supramodal": True}, "no_matching": {"supramodal": False}},
-    default_conditions=("aim", "no_matching"),
-    default_ages=(0.5,),
+    conditions={"aim": {"correspondence": "innate"}, "associative": {"correspondence": "learned"},
+                "no_matching": {"correspondence": "learned"}},      # the old name of associative
+    default_conditions=("aim", "associative"),
+    default_ages=(0.0, round(3 * WEEK, 2), round(6 * WEEK, 2)),      # 0, 3 and 6 weeks
+    age_range=(0.0, 3.0),
     default_n=40,
     settings=SETTINGS,
     design=DESIGN,

@@ -114,7 +114,7 @@ def run_maturation(subject: Subject) -> SubjectResult:
     p = subject.params
     rng = np.random.default_rng(subject.seed)
     learner = Learner(N_STATES, N_ACTIONS, N_GOALS, TabularForwardModel(N_STATES, N_ACTIONS, 0.1),
-                      subject.stage, age_months=subject.age_months)
+                      subject.stage)
     motor = Learner(2 * len(TOYS), len(PROGRAMS), N_GOALS,
                     TabularForwardModel(2 * len(TOYS), len(PROGRAMS), 0.1), subject.stage)
     familiarise(learner, p, rng, motor)

@@ -13,7 +13,7 @@ of two or more objects on a table; the infant's first look is scored.
 
 One episode is one trial: the instructor turns (step 1), then the learner looks (step 2);
 the learner's reward is 1 if it looks at the instructor's object. Reset options:
-`eyes_open` (bool), `objects` (list of `SceneObject`), `face` (a `FaceParams` for the
+`eyes_open` (bool), `occluder` (none, blindfold or headband), `objects` (list of `SceneObject`), `face` (a `FaceParams` for the
 instructor's appearance); otherwise they are drawn from the env's generator.
 """
 
@@ -54,6 +54,7 @@ class GazeFollowingEnv(ParallelEnv):
         self.np_random = np.random.default_rng()
         self.image = np.zeros((SCENE_H, SCENE_W, 3), np.uint8)
         self.target, self.look, self.cycles = n_objects, n_objects, 0
+        self.eyes_open, self.occluder = True, "none"
 
     @functools.lru_cache(maxsize=None)
     def observation_space(self, agent):
@@ -68,7 +69,8 @@ class GazeFollowingEnv(ParallelEnv):
             pan, tilt = gaze_angles(FACE_XY, self.objects[self.target])
         else:
             pan, tilt = 0.0, 0.0
-        self.face = dataclasses.replace(self.base_face, pan=pan, tilt=tilt, eyes_open=self.eyes_open)
+        self.face = dataclasses.replace(self.base_face, pan=pan, tilt=tilt, eyes_open=self.eyes_open,
+                                        occluder=self.occluder)
         self.image = render_scene(self.face, self.objects, self.np_random)
 
     def _obs(self) -> dict:
@@ -80,6 +82,7 @@ class GazeFollowingEnv(ParallelEnv):
         o = options or {}
         rng = self.np_random
         self.eyes_open = bool(o.get("eyes_open", True))
+        self.occluder = str(o.get("occluder", "none"))
         self.objects = list(o.get("objects") or sample_objects(rng, self.n_objects))
         face = o.get("face") or sample_face(rng, pan=0.0, tilt=0.0, gesture="neutral", radius=34)
         self.base_face = dataclasses.replace(face, cx=FACE_XY[0], cy=FACE_XY[1])
@@ -120,7 +123,8 @@ class GazeFollowingEnv(ParallelEnv):
                 cv2.circle(img, (o.x, o.y), o.size + 5, (0, 200, 0), 2)
             return img[..., ::-1].copy()       # RGB
         if self.render_mode == "ansi":
-            return (f"instructor looks at {self.target} (eyes {'open' if self.eyes_open else 'closed'}), "
+            return (f"instructor looks at {self.target} (eyes {'open' if self.eyes_open else 'closed'}, "
+                    f"occluder {self.occluder}), "
                     f"learner looks at {self.look}")
         return None
 

@@ -1,17 +1,41 @@
 """Gaze following (Brooks & Meltzoff 2002, 2005): one simulated infant, 4 trials.
 
 On each trial the instructor turns to the target, one of `n_objects` objects, with her
-eyes open or closed (the condition). The infant reads everything from the image:
-1. the face (skin detector) and a likelihood over head pan and tilt (Fig. 7b), with its
-   age's visual acuity (`stages.visual_acuity_px`) as noise on where it sees the nose;
-2. the objects on the table (saturated blobs) and the pan/tilt that would point at each;
-3. the head cue: the surface's value at each object's direction, used if the infant can
-   follow a head turn, and, if it can use the eyes (from about 10 months, the capability
-   timeline), only when it sees the eyes open;
-4. a prior over objects: bottom-up salience (blob area) times a prior over object
-   features (colour x size bins) that it learns for this instructor across trials (a
-   SparseHistogram, updated with the features of the object it took the instructor to be
-   looking at).
+eyes open, closed, under a blindfold or under a headband (the condition). Nothing about
+the eyes is given to the infant: it reads the image, and what it makes of a head turn
+comes from what it has learned.
+
+Before the test, the infant lives its age of the shared experience schedule
+(`infantsim.development`). Each watched goal choice is an everyday head turn: an adult
+turns to one of the things around her, and then acts on one. Her eyes are open, or (a
+share `closed_turn_share`) shut, or (a share `covered_turn_share`) covered; an adult who
+sees acts on what she turned to, one who does not acts on any of them at random. The one
+Learner holds what the infant has learned of this, as its prior model of others' actions:
+P(she acts on the thing she turned to | what her eyes showed), with the states
+
+    any head turn (every episode), eyes seen open, eyes seen closed, eyes covered.
+
+The infant uses the estimate for the eyes it sees once that estimate is usable by the one
+criterion of the four terms (`usable_evidence` observations per free parameter), and the
+estimate for any head turn until then. Nothing says when the eyes matter; it depends on
+how many closed-eye turns it has watched.
+
+Self-experience, the Like-Me route (`--set self_experience=KIND:N`): N episodes before the
+test in which the infant wears KIND and sees through it (`blindfold_see_through`,
+`headband`) or does not (`blindfold_opaque`). What it learns of its own vision it maps
+onto others who look as it looked: a blindfold, opaque or see-through, looks the same
+from outside (eyes covered), and a headband leaves the eyes seen open.
+
+At the test the infant reads from the image, through its acuity (`perception.acuity_*`,
+from published norms: the only function of age here):
+1. the face (skin detector) and a likelihood over head pan and tilt (Fig. 7b), with the
+   acuity limit as noise on where it sees the nose;
+2. the eyes: open (sclera seen), covered (a cloth over them) or closed;
+3. the objects on the table (saturated blobs) and the pan/tilt that would point at each;
+4. P(target = o) from w = P(acts on the turned-to object | eyes): w for the object the
+   head points at (weighted by the pose likelihood), (1 - w)/(n - 1) for each other;
+   times bottom-up salience (blob area) and a prior over object features (colour x size)
+   that it learns for this instructor across trials.
 It looks at the MAP object; its first look is scored +1 (target) or -1.
 """
 
@@ -19,16 +43,18 @@ from __future__ import annotations
 
 import math
 
+import cv2
 import numpy as np
 
+from infantsim import development
+from infantsim.errors import InfantsimError
 from infantsim.histogram import SparseHistogram
 from infantsim.learner import Learner
 from infantsim.models import TabularForwardModel
-from infantsim.perception import (estimate_pose, eyes_open, find_face, find_objects,
-                                  likelihood_at, pose_likelihood)
+from infantsim.perception import (acuity_sigma_px, estimate_pose, eye_cue, find_face,
+                                  find_objects, likelihood_at, pose_likelihood)
 from infantsim.protocol import (Design, Measure, Paradigm, Pattern, Published, Setting,
-                                Subject, SubjectResult, parse_int)
-from infantsim.stages import visual_acuity_px
+                                Subject, SubjectResult, parse_choice, parse_float, parse_int)
 from stimuli.faces import DEPTH
 
 from .env import GazeFollowingEnv
@@ -36,23 +62,56 @@ from .env import GazeFollowingEnv
 NAME = "gaze_following"
 HUE_BINS, SIZE_BINS = 6, 3
 N_FEATURES = HUE_BINS * SIZE_BINS
+CUES = ("any head turn", "open", "closed", "covered")
+ANY, OPEN, CLOSED, COVERED = range(len(CUES))
+ON_TURNED, ELSEWHERE = 0, 1
+# self-experience: the kind worn -> (how others wearing it look, whether it sees through it)
+SELF = {"blindfold_opaque": (COVERED, False), "blindfold_see_through": (COVERED, True),
+        "headband": (OPEN, True)}
+
+
+def parse_self_experience(key: str, text: str) -> str:
+    kind, sep, n = str(text).partition(":")
+    if text == "none":
+        return text
+    if not sep or kind not in SELF or not n.isdigit() or not 0 <= int(n) <= 10000:
+        raise InfantsimError(f"--set {key}: expected KIND:N with KIND one of {', '.join(SELF)} and "
+                             f"N a whole number 0-10000, or none; got {text!r}")
+    return f"{kind}:{int(n)}"
+
 
 SETTINGS = {
     "trials": Setting(4, parse_int(1, 100), "trials per infant"),
     "n_objects": Setting(2, parse_int(2, 5), "objects on the table"),
+    "pooling": Setting(2.0, parse_float(0.0, 1e6),
+                       "observations' worth of the expectation from every head turn in the "
+                       "expectation for each kind of eyes (a hierarchical prior; ours)"),
+    "look": Setting("sample", parse_choice("sample", "map"),
+                    "first look: sampled from P(target) (probability matching) or its MAP"),
+    "closed_turn_share": Setting(0.005, parse_float(0.0, 1.0),
+                                 "share of the everyday head turns an infant watches made with the "
+                                 "eyes shut long enough to be seen (ours)"),
+    "covered_turn_share": Setting(0.0025, parse_float(0.0, 1.0),
+                                  "share made with something over the eyes (ours)"),
+    "self_experience": Setting("none", parse_self_experience,
+                               "KIND:N: N episodes before the test wearing KIND (blindfold_opaque, "
+                               "blindfold_see_through or headband), or none"),
+    **development.SETTINGS,
 }
 
 MEASURES = (
     Measure("looking_score", "sum over trials of +1 (first look to the target) or -1"),
     Measure("prop_correct", "share of trials whose first look goes to the target"),
     Measure("pose_error_deg", "median head-pose estimation error (degrees, larger of pan and tilt)"),
+    Measure("p_follow", "what the infant expects of the seen eyes: P(she acts on the object she "
+            "turned to), as used at the test"),
 )
 
 B02 = "Brooks & Meltzoff (2002)"
 B05 = "Brooks & Meltzoff (2005)"
 DESIGN = Design(
     measures=MEASURES,
-    study="Brooks & Meltzoff (2002, 2005): gaze following with eyes open or closed",
+    study="Brooks & Meltzoff (2002, 2005): gaze following with eyes open, closed or covered",
     published=(
         Published("prop_correct", 0.90, "S", condition="eyes_open", source=f"{B02} (press figure)",
                   age_range=(12.0, 18.0)),
@@ -68,6 +127,12 @@ DESIGN = Design(
                 f"{B05}: 11-month-olds follow more with eyes open", "E"),
         Pattern("prop_correct", "condition", ("eyes_open", "eyes_closed"), "greater", {"age_months": 12.0},
                 f"{B02}: eyes open 90% vs closed 46% correct (12-18 months)", "S"),
+        Pattern("looking_score", "condition", ("headband", "blindfold"), "none", {"age_months": 12.0},
+                f"{B02}, Exp. 2: 12-month-olds do not tell a headband from a blindfold", "E"),
+        Pattern("looking_score", "condition", ("headband", "blindfold"), "greater", {"age_months": 14.0},
+                f"{B02}, Exp. 2: 14-month-olds follow a headband turn more than a blindfold turn", "E"),
+        Pattern("looking_score", "condition", ("headband", "blindfold"), "greater", {"age_months": 18.0},
+                f"{B02}, Exp. 2: 18-month-olds follow a headband turn more than a blindfold turn", "E"),
     ),
 )
 
@@ -84,70 +149,131 @@ def feature(obj) -> int:
     return (int(obj.hue / 180.0 * HUE_BINS) % HUE_BINS) * SIZE_BINS + max(0, size)
 
 
-def perceive_and_look(img, learner: Learner, colour_prior: SparseHistogram, rng):
-    """One first look from one image; returns (look, head cue used, pose estimate, objects)."""
+def new_learner(p: dict, stage) -> Learner:
+    """The one Learner: states are what the adult's eyes showed, actions what she then did."""
+    return Learner(len(CUES), 2, 1, TabularForwardModel(len(CUES), 2), stage,
+                   usable_evidence=p["usable_evidence"], gate=p["gate"])
+
+
+def live(p: dict, age: float, learner: Learner, rng) -> None:
+    """The everyday head turns the infant has watched by this age, month by month."""
+    n, q_closed, q_cov = p["n_objects"], p["closed_turn_share"], p["covered_turn_share"]
+    for _, got in development.schedule_of(p).lifetime(age, rng):
+        k = got["watched_goals"]
+        if k == 0:
+            continue
+        u = rng.random(k)
+        eyes = np.where(u < q_closed, CLOSED, np.where(u < q_closed + q_cov, COVERED, OPEN))
+        # who sees acts on what she turned to; who does not, on any of the n at random
+        outcome = np.where((eyes == OPEN) | (rng.random(k) < 1.0 / n), ON_TURNED, ELSEWHERE)
+        learner.watch(np.append(np.full(k, ANY), ANY), outcome, 0)
+        learner.watch(np.append(eyes, OPEN), outcome, 0)
+
+
+def self_experience(p: dict, learner: Learner, rng) -> None:
+    """Like me: wearing KIND, the infant sees or does not; others who look so do alike."""
+    if p["self_experience"] == "none":
+        return
+    kind, n = p["self_experience"].split(":")
+    looks, sees = SELF[kind]
+    k = int(n)
+    if k:
+        outcome = np.where(sees | (rng.random(k) < 1.0 / p["n_objects"]), ON_TURNED, ELSEWHERE)
+        learner.watch(np.append(np.full(k, looks), looks), outcome, 0)
+
+
+def p_follow(learner: Learner, cue: int, pooling: float) -> float:
+    """P(she acts on what she turned to | the eyes seen): the estimate for these eyes,
+    partially pooled with the estimate for every head turn (a hierarchical prior worth
+    `pooling` observations): (k + pooling w_any) / (n + pooling). With no turn of this
+    kind watched it is w_any; the more it has watched, the more its own counts decide."""
+    c, a = learner._code(cue, 0), learner._code(ANY, 0)
+    w_any = float(learner.prior.prob(a, ON_TURNED))
+    if cue == ANY:
+        return w_any
+    return (learner.prior.count(c, ON_TURNED) + pooling * w_any) / (learner.prior.total(c) + pooling)
+
+
+def perceive_and_look(img, learner: Learner, colour_prior: SparseHistogram, sigma: float, rng,
+                      pooling: float = 2.0, look: str = "sample"):
+    """One first look from one image; returns (look, eyes seen, w, pose estimate, objects)."""
+    if sigma > 1.0:                                  # the image as the infant's acuity renders it
+        img = cv2.GaussianBlur(img, (0, 0), sigma)
     face = find_face(img)
     objects = find_objects(img)
     if face is None or not objects:
-        return int(rng.integers(max(1, len(objects)))), False, None, objects
-    sigma = visual_acuity_px(learner.age_months)
+        return int(rng.integers(max(1, len(objects)))), "", float("nan"), None, objects
+    cue = eye_cue(img, face)
+    w = p_follow(learner, CUES.index(cue), pooling)
     L = pose_likelihood(img, face, sigma_px=sigma, jitter=tuple(rng.normal(0.0, sigma, 2)))
     exact = pose_likelihood(img, face)
     pose = estimate_pose(exact) if exact is not None else None
-    use_head = (L is not None and learner.can("head_following")
-                and (not learner.can("eye_cue") or eyes_open(img, face)))
     area = np.array([o.area for o in objects])
     post = area / area.sum()
     post = post * np.array([colour_prior.prob(0, feature(o)) for o in objects])
-    head = None
-    if use_head:
+    n = len(objects)
+    if L is not None and n > 1:
         head = np.array([likelihood_at(L, *object_direction(face, o)) for o in objects]) + 1e-300
-        post = post * head
-    look = int(np.argmax(post))
-    if head is not None:                       # learn what this instructor attends to
-        colour_prior.add(0, feature(objects[int(np.argmax(head))]))
-    return look, use_head, pose, objects
+        h = head / head.sum()
+        post = post * (w * h + (1.0 - w) * (1.0 - h) / (n - 1))
+        if w > 1.0 / n:                     # learn what this instructor attends to
+            colour_prior.add(0, feature(objects[int(np.argmax(head))]))
+    post = post / post.sum()
+    choice = int(np.argmax(post)) if look == "map" else int(rng.choice(n, p=post))
+    return choice, cue, w, pose, objects
 
 
 def run_subject(subject: Subject) -> SubjectResult:
     p = subject.params
     rng = np.random.default_rng(subject.seed)
     env = GazeFollowingEnv(n_objects=p["n_objects"])
-    learner = Learner(1, 1, 1, TabularForwardModel(1, 1), subject.stage, age_months=subject.age_months)
+    learner = new_learner(p, subject.stage)
+    live(p, subject.age_months, learner, rng)
+    # its own stream, so that adding self-experience changes nothing else of the subject
+    self_experience(p, learner, np.random.default_rng([subject.seed, 1]))
+    sigma = acuity_sigma_px(subject.age_months)
     colour_prior = SparseHistogram(N_FEATURES, alpha=1.0)
-    eyes = p["eyes_open"]
     targets = [(subject.subject + k) % p["n_objects"] for k in range(p["trials"])]   # counterbalanced
     face = None
-    trials, score, errors = [], 0, []
+    trials, score, errors, ws = [], 0, [], []
     for k, target in enumerate(targets):
-        obs, _ = env.reset(seed=int(rng.integers(2**63)), options={"eyes_open": eyes, "face": face})
+        obs, _ = env.reset(seed=int(rng.integers(2**63)),
+                           options={"eyes_open": p["eyes_open"], "occluder": p["occluder"], "face": face})
         face = env.base_face                      # the same instructor on every trial
         obs, *_ = env.step({"instructor": target})
-        look, used, pose, objects = perceive_and_look(obs["learner"], learner, colour_prior, rng)
+        look, cue, w, pose, objects = perceive_and_look(obs["learner"], learner, colour_prior, sigma, rng,
+                                                        p["pooling"], p["look"])
         # map the look (an index into the objects it saw, left to right) onto the scene's
         order = np.argsort([o.x for o in env.objects])
         scene_look = int(order[look]) if look < len(order) else -1
         env.step({"learner": max(scene_look, 0)})
         hit = scene_look == target
         score += 1 if hit else -1
+        ws.append(w)
         if pose is not None:
             errors.append(max(abs(pose[0] - env.face.pan), abs(pose[1] - env.face.tilt)))
         trials.append({"trial": k + 1, "target": target + 1, "look": scene_look + 1, "correct": hit,
-                       "head_cue_used": used, "objects_seen": len(objects),
+                       "eyes_seen": cue, "p_follow": w, "objects_seen": len(objects),
                        "pan_true": env.face.pan, "pan_estimated": pose[0] if pose else np.nan})
-    return SubjectResult({"looking_score": float(score), "prop_correct": float(np.mean([t["correct"] for t in trials])),
-                          "pose_error_deg": float(np.median(errors)) if errors else np.nan}, trials)
-
+    m = {"looking_score": float(score), "prop_correct": float(np.mean([t["correct"] for t in trials])),
+         "pose_error_deg": float(np.median(errors)) if errors else np.nan,
+         "p_follow": float(np.nanmean(ws)) if np.isfinite(ws).any() else np.nan}
+    if development.is_experience(p):
+        m.update(development.Milestones().record(learner))
+    return SubjectResult(m, trials)
 
 
 PARADIGM = Paradigm(
     name=NAME,
-    title="Gaze following: the first look after an eyes-open or eyes-closed head turn",
+    title="Gaze following: the first look after a head turn with the eyes open, closed or covered",
     reference="Brooks & Meltzoff (2002, 2005); Shon et al. (2007), section 4.2, Fig. 7",
     env_id="infantsim/gaze_following-v0",
-    conditions={"eyes_open": {"eyes_open": True}, "eyes_closed": {"eyes_open": False}},
-    default_conditions=("eyes_open", "eyes_closed"),
-    default_ages=(9.0, 10.0, 11.0, 12.0, 14.0, 18.0),
+    conditions={"eyes_open": {"eyes_open": True, "occluder": "none"},
+                "eyes_closed": {"eyes_open": False, "occluder": "none"},
+                "blindfold": {"eyes_open": True, "occluder": "blindfold"},
+                "headband": {"eyes_open": True, "occluder": "headband"}},
+    default_conditions=("eyes_open", "eyes_closed", "blindfold", "headband"),
+    default_ages=(8.0, 9.0, 10.0, 11.0, 12.0, 14.0, 18.0, 24.0),
     default_n=32,
     settings=SETTINGS,
     design=DESIGN,

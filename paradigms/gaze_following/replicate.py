@@ -46,31 +46,35 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
 
 
 def demo(out: Path, seed: int = 0) -> None:
-    """A GIF: trials of one 12-month-old, eyes open then closed, with its first looks."""
+    """A GIF: trials of one 18-month-old who has lived the experience schedule, with the
+    eyes open, closed, under a blindfold and under a headband, with its first looks."""
     import cv2
     from PIL import Image
 
     from infantsim.histogram import SparseHistogram
-    from infantsim.learner import Learner
-    from infantsim.models import TabularForwardModel
+    from infantsim.perception import acuity_sigma_px
 
     from .env import GazeFollowingEnv
-    from .protocol import N_FEATURES, perceive_and_look
+    from .protocol import N_FEATURES, PARADIGM, live, new_learner, perceive_and_look
     rng = np.random.default_rng(seed)
+    p = {k: v.default for k, v in PARADIGM.settings.items()}
+    learner = new_learner(p, None)
+    live(p, 18.0, learner, rng)
     env = GazeFollowingEnv(render_mode="rgb_array")
-    learner = Learner(1, 1, 1, TabularForwardModel(1, 1), 4, age_months=12.0)
     prior = SparseHistogram(N_FEATURES, alpha=1.0)
     frames = []
-    for k in range(6):
-        eyes = k < 3
-        env.reset(seed=int(rng.integers(2**31)), options={"eyes_open": eyes})
+    for k, (eyes, occ) in enumerate([(True, "none"), (False, "none"), (True, "blindfold"),
+                                     (True, "headband")] * 2):
+        env.reset(seed=int(rng.integers(2**31)), options={"eyes_open": eyes, "occluder": occ})
         target = int(rng.integers(env.n_objects))
         obs, *_ = env.step({"instructor": target})
-        look, used, _, objs = perceive_and_look(obs["learner"], learner, prior, rng)
+        look, cue, w, _, objs = perceive_and_look(obs["learner"], learner, prior,
+                                                  acuity_sigma_px(18.0), rng)
         order = np.argsort([o.x for o in env.objects])
         env.step({"learner": int(order[look])})
         img = env.render().copy()
-        cap = f"eyes {'open' if eyes else 'closed'}: looks at {'target' if order[look] == target else 'distractor'}"
-        cv2.putText(img, cap, (6, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 1)
+        cap = (f"eyes seen {cue}, P(follow) {w:.2f}: "
+               f"{'target' if order[look] == target else 'distractor'}")
+        cv2.putText(img, cap, (6, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.42, (0, 0, 0), 1)
         frames += [Image.fromarray(img)] * 4
     write_gif(out, frames, 300)
