@@ -101,7 +101,7 @@ def test_report_formats(cli, runs):
 
 def test_main_job_prints_tables(cli, tmp_path):
     status, out, _ = cli("run", "--out", tmp_path, "--subjects", "2", "--no-progress",
-                         "--workers", "1", "--set", "intent_trials=2")
+                         "--workers", "2", "--set", "intent_trials=2")
     assert status == 0
     assert "imitation_success" in out and "| -1 | 1 |" in out and "| 18 | 4 |" in out
     assert (tmp_path / "maze_world" / "subjects.csv").exists()
