@@ -15,10 +15,11 @@ P(she acts on the thing she turned to | what her eyes showed), with the states
 
     any head turn (every episode), eyes seen open, eyes seen closed, eyes covered.
 
-The infant uses the estimate for the eyes it sees once that estimate is usable by the one
-criterion of the four terms (`usable_evidence` observations per free parameter), and the
-estimate for any head turn until then. Nothing says when the eyes matter; it depends on
-how many closed-eye turns it has watched.
+For the eyes it sees, the infant's estimate is partially pooled with its estimate for any
+head turn (a hierarchical prior worth `pooling` observations): with no turn of that kind
+watched it expects what head turns in general have shown it, and the more it has
+watched, the more its own counts decide. Nothing says when the eyes matter; it depends on
+how many closed-eye (or covered-eye) turns it has watched.
 
 Self-experience, the Like-Me route (`--set self_experience=KIND:N`): N episodes before the
 test in which the infant wears KIND and sees through it (`blindfold_see_through`,
@@ -36,7 +37,8 @@ from published norms: the only function of age here):
    head points at (weighted by the pose likelihood), (1 - w)/(n - 1) for each other;
    times bottom-up salience (blob area) and a prior over object features (colour x size)
    that it learns for this instructor across trials.
-It looks at the MAP object; its first look is scored +1 (target) or -1.
+Its first look is drawn from P(target = o) (probability matching, Eq. 5's alternative to
+the MAP; `--set look=map` takes the MAP) and scored +1 (target) or -1.
 """
 
 from __future__ import annotations
