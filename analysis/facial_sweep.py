@@ -22,10 +22,10 @@ from pathlib import Path
 import pandas as pd
 
 from infantsim import registry
-from infantsim.records import atomic_write, table_bytes
 from infantsim.runner import plan, run_subjects, tables
 
 from .meta import by_age, summary
+from .sensitivity import write_and_print
 
 CONSTANTS = {"attempt_rate": ("attempt_rate",), "base_rate": ("base_rate",),
              "motor_precision": ("motor_precision",),
@@ -70,15 +70,7 @@ def main(argv=None) -> int:
         for f in (0.5, 2.0):
             rows += rows_for(label, f, a.subjects, a.seed)
             print(f"done {label} x {f:g}", file=sys.stderr)
-    df = pd.DataFrame(rows)
-    out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
-    atomic_write(out / "facial_sweep.csv", table_bytes(df))
-    head = list(df.columns)
-    print("| " + " | ".join(head) + " |")
-    print("|" + "---|" * len(head))
-    for r in df.itertuples(index=False):
-        print("| " + " | ".join(f"{v:.3g}" if isinstance(v, float) else str(v) for v in r) + " |")
+    write_and_print(pd.DataFrame(rows), Path(a.out) / "facial_sweep.csv", "{:.3g}")
     return 0
 
 

@@ -66,16 +66,19 @@ def main(argv=None) -> int:
         for f in (0.5, 2.0):
             rows.append(row(kind, f, a.subjects, a.seed))
             print(f"done {kind} x {f:g}", file=sys.stderr)
-    df = pd.DataFrame(rows)
-    out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
-    atomic_write(out / "sensitivity.csv", table_bytes(df))
+    write_and_print(pd.DataFrame(rows), Path(a.out) / "sensitivity.csv", "{:.2f}")
+    return 0
+
+
+def write_and_print(df: pd.DataFrame, path: Path, number: str) -> None:
+    """Write a sweep's table as CSV (atomically) and print it as markdown."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(path, table_bytes(df))
     head = list(df.columns)
     print("| " + " | ".join(head) + " |")
     print("|" + "---|" * len(head))
     for r in df.itertuples(index=False):
-        print("| " + " | ".join(f"{v:.2f}" if isinstance(v, float) else str(v) for v in r) + " |")
-    return 0
+        print("| " + " | ".join(number.format(v) if isinstance(v, float) else str(v) for v in r) + " |")
 
 
 if __name__ == "__main__":
