@@ -201,3 +201,12 @@ def test_self_experience_with_a_blindfold_changes_the_looks():
 
 def test_pose_error_is_small(eyes):
     assert eyes.pose_error_deg.median() <= 5
+
+
+def test_facial_sweep_rows_carry_both_accounts_and_a_verdict_per_age():
+    from analysis.facial_sweep import rows_for
+    rows = rows_for("coder reliability", 0.5, 6, 1)
+    assert [r["age_days"] for r in rows] == [0, 21, 42]
+    for r in rows:
+        assert {"aim d_z", "associative d_z", "data favour", "Bayes factor"} <= set(r)
+        assert r["data favour"] in ("aim", "associative") and r["Bayes factor"] >= 1.0
