@@ -139,6 +139,14 @@ DESIGN = Design(
 )
 
 
+def resolve(params: dict) -> dict:
+    """Refuse shares of everyday turns that add up to more than all of them."""
+    if params["closed_turn_share"] + params["covered_turn_share"] > 1.0:
+        raise InfantsimError("--set closed_turn_share and covered_turn_share add up to more than 1; "
+                             "lower one of them")
+    return params
+
+
 def object_direction(face, obj) -> tuple[float, float]:
     """Pan and tilt (degrees) from the seen face to a seen object (objects lie DEPTH px away)."""
     return (math.degrees(math.atan2(obj.x - face.cx, DEPTH)),
@@ -193,7 +201,8 @@ def p_follow(learner: Learner, cue: int, pooling: float) -> float:
     w_any = float(learner.prior.prob(a, ON_TURNED))
     if cue == ANY:
         return w_any
-    return (learner.prior.count(c, ON_TURNED) + pooling * w_any) / (learner.prior.total(c) + pooling)
+    n = learner.prior.total(c) + pooling
+    return w_any if n <= 0 else (learner.prior.count(c, ON_TURNED) + pooling * w_any) / n
 
 
 def perceive_and_look(img, learner: Learner, colour_prior: SparseHistogram, sigma: float, rng,
@@ -280,6 +289,7 @@ PARADIGM = Paradigm(
     settings=SETTINGS,
     design=DESIGN,
     run_subject=run_subject,
+    resolve=resolve,
     age_range=(6.0, 24.0),
     replicate="paradigms.gaze_following.replicate:replicate",
     demo="paradigms.gaze_following.replicate:demo",
