@@ -154,9 +154,9 @@ def correspondence(p: dict) -> SparseHistogram:
 
 
 def seen_gesture(env: FacialImitationEnv, gesture: int) -> int:
-    """What the infant sees of one adult expression: rendered and read from the image."""
-    env.shown = gesture
-    img = env._image()
+    """What the infant sees of one adult expression: the env draws it, the infant reads it."""
+    obs, *_ = env.step({"instructor": gesture, "learner": None})
+    img = obs["learner"]["image"]
     face = find_face(img)
     return GESTURES.index(recognise_gesture(img, face)) if face is not None else 0
 
@@ -212,7 +212,7 @@ def run_subject(subject: Subject) -> SubjectResult:
     env.reset(seed=int(rng.integers(2**63)))
     corr = correspondence(p)
     lived = live(p, subject.age_months, env, learner, corr, rng)
-    env.shown, env.own = 0, 0
+    env.reset(seed=int(rng.integers(2**63)))           # the test session begins
     coder = Coder(p, rng)
     order = [MODELLED[(subject.subject + k) % 4] for k in range(4)]   # Latin square
     freq, trials = {}, [{"phase": "life", **lived}]
