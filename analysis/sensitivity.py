@@ -6,7 +6,10 @@ of experience with its rate halved, as set and doubled (`experience.KIND=0.5|1|2
 * the maze (ages 0, 3, 6, 9, 12, 18 and 24 months): per-step intent accuracy at 0, 9 and
   24 months, the largest step between adjacent ages as a share of the rise from 0 to 24,
   and the mean age at which each term first counts as usable;
-* failed intent, demonstration-intention (ages 6, 12 and 18 months): mean target acts.
+* failed intent, demonstration-intention (ages 6, 12 and 18 months): mean target acts;
+* gaze following: correct first looks after an eyes-closed and a blindfolded turn at 9
+  and 18 months;
+* facial imitation: the associative account's d_z at 6 weeks.
 
 It prints a markdown table and writes `sensitivity.csv` (atomically) to DIR.
 """
@@ -25,8 +28,12 @@ from infantsim.development import KINDS, TERMS
 from infantsim.records import atomic_write, table_bytes
 from infantsim.runner import plan, run_subjects, tables
 
+from .stats import dz_with_variance
+
 MAZE_AGES = (0, 3, 6, 9, 12, 18, 24)
 FI_AGES = (6, 12, 18)
+GAZE_AGES = (9, 18)
+FACIAL_AGE = 1.38          # 6 weeks
 
 
 def _run(name: str, ages, n: int, seed: int, conditions=None, **sets) -> pd.DataFrame:
@@ -51,6 +58,12 @@ def row(kind: str | None, factor: float, n: int, seed: int) -> dict:
               conditions=["demonstration_intention"], **sets)
     for a in FI_AGES:
         out[f"DI {a}"] = fi.loc[fi.age_months == a, "target_acts"].mean()
+    gz = _run("gaze_following", GAZE_AGES, n, seed, conditions=["eyes_closed", "blindfold"], **sets)
+    for c in ("eyes_closed", "blindfold"):
+        for a in GAZE_AGES:
+            out[f"gaze {c} {a}"] = gz.loc[(gz.age_months == a) & (gz.condition == c), "prop_correct"].mean()
+    fa = _run("facial_imitation", (FACIAL_AGE,), n, seed, conditions=["associative"], **sets)
+    out["associative d_z 6 weeks"] = dz_with_variance(fa["matching_contrast"])[0]
     return out
 
 
