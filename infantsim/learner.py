@@ -351,6 +351,12 @@ class Learner:
         """Accumulated (sequential Bayes) goal posterior over a trajectory: our variant."""
         return IntentTracker(self)
 
+    def prior_counts(self, s: int, g: int) -> tuple[np.ndarray, float]:
+        """What the prior model has watched in (s, g): counts per action, and their total."""
+        c = self._code(s, g)
+        return (np.array([self.prior.count(c, a) for a in range(self.n_actions)]),
+                float(self.prior.total(c)))
+
     def policy(self, s: int, g: int) -> np.ndarray:
         """The learned prior model P(a|s,g) over all actions (Fig. 4d)."""
         return self.prior.probs(self._code(s, g))

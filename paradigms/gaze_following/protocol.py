@@ -197,12 +197,12 @@ def p_follow(learner: Learner, cue: int, pooling: float) -> float:
     partially pooled with the estimate for every head turn (a hierarchical prior worth
     `pooling` observations): (k + pooling w_any) / (n + pooling). With no turn of this
     kind watched it is w_any; the more it has watched, the more its own counts decide."""
-    c, a = learner._code(cue, 0), learner._code(ANY, 0)
-    w_any = float(learner.prior.prob(a, ON_TURNED))
+    w_any = float(learner.policy(ANY, 0)[ON_TURNED])
     if cue == ANY:
         return w_any
-    n = learner.prior.total(c) + pooling
-    return w_any if n <= 0 else (learner.prior.count(c, ON_TURNED) + pooling * w_any) / n
+    counts, total = learner.prior_counts(cue, 0)
+    n = total + pooling
+    return w_any if n <= 0 else (counts[ON_TURNED] + pooling * w_any) / n
 
 
 def perceive_and_look(img, learner: Learner, colour_prior: SparseHistogram, sigma: float, rng,
