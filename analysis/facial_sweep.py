@@ -22,7 +22,7 @@ from pathlib import Path
 import pandas as pd
 
 from infantsim import registry
-from infantsim.runner import plan, run_subjects, tables
+from infantsim.runner import batch
 
 from .meta import by_age, summary
 from .sensitivity import write_and_print
@@ -42,8 +42,7 @@ def rows_for(label: str, factor: float, n: int, seed: int) -> list[dict]:
     for key in CONSTANTS.get(label, ()):
         v = p.settings[key].default * factor
         sets[key] = str(min(v, 1.0) if key in PROBABILITIES else v)
-    subjects = plan(p, n, seed, overrides=sets)
-    s = tables(subjects, run_subjects(subjects, progress=False), p.measures)[0]
+    s = batch("facial_imitation", n, seed, **sets)[0]
     meta = summary(p.design.meta, s, ["condition", "age_months"])
     out = []
     for r in by_age(meta, s):

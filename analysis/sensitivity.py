@@ -23,10 +23,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from infantsim import registry
 from infantsim.development import KINDS, TERMS
 from infantsim.records import atomic_write, table_bytes
-from infantsim.runner import plan, run_subjects, tables
+from infantsim.runner import batch
 
 from .stats import dz_with_variance
 
@@ -37,10 +36,7 @@ FACIAL_AGE = 1.38          # 6 weeks
 
 
 def _run(name: str, ages, n: int, seed: int, conditions=None, **sets) -> pd.DataFrame:
-    p = registry.get(name)
-    subjects = plan(p, n, seed, ages=list(ages), conditions=conditions,
-                    overrides={k: str(v) for k, v in sets.items()})
-    return tables(subjects, run_subjects(subjects, progress=False), p.measures)[0]
+    return batch(name, n, seed, ages, conditions, **sets)[0]
 
 
 def row(kind: str | None, factor: float, n: int, seed: int) -> dict:

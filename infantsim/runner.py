@@ -247,6 +247,17 @@ def run_subjects(subjects: Sequence[Subject], workers: int | None = None,
     return [got[s.subject] for s in subjects]
 
 
+def batch(name: str, n: int, seed: int, ages: Sequence[float] | None = None,
+          conditions: Sequence[str] | None = None, workers: int | None = None,
+          **sets) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """One paradigm's batch planned, run in memory and tabulated: (subjects, trials). For
+    tests, analyses and figure scripts; `sets` are --set values (any type, as text)."""
+    p = registry.get(name)
+    subjects = plan(p, n, seed, ages=None if ages is None else list(ages), conditions=conditions,
+                    overrides={k: str(v) for k, v in sets.items()})
+    return tables(subjects, run_subjects(subjects, workers=workers, progress=False), p.measures)
+
+
 def progress_bar(total: int, desc: str, enabled: bool, initial: int = 0):
     from tqdm import tqdm
     return tqdm(total=total, desc=desc, unit="subject", disable=None if enabled else True,

@@ -7,19 +7,15 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from infantsim import registry
 from infantsim.development import KINDS, Schedule, awake_hours
-from infantsim.runner import plan, run_subjects, tables
+from infantsim.runner import batch
 
 ROOT = Path(__file__).resolve().parent.parent
 AGES = [0, 3, 6, 9, 12, 18, 24]
 
 
 def run(name, ages, n, seed=1, conditions=None, **sets):
-    p = registry.get(name)
-    subjects = plan(p, n, seed, ages=ages, conditions=conditions,
-                    overrides={k: str(v) for k, v in sets.items()})
-    return tables(subjects, run_subjects(subjects, workers=2, progress=False), p.measures)[0]
+    return batch(name, n, seed, ages, conditions, workers=2, **sets)[0]
 
 
 @pytest.fixture(scope="module")

@@ -5,7 +5,7 @@ import pytest
 from scipy import stats
 
 from infantsim import registry
-from infantsim.runner import plan, run_subjects, tables
+from infantsim.runner import batch
 from paradigms.failed_intent.acts import TARGET
 from paradigms.failed_intent.toys import TOYS, Keyframe, Scene
 
@@ -26,10 +26,8 @@ def test_doing_nothing_scores_0_and_the_scripted_act_scores_5():
 
 @pytest.fixture(scope="module")
 def batch18():
-    p = registry.get("failed_intent")
     # the paper's age timeline (development=maturation): the earlier, stepped results
-    subjects = plan(p, 10, 1, ages=[18], overrides={"development": "maturation"})
-    return tables(subjects, run_subjects(subjects, workers=2, progress=False), p.measures)[0]
+    return batch("failed_intent", 10, 1, [18], workers=2, development="maturation")[0]
 
 
 def _g(s, c):
@@ -50,10 +48,8 @@ def test_18_month_olds_re_enact_what_was_meant(batch18):
 
 
 def test_12_month_olds_need_stage_4_for_the_unseen_goal(batch18):
-    p = registry.get("failed_intent")
-    subjects = plan(p, 20, 2, ages=[12], conditions=["demonstration_intention"],
-                    overrides={"development": "maturation"})
-    s12 = tables(subjects, run_subjects(subjects, workers=2, progress=False), p.measures)[0]
+    s12 = batch("failed_intent", 20, 2, [12], ["demonstration_intention"], workers=2,
+                development="maturation")[0]
     assert s12.target_acts.mean() <= _g(batch18, "demonstration_intention").mean() - 2.0
 
 
@@ -74,10 +70,7 @@ def test_like_me_rule():
 
 # ---- development from experience (the default) ---------------------------------------
 def _experience(ages, n, conditions=None, **sets):
-    p = registry.get("failed_intent")
-    subjects = plan(p, n, 1, ages=ages, conditions=conditions,
-                    overrides={k: str(v) for k, v in sets.items()})
-    return tables(subjects, run_subjects(subjects, workers=2, progress=False), p.measures)[0]
+    return batch("failed_intent", n, 1, ages, conditions, workers=2, **sets)[0]
 
 
 @pytest.fixture(scope="module")
@@ -101,9 +94,9 @@ def test_familiarisation_never_shows_the_test_toys(monkeypatch):
 
 
 def test_like_me_is_a_graded_body_correspondence():
+    from paradigms.failed_intent.acts import FAILED
     from paradigms.failed_intent.experience import BodyModel, body_points
     from paradigms.failed_intent.toys import Scene
-    from paradigms.failed_intent.acts import FAILED
     rng = np.random.default_rng(0)
     s = Scene("box")
     s.run(FAILED["box"][0][1], 20.0)

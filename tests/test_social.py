@@ -5,19 +5,16 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from infantsim import registry
-from infantsim.runner import plan, run_subjects, tables
+from infantsim.runner import batch
 
 
-def batch(name, n, seed=1, ages=None, **sets):
-    p = registry.get(name)
-    subjects = plan(p, n, seed, ages=ages, overrides={k: str(v) for k, v in sets.items()})
-    return tables(subjects, run_subjects(subjects, workers=2, progress=False), p.measures)
+def facial_batch(n, ages, **sets):
+    return batch("facial_imitation", n, 1, ages, workers=2, **sets)
 
 
 @pytest.fixture(scope="module")
 def facial():
-    return batch("facial_imitation", 40, ages=[0.0, 1.38])        # birth and 6 weeks
+    return facial_batch(40, [0.0, 1.38])        # birth and 6 weeks
 
 
 def dz(x):
@@ -55,7 +52,7 @@ def test_associative_map_grows_from_experience_hands_first(facial):
 def test_aim_corrects_its_attempts_when_its_face_is_new_to_it():
     """AIM's proprioceptive loop: with no babbling behind it (`experience.babbling=0`) the
     forward model starts empty, and attempts improve as their feedback comes in."""
-    s, trials = batch("facial_imitation", 80, ages=[0.0], **{"experience.babbling": 0.0})
+    s, trials = facial_batch(80, [0.0], **{"experience.babbling": 0.0})
     a = trials[trials.phase == "attempt"].merge(s[["subject", "condition"]], on="subject")
     aim = a[a.condition == "aim"]
     early = aim[aim.attempt <= 2].matched.astype(float).mean()
@@ -93,10 +90,7 @@ def test_each_account_beside_the_infants_of_its_age(facial, tmp_path):
 
 
 def gaze_batch(n, conditions, ages, **sets):
-    p = registry.get("gaze_following")
-    subjects = plan(p, n, 1, ages=ages, conditions=conditions,
-                    overrides={k: str(v) for k, v in sets.items()})
-    return tables(subjects, run_subjects(subjects, workers=2, progress=False), p.measures)[0]
+    return batch("gaze_following", n, 1, ages, conditions, workers=2, **sets)[0]
 
 
 @pytest.fixture(scope="module")
@@ -142,9 +136,7 @@ def test_following_closed_eyes_fades_with_watched_closed_eye_turns(eyes):
 @pytest.fixture(scope="module")
 def battery():
     """Issue 11's gaze battery: the default design and seed of `infantsim run`, 32 per cell."""
-    p = registry.get("gaze_following")
-    subjects = plan(p, 32, 0)
-    return tables(subjects, run_subjects(subjects, workers=2, progress=False), p.measures)[0]
+    return batch("gaze_following", 32, 0, workers=2)[0]
 
 
 @pytest.mark.slow
