@@ -165,6 +165,14 @@ def new_learner(p: dict, stage) -> Learner:
                    usable_evidence=p["usable_evidence"], gate=p["gate"])
 
 
+def watch_turns(learner: Learner, cues, outcomes) -> None:
+    """Watched head turns, one step each: the eyes seen, then what she did. `watch` takes a
+    trajectory s_0..s_T, so the turns go in as one, closed by a last state of the same
+    kind (it adds no action)."""
+    cues = np.asarray(cues)
+    learner.watch(np.append(cues, cues[-1]), outcomes, 0)
+
+
 def live(p: dict, age: float, learner: Learner, rng) -> None:
     """The everyday head turns the infant has watched by this age, month by month."""
     n, q_closed, q_cov = p["n_objects"], p["closed_turn_share"], p["covered_turn_share"]
@@ -176,8 +184,8 @@ def live(p: dict, age: float, learner: Learner, rng) -> None:
         eyes = np.where(u < q_closed, CLOSED, np.where(u < q_closed + q_cov, COVERED, OPEN))
         # who sees acts on what she turned to; who does not, on any of the n at random
         outcome = np.where((eyes == OPEN) | (rng.random(k) < 1.0 / n), ON_TURNED, ELSEWHERE)
-        learner.watch(np.append(np.full(k, ANY), ANY), outcome, 0)
-        learner.watch(np.append(eyes, OPEN), outcome, 0)
+        watch_turns(learner, np.full(k, ANY), outcome)
+        watch_turns(learner, eyes, outcome)
 
 
 def self_experience(p: dict, learner: Learner, rng) -> None:
@@ -189,7 +197,7 @@ def self_experience(p: dict, learner: Learner, rng) -> None:
     k = int(n)
     if k:
         outcome = np.where(sees | (rng.random(k) < 1.0 / p["n_objects"]), ON_TURNED, ELSEWHERE)
-        learner.watch(np.append(np.full(k, looks), looks), outcome, 0)
+        watch_turns(learner, np.full(k, looks), outcome)
 
 
 def p_follow(learner: Learner, cue: int, pooling: float) -> float:
