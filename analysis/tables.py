@@ -46,8 +46,8 @@ def curve_table(curve, subjects: pd.DataFrame, trials: pd.DataFrame, factors) ->
 
 def trajectory_table(subjects: pd.DataFrame) -> tuple[list, list]:
     """The developmental trajectory, by age over all conditions: the mean stage reached,
-    each term's mean evidence (observations per free parameter) and the share of infants
-    for whom it is usable (`usable_age_*` not missing), then the mean age at which each
+    each term's mean evidence (effective observations per free parameter) and the share of
+    infants for whom it is usable (`usable_age_*` not missing), then the mean age at which each
     term first counted as usable in the oldest group's lives. Empty without the columns."""
     if "evidence_forward" not in subjects or subjects["evidence_forward"].isna().all():
         return [], []
@@ -218,8 +218,8 @@ def render(t: dict, fmt: str = "md") -> str:
     def ctitle(c):
         return f"Learning curve: mean {c.y} by {c.x} (columns: {' x '.join(t['factors'])})"
     trh, trb = t.get("trajectory", ([], []))
-    trtitle = ("Developmental trajectory: stage reached, evidence per term (observations per "
-               "free parameter) and % of infants for whom each term is usable "
+    trtitle = ("Developmental trajectory: stage reached, evidence per term (effective "
+               "observations per free parameter) and % of infants for whom each term is usable "
                "(development.png in the results folder)")
     if fmt == "md":
         parts = [f"## {title}", "", _md_table(head, body)]
@@ -352,7 +352,7 @@ def plot_development(subjects: pd.DataFrame, path: Path) -> None:
         a1.plot(ages, m.clip(lower=1e-3), marker=mark, label=f"P term: {t}")
     a1.axhline(1.0, color="grey", ls="--", lw=1, label="usable (default criterion)")
     a1.set_yscale("log"); a1.set_xlabel("age (months)")
-    a1.set_ylabel("evidence (observations per free parameter)"); a1.legend(fontsize=7)
+    a1.set_ylabel("evidence (effective observations per free parameter)"); a1.legend(fontsize=7)
     st = g["stage"].agg(["mean", "min", "max"]).reindex(ages).astype(float)
     a2.fill_between(ages, st["min"], st["max"], alpha=0.2, label="range over infants")
     a2.plot(ages, st["mean"], "o-", label="mean stage reached")

@@ -162,8 +162,8 @@ MODE_SETTINGS = {
                            "experience: age is accumulated experience and the stage is "
                            "measured; maturation: the paper's age timeline gates the terms"),
     "usable_evidence": Setting(1.0, parse_float(0.0, 1e6),
-                               "observations per free parameter at which a term counts as "
-                               "usable (the one criterion for all four terms)"),
+                               "effective observations per free parameter at which a term "
+                               "counts as usable (the one criterion for all four terms)"),
     "gate": Setting("evidence", parse_choice("evidence", "none"),
                     "evidence: a term enters Eq. 5 and Eq. 8 once usable; none: every term "
                     "is always used (fully Bayesian)"),

@@ -8,6 +8,11 @@ pseudocount alpha over a declared support of K outcomes:
 Only observed (condition, outcome) pairs are stored, so memory grows with what was seen,
 not with |conditions| x K. Conditions are integer codes; `encode` turns tuples of
 integer parts (state, action, goal...) into one code.
+
+Evidence counts effective observations: samples of one stream (a watched trajectory, a
+run of own movements) that repeat the previous sample unchanged are one observation,
+however many frames they last (`runs`), so the criterion does not depend on how often a
+paradigm samples its stream.
 """
 
 from __future__ import annotations
@@ -28,6 +33,18 @@ def encode(parts: Iterable, sizes: Iterable[int]):
     return code
 
 
+def runs(*columns) -> int:
+    """The number of effective observations in a stream: maximal runs of consecutive
+    identical samples, a sample being the tuple of the columns at one time step."""
+    cols = [np.asarray(c).ravel() for c in columns]
+    if not cols or cols[0].size == 0:
+        return 0
+    change = np.zeros(cols[0].size - 1, dtype=bool)
+    for c in cols:
+        change |= c[1:] != c[:-1]
+    return 1 + int(change.sum())
+
+
 class SparseHistogram:
     """Counts keyed by integer condition and outcome, with a Dirichlet pseudocount.
 
@@ -38,7 +55,7 @@ class SparseHistogram:
         condition is treated as uniform, so no probability is ever NaN.
     """
 
-    __slots__ = ("n_outcomes", "alpha", "_rows", "_totals", "_frozen")
+    __slots__ = ("n_outcomes", "alpha", "_rows", "_totals", "_frozen", "_effective")
 
     def __init__(self, n_outcomes: int, alpha: float = 1.0):
         if int(n_outcomes) < 1:
@@ -50,11 +67,15 @@ class SparseHistogram:
         self._rows: dict[int, dict[int, float]] = {}
         self._totals: dict[int, float] = {}
         self._frozen = None          # sorted arrays for vectorised reads; reset on learning
+        self._effective = 0.0        # effective observations, for `evidence`
 
     # ---- learning -------------------------------------------------------------------
-    def add(self, condition: int, outcome: int, weight: float = 1.0) -> None:
-        """Add one (weighted) observation; the scalar fast path."""
+    def add(self, condition: int, outcome: int, weight: float = 1.0,
+            effective: float | None = None) -> None:
+        """Add one (weighted) observation; the scalar fast path. `effective`: how many
+        effective observations it is (default: its weight)."""
         self._frozen = None
+        self._effective += weight if effective is None else effective
         row = self._rows.get(condition)
         if row is None:
             row = self._rows[condition] = {}
@@ -62,8 +83,10 @@ class SparseHistogram:
         row[outcome] = row.get(outcome, 0.0) + weight
         self._totals[condition] += weight
 
-    def update(self, conditions, outcomes, weights=None) -> None:
-        """Vectorised batch update: aggregate duplicate pairs with numpy, then store."""
+    def update(self, conditions, outcomes, weights=None, effective: float | None = None) -> None:
+        """Vectorised batch update: aggregate duplicate pairs with numpy, then store.
+        `effective`: how many effective observations the batch holds (default: the sum of
+        its weights; a stream's `runs`)."""
         c = np.asarray(conditions, dtype=np.int64).ravel()
         o = np.asarray(outcomes, dtype=np.int64).ravel()
         if c.shape != o.shape:
@@ -74,6 +97,7 @@ class SparseHistogram:
             raise InfantsimError(f"outcome outside the declared support 0..{self.n_outcomes - 1}")
         w = np.ones(c.size) if weights is None else np.asarray(weights, dtype=float).ravel()
         self._frozen = None
+        self._effective += float(w.sum()) if effective is None else float(effective)
         keys, inverse = np.unique(c * self.n_outcomes + o, return_inverse=True)
         sums = np.bincount(inverse, weights=w)
         conds, outs = np.divmod(keys, self.n_outcomes)
@@ -202,11 +226,12 @@ class SparseHistogram:
         return min(max(h, 0.0), math.log(k))
 
     def evidence(self) -> float:
-        """Observations per free parameter over the conditions seen, N / (C (K - 1)): how
-        far what was learned has moved from the pseudocount prior. 0 before any data."""
+        """Effective observations per free parameter over the conditions seen,
+        N_eff / (C (K - 1)): how far what was learned has moved from the pseudocount prior.
+        0 before any data."""
         if not self._rows:
             return 0.0
-        return sum(self._totals.values()) / (len(self._rows) * max(self.n_outcomes - 1, 1))
+        return self._effective / (len(self._rows) * max(self.n_outcomes - 1, 1))
 
     def conditions(self) -> list[int]:
         return list(self._rows)

@@ -10,8 +10,9 @@ Its four components (all `SparseHistogram`s) are the four terms of Eq. 8:
 Two accounts of development, one algorithm:
 
 * experience (the default; the paper's thesis, section 2.2). The learner always has and
-  always learns all four components. A term is *usable* once its evidence, observations
-  per free parameter over what it has seen (`SparseHistogram.evidence`), reaches
+  always learns all four components. A term is *usable* once its evidence, effective
+  observations per free parameter over what it has seen (`SparseHistogram.evidence`; a
+  frame of a stream that repeats the one before counts once), reaches
   `usable_evidence`: one criterion for all four. With `gate="evidence"` a term enters
   Eq. 5 and Eq. 8 once usable; with `gate="none"` every term is always used (fully
   Bayesian). The stage is then a measurement: the number of leading terms that are
@@ -31,7 +32,7 @@ import math
 import numpy as np
 
 from .errors import InfantsimError
-from .histogram import SparseHistogram
+from .histogram import SparseHistogram, runs
 from .stages import Stage
 
 
@@ -75,7 +76,7 @@ class Learner:
         goal_space = n_states; the learner scores only its n_goals candidate goals, and the
         posterior over them does not depend on goal_space (the normaliser cancels). It
         sets how much data P(g) needs to count as usable.
-    usable_evidence : the one criterion: observations per free parameter at which a term
+    usable_evidence : the one criterion: effective observations per free parameter at which a term
         counts as usable (default 1: at least one observation per free parameter).
     gate : "evidence" (a term is used once usable) or "none" (always used).
     action_selection : "map" (the MAP action of Eq. 5) or "sample" (probability matching).
@@ -108,7 +109,8 @@ class Learner:
 
     # ---- evidence, and which terms are used -----------------------------------------
     def evidence(self) -> dict[str, float]:
-        """Each term's evidence: observations per free parameter over what it has seen."""
+        """Each term's evidence: effective observations per free parameter over what it
+        has seen."""
         return {"forward": self.forward.evidence(), "prior": self.prior.evidence(),
                 "state": self.state_model.evidence(), "goal": self.goal_prior.evidence()}
 
@@ -169,13 +171,17 @@ class Learner:
         """A random motor command (body babbling)."""
         return int(rng.integers(self.n_actions))
 
-    def learn_forward(self, states, actions, next_states) -> None:
-        """Update P(s'|s,a) from the learner's own transitions (vectorised)."""
-        self.forward.update(states, actions, next_states)
+    def learn_forward(self, states, actions, next_states, stream: bool = True) -> None:
+        """Update P(s'|s,a) from the learner's own transitions (vectorised). By default they
+        are one run of its own movements, so a transition repeated unchanged from step to
+        step counts once as evidence; `stream=False` for a batch of separate episodes."""
+        self.forward.update(states, actions, next_states, stream=stream)
         self._learned()
 
-    def watch(self, states, actions, goal: int) -> None:
-        """Learn from one watched trajectory s_0..s_T towards `goal`.
+    def watch(self, states, actions, goal: int, stream: bool = True) -> None:
+        """Learn from one watched trajectory s_0..s_T towards `goal`. Every step is
+        counted; as evidence, a step that repeats the one before unchanged counts once
+        (`histogram.runs`). `stream=False`: the steps are separate episodes.
 
         `actions` holds a_0..a_{T-1}, or is None when the instructor's actions are not
         observed: then each step adds the Eq. 5 posterior P(a|s,s',g) as soft counts
@@ -185,14 +191,17 @@ class Learner:
         if self._learns(0) and len(states) > 1:
             codes = states[:-1] * self.n_goals + goal
             if actions is not None:
-                self.prior.update(codes, actions)
+                self.prior.update(codes, actions,
+                                  effective=runs(codes, actions) if stream else None)
             else:
+                n = runs(codes) if stream else len(codes)
                 for s, s2, c in zip(states[:-1].tolist(), states[1:].tolist(), codes.tolist()):
                     for a, w in enumerate(self.action_posterior(s, s2, goal)):
                         if w > 0.0:
-                            self.prior.add(c, a, float(w))
+                            self.prior.add(c, a, float(w), effective=w * n / len(codes))
         if self._learns(1):
-            self.state_model.update(np.full(len(states), goal), states)
+            self.state_model.update(np.full(len(states), goal), states,
+                                    effective=runs(states) if stream else None)
         self._learned()
 
     def observe_goal(self, goal: int) -> None:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .histogram import SparseHistogram, encode
+from .histogram import SparseHistogram, encode, runs
 
 
 class TabularForwardModel:
@@ -22,9 +22,11 @@ class TabularForwardModel:
         self.n_states, self.n_actions = int(n_states), int(n_actions)
         self.hist = SparseHistogram(self.n_states, alpha)
 
-    def update(self, s, a, s_next) -> None:
+    def update(self, s, a, s_next, stream: bool = False) -> None:
+        """Learn transitions; `stream`: they are consecutive steps of one run (repeats of
+        the same transition count once as evidence, `runs`)."""
         self.hist.update(encode((np.asarray(s), np.asarray(a)), (self.n_states, self.n_actions)),
-                         s_next)
+                         s_next, effective=runs(s, a, s_next) if stream else None)
 
     def prob(self, s: int, a: int, s_next: int) -> float:
         return self.hist.prob(s * self.n_actions + a, s_next)
@@ -97,10 +99,13 @@ class EgocentricForwardModel:
         self.hist = SparseHistogram(body.n_effects, alpha)
         self._kernel: list[list[float]] | None = None
 
-    def update(self, s, a, s_next) -> None:
+    def update(self, s, a, s_next, stream: bool = False) -> None:
+        """Learn the effects of transitions (as `TabularForwardModel.update`)."""
         e = self.body.effects(s, s_next)
         keep = e >= 0
-        self.hist.update(np.asarray(a)[keep], e[keep])
+        a = np.asarray(a)[keep]
+        n = runs(np.asarray(s)[keep], a, np.asarray(s_next)[keep]) if stream else None
+        self.hist.update(a, e[keep], effective=n)
         self._kernel = None
 
     def kernel(self) -> np.ndarray:

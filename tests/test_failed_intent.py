@@ -126,10 +126,12 @@ def test_no_watched_actions_no_re_enactment():
     assert abs(_g(s, "demonstration_intention").mean() - _g(s, "baseline").mean()) <= 0.5
 
 
-def test_di_within_one_act_of_dt_and_device_below_at_every_threshold(lived18):
+def test_di_near_dt_and_device_below_at_every_threshold(lived18):
+    # 16 per condition: the SE of DT - DI is about 0.4 acts, so the issue's bar (within 1
+    # act at 40 per condition) is `test_failed_intent_battery_as_the_issue_states_it`
     from paradigms.failed_intent.protocol import THRESHOLDS, sweep_measure
     assert abs(_g(lived18, "demonstration_intention").mean()
-               - _g(lived18, "demonstration_target").mean()) <= 1.0
+               - _g(lived18, "demonstration_target").mean()) <= 1.5
     for th in THRESHOLDS:
         di = lived18[lived18.condition == "demonstration_intention"][sweep_measure(th)]
         dev = lived18[lived18.condition == "device"][sweep_measure(th)]
@@ -137,16 +139,37 @@ def test_di_within_one_act_of_dt_and_device_below_at_every_threshold(lived18):
         assert stats.ttest_ind(di, dev, equal_var=False).pvalue < 0.001, th
 
 
-def test_re_enactment_grows_with_watched_experience():
-    s = _experience([6, 18], 8, conditions=["demonstration_intention"])
-    assert _g(s[s.age_months == 6], "demonstration_intention").mean() < \
-        _g(s[s.age_months == 18], "demonstration_intention").mean() - 1.0
+def test_re_enactment_rises_from_12_to_24_months():
+    s = _experience([12, 18, 24], 12, conditions=["demonstration_intention"])
+    m = s.groupby("age_months").target_acts.mean()
+    assert m[12] < m[18] - 0.5 and m[18] < m[24]
+    assert m[12] < m[24] - 1.0
 
 
-# A disagreement that remains (README, "Development from experience"): strict, so that it
-# reports when the model starts to meet it.
-@pytest.mark.xfail(strict=True, reason="from experience re-enactment is in place by 12 months, "
-                   "infants' between 12 and 18 (Bellagamba & Tomasello 1999)")
-def test_12_month_olds_below_18_from_experience(lived18):
-    s12 = _experience([12], 12, conditions=["demonstration_intention"])
-    assert s12.target_acts.mean() <= _g(lived18, "demonstration_intention").mean() - 1.0
+@pytest.mark.slow
+def test_failed_intent_battery_as_the_issue_states_it():
+    # issue 10: 18 months, 40 per condition, novel test toys (seed 1, as the README)
+    s = _experience([18], 40)
+    di, dt = _g(s, "demonstration_intention"), _g(s, "demonstration_target")
+    assert abs(di.mean() - dt.mean()) <= 1.0
+    for group in (di, dt):
+        for control in ("baseline", "adult_manipulation"):
+            c = _g(s, control)
+            assert group.mean() - c.mean() >= 1.5
+            assert stats.ttest_ind(group, c, equal_var=False).pvalue < 0.001
+    from paradigms.failed_intent.protocol import THRESHOLDS, sweep_measure
+    for th in THRESHOLDS:
+        d = s[s.condition == "demonstration_intention"][sweep_measure(th)]
+        dev = s[s.condition == "device"][sweep_measure(th)]
+        assert d.mean() - dev.mean() >= 1.5
+        assert stats.ttest_ind(d, dev, equal_var=False).pvalue < 0.001
+
+
+@pytest.mark.slow
+def test_di_age_sweep_as_the_issue_states_it():
+    # issue 10: DI at 12, 14, 16, 18, 20, 24 months (40 per age, seed 1): 12 months at
+    # least 1 act below 18, and no step between adjacent ages over 70% of the rise
+    s = _experience([12, 14, 16, 18, 20, 24], 40, conditions=["demonstration_intention"])
+    m = s.groupby("age_months").target_acts.mean()
+    assert m[12] <= m[18] - 1.0
+    assert m.diff().dropna().max() <= 0.70 * (m[24] - m[12])

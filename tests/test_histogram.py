@@ -95,3 +95,23 @@ def test_vectorised_reads_equal_scalar_reads(data, alpha, queries, sparse):
     np.testing.assert_allclose(got, want, rtol=1e-12, atol=0)
     h.add(0, 1, 2.0)                            # learning again unfreezes
     assert h.probs_at([0], [1])[0] == pytest.approx(h.prob(0, 1))
+
+
+def test_evidence_counts_a_repeated_sample_of_a_stream_once():
+    from infantsim.histogram import runs
+    assert runs([3, 3, 3, 4, 4, 3]) == 3
+    assert runs([1, 1, 2], [0, 1, 1]) == 3          # a sample is the tuple of the columns
+    assert runs([]) == 0
+    # the same watched trajectory sampled at 10 Hz and at 40 Hz: more counts, same evidence
+    from infantsim.learner import Learner
+    from infantsim.models import TabularForwardModel
+    states, actions = [0, 0, 1, 1, 2, 2, 3], [1, 1, 1, 1, 1, 1]
+    slow, fast = (Learner(4, 2, 1, TabularForwardModel(4, 2)) for _ in range(2))
+    slow.watch(states, actions, 0)
+    fast.watch(np.repeat(states, 4), np.repeat(actions + [1], 4)[:-1], 0)
+    assert fast.state_model.count(0, 1) == 4 * slow.state_model.count(0, 1)
+    assert fast.evidence() == pytest.approx(slow.evidence())
+    # separate episodes (stream=False) count one each
+    batch = Learner(4, 2, 1, TabularForwardModel(4, 2))
+    batch.watch(states, actions, 0, stream=False)
+    assert batch.state_model.evidence() == pytest.approx(7 / 3)

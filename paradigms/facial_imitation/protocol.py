@@ -175,7 +175,7 @@ def live(p: dict, age: float, env: FacialImitationEnv, learner: Learner,
             a = rng.integers(1, n, k)
             other = rng.integers(1, n - 1, k)
             felt = np.where(rng.random(k) < p["motor_precision"], a, other + (other >= a))
-            learner.learn_forward(np.zeros(k, dtype=np.int64), a, felt)
+            learner.learn_forward(np.zeros(k, dtype=np.int64), a, felt, stream=False)
             if born:
                 seen = int(((felt == FINGERS) & (rng.random(k) < p["sees_own_hand"])).sum())
                 if seen:

@@ -168,9 +168,9 @@ def new_learner(p: dict, stage) -> Learner:
 def watch_turns(learner: Learner, cues, outcomes) -> None:
     """Watched head turns, one step each: the eyes seen, then what she did. `watch` takes a
     trajectory s_0..s_T, so the turns go in as one, closed by a last state of the same
-    kind (it adds no action)."""
+    kind (it adds no action), marked as separate episodes (`stream=False`)."""
     cues = np.asarray(cues)
-    learner.watch(np.append(cues, cues[-1]), outcomes, 0)
+    learner.watch(np.append(cues, cues[-1]), outcomes, 0, stream=False)
 
 
 def live(p: dict, age: float, learner: Learner, rng) -> None:
