@@ -3,7 +3,6 @@ forest plot. The data come from analysis/data/ (with their provenance in its REA
 
 from __future__ import annotations
 
-import io
 import math
 from importlib import resources
 from pathlib import Path
@@ -14,7 +13,7 @@ import pandas as pd
 from infantsim.development import DAYS_PER_MONTH
 from infantsim.errors import InfantsimError
 
-from .stats import dz_with_variance, random_effects
+from .stats import dz_with_variance
 
 
 def published(dataset: str) -> pd.DataFrame:
@@ -36,54 +35,117 @@ def simulated(subjects: pd.DataFrame, measure: str, factors) -> list[dict]:
     return out
 
 
+METHODS = {"DerSimonian-Laird": "dl", "Paule-Mandel": "pm"}
+
+
+def pool(d, v, method: str = "dl") -> dict:
+    """The random-effects pooled estimate of effect sizes d with variances v
+    (statsmodels `combine_effects`; method "dl" DerSimonian-Laird or "pm" Paule-Mandel)."""
+    from statsmodels.stats.meta_analysis import combine_effects
+    d, v = np.asarray(d, dtype=float), np.asarray(v, dtype=float)
+    keep = np.isfinite(d) & np.isfinite(v) & (v > 0)
+    d, v = d[keep], v[keep]
+    if len(d) == 1:
+        e = 1.96 * math.sqrt(v[0])
+        return {"k": 1, "d": float(d[0]), "ci_low": float(d[0] - e), "ci_high": float(d[0] + e),
+                "tau2": 0.0, "Q": 0.0}
+    r = combine_effects(d, v, method_re=method, use_t=False)
+    lo, hi = r.conf_int(alpha=0.05, use_t=False)[1]      # row 1: random effects
+    return {"k": int(len(d)), "d": float(r.mean_effect_re), "ci_low": float(lo),
+            "ci_high": float(hi), "tau2": float(r.tau2), "Q": float(r.q)}
+
+
+def pooled_both(d, v) -> dict:
+    return {name: pool(d, v, m) for name, m in METHODS.items()}
+
+
+def study_level(pub: pd.DataFrame, cluster: str) -> pd.DataFrame:
+    """One effect per study: the mean d and the mean variance of its effect sizes (a simple
+    and conservative treatment of dependent effect sizes), with its largest sample."""
+    n = pub["n_1"] if "n_1" in pub else pd.Series(np.nan, index=pub.index)
+    cite = pub["short_cite"] if "short_cite" in pub else pub[cluster].astype(str)
+    age = pub["mean_age_1"] if "mean_age_1" in pub else pd.Series(np.nan, index=pub.index)
+    return (pd.DataFrame({cluster: pub[cluster], "d": pub["d"], "d_var": pub["d_var"], "_n": n,
+                          "_cite": cite, "_age": age}).groupby(cluster)
+            .agg(d=("d", "mean"), v=("d_var", "mean"), k=("d", "size"), n=("_n", "max"),
+                 cite=("_cite", "first"), age=("_age", "mean")).reset_index())
+
+
 def summary(meta, subjects: pd.DataFrame, factors) -> dict:
-    """Pooled estimates: over the effect sizes as they stand, and, when the design names a
-    cluster, over cluster means (mean d and mean variance within each cluster, a simple
-    and conservative treatment of dependent effect sizes)."""
+    """Pooled estimates by DerSimonian-Laird and Paule-Mandel: over the effect sizes as they
+    stand, and, when the design names a cluster, over study means (`study_level`)."""
     pub = published(meta.dataset)
-    out = {"published": pub, "pooled_all": random_effects(pub["d"], pub["d_var"]),
+    out = {"published": pub, "pooled_all": pooled_both(pub["d"], pub["d_var"]),
            "simulated": simulated(subjects, meta.measure, factors), "meta": meta}
     if meta.cluster and meta.cluster in pub:
-        g = pub.groupby(meta.cluster).agg(d=("d", "mean"), v=("d_var", "mean"))
-        out["pooled"] = random_effects(g["d"], g["v"])
+        st = study_level(pub, meta.cluster)
+        out["studies"] = st
+        out["pooled"] = pooled_both(st["d"], st["v"])
     else:
         out["pooled"] = out["pooled_all"]
     return out
 
 
 def forest_plot(s: dict, path: Path) -> None:
+    """One labelled row per study (N, d and its 95% CI), the pooled literature estimate,
+    then the simulated groups, set apart, with each account's pooled estimate."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from infantsim.records import atomic_write
-    pub = s["published"].sort_values("d").reset_index(drop=True)
+    from infantsim.records import save_figure
+    st = s.get("studies")
+    if st is None:
+        pub = s["published"]
+        st = pd.DataFrame({"d": pub["d"], "v": pub["d_var"], "k": 1, "n": np.nan,
+                           "cite": [f"effect {i + 1}" for i in range(len(pub))], "age": np.nan})
+    st = st.sort_values(["age", "cite"]).reset_index(drop=True)
     sims = s["simulated"]
-    n = len(pub) + len(sims) + 1
-    fig, ax = plt.subplots(figsize=(7, 9))
-    y = np.arange(len(pub))
-    se = np.sqrt(pub["d_var"].to_numpy())
-    ax.errorbar(pub["d"], y, xerr=1.96 * se, fmt="o", ms=1.5, lw=0.4, color="0.55", label="published effect sizes")
-    base = len(pub) + 1
-    for k, sm in enumerate(sims):
-        e = 1.96 * np.sqrt(sm["d_var"])
-        ax.errorbar([sm["d"]], [base + k], xerr=[e], fmt="s", ms=5, color=f"C{k}",
-                    label=f"{sm['label']} (n = {sm['n']}): d = {sm['d']:.2f}")
-    pl = s["pooled"]
-    ax.errorbar([pl["d"]], [-2], xerr=[[pl["d"] - pl["ci_low"]], [pl["ci_high"] - pl["d"]]], fmt="D",
-                color="k", ms=6, label=f"random-effects pooled d = {pl['d']:.2f} [{pl['ci_low']:.2f}, "
-                f"{pl['ci_high']:.2f}], k = {pl['k']}" + (f" {s['meta'].cluster} means" if s['meta'].cluster else ""))
+    rows = []          # (label, d, lo, hi, kind)
+    for r in st.itertuples():
+        e = 1.96 * math.sqrt(r.v)
+        n = "" if not np.isfinite(r.n) else f", N = {int(r.n)}"
+        rows.append((f"{r.cite} (k = {r.k}{n})", r.d, r.d - e, r.d + e, "study"))
+    pl = s["pooled"]["DerSimonian-Laird"]
+    rows.append((f"Published, random effects (DL), {pl['k']} studies", pl["d"], pl["ci_low"],
+                 pl["ci_high"], "pooled"))
+    rows.append(("", math.nan, math.nan, math.nan, "gap"))
+    by_cond: dict[str, list] = {}
+    for sm in sims:
+        e = 1.96 * math.sqrt(sm["d_var"])
+        rows.append((f"{sm['label']} (n = {sm['n']})", sm["d"], sm["d"] - e, sm["d"] + e, "sim"))
+        by_cond.setdefault(sm["label"].split()[1], []).append(sm)
+    for cond, group in by_cond.items():
+        if len(group) > 1:
+            p = pool([g["d"] for g in group], [g["d_var"] for g in group])
+            rows.append((f"Simulated {cond}, pooled over ages (DL)", p["d"], p["ci_low"], p["ci_high"],
+                         "simpooled"))
+    fig, ax = plt.subplots(figsize=(8.5, 0.26 * len(rows) + 1.6))
+    y = np.arange(len(rows))[::-1]
+    for (label, d, lo, hi, kind), yy in zip(rows, y):
+        if kind == "gap":
+            ax.axhline(yy, color="0.7", lw=0.6, ls=":")
+            continue
+        if kind in ("pooled", "simpooled"):
+            c = "k" if kind == "pooled" else "C3"
+            ax.fill([lo, d, hi, d], [yy, yy + 0.35, yy, yy - 0.35], color=c, zorder=3)
+        else:
+            c = "0.3" if kind == "study" else "C0"
+            ax.errorbar([d], [yy], xerr=[[d - lo], [hi - d]], fmt="s" if kind == "sim" else "o",
+                        color=c, ms=4, lw=1.0, capsize=2)
+        ax.text(1.02, yy, f"{d:.2f} [{lo:.2f}, {hi:.2f}]", transform=ax.get_yaxis_transform(),
+                va="center", fontsize=7)
+    ax.set_yticks(y, [r[0] for r in rows], fontsize=7)
+    lo = min(r[2] for r in rows if np.isfinite(r[2]))
+    hi = max(r[3] for r in rows if np.isfinite(r[3]))
+    pad = 0.05 * (hi - lo)
+    ax.set_xlim(lo - pad, hi + pad)
+    ax.set_ylim(-1, len(rows))
     ax.axvline(0, color="k", lw=0.6)
-    ax.set_ylim(-4, n + 1)
-    ax.set_yticks([])
-    ax.set_xlim(-3, 7)
-    ax.set_xlabel("Cohen's d (matching vs non-matching)")
-    ax.set_title(f"{s['meta'].description or s['meta'].dataset}\nand the simulated groups")
-    ax.legend(fontsize=6, loc="lower right")
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    atomic_write(Path(path), buf.getvalue())
+    ax.set_xlabel("Cohen's d, matching vs non-matching gestures (95% CI)")
+    ax.set_title(f"{s['meta'].description or s['meta'].dataset}: study means (grey), "
+                 "simulated groups (blue, d_z)", fontsize=9)
+    save_figure(fig, Path(path))
 
 
 # ---- by age: each simulated account beside the infants of that age -------------------
@@ -96,14 +158,6 @@ def _age_bins(pub: pd.DataFrame, ages_days: list[float]) -> pd.Series:
     age = pub["mean_age_1"].to_numpy(dtype=float)
     near = a[np.abs(age[:, None] - a[None, :]).argmin(axis=1)]
     return pd.Series(np.where(np.abs(near - age) <= AGE_WINDOW_DAYS, near, np.nan), index=pub.index)
-
-
-def _study_means(rows: pd.DataFrame, cluster: str) -> pd.DataFrame:
-    """One effect per study: the mean d and the mean variance of its effect sizes (the same
-    conservative treatment of dependent effect sizes as the pooled estimate)."""
-    return (rows.groupby(cluster).agg(d=("d", "mean"), v=("d_var", "mean"), k=("d", "size"),
-                                      cite=("short_cite", "first"), age=("mean_age_1", "mean"))
-            .reset_index().sort_values("age"))
 
 
 def by_age(s: dict, subjects: pd.DataFrame) -> list[dict]:
@@ -129,10 +183,10 @@ def by_age(s: dict, subjects: pd.DataFrame) -> list[dict]:
         rows = pub[pub["bin"] == day]
         if rows.empty or not sims:
             continue
-        studies = _study_means(rows, cluster)
+        studies = study_level(rows, cluster).sort_values("age")
         groups = [(r.cite, r.k, r.d, r.v) for r in studies.itertuples()]
         if len(studies) > 1:
-            pl = random_effects(studies["d"], studies["v"])
+            pl = pool(studies["d"], studies["v"])
             se = (pl["ci_high"] - pl["d"]) / 1.96
             groups.append((f"all {len(studies)} studies (random effects)", int(studies["k"].sum()),
                            pl["d"], se * se))
@@ -174,7 +228,7 @@ def forest_by_age(rows: list[dict], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from infantsim.records import atomic_write
+    from infantsim.records import save_figure
     ages = sorted({r["age_days"] for r in rows})
     if not ages:
         return
@@ -202,7 +256,4 @@ def forest_by_age(rows: list[dict], path: Path) -> None:
         ax.set_xlabel("Cohen's d (matching vs non-matching)", fontsize=8)
     fig.suptitle("Neonatal imitation by age: MetaLab (Davis et al. 2021) and the two accounts", fontsize=9)
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    atomic_write(Path(path), buf.getvalue())
+    save_figure(fig, Path(path))

@@ -1,22 +1,46 @@
-"""Descriptive and inferential statistics for any declared design (scipy.stats only).
+"""Descriptive and inferential statistics for any declared design.
 
-Descriptives per group: N, M, SD (n-1), and the 95% CI of the mean from the t
-distribution. Tests: for each between-subjects factor with more than one level, within
-each level of the other factors: two groups -> Student's t (scipy.stats.ttest_ind) with
-Cohen's d (pooled SD); more -> one-way ANOVA (scipy.stats.f_oneway) with eta squared;
-binary measures -> chi-square test of independence (scipy.stats.chi2_contingency, with
-its default Yates correction for 2x2 tables) with Cramer's V.
+Intervals (`describe`), by the measure's kind (`infantsim.protocol.Measure`):
+* binary (0/1 per subject): the Wilson score interval of the proportion;
+* proportion, count, score, latency, and any measure with a declared bound: the bootstrap
+  percentile interval of the mean (2,000 resamples), which cannot leave the range the
+  data can take;
+* continuous or contrast without bounds: the t interval of the mean.
+All intervals are 95%.
+
+Tests (one sign convention everywhere: a two-level effect is the first level minus the
+second, with conditions in the order the run lists them and ages older minus younger):
+* two groups: Welch's t by default (`equal_var=True` for Student's), Cohen's d with the
+  pooled SD and its 95% CI (normal approximation, Hedges & Olkin 1985);
+* more groups: Welch's one-way ANOVA by default (Student: the classic F), eta squared;
+* binary measures: chi-square test of independence (Yates-corrected for 2 x 2), Cramer's V;
+* a within-subject contrast: one-sample t against 0, d_z and its CI;
+* a factorial design (two between-subjects factors, each with two or more levels): OLS
+  with sum-to-zero contrasts and type III sums of squares (statsmodels `anova_lm`), F
+  for each main effect and the interaction, partial eta squared with its 90% CI (the
+  interval that matches a one-sided F test at .05; Steiger 2004), then the simple effects.
+Families (each table) are corrected with Holm's method by default (`correction`), and both
+the raw and the adjusted p are reported.
+Published patterns get a verdict: a predicted null is "reproduced" only when an
+equivalence test (TOST, Welch) against the pattern's smallest effect size of interest
+is significant; a predicted direction needs that direction and p < alpha. Otherwise
+"not reproduced" (the opposite, or equivalence where an effect was predicted) or
+"inconclusive".
 """
 
 from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass
+import zlib
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
-from scipy import stats
+from scipy import optimize, stats
+
+BOOTSTRAP = 2000
+CORRECTIONS = ("holm", "bonferroni", "fdr_bh", "none")
 
 
 @dataclass(frozen=True)
@@ -26,30 +50,55 @@ class Describe:
     sd: float
     ci_low: float
     ci_high: float
+    method: str = "t"
 
 
-def describe(values) -> Describe:
+def _seed(key: str, seed: int) -> np.random.Generator:
+    return np.random.default_rng([int(seed) & 0xFFFFFFFF, zlib.crc32(key.encode())])
+
+
+def describe(values, measure=None, key: str = "", seed: int = 0) -> Describe:
+    """N, M, SD (n - 1) and the 95% CI of the mean, by the measure's kind (module text).
+    `key` and `seed` make a bootstrap reproducible: the same group gets the same interval."""
     x = np.asarray(values, dtype=float)
     x = x[~np.isnan(x)]
     n = len(x)
     if n == 0:
-        return Describe(0, math.nan, math.nan, math.nan, math.nan)
+        return Describe(0, math.nan, math.nan, math.nan, math.nan, "")
     m = float(x.mean())
     if n < 2:
-        return Describe(1, m, math.nan, math.nan, math.nan)
+        return Describe(1, m, math.nan, math.nan, math.nan, "")
     sd = float(x.std(ddof=1))
+    kind = getattr(measure, "kind", "continuous")
+    if kind == "binary":
+        lo, hi = wilson(int(x.sum()), n)
+        return Describe(n, m, sd, lo, hi, "Wilson")
     if sd == 0.0:
-        return Describe(n, m, 0.0, m, m)
+        return Describe(n, m, 0.0, m, m, "none (no variance)")
+    if measure is not None and measure.bounded:
+        rng = _seed(key or getattr(measure, "name", ""), seed)
+        means = x[rng.integers(0, n, size=(BOOTSTRAP, n))].mean(axis=1)
+        lo, hi = np.percentile(means, [2.5, 97.5])
+        return Describe(n, m, sd, float(lo), float(hi), "bootstrap percentile")
     lo, hi = stats.t.interval(0.95, n - 1, loc=m, scale=sd / math.sqrt(n))
-    return Describe(n, m, sd, float(lo), float(hi))
+    return Describe(n, m, sd, float(lo), float(hi), "t")
+
+
+def wilson(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
+    """The Wilson score interval of k successes in n."""
+    p = k / n
+    den = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / den
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 @dataclass(frozen=True)
 class TestResult:
     measure: str
-    factor: str
+    factor: str            # the factor, "A x B" for an interaction, or "A - B" for a contrast
     within: str            # the levels of the other factors, e.g. "condition = standard"
-    test: str              # "t", "F", "chi2" or "none"
+    test: str              # "t", "Welch t", "F", "Welch F", "chi2" or "none"
     df: tuple[float, ...]
     statistic: float
     p: float
@@ -57,20 +106,39 @@ class TestResult:
     effect: float
     n: int
     note: str = ""
+    effect_ci: tuple[float, float] = (math.nan, math.nan)
+    p_adj: float = math.nan
+    correction: str = ""
+    diff: float = math.nan          # first minus second level (two-level tests)
 
 
 def _clean(groups):
     return [np.asarray(g, dtype=float)[~np.isnan(np.asarray(g, dtype=float))] for g in groups]
 
 
-def compare(measure: str, kind: str, factor: str, within: str, labels, groups) -> TestResult:
-    """The test that fits `groups` (one array per level of `factor`)."""
+def cohens_d(a, b) -> tuple[float, tuple[float, float]]:
+    """Cohen's d (pooled SD) of a - b and its 95% CI (Hedges & Olkin's normal approximation)."""
+    na, nb = len(a), len(b)
+    sp = math.sqrt(((na - 1) * a.var(ddof=1) + (nb - 1) * b.var(ddof=1)) / (na + nb - 2))
+    if sp <= 0:
+        return math.nan, (math.nan, math.nan)
+    d = (a.mean() - b.mean()) / sp
+    se = math.sqrt((na + nb) / (na * nb) + d * d / (2 * (na + nb)))
+    return float(d), (float(d - 1.96 * se), float(d + 1.96 * se))
+
+
+def compare(measure: str, kind: str, factor: str, within: str, labels, groups,
+            equal_var: bool = False) -> TestResult:
+    """The test that fits `groups` (one array per level of `factor`, in the order of the
+    sign convention: a two-level effect is groups[0] - groups[1])."""
     groups = _clean(groups)
     keep = [(lab, g) for lab, g in zip(labels, groups) if len(g) > 0]
     groups = [g for _, g in keep]
     n = int(sum(len(g) for g in groups))
-    none = lambda note: TestResult(measure, factor, within, "none", (), math.nan, math.nan,
-                                   "", math.nan, n, note)
+    name = f"{keep[0][0]} - {keep[1][0]}" if len(keep) == 2 else factor
+
+    def none(note):
+        return TestResult(measure, name, within, "none", (), math.nan, math.nan, "", math.nan, n, note)
     if len(groups) < 2:
         return none("fewer than two groups with data")
     if kind == "binary":
@@ -80,35 +148,48 @@ def compare(measure: str, kind: str, factor: str, within: str, labels, groups) -
             return none("no variance: every subject has the same outcome")
         chi2, p, dof, _ = stats.chi2_contingency(table)
         v = math.sqrt(chi2 / (n * (min(table.shape) - 1)))
-        return TestResult(measure, factor, within, "chi2", (float(dof),), float(chi2), float(p),
-                          "V", v, n)
+        diff = float(groups[0].mean() - groups[1].mean()) if len(groups) == 2 else math.nan
+        return TestResult(measure, name, within, "chi2", (float(dof),), float(chi2), float(p),
+                          "V", v, n, diff=diff)
     small = [lab for lab, g in keep if len(g) < 2]
     if small:
-        keep = [(lab, g) for lab, g in keep if len(g) >= 2]
-        groups = [g for _, g in keep]
-        n = int(sum(len(g) for g in groups))
-        if len(groups) < 2:
+        keep2 = [(lab, g) for lab, g in keep if len(g) >= 2]
+        if len(keep2) < 2:
             return none("fewer than two groups with two or more subjects")
-        note = f"{factor} = {', '.join(small)} left out (fewer than two subjects with data)"
-        r = compare(measure, kind, factor, within, [lab for lab, _ in keep], groups)
-        return TestResult(*[getattr(r, f) for f in ("measure", "factor", "within", "test", "df",
-                          "statistic", "p", "effect_name", "effect", "n")], note=note)
+        r = compare(measure, kind, factor, within, [lab for lab, _ in keep2], [g for _, g in keep2],
+                    equal_var)
+        return replace(r, note=f"{', '.join(small)} left out (fewer than two subjects with data)")
     if all(np.ptp(g) == 0 for g in groups):
         return none("no variance within groups")
     if len(groups) == 2:
         a, b = groups
-        res = stats.ttest_ind(a, b)
-        sp = math.sqrt(((len(a) - 1) * a.var(ddof=1) + (len(b) - 1) * b.var(ddof=1))
-                       / (len(a) + len(b) - 2))
-        d = (a.mean() - b.mean()) / sp if sp > 0 else math.nan
-        return TestResult(measure, factor, within, "t", (float(len(a) + len(b) - 2),),
-                          float(res.statistic), float(res.pvalue), "d", float(d), n)
-    res = stats.f_oneway(*groups)
+        res = stats.ttest_ind(a, b, equal_var=equal_var)
+        d, ci = cohens_d(a, b)
+        if equal_var:
+            df = float(len(a) + len(b) - 2)
+        else:
+            va, vb = a.var(ddof=1) / len(a), b.var(ddof=1) / len(b)
+            df = float((va + vb) ** 2 / (va ** 2 / (len(a) - 1) + vb ** 2 / (len(b) - 1)))
+        return TestResult(measure, name, within, "t" if equal_var else "Welch t", (df,),
+                          float(res.statistic), float(res.pvalue), "d", d, n, effect_ci=ci,
+                          diff=float(a.mean() - b.mean()))
     allx = np.concatenate(groups)
     ss_total = float(((allx - allx.mean()) ** 2).sum())
     ss_between = float(sum(len(g) * (g.mean() - allx.mean()) ** 2 for g in groups))
     eta2 = ss_between / ss_total if ss_total > 0 else math.nan
-    return TestResult(measure, factor, within, "F", (float(len(groups) - 1), float(n - len(groups))),
+    if equal_var:
+        res = stats.f_oneway(*groups)
+        return TestResult(measure, factor, within, "F", (float(len(groups) - 1), float(n - len(groups))),
+                          float(res.statistic), float(res.pvalue), "eta2", eta2, n)
+    if any(np.ptp(g) == 0 for g in groups):
+        # Welch's F weights each group by n / variance: undefined for a constant group
+        res = stats.f_oneway(*groups)
+        return TestResult(measure, factor, within, "F", (float(len(groups) - 1), float(n - len(groups))),
+                          float(res.statistic), float(res.pvalue), "eta2", eta2, n,
+                          "classic F: Welch's is undefined with a group without variance")
+    from statsmodels.stats.oneway import anova_oneway
+    res = anova_oneway(groups, use_var="unequal")
+    return TestResult(measure, factor, within, "Welch F", (float(res.df_num), float(res.df_denom)),
                       float(res.statistic), float(res.pvalue), "eta2", eta2, n)
 
 
@@ -121,33 +202,121 @@ def contrast_test(measure: str, within: str, x) -> TestResult:
         return TestResult(measure, "contrast vs 0", within, "none", (), math.nan, math.nan, "",
                           math.nan, n, "no variance" if n >= 2 else "fewer than two subjects")
     res = stats.ttest_1samp(x, 0.0)
+    d, v = dz_with_variance(x)
+    e = 1.96 * math.sqrt(v)
     return TestResult(measure, "contrast vs 0", within, "t", (float(n - 1),), float(res.statistic),
-                      float(res.pvalue), "d", float(x.mean() / x.std(ddof=1)), n)
+                      float(res.pvalue), "d_z", d, n, effect_ci=(d - e, d + e), diff=float(x.mean()))
 
 
-def design_tests(df: pd.DataFrame, measures, factors) -> list[TestResult]:
-    """Every test the between-subjects design supports, measure by measure; a
-    within-subject contrast is also tested against 0 in every group."""
+def partial_eta2_ci(f: float, df1: float, df2: float, level: float = 0.90) -> tuple[float, float]:
+    """CI of partial eta squared by inverting the noncentral F (Steiger 2004):
+    eta2 = lambda / (lambda + df1 + df2 + 1) at the noncentrality bounds."""
+    lo_q, hi_q = (1 + level) / 2, (1 - level) / 2
+
+    def bound(q):
+        g = lambda lam: stats.ncf.cdf(f, df1, df2, lam) - q
+        if g(0.0) < 0:            # even lambda = 0 puts F above this quantile
+            return 0.0
+        hi = max(10.0, 10 * f * df1)
+        while g(hi) > 0:
+            hi *= 2
+        return optimize.brentq(g, 0.0, hi)
+    l1, l2 = bound(lo_q), bound(hi_q)
+    conv = lambda lam: lam / (lam + df1 + df2 + 1)
+    return conv(l1), conv(l2)
+
+
+def factorial_anova(df: pd.DataFrame, measure: str, factors) -> list[TestResult]:
+    """Two between-subjects factors: main effects and the interaction (module text)."""
+    import statsmodels.formula.api as smf
+    from statsmodels.stats.anova import anova_lm
+    d = df[[measure] + list(factors)].dropna()
+    a, b = factors
+    cells = d.groupby([a, b]).size()
+    levels = [d[a].nunique(), d[b].nunique()]
+    n = len(d)
+    if len(cells) < levels[0] * levels[1] or cells.min() < 2:
+        return [TestResult(measure, f"{a} x {b}", "", "none", (), math.nan, math.nan, "", math.nan,
+                           n, "not every cell has two or more subjects")]
+    if np.ptp(d[measure].to_numpy(dtype=float)) == 0:
+        return [TestResult(measure, f"{a} x {b}", "", "none", (), math.nan, math.nan, "", math.nan,
+                           n, "no variance")]
+    data = d.rename(columns={measure: "y", a: "A", b: "B"}).assign(
+        A=lambda x: x["A"].astype(str), B=lambda x: x["B"].astype(str))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        fit = smf.ols("y ~ C(A, Sum) * C(B, Sum)", data=data).fit()
+        table = anova_lm(fit, typ=3)
+    ss_err, df_err = float(table.loc["Residual", "sum_sq"]), float(table.loc["Residual", "df"])
+    out = []
+    for term, name in (("C(A, Sum)", a), ("C(B, Sum)", b), ("C(A, Sum):C(B, Sum)", f"{a} x {b}")):
+        ss, df1, f, p = (float(table.loc[term, k]) for k in ("sum_sq", "df", "F", "PR(>F)"))
+        eta = ss / (ss + ss_err) if ss + ss_err > 0 else math.nan
+        ci = partial_eta2_ci(f, df1, df_err) if math.isfinite(f) else (math.nan, math.nan)
+        out.append(TestResult(measure, name, "type III, sum contrasts", "F", (df1, df_err), f, p,
+                              "partial eta2", eta, n, effect_ci=ci))
+    return out
+
+
+def correct(tests: list[TestResult], method: str = "holm") -> list[TestResult]:
+    """Adjust the p values of one family of tests (those that were run)."""
+    if method not in CORRECTIONS:
+        raise ValueError(f"unknown correction {method!r}; choose one of {', '.join(CORRECTIONS)}")
+    idx = [i for i, t in enumerate(tests) if t.test != "none" and math.isfinite(t.p)]
+    out = list(tests)
+    if not idx:
+        return out
+    p = np.array([tests[i].p for i in idx])
+    if method == "none":
+        adj = p
+    else:
+        from statsmodels.stats.multitest import multipletests
+        adj = multipletests(p, method=method)[1]
+    for i, pa in zip(idx, adj):
+        out[i] = replace(tests[i], p_adj=float(pa), correction=method)
+    return out
+
+
+def level_order(df: pd.DataFrame, factor: str, order=None) -> list:
+    """The levels of a factor in the sign convention's order: conditions as the run lists
+    them (`order`), ages (and any numeric factor) from oldest to youngest."""
+    levels = df[factor].dropna().unique().tolist()
+    if order:
+        rank = {v: i for i, v in enumerate(order)}
+        return sorted(levels, key=lambda v: (rank.get(v, len(rank)), str(v)))
+    try:
+        return sorted(levels, key=float, reverse=True)
+    except (TypeError, ValueError):
+        return sorted(levels, key=str)
+
+
+def design_tests(df: pd.DataFrame, measures, factors, orders=None, equal_var: bool = False,
+                 correction: str = "holm") -> list[TestResult]:
+    """Every test the between-subjects design supports, measure by measure: for a
+    factorial design the full model first, then the simple effects of each factor within
+    each level of the other; a within-subject contrast is also tested against 0 in every
+    group. One family, corrected together."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)   # near-constant groups: scipy says so
-        return _design_tests(df, measures, factors)
+        return correct(_design_tests(df, measures, factors, orders or {}, equal_var), correction)
 
 
-def _design_tests(df: pd.DataFrame, measures, factors) -> list[TestResult]:
+def _design_tests(df, measures, factors, orders, equal_var) -> list[TestResult]:
     out = []
     factors = [f for f in factors if f in df.columns]
+    varying = [f for f in factors if df[f].nunique() > 1]
     for m in measures:
-        if m.name not in df.columns:
+        if m.name not in df.columns or df[m.name].isna().all():
             continue
         if m.kind == "contrast":
             for key, block in df.groupby(factors, sort=True):
                 key = key if isinstance(key, tuple) else (key,)
                 within = ", ".join(f"{o} = {fmt_level(v)}" for o, v in zip(factors, key))
                 out.append(contrast_test(m.name, within, block[m.name]))
-        for f in factors:
-            levels = sorted(df[f].unique().tolist())
-            if len(levels) < 2:
-                continue
+        if len(varying) == 2 and m.kind != "binary":
+            out += factorial_anova(df, m.name, varying)
+        for f in varying:
+            levels = level_order(df, f, orders.get(f))
             others = [o for o in factors if o != f]
             blocks = [((), df)] if not others else list(df.groupby(others, sort=True))
             for key, block in blocks:
@@ -155,7 +324,7 @@ def _design_tests(df: pd.DataFrame, measures, factors) -> list[TestResult]:
                 within = ", ".join(f"{o} = {fmt_level(v)}" for o, v in zip(others, key))
                 groups = [block.loc[block[f] == lev, m.name].to_numpy() for lev in levels]
                 out.append(compare(m.name, m.kind, f, within, [fmt_level(l) for l in levels],
-                                   groups))
+                                   groups, equal_var))
     return out
 
 
@@ -165,61 +334,84 @@ def fmt_level(v) -> str:
     return str(v)
 
 
-def planned_contrasts(df: pd.DataFrame, contrasts, factors) -> list[TestResult]:
-    """Each planned two-level comparison, within each level of the other factors."""
-    out = []
+def oriented(levels, df: pd.DataFrame, factor: str, orders) -> tuple[tuple, bool]:
+    """Two levels in the sign convention's order, and whether they were swapped."""
+    order = [v for v in level_order(df, factor, orders.get(factor)) if v in set(levels)]
+    if len(order) == 2 and tuple(order) != tuple(levels):
+        return tuple(order), True
+    return tuple(levels), False
+
+
+def planned_contrasts(df: pd.DataFrame, contrasts, factors, orders=None, equal_var: bool = False,
+                      correction: str = "holm") -> list[TestResult]:
+    """Each planned two-level comparison, within each level of the other factors: one
+    family, corrected together."""
+    out, orders = [], orders or {}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         for c in contrasts:
             if c.factor not in df or not set(c.levels) <= set(df[c.factor]):
                 continue                      # a run without one of the levels: nothing to compare
+            levels, _ = oriented(c.levels, df, c.factor, orders)
             others = [f for f in factors if f != c.factor and f in df.columns]
             blocks = [((), df)] if not others else list(df.groupby(others, sort=True))
             for key, block in blocks:
                 key = key if isinstance(key, tuple) else (key,)
                 within = ", ".join(f"{o} = {fmt_level(v)}" for o, v in zip(others, key))
-                groups = [block.loc[block[c.factor] == lev, c.measure].to_numpy() for lev in c.levels]
-                r = compare(c.measure, "continuous", f"{c.levels[0]} vs {c.levels[1]}", within,
-                            list(c.levels), groups)
-                out.append(TestResult(*[getattr(r, f) for f in ("measure", "factor", "within", "test",
-                                       "df", "statistic", "p", "effect_name", "effect", "n")],
-                                      note=(c.label + (f"; {r.note}" if r.note else "")) if c.label else r.note))
-    return out
+                groups = [block.loc[block[c.factor] == lev, c.measure].to_numpy() for lev in levels]
+                r = compare(c.measure, "continuous", c.factor, within, list(levels), groups, equal_var)
+                label = "; ".join(x for x in (c.label, r.note) if x)
+                out.append(replace(r, note=label))
+    return correct(out, correction)
 
 
-def pattern_check(df: pd.DataFrame, pattern) -> tuple[str, TestResult | None]:
-    """Whether a published pattern is reproduced, with the t test behind the verdict."""
+def tost(a, b, sesoi_d: float, equal_var: bool = False) -> float:
+    """The p of two one-sided tests that |mean(a) - mean(b)| < sesoi_d pooled SDs."""
+    from statsmodels.stats.weightstats import ttost_ind
+    na, nb = len(a), len(b)
+    sp = math.sqrt(((na - 1) * a.var(ddof=1) + (nb - 1) * b.var(ddof=1)) / (na + nb - 2))
+    if sp <= 0:
+        return 0.0 if a.mean() == b.mean() else 1.0
+    bound = sesoi_d * sp
+    return float(ttost_ind(a, b, -bound, bound, usevar="pooled" if equal_var else "unequal")[0])
+
+
+def pattern_check(df: pd.DataFrame, pattern, orders=None, equal_var: bool = False
+                  ) -> tuple[str, TestResult | None, float, str]:
+    """Whether a published pattern is reproduced (module text): the verdict, the test in
+    the sign convention's order, the TOST p, and the expectation in that order."""
+    orders = orders or {}
     block = df
     for k, v in pattern.at.items():
         block = block[block[k] == v]
-    a = block.loc[block[pattern.factor] == pattern.levels[0], pattern.measure].to_numpy()
-    b = block.loc[block[pattern.factor] == pattern.levels[1], pattern.measure].to_numpy()
+    levels, swapped = oriented(pattern.levels, df, pattern.factor, orders)
+    expect = pattern.expect
+    if swapped and expect != "none":
+        expect = {"greater": "less", "less": "greater"}[expect]
+    a, b = (block.loc[block[pattern.factor] == lev, pattern.measure].to_numpy(dtype=float) for lev in levels)
+    a, b = a[~np.isnan(a)], b[~np.isnan(b)]
     where = ", ".join(f"{k} = {fmt_level(v)}" for k, v in pattern.at.items())
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        t = compare(pattern.measure, "continuous", pattern.factor, where, list(pattern.levels), [a, b])
+        t = compare(pattern.measure, "continuous", pattern.factor, where, list(levels), [a, b], equal_var)
+        p_eq = tost(a, b, pattern.sesoi, equal_var) if t.test != "none" else math.nan
+    words = {"greater": f"{fmt_level(levels[0])} > {fmt_level(levels[1])}",
+             "less": f"{fmt_level(levels[0])} < {fmt_level(levels[1])}",
+             "none": f"no {fmt_level(levels[0])} vs {fmt_level(levels[1])} difference "
+                     f"(|d| < {pattern.sesoi:g})"}[expect]
     if t.test == "none":
-        return ("not testable", t)
-    sig = t.p < 0.05
-    ok = {"greater": sig and t.statistic > 0, "less": sig and t.statistic < 0, "none": not sig}[pattern.expect]
-    return ("reproduced" if ok else "not reproduced", t)
-
-
-def random_effects(d, v) -> dict:
-    """DerSimonian-Laird random-effects pooled estimate of effect sizes d with variances v."""
-    d, v = np.asarray(d, dtype=float), np.asarray(v, dtype=float)
-    keep = np.isfinite(d) & np.isfinite(v) & (v > 0)
-    d, v = d[keep], v[keep]
-    w = 1.0 / v
-    fixed = (w * d).sum() / w.sum()
-    q = (w * (d - fixed) ** 2).sum()
-    c = w.sum() - (w ** 2).sum() / w.sum()
-    tau2 = max(0.0, (q - (len(d) - 1)) / c) if c > 0 else 0.0
-    ws = 1.0 / (v + tau2)
-    est = (ws * d).sum() / ws.sum()
-    se = math.sqrt(1.0 / ws.sum())
-    return {"k": int(len(d)), "d": float(est), "ci_low": float(est - 1.96 * se),
-            "ci_high": float(est + 1.96 * se), "tau2": float(tau2), "Q": float(q)}
+        return ("not testable", t, p_eq, words)
+    alpha = pattern.alpha
+    sig = t.p < alpha
+    if expect == "none":
+        verdict = "reproduced" if p_eq < alpha else ("not reproduced" if sig else "inconclusive")
+    else:
+        right = t.statistic > 0 if expect == "greater" else t.statistic < 0
+        if sig:
+            verdict = "reproduced" if right else "not reproduced"
+        else:
+            verdict = "not reproduced" if p_eq < alpha else "inconclusive"
+    return (verdict, t, p_eq, words)
 
 
 def dz_with_variance(x) -> tuple[float, float]:
@@ -231,12 +423,12 @@ def dz_with_variance(x) -> tuple[float, float]:
     return float(d), float(1.0 / n + d * d / (2.0 * n))
 
 
-def apa_p(p: float) -> str:
+def apa_p(p: float, name: str = "p") -> str:
     if math.isnan(p):
-        return "p = n/a"
+        return f"{name} = n/a"
     if p < 0.001:
-        return "p < .001"
-    return "p = " + f"{p:.3f}".lstrip("0")
+        return f"{name} < .001"
+    return f"{name} = " + f"{p:.3f}".lstrip("0")
 
 
 def _num(x: float, digits: int = 2) -> str:
@@ -248,19 +440,56 @@ def _no_zero(x: float, digits: int = 2) -> str:
     return s.replace("0.", ".", 1) if abs(x) < 1 else s
 
 
+def _df(x: float) -> str:
+    return f"{x:g}" if float(x).is_integer() else f"{x:.1f}"
+
+
+def statistic_text(t: TestResult) -> str:
+    """The test statistic with its df, e.g. 'Welch t(57.3) = 3.21'."""
+    if t.test == "none":
+        return "not tested"
+    if t.test == "chi2":
+        return f"χ²({_df(t.df[0])}, N = {t.n}) = {_num(t.statistic)}"
+    return f"{t.test}({', '.join(_df(x) for x in t.df)}) = {_num(t.statistic)}"
+
+
+def effect_text(t: TestResult) -> str:
+    """The effect size with its CI, e.g. 'd = 0.83 [0.30, 1.36]' (partial η²: 90% CI)."""
+    if t.test == "none" or not math.isfinite(t.effect):
+        return ""
+    name = {"eta2": "η²", "partial eta2": "partial η²"}.get(t.effect_name, t.effect_name)
+    small = t.effect_name in ("eta2", "partial eta2", "V")
+    f = _no_zero if small else _num
+    lo, hi = t.effect_ci
+    ci = f" [{f(lo)}, {f(hi)}]" if math.isfinite(lo) and math.isfinite(hi) else ""
+    return f"{name} = {f(t.effect)}{ci}"
+
+
 def apa(t: TestResult) -> str:
-    """APA-style report, e.g. 't(58) = 3.21, p = .002, d = 0.83'."""
+    """APA-style report, e.g. 'Welch t(57.3) = 3.21, p = .002, d = 0.83, 95% CI [0.30, 1.36]'."""
     if t.test == "none":
         return f"not tested ({t.note})"
     text = _apa(t)
+    if math.isfinite(t.p_adj) and t.correction not in ("", "none"):
+        text += f", {apa_p(t.p_adj, 'p_' + t.correction)}"
     return f"{text} ({t.note})" if t.note else text
 
 
+def _ci(t: TestResult, level: str = "95%") -> str:
+    lo, hi = t.effect_ci
+    return f", {level} CI [{_num(lo)}, {_num(hi)}]" if math.isfinite(lo) and math.isfinite(hi) else ""
+
+
 def _apa(t: TestResult) -> str:
-    if t.test == "t":
-        return f"t({t.df[0]:g}) = {_num(t.statistic)}, {apa_p(t.p)}, d = {_num(t.effect)}"
-    if t.test == "F":
-        return (f"F({t.df[0]:g}, {t.df[1]:g}) = {_num(t.statistic)}, {apa_p(t.p)}, "
+    if t.test in ("t", "Welch t"):
+        return (f"{t.test}({_df(t.df[0])}) = {_num(t.statistic)}, {apa_p(t.p)}, "
+                f"{t.effect_name} = {_num(t.effect)}{_ci(t)}")
+    if t.test in ("F", "Welch F"):
+        if t.effect_name == "partial eta2":
+            return (f"F({_df(t.df[0])}, {_df(t.df[1])}) = {_num(t.statistic)}, {apa_p(t.p)}, "
+                    f"partial η² = {_no_zero(t.effect)}, 90% CI [{_no_zero(t.effect_ci[0])}, "
+                    f"{_no_zero(t.effect_ci[1])}]")
+        return (f"{t.test}({_df(t.df[0])}, {_df(t.df[1])}) = {_num(t.statistic)}, {apa_p(t.p)}, "
                 f"η² = {_no_zero(t.effect)}")
-    return (f"χ²({t.df[0]:g}, N = {t.n}) = {_num(t.statistic)}, {apa_p(t.p)}, "
+    return (f"χ²({_df(t.df[0])}, N = {t.n}) = {_num(t.statistic)}, {apa_p(t.p)}, "
             f"V = {_no_zero(t.effect)}")

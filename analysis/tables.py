@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import html
 import io
-import csv
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import pandas as pd
@@ -18,9 +18,10 @@ from infantsim.learner import TERMS
 from infantsim.protocol import Design
 from infantsim.records import find_results, load_paradigm
 
-from .stats import apa, describe, design_tests, fmt_level, pattern_check, planned_contrasts
+from .stats import (apa, describe, design_tests, effect_text, fmt_level, pattern_check,
+                    planned_contrasts, statistic_text)
 
-FORMATS = ("md", "csv", "latex", "html")
+FORMATS = ("md", "csv", "latex", "html", "apa")
 
 
 def _f(x: float, digits: int = 2) -> str:
@@ -68,41 +69,127 @@ def trajectory_table(subjects: pd.DataFrame) -> tuple[list, list]:
     return head, body + [first]
 
 
-def paradigm_tables(manifest: dict, subjects: pd.DataFrame, trials: pd.DataFrame | None = None) -> dict:
-    """The numbers of one paradigm's table: descriptives, tests, published values, curves."""
+def _orders(manifest: dict) -> dict:
+    return {"condition": list(manifest.get("conditions") or [])}
+
+
+def paradigm_tables(manifest: dict, subjects: pd.DataFrame, trials: pd.DataFrame | None = None,
+                    equal_var: bool = False, correction: str = "holm") -> dict:
+    """The numbers of one paradigm's report: descriptives, tests, planned contrasts,
+    published values and patterns, the meta-analysis, curves and the trajectory."""
     design = Design.from_dict(manifest["design"])
     factors = list(design.between)
+    orders = _orders(manifest)
+    seed = int(manifest.get("seed") or 0)
     rows = []
     for key, block in subjects.groupby(factors, sort=True):
         key = key if isinstance(key, tuple) else (key,)
         row = {f: fmt_level(v) for f, v in zip(factors, key)}
         row["stage"] = ",".join(str(s) for s in sorted(block["stage"].unique()))
+        stage = pd.to_numeric(block["stage"], errors="coerce")
+        row["stage_range"] = (stage.min(), stage.max())
         for m in design.measures:
             # a measure this group does not record (all missing) gets no row
             has = m.name in block and block[m.name].notna().any()
-            row[m.name] = describe(block[m.name]) if has else None
+            row[m.name] = (describe(block[m.name], m, f"{m.name}|{'|'.join(map(str, key))}", seed)
+                           if has else None)
         rows.append(row)
-    tests = design_tests(subjects, design.measures, factors)
-    tests += planned_contrasts(subjects, design.contrasts, factors)
+    tests = design_tests(subjects, design.measures, factors, orders, equal_var, correction)
+    contrasts = planned_contrasts(subjects, design.contrasts, factors, orders, equal_var, correction)
     curves = [(c, *curve_table(c, subjects, trials, factors)) for c in design.curves]
-    trajectory = trajectory_table(subjects)
-    patterns = []
-    for pat in design.patterns:
-        verdict, t = pattern_check(subjects, pat)
-        expect = {"greater": f"{pat.levels[0]} > {pat.levels[1]}", "less": f"{pat.levels[0]} < {pat.levels[1]}",
-                  "none": f"no reliable {pat.levels[0]} vs {pat.levels[1]} difference"}[pat.expect]
-        where = ", ".join(f"{k} = {fmt_level(v)}" for k, v in pat.at.items())
-        patterns.append([f"{pat.source} ({pat.status})", pat.measure, where or "all", expect, verdict,
-                         apa(t) if t is not None else ""])
+    pats = [pat for pat in design.patterns if _pattern_applies(pat, subjects)]
+    patterns = [pattern_check(subjects, pat, orders, equal_var) for pat in pats]
+    # one family: the pattern checks, corrected together on the p behind each verdict
+    pattern_rows = []
+    if patterns:
+        ps = [(eq if pat.expect == "none" else (t.p if t is not None else math.nan))
+              for pat, (_, t, eq, _) in zip(pats, patterns)]
+        adj = correct_ps(ps, correction)
+        for pat, (verdict, t, eq, words), pa in zip(pats, patterns, adj):
+            pattern_rows.append({"pattern": pat, "verdict": verdict, "test": t, "p_tost": eq,
+                                 "expected": words, "p_adj": pa})
     meta = None
-    if design.meta is not None:
+    if design.meta is not None and design.meta.measure in subjects:
         from .meta import by_age, summary
         meta = summary(design.meta, subjects, factors)
         meta["by_age"] = by_age(meta, subjects)
     return {"paradigm": manifest["paradigm"], "design": design, "factors": factors,
-            "rows": rows, "tests": tests, "curves": [c for c in curves if c[1]],
-            "trajectory": trajectory,
-            "patterns": patterns, "meta": meta}
+            "manifest": manifest, "rows": rows, "tests": tests, "contrasts": contrasts,
+            "curves": [c for c in curves if c[1]], "trajectory": trajectory_table(subjects),
+            "patterns": pattern_rows, "published": published_rows(design, manifest, rows, subjects),
+            "meta": meta, "correction": correction, "equal_var": equal_var}
+
+
+def _pattern_applies(pat, subjects: pd.DataFrame) -> bool:
+    """A published pattern is checked only in a run that has its groups (its ages, both
+    levels) and produced its measure."""
+    if pat.measure not in subjects or subjects[pat.measure].isna().all():
+        return False
+    block = subjects
+    for k, v in pat.at.items():
+        block = block[block[k] == v]
+    return set(pat.levels) <= set(block[pat.factor])
+
+
+def correct_ps(ps: list[float], method: str) -> list[float]:
+    """Adjusted p values of one family (NaN stays NaN)."""
+    from .stats import TestResult, correct
+    tests = [TestResult("", "", "", "t" if math.isfinite(p) else "none", (), math.nan, p, "",
+                        math.nan, 0) for p in ps]
+    return [t.p_adj for t in correct(tests, method)]
+
+
+def _applies(pub, condition: str, age: float, params: dict) -> bool:
+    if pub.condition is not None and condition != pub.condition:
+        return False
+    if pub.age_months is not None and age != pub.age_months:
+        return False
+    if pub.age_range is not None and not pub.age_range[0] <= age <= pub.age_range[1]:
+        return False
+    return all(params.get(k) == v for k, v in pub.requires.items())
+
+
+def published_rows(design, manifest: dict, rows: list[dict], subjects: pd.DataFrame) -> list[dict]:
+    """Published values beside the simulated groups they apply to (same condition, age
+    and the settings the number assumes), on the published number's own scale. A row
+    whose measure was not produced, or that applies to no group of the run, is left out."""
+    params = manifest.get("params") or {}
+    out = []
+    for pub in design.published:
+        match = [r for r in rows if r.get(pub.measure) is not None and _applies(
+            pub, r.get("condition"), float(r.get("age_months", "nan")), params.get(r.get("condition"), {}))]
+        if not match:
+            continue
+        status = {"A": "approximate (A)", "S": "exact, secondary source (S)",
+                  "E": "exact (E)"}.get(pub.status, pub.status)
+        where = ", ".join(x for x in (
+            f"condition = {pub.condition}" if pub.condition else "",
+            f"age = {fmt_level(pub.age_months)}" if pub.age_months is not None else "",
+            f"ages {fmt_level(pub.age_range[0])}-{fmt_level(pub.age_range[1])}" if pub.age_range else "")
+            if x) or "all"
+        base = {"measure": pub.measure, "published group": where, "status": status,
+                "source": pub.source}
+        if not isinstance(pub.value, (int, float)):
+            out.append({**base, "scale": "text", "published": str(pub.value), "simulated group": "",
+                        "simulated": "", "n": sum(r[pub.measure].n for r in match),
+                        "note": "a description: not compared"})
+        elif pub.scale == "d":
+            from .stats import dz_with_variance
+            for r in match:
+                g = subjects[(subjects["condition"] == r["condition"])
+                             & (subjects["age_months"].map(fmt_level) == r["age_months"])][pub.measure]
+                d, _ = dz_with_variance(g)
+                out.append({**base, "scale": "d", "published": f"{pub.value:g}",
+                            "simulated group": f"{r['condition']}, age {r['age_months']}",
+                            "simulated": _f(d), "n": int(g.notna().sum()),
+                            "note": "simulated d_z (within subjects)"})
+        else:
+            n = sum(r[pub.measure].n for r in match)
+            m = sum(r[pub.measure].mean * r[pub.measure].n for r in match) / n
+            groups = "; ".join(f"{r['condition']}, age {r['age_months']}" for r in match)
+            out.append({**base, "scale": "M", "published": f"{pub.value:g}", "simulated group": groups,
+                        "simulated": _f(m), "n": n, "note": "mean over the matching groups"})
+    return out
 
 
 def _meta_rows(t: dict) -> list[list[str]]:
@@ -110,50 +197,25 @@ def _meta_rows(t: dict) -> list[list[str]]:
     if not m:
         return []
     rows = []
-    for key, label in (("pooled", f"published, DerSimonian-Laird random effects over "
-                        f"{m['meta'].cluster} means" if m["meta"].cluster else None),
-                       ("pooled_all", "published, DerSimonian-Laird random effects over all "
-                        "effect sizes (ignores their dependence)")):
+    for key, label in (("pooled", f"published, random effects over {m['meta'].cluster} means"
+                        if m["meta"].cluster else None),
+                       ("pooled_all", "published, random effects over all effect sizes "
+                        "(ignores their dependence)")):
         if label is None:
             continue
-        pl = m[key]
-        rows.append([label, str(pl["k"]), f"{pl['d']:.2f}", f"[{pl['ci_low']:.2f}, {pl['ci_high']:.2f}]"])
+        for method, pl in m[key].items():
+            rows.append([f"{label}, {method}", str(pl["k"]), f"{pl['d']:.2f}",
+                         f"[{pl['ci_low']:.2f}, {pl['ci_high']:.2f}]", f"{pl['tau2']:.3f}"])
     for s in m["simulated"]:
         e = 1.96 * s["d_var"] ** 0.5
         rows.append([f"{s['label']} ({m['meta'].measure}, d_z)", str(s["n"]), f"{s['d']:.2f}",
-                     f"[{s['d'] - e:.2f}, {s['d'] + e:.2f}]"])
+                     f"[{s['d'] - e:.2f}, {s['d'] + e:.2f}]", ""])
     return rows
-
-
-def _published(t: dict) -> list[list[str]]:
-    out = []
-    for pub in t["design"].published:
-        status = {"A": "approximate (A)", "S": "exact, secondary source (S)",
-                  "E": "exact (E)"}.get(pub.status, pub.status)
-        group = ", ".join(x for x in (
-            f"condition = {pub.condition}" if pub.condition else "",
-            f"age = {fmt_level(pub.age_months)}" if pub.age_months is not None else "",
-            f"ages {fmt_level(pub.age_range[0])}-{fmt_level(pub.age_range[1])}" if pub.age_range else "")
-            if x)
-        sim = ""
-        def age_ok(r):
-            a = float(r.get("age_months"))
-            if pub.age_months is not None and a != pub.age_months:
-                return False
-            return pub.age_range is None or pub.age_range[0] <= a <= pub.age_range[1]
-        match = [r[pub.measure] for r in t["rows"] if r.get(pub.measure) is not None and
-                 (pub.condition is None or r.get("condition") == pub.condition) and age_ok(r)]
-        n = sum(d.n for d in match)
-        if n and isinstance(pub.value, (int, float)):      # the mean over every matching subject
-            sim = _f(sum(d.mean * d.n for d in match if d.n) / n)
-        value = f"{pub.value:g}" if isinstance(pub.value, (int, float)) else str(pub.value)
-        out.append([pub.measure, group or "all", value, status, pub.source, sim])
-    return out
 
 
 def _grid(t: dict) -> tuple[list[str], list[list[str]]]:
     """Long format: one row per measure x group."""
-    head = ["measure"] + t["factors"] + ["stage", "N", "M", "SD", "95% CI"]
+    head = ["measure"] + t["factors"] + ["stage", "N", "M", "SD", "95% CI", "CI method"]
     body = []
     for m in t["design"].measures:
         for r in t["rows"]:
@@ -162,7 +224,7 @@ def _grid(t: dict) -> tuple[list[str], list[list[str]]]:
                 continue
             ci = f"[{_f(d.ci_low)}, {_f(d.ci_high)}]" if d.n > 1 else ""
             body.append([m.name] + [r[f] for f in t["factors"]]
-                        + [r["stage"], str(d.n), _f(d.mean), _f(d.sd), ci])
+                        + [r["stage"], str(d.n), _f(d.mean), _f(d.sd), ci, d.method])
     return head, body
 
 
@@ -172,21 +234,33 @@ def _md_table(head, body) -> str:
     return "\n".join(lines)
 
 
+_LATEX = (("\\", r"\textbackslash{}"), ("&", r"\&"), ("%", r"\%"), ("_", r"\_"), ("#", r"\#"),
+          ("$", r"\$"), ("{", r"\{"), ("}", r"\}"), ("~", r"\textasciitilde{}"),
+          ("^", r"\textasciicircum{}"), ("<", r"$<$"), (">", r"$>$"), ("≤", r"$\leq$"),
+          ("≥", r"$\geq$"), ("η²", r"$\eta^2$"), ("χ²", r"$\chi^2$"), ("η", r"$\eta$"),
+          ("χ", r"$\chi$"), ("²", r"$^2$"), ("−", "-"), ("×", r"$\times$"), ("–", "--"),
+          ("ρ", r"$\rho$"), ("σ", r"$\sigma$"), ("α", r"$\alpha$"), ("±", r"$\pm$"))
+
+
 def _latex_escape(s: str) -> str:
-    for a, b in (("\\", r"\textbackslash{}"), ("&", r"\&"), ("%", r"\%"), ("_", r"\_"),
-                 ("#", r"\#"), ("η²", r"$\eta^2$"), ("χ²", r"$\chi^2$")):
+    for a, b in _LATEX:
         s = s.replace(a, b)
-    return s
+    return s.encode("ascii", "replace").decode().replace("?", "?")
 
 
 def _latex_table(head, body, caption) -> str:
     cols = "l" * len(head)
-    lines = [r"\begin{table}[ht]", r"\centering", r"\small", f"\\caption{{{_latex_escape(caption)}}}",
-             f"\\begin{{tabular}}{{{cols}}}", r"\hline",
+    lines = [r"\begin{table}[ht]", r"\centering", r"\scriptsize", f"\\caption{{{_latex_escape(caption)}}}",
+             r"\resizebox{\textwidth}{!}{%", f"\\begin{{tabular}}{{{cols}}}", r"\hline",
              " & ".join(_latex_escape(h) for h in head) + r" \\", r"\hline"]
     lines += [" & ".join(_latex_escape(c) for c in row) + r" \\" for row in body]
-    lines += [r"\hline", r"\end{tabular}", r"\end{table}"]
+    lines += [r"\hline", r"\end{tabular}}", r"\end{table}"]
     return "\n".join(lines)
+
+
+LATEX_PREAMBLE = "\n".join([r"\documentclass{article}", r"\usepackage[T1]{fontenc}",
+                            r"\usepackage[margin=2cm]{geometry}", r"\usepackage{graphicx}",
+                            r"\begin{document}"])
 
 
 def _html_table(head, body, caption) -> str:
@@ -195,109 +269,97 @@ def _html_table(head, body, caption) -> str:
     return f"<table>\n<caption>{html.escape(caption)}</caption>\n<thead><tr>{h}</tr></thead>\n<tbody>{b}</tbody>\n</table>"
 
 
-def _test_rows(t: dict) -> list[list[str]]:
-    return [[x.measure, x.factor, x.within or "all", apa(x)] for x in t["tests"]]
+def _p(x: float) -> str:
+    """A p value as the tables print it: "< .001" or "= .042" without the p."""
+    from .stats import apa_p
+    return apa_p(x).split(" ", 1)[1] if math.isfinite(x) else ""
+
+
+TEST_HEAD = ["measure", "effect", "within", "test", "p", "p adjusted", "effect size [CI]", "note"]
+
+
+def _test_rows(tests) -> list[list[str]]:
+    return [[x.measure, x.factor, x.within or "all", statistic_text(x), _p(x.p), _p(x.p_adj),
+             effect_text(x), x.note] for x in tests]
+
+
+PATTERN_HEAD = ["published pattern", "measure", "at", "expected", "result", "test", "p",
+                "effect size [CI]", "TOST p", "p adjusted (for the result)"]
+
+
+def _pattern_rows(t: dict) -> list[list[str]]:
+    out = []
+    for r in t["patterns"]:
+        pat, test = r["pattern"], r["test"]
+        where = ", ".join(f"{k} = {fmt_level(v)}" for k, v in pat.at.items())
+        out.append([f"{pat.source} ({pat.status})", pat.measure, where or "all", r["expected"],
+                    r["verdict"], statistic_text(test), _p(test.p), effect_text(test),
+                    _p(r["p_tost"]), _p(r["p_adj"])])
+    return out
+
+
+PUB_HEAD = ["measure", "published group", "published", "scale", "status", "source",
+            "simulated group", "simulated", "n", "note"]
+
+
+def _pub_rows(t: dict) -> list[list[str]]:
+    return [[str(r[k]) for k in PUB_HEAD] for r in t["published"]]
+
+
+def sections(t: dict) -> list[tuple[str, str, list, list]]:
+    """Every table of the report: (kind, title, head, body), in order."""
+    head, body = _grid(t)
+    c = t["correction"]
+    out = [("descriptives", f"{t['paradigm']}: {t['design'].study}", head, body)]
+    if t["tests"]:
+        out.append(("tests", f"Tests ({'Student' if t['equal_var'] else 'Welch'}; factorial: "
+                    f"OLS, type III; p adjusted: {c} over this table; a two-level effect is the "
+                    "first level minus the second; partial η² with its 90% CI, d with its 95% CI)",
+                    TEST_HEAD, _test_rows(t["tests"])))
+    if t["contrasts"]:
+        out.append(("contrasts", f"Planned comparisons (p adjusted: {c} over this table)",
+                    TEST_HEAD, _test_rows(t["contrasts"])))
+    if t["published"]:
+        out.append(("published", "Published values (each on its own scale)", PUB_HEAD, _pub_rows(t)))
+    if t["patterns"]:
+        out.append(("patterns", f"Published patterns (a null needs equivalence, TOST; p adjusted: "
+                    f"{c} over this table)", PATTERN_HEAD, _pattern_rows(t)))
+    metas = _meta_rows(t)
+    if metas:
+        out.append(("meta", "Meta-analysis (statsmodels combine_effects; forest_plot.png)",
+                    ["effect sizes", "k or n", "d", "95% CI", "tau2"], metas))
+    from .meta import by_age_rows
+    agehead, ages = by_age_rows((t.get("meta") or {}).get("by_age", []))
+    if ages:
+        out.append(("meta_by_age", "Meta-analysis by age: each account beside the infants of "
+                    "that age (forest_by_age.png)", agehead, ages))
+    for cv, ch, cb in t.get("curves", []):
+        out.append((f"curve_{cv.y}", f"Learning curve: mean {cv.y} by {cv.x} (columns: "
+                    f"{' x '.join(t['factors'])})", ch, cb))
+    trh, trb = t.get("trajectory", ([], []))
+    if trh:
+        out.append(("trajectory", "Developmental trajectory: stage reached, evidence per term "
+                    "(effective observations per free parameter) and % of infants for whom each "
+                    "term is usable (development.png)", trh, trb))
+    return out
 
 
 def render(t: dict, fmt: str = "md") -> str:
-    head, body = _grid(t)
-    title = f"{t['paradigm']}: {t['design'].study}"
-    tests = _test_rows(t)
-    pubs = _published(t)
-    thead = ["measure", "factor", "within", "test"]
-    phead = ["measure", "group", "published", "status", "source", "simulated M"]
-    curves = t.get("curves", [])
-    pats = t.get("patterns", [])
-    pathead = ["published pattern", "measure", "at", "expected", "result", "test"]
-    metas = _meta_rows(t)
-    metahead = ["effect sizes", "k or n", "d", "95% CI"]
-    from .meta import by_age_rows
-    agehead, ages = by_age_rows((t.get("meta") or {}).get("by_age", []))
-    agetitle = ("Meta-analysis by age: each account beside the infants of that age "
-                "(forest_by_age.png)")
-    def ctitle(c):
-        return f"Learning curve: mean {c.y} by {c.x} (columns: {' x '.join(t['factors'])})"
-    trh, trb = t.get("trajectory", ([], []))
-    trtitle = ("Developmental trajectory: stage reached, evidence per term (effective "
-               "observations per free parameter) and % of infants for whom each term is usable "
-               "(development.png in the results folder)")
+    """One paradigm's tables as Markdown, LaTeX (tables only; `report` wraps them in a
+    document) or an HTML fragment (`report` makes the page)."""
+    secs = sections(t)
     if fmt == "md":
-        parts = [f"## {title}", "", _md_table(head, body)]
-        if tests:
-            parts += ["", "Tests", "", _md_table(thead, tests)]
-        if pubs:
-            parts += ["", "Published", "", _md_table(phead, pubs)]
-        if pats:
-            parts += ["", "Published patterns", "", _md_table(pathead, pats)]
-        if metas:
-            parts += ["", "Meta-analysis (forest plot: forest_plot.png in the results folder)", "",
-                      _md_table(metahead, metas)]
-        if ages:
-            parts += ["", agetitle, "", _md_table(agehead, ages)]
-        for c, ch, cb in curves:
-            parts += ["", ctitle(c), "", _md_table(ch, cb)]
-        if trh:
-            parts += ["", trtitle, "", _md_table(trh, trb)]
+        parts = [f"## {secs[0][1]}", "", _md_table(secs[0][2], secs[0][3])]
+        for _, title, h, b in secs[1:]:
+            parts += ["", title, "", _md_table(h, b)]
         return "\n".join(parts) + "\n"
     if fmt == "latex":
-        parts = [_latex_table(head, body, title)]
-        if tests:
-            parts.append(_latex_table(thead, tests, f"{t['paradigm']}: tests"))
-        if pubs:
-            parts.append(_latex_table(phead, pubs, f"{t['paradigm']}: published values"))
-        if pats:
-            parts.append(_latex_table(pathead, pats, f"{t['paradigm']}: published patterns"))
-        if metas:
-            parts.append(_latex_table(metahead, metas, f"{t['paradigm']}: meta-analysis"))
-        if ages:
-            parts.append(_latex_table(agehead, ages, f"{t['paradigm']}: meta-analysis by age"))
-        parts += [_latex_table(ch, cb, ctitle(c)) for c, ch, cb in curves]
-        if trh:
-            parts.append(_latex_table(trh, trb, trtitle))
-        return "\n\n".join(parts) + "\n"
+        return "\n\n".join([f"\\section*{{{_latex_escape(secs[0][1])}}}"]
+                           + [_latex_table(h, b, title) for _, title, h, b in secs]) + "\n"
     if fmt == "html":
-        parts = [f"<h2>{html.escape(title)}</h2>", _html_table(head, body, title)]
-        if tests:
-            parts.append(_html_table(thead, tests, "tests"))
-        if pubs:
-            parts.append(_html_table(phead, pubs, "published values"))
-        if pats:
-            parts.append(_html_table(pathead, pats, "published patterns"))
-        if metas:
-            parts.append(_html_table(metahead, metas, "meta-analysis"))
-        if ages:
-            parts.append(_html_table(agehead, ages, "meta-analysis by age"))
-        parts += [_html_table(ch, cb, ctitle(c)) for c, ch, cb in curves]
-        if trh:
-            parts.append(_html_table(trh, trb, trtitle))
+        parts = [f"<h2>{html.escape(secs[0][1])}</h2>"]
+        parts += [_html_table(h, b, title) for _, title, h, b in secs]
         return "\n".join(parts) + "\n"
-    if fmt == "csv":
-        buf = io.StringIO()
-        w = csv.writer(buf, lineterminator="\n")
-        w.writerow(["paradigm", "section"] + head)
-        for row in body:
-            w.writerow([t["paradigm"], "descriptives"] + row)
-        for row in tests:
-            w.writerow([t["paradigm"], "test"] + row)
-        for row in pubs:
-            w.writerow([t["paradigm"], "published"] + row)
-        for row in pats:
-            w.writerow([t["paradigm"], "pattern"] + row)
-        for row in metas:
-            w.writerow([t["paradigm"], "meta"] + row)
-        if ages:
-            w.writerow([t["paradigm"], "meta by age"] + agehead)
-            for row in ages:
-                w.writerow([t["paradigm"], "meta by age"] + row)
-        if trh:
-            w.writerow([t["paradigm"], "trajectory"] + trh)
-            for row in trb:
-                w.writerow([t["paradigm"], "trajectory"] + row)
-        for c, ch, cb in curves:
-            w.writerow([t["paradigm"], f"curve {c.y}"] + ch)
-            for row in cb:
-                w.writerow([t["paradigm"], f"curve {c.y}"] + row)
-        return buf.getvalue()
     raise ValueError(fmt)
 
 
@@ -361,12 +423,197 @@ def plot_development(subjects: pd.DataFrame, path: Path) -> None:
     save_figure(fig, path)
 
 
-def report(folder: Path, fmt: str = "md") -> str:
-    """The tables of every paradigm under `folder`, in one document."""
+# ---- tidy tables, APA text, the run summary -----------------------------------------
+def _test_record(paradigm: str, family: str, x) -> dict:
+    df = list(x.df) + [math.nan, math.nan]
+    return {"paradigm": paradigm, "family": family, "measure": x.measure, "effect": x.factor,
+            "within": x.within, "test": x.test, "df1": df[0], "df2": df[1],
+            "statistic": x.statistic, "p": x.p, "p_adjusted": x.p_adj, "correction": x.correction,
+            "effect_size": x.effect_name, "effect_size_value": x.effect,
+            "effect_size_ci_low": x.effect_ci[0], "effect_size_ci_high": x.effect_ci[1],
+            "difference": x.diff, "n": x.n, "note": x.note}
+
+
+def tidy(t: dict) -> dict[str, pd.DataFrame]:
+    """The report as tidy long tables, one per kind: every column holds one kind of value."""
+    par, out = t["paradigm"], {}
+    kinds = {m.name: m.kind for m in t["design"].measures}
+    out["descriptives"] = pd.DataFrame([
+        {"paradigm": par, "measure": m.name, "kind": kinds[m.name],
+         **{f: r[f] for f in t["factors"]}, "stage_min": r["stage_range"][0],
+         "stage_max": r["stage_range"][1], "n": r[m.name].n,
+         "mean": r[m.name].mean, "sd": r[m.name].sd, "ci_low": r[m.name].ci_low,
+         "ci_high": r[m.name].ci_high, "ci_method": r[m.name].method}
+        for m in t["design"].measures for r in t["rows"] if r[m.name] is not None])
+    out["tests"] = pd.DataFrame([_test_record(par, "tests", x) for x in t["tests"]]
+                                + [_test_record(par, "planned", x) for x in t["contrasts"]])
+    out["published"] = pd.DataFrame([
+        {"paradigm": par, **{k.replace(" ", "_"): v for k, v in r.items() if k not in ("published", "simulated")},
+         "published_value": pd.to_numeric(r["published"], errors="coerce"),
+         "published_text": r["published"] if r["scale"] == "text" else "",
+         "simulated_value": pd.to_numeric(r["simulated"], errors="coerce") if r["simulated"] else math.nan}
+        for r in t["published"]])
+    out["patterns"] = pd.DataFrame([
+        {"paradigm": par, "source": r["pattern"].source, "status": r["pattern"].status,
+         "measure": r["pattern"].measure,
+         "at": ", ".join(f"{k} = {fmt_level(v)}" for k, v in r["pattern"].at.items()),
+         "expected": r["expected"], "sesoi_d": r["pattern"].sesoi, "verdict": r["verdict"],
+         "p_tost": r["p_tost"], "p_adjusted_for_verdict": r["p_adj"],
+         **{k: v for k, v in _test_record(par, "patterns", r["test"]).items()
+            if k in ("test", "df1", "df2", "statistic", "p", "effect_size_value", "difference", "n")}}
+        for r in t["patterns"]])
+    m = t.get("meta")
+    if m:
+        rows = []
+        for key, what in (("pooled", "published, cluster means"), ("pooled_all", "published, all")):
+            if key == "pooled" and not m["meta"].cluster:
+                continue
+            for method, pl in m[key].items():
+                rows.append({"paradigm": par, "source": what, "method": method, "k_or_n": pl["k"],
+                             "d": pl["d"], "ci_low": pl["ci_low"], "ci_high": pl["ci_high"],
+                             "tau2": pl["tau2"]})
+        for sm in m["simulated"]:
+            e = 1.96 * sm["d_var"] ** 0.5
+            rows.append({"paradigm": par, "source": sm["label"], "method": "d_z", "k_or_n": sm["n"],
+                         "d": sm["d"], "ci_low": sm["d"] - e, "ci_high": sm["d"] + e, "tau2": math.nan})
+        out["meta"] = pd.DataFrame(rows)
+    trh, trb = t.get("trajectory", ([], []))
+    if trh:
+        body = [r for r in trb if not r[0].startswith("first usable")]
+        cols = [h.replace(" %", "_pct").replace(" ", "_") for h in trh]
+        tr = pd.DataFrame(body, columns=cols).apply(pd.to_numeric, errors="coerce")
+        out["trajectory"] = tr.assign(paradigm=par)[["paradigm"] + cols]
+    curves = []
+    for cv, ch, cb in t.get("curves", []):
+        for r in cb:
+            for g, v in zip(ch[1:], r[1:]):
+                curves.append({"paradigm": par, "curve": cv.y, "x_name": cv.x, "x": float(r[0]),
+                               "group": g, "mean": pd.to_numeric(v, errors="coerce")})
+    if curves:
+        out["curves"] = pd.DataFrame(curves)
+    return {k: v for k, v in out.items() if len(v)}
+
+
+def apa_paragraphs(t: dict, subjects: pd.DataFrame) -> list[str]:
+    """One APA 7 paragraph per planned comparison (and published pattern), with the
+    descriptives and the test the tables give."""
     out = []
+    items = [(x, x.note or "") for x in t["contrasts"]] + [
+        (r["test"], f"{r['pattern'].source}: {r['verdict']}") for r in t["patterns"] if r["test"] is not None]
+    for x, label in items:
+        if x.test == "none" or " - " not in x.factor:
+            continue
+        a, b = x.factor.split(" - ", 1)
+        desc = []
+        factor = next((f for f in t["factors"] if f not in x.within), t["factors"][0])
+        block = subjects
+        for part in filter(None, x.within.split(", ")):
+            k, v = part.split(" = ")
+            block = block[block[k].map(fmt_level) == v]
+        for lev in (a, b):
+            g = block.loc[block[factor].map(fmt_level) == lev, x.measure].dropna()
+            desc.append(f"{lev} (M = {g.mean():.2f}, SD = {g.std(ddof=1):.2f}, n = {len(g)})")
+        direction = "higher" if x.statistic > 0 else "lower"
+        where = f" ({x.within})" if x.within else ""
+        out.append(f"{label + '. ' if label else ''}{x.measure}{where} was {direction} for "
+                   f"{desc[0]} than for {desc[1]}, {apa(replace(x, note=''))}.")
+    return out
+
+
+def summary(t: dict, report_path: Path | None = None) -> str:
+    """A short summary for the terminal: N, the verdicts, the planned comparisons, the
+    published values and each factorial interaction of a measure that has them."""
+    n = sum(r[t["design"].measures[0].name].n for r in t["rows"]
+            if r.get(t["design"].measures[0].name) is not None)
+    lines = [f"{t['paradigm']}: {t['design'].study} ({len(t['rows'])} groups, N = {n})"]
+    key = ({r["pattern"].measure for r in t["patterns"]} | {r["measure"] for r in t["published"]}
+           | ({t["meta"]["meta"].measure} if t.get("meta") else set()))
+    key = key or {t["design"].measures[0].name}
+    for m in sorted(key):
+        mine = [x for x in t["tests"] if x.measure == m and x.test != "none"]
+        inter = [x for x in mine if " x " in x.factor]
+        for x in (inter or mine[:4]):
+            where = f" ({x.within})" if x.within and not inter else ""
+            lines.append(f"  {x.measure}, {x.factor}{where}: {apa(x)}")
+    for r in t["patterns"]:
+        lines.append(f"  {r['verdict']}: {r['pattern'].source} "
+                     f"[{apa(r['test'])}; TOST p {_p(r['p_tost'])}]")
+    for x in t["contrasts"]:
+        what = (x.note or x.factor).split("; ")[0]
+        result = apa(replace(x, note="")) if x.test != "none" else apa(x)
+        lines.append(f"  {what}{' (' + x.within + ')' if x.within else ''}: {result}")
+    for r in t["published"]:
+        if r["scale"] != "text":
+            lines.append(f"  published {r['measure']} {r['published group']}: {r['published']} "
+                         f"({r['scale']}), simulated {r['simulated']} [{r['simulated group']}]")
+    if report_path is not None:
+        lines.append(f"  full tables: {report_path}")
+    return "\n".join(lines)
+
+
+def _embed(folder: Path) -> str:
+    import base64
+    out = []
+    for png in sorted(Path(folder).glob("*.png")):
+        data = base64.b64encode(png.read_bytes()).decode()
+        out.append(f'<figure><img src="data:image/png;base64,{data}" alt="{html.escape(png.stem)}">'
+                   f"<figcaption>{html.escape(png.name)}</figcaption></figure>")
+    return "\n".join(out)
+
+
+HTML_PAGE = """<!DOCTYPE html>
+<html lang="en">
+<head>
+<meta charset="utf-8">
+<title>{title}</title>
+<style>
+body {{ font-family: sans-serif; margin: 2em; }}
+table {{ border-collapse: collapse; margin: 1em 0; font-size: 0.85em; }}
+caption {{ text-align: left; font-weight: bold; padding: 0.3em 0; }}
+th, td {{ border: 1px solid #bbb; padding: 0.2em 0.5em; }}
+img {{ max-width: 100%; }}
+</style>
+</head>
+<body>
+<h1>{title}</h1>
+{body}
+</body>
+</html>
+"""
+
+
+def report(folder: Path, fmt: str = "md", out: Path | None = None, equal_var: bool = False,
+           correction: str = "holm") -> str:
+    """The report of every paradigm under `folder`: Markdown, a LaTeX document, a
+    standalone HTML page (figures embedded), APA text, or (csv) tidy tables written to
+    `out` (default `folder/tables`), one CSV per table kind; returns the text to print."""
+    from infantsim.records import atomic_write
+    parts, frames = [], {}
     for p in find_results(Path(folder)):
         manifest, subjects, trials = load_paradigm(p)
-        t = paradigm_tables(manifest, subjects, trials)
+        t = paradigm_tables(manifest, subjects, trials, equal_var, correction)
         write_figures(t, subjects, p)
-        out.append(render(t, fmt))
-    return "\n".join(out)
+        if fmt == "csv":
+            for k, v in tidy(t).items():
+                frames.setdefault(k, []).append(v)
+        elif fmt == "apa":
+            parts.append(f"{t['paradigm']}: {t['design'].study}\n\n" + "\n\n".join(apa_paragraphs(t, subjects)))
+        elif fmt == "html":
+            parts.append(render(t, "html") + _embed(p))
+        else:
+            parts.append(render(t, fmt))
+    if fmt == "csv":
+        dest = Path(out) if out is not None else Path(folder) / "tables"
+        dest.mkdir(parents=True, exist_ok=True)
+        written = []
+        for k, v in frames.items():
+            buf = io.StringIO()
+            pd.concat(v, ignore_index=True).to_csv(buf, index=False, lineterminator="\n")
+            atomic_write(dest / f"{k}.csv", buf.getvalue().encode())
+            written.append(str(dest / f"{k}.csv"))
+        return "\n".join(written) + "\n"
+    if fmt == "html":
+        return HTML_PAGE.format(title="infantsim report", body="\n".join(parts))
+    if fmt == "latex":
+        return LATEX_PREAMBLE + "\n" + "\n".join(parts) + "\\end{document}\n"
+    return "\n".join(parts) + ("\n" if fmt == "apa" else "")

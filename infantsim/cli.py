@@ -19,6 +19,9 @@ class _Parser(argparse.ArgumentParser):
         raise InfantsimError(f"{message} (see `{self.prog} --help`)")
 
 
+REPORT_FORMATS = ("md", "csv", "latex", "html", "apa")
+
+
 def _build() -> argparse.ArgumentParser:
     p = _Parser(prog="infantsim", description="Simulated developmental imitation experiments "
                 "(Shon, Storz, Meltzoff & Rao 2007).")
@@ -47,13 +50,24 @@ def _build() -> argparse.ArgumentParser:
                    help="a paradigm setting; PARADIGM.KEY=VALUE targets one paradigm")
     r.add_argument("--timeline", default=None, metavar="ONSETS",
                    help="stage onsets and end in months, e.g. --timeline=-3,0,9,18,36")
-    r.add_argument("--format", choices=("md", "csv", "latex", "html"), default="md",
-                   help="format of the tables printed at the end")
+    r.add_argument("--format", choices=REPORT_FORMATS, default="md",
+                   help="format of the full report written to OUT/report.EXT (csv: OUT/tables/); "
+                   "a short summary is printed")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
 
-    rep = sub.add_parser("report", help="psychology-style tables of a results folder")
+    rep = sub.add_parser("report", help="psychology-style tables of a results folder",
+                         description="Tables, tests and published comparisons of a results "
+                         "folder, e.g. `infantsim report results --format apa`.")
     rep.add_argument("dir", metavar="DIR")
-    rep.add_argument("--format", choices=("md", "csv", "latex", "html"), default="md")
+    rep.add_argument("--format", choices=REPORT_FORMATS, default="md",
+                     help="md, latex (a document), html (a standalone page, figures embedded), "
+                     "apa (APA 7 text), csv (tidy tables, one CSV per table kind, into --out)")
+    rep.add_argument("--out", metavar="DIR", default=None,
+                     help="with --format csv: the folder for the tables (default DIR/tables)")
+    rep.add_argument("--test", choices=("welch", "student"), default="welch",
+                     help="two-group t test: Welch's (default) or Student's")
+    rep.add_argument("--correction", choices=("holm", "bonferroni", "fdr_bh", "none"),
+                     default="holm", help="correction within each table of tests (default holm)")
 
     rp = sub.add_parser("replicate", help="reproduce a paradigm's published figures")
     rp.add_argument("paradigm", metavar="PARADIGM")
@@ -167,6 +181,7 @@ def cmd_run(args) -> int:
                                  "--overwrite to replace it")
     for p, subjects, manifest in jobs:
         _run_paradigm(args, out, p, subjects, manifest)
+    _write_report(out, args.format)
     return 0
 
 
@@ -191,7 +206,7 @@ def _run_paradigm(args, out: Path, p, subjects, manifest) -> None:
     elif store.key() is None and (final / "manifest.json").exists():
         print(f"{p.name}: all {len(subjects)} subjects are already in {final}; nothing to run",
               file=sys.stderr)
-        _print_tables(final, args.format)
+        _print_summary(final)
         return
     store.prepare(run_key(manifest))
     done, damaged = store.finished(subjects)
@@ -225,21 +240,35 @@ def _run_paradigm(args, out: Path, p, subjects, manifest) -> None:
     folder = write_paradigm(out, p.name, store.tables(subjects, p.measures), manifest)
     store.remove()
     print(f"wrote {folder}/subjects.csv, trials.csv, manifest.json", file=sys.stderr)
-    _print_tables(folder, args.format)
+    _print_summary(folder)
 
 
-def _print_tables(folder: Path, fmt: str) -> None:
-    from analysis.tables import paradigm_tables, render, write_figures
+def _print_summary(folder: Path) -> None:
+    from analysis.tables import paradigm_tables, summary, write_figures
     from .records import load_paradigm
     manifest, subj, trials = load_paradigm(folder)
     t = paradigm_tables(manifest, subj, trials)
     write_figures(t, subj, folder)
-    print(render(t, fmt))
+    print(summary(t) + "\n")
+
+
+def _write_report(out: Path, fmt: str) -> None:
+    """The full report of a run's folder: OUT/report.EXT, or OUT/tables/*.csv."""
+    from analysis.tables import report
+    from .records import atomic_write
+    text = report(out, fmt)
+    if fmt == "csv":
+        print(f"full tables: {out / 'tables'}", file=sys.stderr)
+        return
+    path = out / f"report.{ {'latex': 'tex', 'apa': 'txt'}.get(fmt, fmt) }"
+    atomic_write(path, text.encode())
+    print(f"full report: {path}", file=sys.stderr)
 
 
 def cmd_report(args) -> int:
     from analysis.tables import report
-    print(report(Path(args.dir), args.format), end="")
+    print(report(Path(args.dir), args.format, Path(args.out) if args.out else None,
+                 equal_var=args.test == "student", correction=args.correction), end="")
     return 0
 
 

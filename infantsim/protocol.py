@@ -93,12 +93,51 @@ class Setting:
 
 
 # ---- the design a paradigm declares --------------------------------------------------
+MEASURE_KINDS = ("continuous", "binary", "proportion", "count", "score", "latency", "contrast")
+_KIND_BOUNDS = {"binary": (0, 1), "proportion": (0, 1), "latency": (0, None)}
+
+
 @dataclass(frozen=True)
 class Measure:
+    """A measure and what it can take. kind: "binary" (0/1 per subject; chi-square and a
+    Wilson interval), "proportion" (0-1 per subject), "count" (whole numbers, `low` to
+    `high`), "score" (a bounded score), "latency" (>= 0), "continuous" (unbounded) or
+    "contrast" (a within-subject difference: one-sample t and d_z per group). `low` and
+    `high` are numbers, or the name of a setting ("trials", "-trials"); binary and
+    proportion measures are 0-1 and latencies >= 0 without saying so."""
+
     name: str
     description: str
-    kind: str = "continuous"   # "continuous" (t / F), "binary" (chi-square) or "contrast"
-                               # (a within-subject difference: one-sample t and d_z per group)
+    kind: str = "continuous"
+    low: float | str | None = None
+    high: float | str | None = None
+    unit: str = ""
+
+    def __post_init__(self):
+        if self.kind not in MEASURE_KINDS:
+            raise InfantsimError(f"measure {self.name}: kind {self.kind!r} is not one of "
+                                 f"{', '.join(MEASURE_KINDS)}")
+
+    def bounds(self, params: Mapping | None = None) -> tuple[float | None, float | None]:
+        """The range the measure can take, with setting names resolved from `params`."""
+        lo, hi = _KIND_BOUNDS.get(self.kind, (None, None))
+        def value(v, default):
+            if v is None:
+                return default
+            if isinstance(v, str):
+                sign, key = (-1.0, v[1:]) if v.startswith("-") else (1.0, v)
+                if params is None or key not in params:
+                    return None
+                return sign * float(params[key])
+            return float(v)
+        return value(self.low, lo), value(self.high, hi)
+
+    @property
+    def bounded(self) -> bool:
+        """Whether its interval must respect a bound (every kind but continuous and an
+        unbounded contrast)."""
+        return (self.kind in ("proportion", "count", "score", "latency")
+                or self.low is not None or self.high is not None)
 
 
 @dataclass(frozen=True)
@@ -113,6 +152,12 @@ class Published:
     age_months: float | None = None
     source: str = ""
     age_range: tuple[float, float] | None = None    # pooled ages, e.g. (12, 18)
+    # the scale of `value`: "M" (the group mean of the measure) or "d" (a standardised
+    # effect, set beside the simulated d_z); text values are shown, never compared
+    scale: str = "M"
+    # settings the published number assumes, e.g. {"layout": "paper"}: the row appears
+    # only for runs with those values
+    requires: Mapping[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -129,7 +174,8 @@ class Curve:
 class Pattern:
     """A published qualitative result to check: `measure` compared between two `levels`
     of `factor` within the groups given by `at`; `expect` is "greater" (first level
-    higher, p < .05), "none" (no reliable difference, p >= .05) or "less"."""
+    higher), "less", or "none" (a published null, checked by equivalence: |d| < `sesoi`).
+    See `analysis.stats.pattern_check` for the verdicts."""
 
     measure: str
     factor: str
@@ -138,11 +184,13 @@ class Pattern:
     at: Mapping[str, Any]
     source: str
     status: str = "E"
+    sesoi: float = 0.5      # smallest effect size of interest (Cohen's d) for equivalence
+    alpha: float = 0.05
 
 
 @dataclass(frozen=True)
 class Contrast:
-    """A planned comparison of two levels of a factor (Student's t and d), within each
+    """A planned comparison of two levels of a factor (Welch's t and d), within each
     level of the other factors."""
 
     measure: str

@@ -1,7 +1,5 @@
 """The command line: runs, determinism, tables against scipy, and every bad input."""
 
-import csv
-import io
 import json
 import subprocess
 import sys
@@ -58,68 +56,72 @@ def test_workers_do_not_change_the_bytes(runs):
         assert a == b
 
 
-def _report_csv(cli, folder):
-    status, out, err = cli("report", folder, "--format", "csv")
+def _tables(cli, folder, tmp):
+    status, out, err = cli("report", folder, "--format", "csv", "--out", tmp)
     assert status == 0, err
-    return list(csv.reader(io.StringIO(out)))
+    return {p.stem: pd.read_csv(p) for p in Path(tmp).glob("*.csv")}
 
 
-def test_report_numbers_equal_scipy(cli, runs):
+def test_report_numbers_equal_scipy(cli, runs, tmp_path):
     folder = runs / "w1"
     subj = pd.read_csv(folder / "maze_world" / "subjects.csv")
-    rows = _report_csv(cli, folder)
-    desc = [r for r in rows if r[1] == "descriptives"]
-    assert desc, rows
-    for r in desc:
-        measure, cond, age, stage, n, m, sd, ci = r[2:10]
-        x = subj.loc[(subj.condition == cond) & (subj.age_months == float(age)), measure].dropna()
-        assert int(n) == len(x)
-        if len(x) == 0:
-            continue
-        assert float(m) == pytest.approx(x.mean(), abs=0.005)
+    t = _tables(cli, folder, tmp_path)
+    desc = t["descriptives"]
+    assert len(desc)
+    for r in desc.itertuples():
+        x = subj.loc[(subj.condition == r.condition) & (subj.age_months == float(r.age_months)),
+                     r.measure].dropna()
+        assert r.n == len(x)
+        assert r.mean == pytest.approx(x.mean())
         if len(x) > 1 and x.std() > 0:
-            assert float(sd) == pytest.approx(x.std(ddof=1), abs=0.005)
-            lo, hi = stats.t.interval(0.95, len(x) - 1, loc=x.mean(), scale=stats.sem(x))
-            assert ci == f"[{lo:.2f}, {hi:.2f}]"
-    tests = [r for r in rows if r[1] == "test"]
-    for r in tests:
-        measure, text = r[2], r[5]
-        groups = [g[measure].dropna().to_numpy() for _, g in subj.groupby("age_months")]
-        if text.startswith("t("):
-            res = stats.ttest_ind(*groups)
-            assert f"= {res.statistic:.2f}," in text
-            df = len(groups[0]) + len(groups[1]) - 2
-            assert text.startswith(f"t({df})")
+            assert r.sd == pytest.approx(x.std(ddof=1))
+            if r.ci_method == "t":
+                lo, hi = stats.t.interval(0.95, len(x) - 1, loc=x.mean(), scale=stats.sem(x))
+                assert (r.ci_low, r.ci_high) == pytest.approx((lo, hi))
+            else:                  # a bootstrap percentile interval stays inside the data
+                assert r.ci_method == "bootstrap percentile"
+                assert x.min() <= r.ci_low <= r.ci_high <= x.max()
+    tests = t["tests"]
+    for r in tests[tests.test == "Welch t"].itertuples():
+        old, young = (subj.loc[subj.age_months == a, r.measure].dropna() for a in (18.0, 0.0))
+        res = stats.ttest_ind(old, young, equal_var=False)
+        assert r.effect == "18 - 0" and r.statistic == pytest.approx(res.statistic)
+        assert r.p == pytest.approx(res.pvalue)
 
 
-def test_report_formats(cli, runs):
+def test_report_formats(cli, runs, tmp_path):
     for fmt, needle in (("md", "| measure |"), ("latex", "\\begin{tabular}"),
-                        ("html", "<table>"), ("csv", "descriptives")):
+                        ("html", "<table>"), ("apa", "maze_world")):
         status, out, _ = cli("report", runs / "w1", "--format", fmt)
-        assert status == 0 and needle in out
+        assert status == 0 and needle in out, fmt
+    status, out, _ = cli("report", runs / "w1", "--format", "csv", "--out", tmp_path)
+    assert status == 0 and (tmp_path / "descriptives.csv").exists()
 
 
-def test_main_job_prints_tables(cli, tmp_path):
-    status, out, _ = cli("run", "--out", tmp_path, "--subjects", "2", "--no-progress",
-                         "--workers", "2", "--set", "intent_trials=2")
-    assert status == 0
-    assert "imitation_success" in out and "| -1 | 1 |" in out and "| 18 | 4 |" in out
-    assert (tmp_path / "maze_world" / "subjects.csv").exists()
-
-
-def test_anova_and_ttest_match_scipy():
+def test_tests_match_scipy_and_statsmodels():
     from analysis.stats import compare
+    from statsmodels.stats.oneway import anova_oneway
     rng = np.random.default_rng(0)
-    g = [rng.normal(m, 1, 12) for m in (0, 0.5, 1.5)]
-    r = compare("x", "continuous", "age", "", ["a", "b", "c"], g)
+    g = [rng.normal(m, s, 12) for m, s in ((0, 1), (0.5, 2), (1.5, 1))]
+    r = compare("x", "continuous", "age", "", ["a", "b", "c"], g)            # Welch by default
+    ref = anova_oneway(g, use_var="unequal")
+    assert r.test == "Welch F" and r.statistic == pytest.approx(ref.statistic)
+    assert r.df == pytest.approx((ref.df_num, ref.df_denom))
+    s = compare("x", "continuous", "age", "", ["a", "b", "c"], g, equal_var=True)
     ref = stats.f_oneway(*g)
-    assert r.test == "F" and r.statistic == pytest.approx(ref.statistic) and r.p == pytest.approx(ref.pvalue)
+    assert s.test == "F" and s.statistic == pytest.approx(ref.statistic) and s.p == pytest.approx(ref.pvalue)
     allx = np.concatenate(g)
     eta = sum(len(x) * (x.mean() - allx.mean()) ** 2 for x in g) / ((allx - allx.mean()) ** 2).sum()
-    assert r.effect == pytest.approx(eta)
-    r2 = compare("x", "continuous", "age", "", ["a", "b"], g[:2])
-    ref2 = stats.ttest_ind(*g[:2])
-    assert r2.test == "t" and r2.statistic == pytest.approx(ref2.statistic)
+    assert s.effect == pytest.approx(eta)
+    w = compare("x", "continuous", "age", "", ["a", "b"], g[:2])
+    ref = stats.ttest_ind(*g[:2], equal_var=False)
+    assert w.test == "Welch t" and w.statistic == pytest.approx(ref.statistic)
+    assert w.p == pytest.approx(ref.pvalue) and w.df[0] == pytest.approx(ref.df)
+    st = compare("x", "continuous", "age", "", ["a", "b"], g[:2], equal_var=True)
+    ref = stats.ttest_ind(*g[:2])
+    assert st.test == "t" and st.statistic == pytest.approx(ref.statistic) and st.df == (22.0,)
+    lo, hi = w.effect_ci
+    assert lo < w.effect < hi and w.effect == pytest.approx(st.effect)      # one d for both
     b = [np.array([0, 0, 1, 1, 1, 1]), np.array([0, 0, 0, 0, 1, 0])]
     r3 = compare("y", "binary", "cond", "", ["a", "b"], b)
     chi2, p, dof, _ = stats.chi2_contingency([[2, 4], [5, 1]])

@@ -102,8 +102,9 @@ def test_report_has_the_trajectory_and_its_figure(tmp_path):
     text = report(tmp_path)
     assert "Developmental trajectory" in text and "first usable" in text
     assert (tmp_path / "maze_world" / "development.png").stat().st_size > 0
-    csv_text = report(tmp_path, "csv")
-    assert ",trajectory," in csv_text
+    report(tmp_path, "csv", tmp_path / "tables")
+    tr = pd.read_csv(tmp_path / "tables" / "trajectory.csv")
+    assert list(tr.age_months) == [0, 12] and tr.stage_M.between(0, 4).all()
 
 
 def test_experience_setting_is_a_key_not_a_paradigm(tmp_path):

@@ -65,8 +65,9 @@ def test_forest_plot_and_pooled_estimate(facial):
     from paradigms.facial_imitation.protocol import DESIGN
     s, _ = facial
     m = summary(DESIGN.meta, s, ["condition", "age_months"])
-    assert m["pooled_all"]["k"] == 336
-    assert 0.39 <= m["pooled"]["d"] <= 0.96             # Davis et al. (2021): 0.68 [0.39, 0.96]
+    assert m["pooled_all"]["DerSimonian-Laird"]["k"] == 336
+    # Davis et al. (2021): 0.68 [0.39, 0.96]
+    assert 0.39 <= m["pooled"]["DerSimonian-Laird"]["d"] <= 0.96
     labels = [x["label"] for x in m["simulated"]]
     assert any("aim" in x for x in labels) and any("associative" in x for x in labels)
 

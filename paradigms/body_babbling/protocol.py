@@ -46,9 +46,9 @@ SETTINGS = {
 
 MEASURES = (
     Measure("forward_model_error", "mean total-variation distance between learned and true "
-            "P(s'|s,a) on held-out transitions"),
+            "P(s'|s,a) on held-out transitions", "score", 0, 1),
     Measure("prediction_accuracy", "share of held-out transitions whose next state is the "
-            "learned model's most probable one"),
+            "learned model's most probable one", "proportion"),
 )
 
 REFERENCE_SEED = 20070101

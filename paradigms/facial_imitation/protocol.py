@@ -86,25 +86,27 @@ SETTINGS = {
 }
 
 MEASURES = tuple(
-    [Measure(f"freq_{CODES[g]}_after_{CODES[m]}", f"coded frequency of {g} after the {m} model")
+    [Measure(f"freq_{CODES[g]}_after_{CODES[m]}", f"coded frequency of {g} after the {m} model",
+             "count", 0)
      for m in MODELLED for g in MODELLED]
     + [Measure(f"contrast_{CODES[g]}", f"{g}: frequency after its own model minus the mean "
                "after the other models (within subject)", "contrast") for g in MODELLED]
     + [Measure("matching_contrast", "mean of the four matching contrasts", "contrast"),
        Measure("correspondence_diagonal", "mean P(felt g | seen g) over the four gestures at the "
-               "test: how much of the seen-felt correspondence the infant has")])
+               "test: how much of the seen-felt correspondence the infant has", "proportion")])
 
 DESIGN = Design(
     measures=MEASURES,
     study="Meltzoff & Moore (1977, 1983): neonatal imitation, within subjects",
     published=(
         Published("matching_contrast", "d = 1.3 to 6.1 (Exp 1 n = 6, Exp 2 n = 12)", "E",
-                  source="Meltzoff & Moore (1977), MetaLab"),
+                  source="Meltzoff & Moore (1977), MetaLab", age_range=(0.39, 0.69)),
         Published("matching_contrast", "d = 0.71 and 1.05 (N = 40 newborns)", "E",
-                  source="Meltzoff & Moore (1983)"),
+                  source="Meltzoff & Moore (1983)", age_range=(0.0, 0.1)),
         Published("matching_contrast", "mean d about 0.06-0.12 (no reliable imitation)", "E",
-                  source="Oostenbroek et al. (2016), MetaLab"),
-        Published("matching_contrast", 0.68, "E", source="Davis et al. (2021) pooled d [0.39, 0.96]"),
+                  source="Oostenbroek et al. (2016), MetaLab", age_range=(0.23, 2.07)),
+        Published("matching_contrast", 0.68, "E", source="Davis et al. (2021) pooled d [0.39, 0.96]",
+                  scale="d", age_range=(0.0, 1.6)),
     ),
     curves=(Curve("attempt", "attempt", "matched"),),
     meta=MetaAnalysis("neonatal_imitation", "matching_contrast",

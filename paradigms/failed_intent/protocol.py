@@ -62,11 +62,12 @@ def resolve(params: dict) -> dict:
     return p
 
 
-MEASURES = tuple([Measure("target_acts", "target acts produced, 0-5")]
+MEASURES = tuple([Measure("target_acts", "target acts produced, 0-5", "count", 0, 5)]
                  + [Measure(sweep_measure(t), f"target acts had the decision threshold been {t:g} "
-                            "(experience mode)") for t in THRESHOLDS]
+                            "(experience mode)", "count", 0, 5) for t in THRESHOLDS]
                  + [Measure(f"target_act_{t}", f"1 if the {t} target act was produced", "binary") for t in TOYS]
-                 + [Measure(f"latency_{t}", f"seconds to the first {t} target act") for t in TOYS])
+                 + [Measure(f"latency_{t}", f"seconds to the first {t} target act", "latency",
+                            unit="s") for t in TOYS])
 
 M95 = "Meltzoff (1995), Exp. 1"
 DESIGN = Design(

@@ -102,11 +102,13 @@ SETTINGS = {
 }
 
 MEASURES = (
-    Measure("looking_score", "sum over trials of +1 (first look to the target) or -1"),
-    Measure("prop_correct", "share of trials whose first look goes to the target"),
-    Measure("pose_error_deg", "median head-pose estimation error (degrees, larger of pan and tilt)"),
+    Measure("looking_score", "sum over trials of +1 (first look to the target) or -1", "score",
+            "-trials", "trials"),
+    Measure("prop_correct", "share of trials whose first look goes to the target", "proportion"),
+    Measure("pose_error_deg", "median head-pose estimation error (degrees, larger of pan and tilt)",
+            "score", 0, 180, "degrees"),
     Measure("p_follow", "what the infant expects of the seen eyes: P(she acts on the object she "
-            "turned to), as used at the test"),
+            "turned to), as used at the test", "proportion"),
 )
 
 B02 = "Brooks & Meltzoff (2002)"

@@ -80,18 +80,19 @@ SETTINGS = {
 }
 
 MEASURES = (
-    Measure("imitation_success", "fraction of test goals reached within the step limit"),
-    Measure("imitation_steps", "mean steps to reach a test goal (reached trials only)"),
+    Measure("imitation_success", "fraction of test goals reached within the step limit", "proportion"),
+    Measure("imitation_steps", "mean steps to reach a test goal (reached trials only)", "score", 0,
+            unit="steps"),
     Measure("intent_accuracy", "fraction of test steps whose most probable goal is the "
-            "true one, per-step Eq. 8 (the paper's)"),
+            "true one, per-step Eq. 8 (the paper's)", "proportion"),
     Measure("intent_accuracy_accumulated", "the same, accumulated over the trajectory "
-            "(our variant)"),
+            "(our variant)", "proportion"),
     Measure("bip_accuracy_m1", "the same for Bayesian inverse planning, one goal per "
-            "trajectory (BST 2009 M1; observer=bip only)"),
+            "trajectory (BST 2009 M1; observer=bip only)", "proportion"),
     Measure("bip_accuracy_m2", "the same for inverse planning with goal switches "
-            "(BST 2009 M2; observer=bip only)"),
+            "(BST 2009 M2; observer=bip only)", "proportion"),
     Measure("forward_model_error", "mean absolute difference between the learned and the "
-            "true action-outcome kernel (Fig. 3c)"),
+            "true action-outcome kernel (Fig. 3c)", "score", 0, 1),
 )
 
 DESIGN = Design(
@@ -99,9 +100,11 @@ DESIGN = Design(
     study="Shon, Storz, Meltzoff & Rao (2007), maze-world simulation (section 4.1)",
     published=(
         Published("imitation_success", "the observer reaches the instructor's goal (Fig. 4a, "
-                  "one example trajectory)", "E", source="Shon et al. 2007, Fig. 4a"),
+                  "one example trajectory)", "E", source="Shon et al. 2007, Fig. 4a",
+                  requires={"layout": "paper"}),
         Published("intent_accuracy", "goal 1 is the most probable goal in every 5-step epoch "
-                  "of one 45-step trajectory (Fig. 4c)", "E", source="Shon et al. 2007, Fig. 4c"),
+                  "of one 45-step trajectory (Fig. 4c)", "E", source="Shon et al. 2007, Fig. 4c",
+                  requires={"layout": "paper"}),
     ),
 )
 

@@ -81,19 +81,20 @@ SETTINGS = {
 }
 
 MEASURES = (
-    Measure("actions_discovered", "number of action models in the library"),
+    Measure("actions_discovered", "number of action models in the library", "count", 0),
     Measure("starts_one_handed", "1 if the robot's first try is a one-handed action", "binary"),
-    Measure("switch_iteration", "first robot iteration that uses a two-handed action"),
-    Measure("robot_success_rate", "success rate over the last 20 iterations"),
+    Measure("switch_iteration", "first robot iteration that uses a two-handed action", "count", 1),
+    Measure("robot_success_rate", "success rate over the last 20 iterations", "proportion"),
     Measure("push_classification_accuracy", "Viterbi classification of push-forward, "
-            "push-left and push-right demonstrations"),
+            "push-left and push-right demonstrations", "proportion"),
 )
 
 DESIGN = Design(
     measures=MEASURES,
     study="Shon et al. (2007), humanoid object lift (section 4.3, Figs. 8-9)",
     published=(
-        Published("actions_discovered", 8, "E", source="Shon et al. 2007, section 4.3 (25 demonstrations)"),
+        Published("actions_discovered", 8, "E", source="Shon et al. 2007, section 4.3 (25 demonstrations)",
+                  requires={"demos": 25}),
         Published("switch_iteration", 14, "E", source="Shon et al. 2007, Fig. 8"),
         Published("push_classification_accuracy", 1.0, "E", source="Shon et al. 2007, Fig. 9 (60/60)"),
     ),

@@ -1,0 +1,219 @@
+"""The report as a methods reviewer reads it: bounded intervals, verdicts that need
+evidence, the factorial model, the meta-analysis, tidy CSV, standalone HTML and APA text."""
+
+import html.parser
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from analysis.stats import pattern_check
+from infantsim import registry
+from infantsim.protocol import Design
+
+
+@pytest.fixture(scope="module")
+def battery(tmp_path_factory):
+    """The default battery (every paradigm, its default ages and conditions), 3 per group."""
+    import contextlib
+    import io
+    from infantsim.cli import main
+    out = tmp_path_factory.mktemp("battery")
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        assert main(["run", "--subjects", "3", "--no-progress", "--workers", "2", "--out",
+                     str(out), "--set", "intent_trials=2"]) == 0
+    (out / "printed.txt").write_text(printed.getvalue())
+    return out
+
+
+def test_main_job_prints_a_summary_and_writes_the_report(battery):
+    printed = (battery / "printed.txt").read_text()
+    assert "maze_world:" in printed and "failed_intent:" in printed
+    assert len(printed.splitlines()) < 120               # a summary, not the tables
+    report = (battery / "report.md").read_text()
+    assert "imitation_success" in report and "| -1 | 1 |" in report and "| 18 | 4 |" in report
+
+
+@pytest.fixture(scope="module")
+def tables(battery, tmp_path_factory):
+    from analysis.tables import report
+    dest = tmp_path_factory.mktemp("tables")
+    report(battery, "csv", dest)
+    return {p.stem: pd.read_csv(p) for p in dest.glob("*.csv")}
+
+
+def test_no_interval_leaves_its_measures_range(battery, tables):
+    desc = tables["descriptives"]
+    assert set(desc.paradigm) == set(registry.paradigms())
+    checked = 0
+    for name in desc.paradigm.unique():
+        manifest = json.loads((battery / name / "manifest.json").read_text())
+        measures = {m.name: m for m in Design.from_dict(manifest["design"]).measures}
+        for r in desc[desc.paradigm == name].dropna(subset=["ci_low"]).itertuples():
+            lo, hi = measures[r.measure].bounds(manifest["params"][r.condition])
+            assert lo is None or r.ci_low >= lo - 1e-9, r
+            assert hi is None or r.ci_high <= hi + 1e-9, r
+            checked += 1
+    assert checked > 100
+
+
+def test_a_null_is_not_reproduced_by_a_nonsignificant_difference():
+    # the issue's case: gaze at 9 months, 16 per cell, t(30) = 1.93, p = .063, d = 0.68
+    pat = next(p for p in registry.get("gaze_following").design.patterns
+               if p.expect == "none" and p.at == {"age_months": 9.0})
+    z = np.linspace(-1.6, 1.6, 16)
+    z = (z - z.mean()) / z.std(ddof=1)
+    df = pd.DataFrame({"condition": ["eyes_open"] * 16 + ["eyes_closed"] * 16,
+                       "age_months": 9.0,
+                       "looking_score": np.concatenate([0.68 + z, z])})
+    verdict, t, p_tost, _ = pattern_check(df, pat, {"condition": ["eyes_open", "eyes_closed"]})
+    assert t.statistic == pytest.approx(1.93, abs=0.01) and t.p == pytest.approx(0.063, abs=0.002)
+    assert verdict in ("inconclusive", "not reproduced") and p_tost > 0.05
+    # a real null, with enough infants, is reproduced by equivalence
+    big = pd.DataFrame({"condition": ["eyes_open"] * 200 + ["eyes_closed"] * 200, "age_months": 9.0,
+                        "looking_score": np.tile(np.linspace(-2, 2, 200), 2)})
+    assert pattern_check(big, pat)[0] == "reproduced"
+
+
+def test_the_factorial_model_equals_statsmodels(battery, tables):
+    import statsmodels.formula.api as smf
+    from statsmodels.stats.anova import anova_lm
+    subj = pd.read_csv(battery / "gaze_following" / "subjects.csv")
+    fit = smf.ols("looking_score ~ C(condition, Sum) * C(age_months, Sum)", data=subj.assign(
+        age_months=subj.age_months.astype(str))).fit()
+    ref = anova_lm(fit, typ=3)
+    row = ref.loc["C(condition, Sum):C(age_months, Sum)"]
+    t = tables["tests"]
+    got = t[(t.paradigm == "gaze_following") & (t.measure == "looking_score")
+            & (t.effect == "condition x age_months")].iloc[0]
+    assert got.test == "F" and got.statistic == pytest.approx(row.F)
+    assert (got.df1, got.df2) == (row.df, ref.loc["Residual", "df"])
+    eta = row.sum_sq / (row.sum_sq + ref.loc["Residual", "sum_sq"])
+    assert got.effect_size == "partial eta2" and got.effect_size_value == pytest.approx(eta)
+    # the interval is for the population value (Steiger 2004); the observed partial eta
+    # squared is biased upwards, so with few infants per cell it may lie above it
+    assert 0 <= got.effect_size_ci_low <= got.effect_size_ci_high <= 1
+    assert got.p_adjusted >= got.p                   # Holm over the table
+
+
+def test_partial_eta_squared_interval_inverts_the_noncentral_f():
+    from scipy import stats
+    from analysis.stats import partial_eta2_ci
+    f, d1, d2 = 5.0, 3, 120
+    lo, hi = partial_eta2_ci(f, d1, d2)
+    lam = lambda e: e / (1 - e) * (d1 + d2 + 1)
+    assert stats.ncf.cdf(f, d1, d2, lam(lo)) == pytest.approx(0.95, abs=1e-6)
+    assert stats.ncf.cdf(f, d1, d2, lam(hi)) == pytest.approx(0.05, abs=1e-6)
+
+
+def test_meta_analysis_equals_statsmodels():
+    from statsmodels.stats.meta_analysis import combine_effects
+    from analysis.meta import pool, published, study_level
+    pub = published("neonatal_imitation")
+    st = study_level(pub, "study_ID")
+    assert len(st) == 26
+    for method in ("dl", "pm"):
+        ref = combine_effects(st["d"].to_numpy(), st["v"].to_numpy(), method_re=method)
+        got = pool(st["d"], st["v"], method)
+        assert got["d"] == pytest.approx(ref.mean_effect_re) and got["tau2"] == pytest.approx(ref.tau2)
+    # Davis et al. (2021) report 0.68 [0.39, 0.96] from a multilevel model; pooling the 26
+    # study means by DerSimonian-Laird gives 0.71 (tolerance 0.01)
+    assert pool(st["d"], st["v"], "dl")["d"] == pytest.approx(0.71, abs=0.01)
+
+
+def test_csv_tables_are_tidy(tables):
+    assert {"descriptives", "tests", "published", "patterns", "meta", "trajectory"} <= set(tables)
+    for kind, df in tables.items():
+        for col in df.columns:
+            values = df[col].dropna()
+            numeric = pd.to_numeric(values, errors="coerce").notna()
+            assert numeric.all() or not numeric.any(), (kind, col)      # one kind per column
+    d = tables["descriptives"]
+    assert {"measure", "condition", "age_months", "n", "mean", "ci_low", "ci_high"} <= set(d.columns)
+    assert pd.api.types.is_numeric_dtype(d["ci_low"]) and pd.api.types.is_numeric_dtype(d["age_months"])
+
+
+class _Page(html.parser.HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.tags, self.charset, self.images = [], None, []
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        self.tags.append(tag)
+        if tag == "meta" and "charset" in a:
+            self.charset = a["charset"]
+        if tag == "img":
+            self.images.append(a.get("src", ""))
+
+
+def test_html_is_a_standalone_page(battery, tmp_path):
+    from analysis.tables import report
+    page = report(battery, "html")
+    assert page.startswith("<!DOCTYPE html>") and page.rstrip().endswith("</html>")
+    p = _Page()
+    p.feed(page)
+    assert p.charset == "utf-8" and p.tags.count("table") > 10
+    assert p.images and all(src.startswith("data:image/png;base64,") for src in p.images)
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        return                             # no browser here: the parse above is the check
+    path = tmp_path / "report.html"
+    path.write_text(page, encoding="utf-8")
+    with sync_playwright() as pw:
+        try:
+            browser = pw.chromium.launch()
+        except Exception:                  # playwright without its browser installed
+            return
+        tab = browser.new_page()
+        tab.goto(path.as_uri())
+        assert tab.locator("table").count() == p.tags.count("table")
+        assert tab.evaluate("Array.from(document.images).every(i => i.naturalWidth > 0)")
+        browser.close()
+
+
+def test_latex_escapes_text_mode_symbols(battery):
+    from analysis.tables import report
+    tex = report(battery, "latex")
+    assert tex.startswith("\\documentclass") and tex.rstrip().endswith("\\end{document}")
+    body = tex.split("\\begin{document}", 1)[1]
+    assert "η" not in body and "χ" not in body and "²" not in body
+    assert " < ." not in body and "$<$" in body
+
+
+def test_apa_has_one_paragraph_per_planned_comparison(battery):
+    from analysis.tables import apa_paragraphs, paradigm_tables
+    from infantsim.records import load_paradigm
+    manifest, subj, trials = load_paradigm(battery / "failed_intent")
+    t = paradigm_tables(manifest, subj, trials)
+    paras = apa_paragraphs(t, subj)
+    tested = [x for x in t["contrasts"] if x.test != "none"]
+    assert len([p for p in paras if p.startswith("Exp.")]) == len(tested)
+    for x, p in zip(tested, paras):
+        assert f"= {x.statistic:.2f}" in p and "SD =" in p and "95% CI" in p
+
+
+def test_published_rows_only_where_they_apply(battery, tmp_path):
+    from analysis.tables import paradigm_tables
+    from infantsim.cli import main
+    from infantsim.records import load_paradigm
+    t = paradigm_tables(*load_paradigm(battery / "maze_world"))
+    assert len(t["published"]) == 2                    # the paper's layout: Fig. 4 rows
+    assert not [x for x in t["tests"] if x.measure.startswith("bip_")]    # bip was not run
+    own = Path(__file__).parent / "data" / "four_goals.txt"           # a user's own maze
+    assert main(["run", "maze_world", "--subjects", "2", "--age", "18", "--no-progress",
+                 "--workers", "1", "--out", str(tmp_path), "--set", f"layout={own}",
+                 "--set", "intent_trials=2"]) == 0
+    t2 = paradigm_tables(*load_paradigm(tmp_path / "maze_world"))
+    assert t2["published"] == []
+    # a published d is set beside a simulated d, never beside a raw mean
+    f = paradigm_tables(*load_paradigm(battery / "facial_imitation"))
+    for r in f["published"]:
+        assert r["scale"] in ("d", "text")
+        assert r["scale"] != "text" or r["simulated"] == ""
+    assert all(math.isfinite(float(r["simulated"])) for r in f["published"] if r["scale"] == "d")
