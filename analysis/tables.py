@@ -374,28 +374,42 @@ def write_figures(t: dict, subjects: pd.DataFrame, folder: Path) -> None:
         if t.get("trajectory", ([], []))[0] and subjects["age_months"].nunique() > 1:
             plot_development(subjects, Path(folder) / "development.png")
         if subjects["age_months"].nunique() > 1:
+            measures = {m.name: m for m in t["design"].measures}
             for m in t["design"].plot_by_age:
-                plot_by_age(subjects, m, Path(folder) / f"{m}_by_age.png")
+                if m in subjects:
+                    plot_by_age(subjects, measures.get(m, m), Path(folder) / f"{m}_by_age.png",
+                                int(t["manifest"].get("seed") or 0))
     except OSError:
         pass
 
 
-def plot_by_age(subjects: pd.DataFrame, measure: str, path: Path) -> None:
-    """Mean and 95% CI of a measure against age, one line per condition."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from infantsim.records import save_figure
-    fig, ax = plt.subplots(figsize=(5.5, 3.8))
-    for cond, g in subjects.groupby("condition", sort=True):
-        ages = sorted(g["age_months"].unique())
-        d = [describe(g.loc[g["age_months"] == a, measure]) for a in ages]
-        ax.errorbar(ages, [x.mean for x in d], yerr=[[x.mean - x.ci_low if x.n > 1 else 0 for x in d],
-                                                     [x.ci_high - x.mean if x.n > 1 else 0 for x in d]],
-                    fmt="o-", capsize=3, label=str(cond))
-    ax.set_xlabel("age (months)"); ax.set_ylabel(measure); ax.legend(fontsize=7)
-    save_figure(fig, path)
+def plot_by_age(subjects: pd.DataFrame, measure, path: Path, seed: int = 0) -> None:
+    """Mean and 95% CI (the measure's own interval) against age, one line per condition,
+    the error bars offset so that they do not overlap; N per point in the legend."""
+    from . import style
+    name = getattr(measure, "name", measure)
+    conds = sorted(subjects["condition"].unique())
+    ages = sorted(subjects["age_months"].unique())
+    gap = min(b - a for a, b in zip(ages, ages[1:])) if len(ages) > 1 else 1.0
+    width = min(0.4 * gap, 0.08 * (ages[-1] - ages[0])) if len(ages) > 1 else 0.0
+    fig, ax = style.figure(figsize=(9, 4))
+    for k, (cond, dx) in enumerate(zip(conds, style.offsets(len(conds), width))):
+        g = subjects[subjects["condition"] == cond]
+        here = [a for a in ages if (g["age_months"] == a).any()]
+        d = [describe(g.loc[g["age_months"] == a, name], measure if not isinstance(measure, str) else None,
+                      f"{name}|{cond}|{a}", seed) for a in here]
+        ns = sorted({x.n for x in d})
+        n_text = f"n = {ns[0]}" if len(ns) == 1 else f"n = {ns[0]}-{ns[-1]}"
+        ax.errorbar([a + dx for a in here], [x.mean for x in d],
+                    yerr=[[x.mean - x.ci_low if x.n > 1 else 0 for x in d],
+                          [x.ci_high - x.mean if x.n > 1 else 0 for x in d]],
+                    fmt="o-", ms=4, capsize=3, color=style.COLOURS[k % len(style.COLOURS)],
+                    label=f"{style.words(cond)} ({n_text} per age)")
+    ax.set_xlabel(style.words("age_months")); ax.set_ylabel(style.words(name))
+    ax.set_xticks(ages, [fmt_level(a) for a in ages])
+    ax.set_title(f"{style.words(name)} by age: mean and 95% CI")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    style.save(fig, path)
 
 
 def plot_development(subjects: pd.DataFrame, path: Path) -> None:
@@ -541,7 +555,7 @@ def summary(t: dict, report_path: Path | None = None) -> str:
     for x in t["contrasts"]:
         what = (x.note or x.factor).split("; ")[0]
         result = apa(replace(x, note="")) if x.test != "none" else apa(x)
-        lines.append(f"  {what}{' (' + x.within + ')' if x.within else ''}: {result}")
+        lines.append(f"  {what}, {x.factor}{' (' + x.within + ')' if x.within else ''}: {result}")
     for r in t["published"]:
         if r["scale"] != "text":
             lines.append(f"  published {r['measure']} {r['published group']}: {r['published']} "

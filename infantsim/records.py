@@ -392,10 +392,43 @@ def save_figure(fig, path: Path, dpi: int = 110) -> None:
     atomic_write(path, buf.getvalue())
 
 
-def write_gif(path: Path, frames, duration_ms: int = 120) -> None:
-    """RGB frames (numpy arrays or PIL images) as a looping GIF, written atomically."""
+GIF_MIN_WIDTH = 480
+
+
+def _text_band(lines: list[str], width: int) -> np.ndarray:
+    """White rows holding `lines` (wrapped to the width) in black."""
+    import textwrap
+
+    import cv2
+    per = max(20, int(width / 7.2))          # characters per line at this font size
+    wrapped = [w for line in lines for w in (textwrap.wrap(line, per) or [""])]
+    band = np.full((8 + 17 * len(wrapped), width, 3), 255, dtype=np.uint8)
+    for i, text in enumerate(wrapped):
+        cv2.putText(band, text, (6, 18 + 17 * i), cv2.FONT_HERSHEY_SIMPLEX, 0.42, (0, 0, 0), 1,
+                    cv2.LINE_AA)
+    return band
+
+
+def write_gif(path: Path, frames, duration_ms: int = 120, caption: str = "",
+              legend: str = "") -> None:
+    """RGB frames (numpy arrays or PIL images) as a looping GIF, written atomically. Frames
+    are scaled up to at least GIF_MIN_WIDTH px; `caption` (the paradigm, condition and age,
+    and what is happening) goes above every frame and `legend` (every marker) below."""
     from PIL import Image
     images = [f if isinstance(f, Image.Image) else Image.fromarray(f) for f in frames]
+    if images and (caption or legend or images[0].width < GIF_MIN_WIDTH):
+        w0 = images[0].width
+        scale = max(1, -(-GIF_MIN_WIDTH // w0))
+        top = _text_band([caption], w0 * scale) if caption else None
+        bottom = _text_band([legend], w0 * scale) if legend else None
+        out = []
+        for im in images:
+            im = im.convert("RGB")
+            if scale > 1:
+                im = im.resize((im.width * scale, im.height * scale), Image.NEAREST)
+            parts = [x for x in (top, np.asarray(im), bottom) if x is not None]
+            out.append(Image.fromarray(np.concatenate(parts, axis=0)))
+        images = out
     buf = io.BytesIO()
     images[0].save(buf, format="GIF", save_all=True, append_images=images[1:],
                    duration=duration_ms, loop=0)

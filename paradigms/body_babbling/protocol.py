@@ -158,7 +158,11 @@ def _demo(out, seed: int = 0) -> None:
         env.step({"learner": int(rng.integers(N_COMMANDS))})
         trail.append(env.arm.hand())
         frames.append(Image.fromarray(render_arm(env.arm, trail=trail[-40:])))
-    write_gif(out, frames, 100)
+    write_gif(out, frames, 100,
+              caption="Body babbling (Shon et al. 2007, section 3.1), condition random, before "
+              "birth to birth: the two-link arm tries random motor commands and learns "
+              "P(s'|s,a) from what each does.",
+              legend="Lines: the upper arm and forearm. Trail: the hand's last 40 positions.")
 
 
 PARADIGM = Paradigm(

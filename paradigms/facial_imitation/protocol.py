@@ -289,7 +289,12 @@ def _demo(out, seed: int = 0) -> None:
             cv2.putText(img, model.replace("_", " ") if k < 5 else "response period", (6, 16),
                         cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 1)
             frames.append(Image.fromarray(img[..., ::-1]))
-    write_gif(out, frames, 250)
+    write_gif(out, frames, 250,
+              caption="Neonatal facial imitation (Meltzoff & Moore 1977), as the newborn sees "
+              "it: the adult models each gesture for 5 frames, then holds a neutral face during "
+              "the response period.",
+              legend="Top-left text: the gesture being modelled (tongue protrusion, mouth "
+              "opening, lip protrusion, finger movement) or the response period.")
 
 
 PARADIGM = Paradigm(

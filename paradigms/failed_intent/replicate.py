@@ -10,7 +10,7 @@ import numpy as np
 
 from infantsim.records import write_gif
 
-from .acts import FAILED, TARGET
+from .acts import FAILED, MANIPULATE, TARGET
 from .env import draw_scene
 from .acts import HUMAN_GRIP, INFANT_GRIP, SLIP_GRIP, noisy
 from .toys import Scene
@@ -29,13 +29,34 @@ def _play(toy, frames, grip, caption, out):
 
 
 def demo(out: Path, seed: int = 0) -> None:
+    """One simulated 18-month-old who has lived the experience schedule: it watches an
+    adult fail on two new toys, infers the goal (Eq. 6-8, with its Like-Me
+    correspondence), and does what its models choose: the target act or play."""
+    from .experience import act, body_points, intent, live, perceive
+    from .protocol import PARADIGM
     rng = np.random.default_rng(seed)
+    p = PARADIGM.parameters({}, "demonstration_intention")
+    learner, motor, body, _ = live(p, 18.0, rng)
     frames = []
     for toy in ("dumbbell", "cylinder"):
-        for kind, prog in FAILED[toy][:2]:
-            _play(toy, noisy(prog, rng, 0.002), SLIP_GRIP if kind == "slip" else HUMAN_GRIP,
-                  f"adult tries ({kind}) and fails: {toy}", frames)
-        s = _play(toy, noisy(TARGET[toy], rng, 0.004), INFANT_GRIP, f"18-month-old re-enacts the goal: {toy}", frames)
+        watched, pts = [], []
+        for kind, prog in FAILED[toy]:
+            keys, grip = noisy(prog, rng, 0.002), SLIP_GRIP if kind == "slip" else HUMAN_GRIP
+            _play(toy, keys, grip, f"adult tries ({kind}) and fails: {toy}", frames)
+            _, sc = act(toy, keys, grip)                    # the same physics, as perceived
+            watched.append(perceive(sc.seen, sc.part_site))
+            pts.append(body_points(sc.seen, "hand", rng))
+        p_goal = body.correspondence(np.concatenate(pts)) * intent(learner, watched, p["intent"])
+        pursue = p_goal > p["threshold"]
+        prog = TARGET[toy] if pursue else MANIPULATE[toy]
+        what = "pursues the inferred goal" if pursue else "plays with the toy"
+        _play(toy, noisy(prog, rng, p["motor_noise"]), INFANT_GRIP,
+              f"infant: P(goal) {p_goal:.2f}, {what}", frames)
         frames += [frames[-1]] * 8
-        assert s is not None
-    write_gif(out, frames, 50)
+    write_gif(out, frames, 50,
+              caption="Failed intent (Meltzoff 1995), condition demonstration_intention, one "
+              "simulated 18-month-old: the adult's failed attempts on a new toy, then what the "
+              "infant does (its decision comes from its own models).",
+              legend="Brown: the toy's fixed parts; blue: its moving parts; the hand is pale red, "
+              "dark red while it grips. Top text: who acts, and the infant's P(target goal | "
+              "watched), Eq. 8 times its Like-Me correspondence.")

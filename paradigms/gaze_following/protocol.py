@@ -122,6 +122,7 @@ DESIGN = Design(
         Published("prop_correct", 0.46, "S", condition="eyes_closed", source=f"{B02} (press figure)",
                   age_range=(12.0, 18.0)),
     ),
+    plot_by_age=("prop_correct", "p_follow"),
     patterns=(
         Pattern("looking_score", "condition", ("eyes_open", "eyes_closed"), "none", {"age_months": 9.0},
                 f"{B05}: 9-month-olds follow the head turn whether the eyes are open or not", "E"),

@@ -7,11 +7,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from infantsim.perception import PAN_GRID, TILT_GRID, estimate_pose, find_face, pose_likelihood  # noqa: E402
-from infantsim.records import save_figure, write_csv, write_gif  # noqa: E402
+from analysis import style  # noqa: E402
+from infantsim.records import write_csv, write_gif  # noqa: E402
 from infantsim.runner import subject_seed  # noqa: E402
 from stimuli.faces import render_face, sample_face  # noqa: E402
 
@@ -26,16 +26,20 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
     face = find_face(img)
     L = pose_likelihood(img, face, sigma_px=2.0)
     pan, tilt = estimate_pose(L)
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.8), gridspec_kw={"width_ratios": [1, 1.6]})
+    fig, axes = style.figure(1, 2, figsize=(10, 3.8), gridspec_kw={"width_ratios": [1, 1.8]})
     axes[0].imshow(img[..., ::-1])
     axes[0].set_title("the face (c)"); axes[0].axis("off")
-    axes[1].imshow(L, origin="lower", cmap="gray", aspect="auto",
-                   extent=(PAN_GRID[0], PAN_GRID[-1], TILT_GRID[0], TILT_GRID[-1]))
-    axes[1].plot(f.pan, f.tilt, "kx", ms=10, mew=2, label="true pan and tilt")
-    axes[1].plot(pan, tilt, "r+", ms=10, mew=1.5, label="peak")
+    im = axes[1].imshow(L, origin="lower", cmap="viridis", aspect="auto",
+                        extent=(PAN_GRID[0], PAN_GRID[-1], TILT_GRID[0], TILT_GRID[-1]))
+    fig.colorbar(im, ax=axes[1], label="likelihood (relative)")
+    axes[1].plot(f.pan, f.tilt, "o", ms=14, mfc="none", mec="white", mew=2.5,
+                 label=f"true pose ({f.pan:.1f}, {f.tilt:.1f})")
+    axes[1].plot(pan, tilt, "+", color=style.TRUE, ms=14, mew=2,
+                 label=f"peak, the estimate ({pan:.1f}, {tilt:.1f})")
     axes[1].set_xlabel("pan (degrees)"); axes[1].set_ylabel("tilt (degrees)")
-    axes[1].set_title("Fig. 7b: likelihood over head pan and tilt"); axes[1].legend(fontsize=7)
-    save_figure(fig, out / "fig7b_pose_likelihood.png")
+    axes[1].set_title("Fig. 7b: likelihood over head pan and tilt")
+    axes[1].legend(loc="upper left", bbox_to_anchor=(1.25, 1.0), frameon=False)
+    style.save(fig, out / "fig7b_pose_likelihood.png")
     rows = [("7b", "true pan, tilt", f"{f.pan:.2f}, {f.tilt:.2f}"),
             ("7b", "peak pan, tilt", f"{pan:.2f}, {tilt:.2f}"),
             ("7b", "error (degrees, larger of pan and tilt)", f"{max(abs(pan - f.pan), abs(tilt - f.tilt)):.2f}")]
@@ -77,4 +81,10 @@ def demo(out: Path, seed: int = 0) -> None:
                f"{'target' if order[look] == target else 'distractor'}")
         cv2.putText(img, cap, (6, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.42, (0, 0, 0), 1)
         frames += [Image.fromarray(img)] * 4
-    write_gif(out, frames, 300)
+    write_gif(out, frames, 300,
+              caption="Gaze following (Brooks & Meltzoff 2002, 2005): one 18-month-old who has "
+              "lived 18 months of the experience schedule watches the adult turn to a target "
+              "with her eyes open, closed, under a blindfold and under a headband.",
+              legend="Top text: the eyes as the infant read them from the image, its P(she "
+              "acts on what she turned to), and whether its first look went to the target or "
+              "the distractor.")

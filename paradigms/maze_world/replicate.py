@@ -10,10 +10,10 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from infantsim.records import save_figure, write_csv, write_gif  # noqa: E402
+from analysis import style  # noqa: E402
+from infantsim.records import write_csv, write_gif  # noqa: E402
 from infantsim.runner import subject_seed  # noqa: E402
 from infantsim.stages import Stage  # noqa: E402
 from stimuli.mazes import Layout, random_maze  # noqa: E402
@@ -72,21 +72,21 @@ def fig4c_claim_rate(n_seeds: int = 30, first_seed: int = 0) -> tuple[int, int]:
 
 
 def _maze_axes(ax, layout: Layout) -> None:
-    ax.imshow(~layout.free, cmap="Greys", origin="lower", vmin=0, vmax=1.6,
+    walls = matplotlib.colors.ListedColormap(["white", style.WALL])
+    ax.imshow(~layout.free, cmap=walls, origin="lower", vmin=0, vmax=1,
               extent=(0.5, layout.width + 0.5, 0.5, layout.height + 0.5))
     for i, (x, y) in enumerate(layout.goals):
-        ax.add_patch(matplotlib.patches.Ellipse((x, y), 0.9, 0.6, fc=str(0.95 - 0.3 * i), ec="k"))
-        ax.text(x, y, str(i + 1), ha="center", va="center", fontsize=7)
-    ax.plot(*layout.start, "k*", ms=9)
+        ax.add_patch(matplotlib.patches.Ellipse((x, y), 0.9, 0.7, fc="#F0E442", ec="k", zorder=5))
+        ax.text(x, y, str(i + 1), ha="center", va="center", fontsize=7, weight="bold", zorder=6)
+    ax.plot(*layout.start, "k*", ms=9, label="start")
     ax.set_xticks([1, layout.width]); ax.set_yticks([1, layout.height])
+    ax.set_xlabel("x (cells)"); ax.set_ylabel("y (cells)")
 
 
-def _path(ax, layout: Layout, states, style, label, offset: float = 0.0) -> None:
+def _path(ax, layout: Layout, states, ls, colour, label, offset: float = 0.0) -> None:
     xy = np.array([layout.xy(s) for s in states], dtype=float) + offset
-    t = np.linspace(0.85, 0.0, len(xy))        # light early, dark late (as in Fig. 4a)
-    for i in range(len(xy) - 1):
-        ax.plot(xy[i:i + 2, 0], xy[i:i + 2, 1], style, color=str(t[i]), lw=2)
-    ax.plot([], [], style, color="0.3", label=label)
+    ax.plot(xy[:, 0], xy[:, 1], ls, color=colour, lw=2, label=label)
+    ax.plot(*xy[-1], "o", color=colour, ms=5)
 
 
 def scaling(sizes=SIZES, mazes: int = 10, trajectories: int = 50, seed: int = 0):
@@ -131,12 +131,14 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
 
     # Fig. 3c: true and learned kernels
     k_true, k_learned = true_kernel(p["p_success"]), learner.forward.kernel()
-    fig, axes = plt.subplots(1, 2, figsize=(7, 3.2))
+    fig, axes = style.figure(1, 2, figsize=(7.5, 3.2))
     for ax, k, title in zip(axes, (k_true, k_learned), ("true", "learned (500 babbling steps)")):
-        ax.imshow(k, cmap="gray", vmin=0, vmax=1)
+        im = ax.imshow(k, cmap="gray", vmin=0, vmax=1)
         ax.set_xticks(range(5), ACTIONS); ax.set_yticks(range(5), ACTIONS)
-        ax.set_xlabel("effect"); ax.set_ylabel("action"); ax.set_title(title)
-    save_figure(fig, out / "fig3c_kernel.png")
+        ax.set_xlabel("effect (displacement)"); ax.set_ylabel("motor command"); ax.set_title(title)
+    fig.colorbar(im, ax=axes, label="P(effect | command)")
+    fig.suptitle("Fig. 3c: the forward model's action-outcome kernel")
+    style.save(fig, out / "fig3c_kernel.png")
     for a in range(N_ACTIONS):
         for e in range(N_ACTIONS):
             numbers.append(("3c", f"true P({ACTIONS[e]}|{ACTIONS[a]})", f"{k_true[a, e]:.4f}"))
@@ -147,26 +149,29 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
     rng = trial["rng"]
     demo_states, demo_actions, _ = instructor_run(env, trial["instructor"], 0, rng)
     ok, n, path = imitate(learner, env, 0, rng)
-    fig, ax = plt.subplots(figsize=(5, 5))
+    fig, ax = style.figure(figsize=(7.2, 5))
     _maze_axes(ax, layout)
-    _path(ax, layout, demo_states, "--", f"instructor ({len(demo_actions)} steps)")
-    _path(ax, layout, path, "-", f"observer ({n} steps, {'reached' if ok else 'not reached'})",
-          offset=0.18)
-    ax.legend(loc="lower right", fontsize=7); ax.set_title("Fig. 4a: imitation of a route to goal 1")
-    save_figure(fig, out / "fig4a_imitation.png")
+    _path(ax, layout, demo_states, "--", style.INSTRUCTOR, f"instructor ({len(demo_actions)} steps)")
+    _path(ax, layout, path, "-", style.LEARNER,
+          f"observer ({n} steps, {'reached' if ok else 'did not reach'} goal 1)", offset=0.18)
+    ax.plot([], [], "o", color="#F0E442", mec="k", label="goals 1-3 (numbered)")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False)
+    ax.set_title("Fig. 4a: imitation of a route to goal 1 (brown: walls; dots: where each ended)")
+    style.save(fig, out / "fig4a_imitation.png")
     numbers += [("4a", "instructor steps", str(len(demo_actions))), ("4a", "observer steps", str(n)),
                 ("4a", "observer reached goal 1", str(ok))]
 
     # Fig. 4c: goal posterior in 5-step epochs
     epochs, acc = trial["epochs"], epoch_means(trial["accumulated"])
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4), sharey=True)
+    fig, axes = style.figure(1, 2, figsize=(9, 3.4), sharey=True)
     for ax, e, title in zip(axes, (epochs, acc), ("per step (Eq. 8, the paper's)",
                                                   "accumulated (our variant)")):
         for g in range(e.shape[1]):
             ax.plot(range(1, len(e) + 1), e[:, g], "o-", label=f"goal {g + 1}")
         ax.set_xlabel(f"epoch ({EPOCH} steps)"); ax.set_title(title)
-    axes[0].set_ylabel("P(goal)"); axes[0].legend()
-    save_figure(fig, out / "fig4c_intent.png")
+    axes[0].set_ylabel("P(goal | observed steps)"); axes[0].legend(title="goal")
+    fig.suptitle("Fig. 4c: the instructor's goal inferred while she walks to goal 1")
+    style.save(fig, out / "fig4c_intent.png")
     numbers.append(("4c", "trajectory steps", str(len(trial["actions"]))))
     for i, row in enumerate(epochs):
         numbers.append(("4c", f"epoch {i + 1} per-step posterior",
@@ -179,17 +184,20 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
     numbers.append(("4c", f"goal 1 argmax in every epoch (seeds 0-{total - 1})", f"{hits}/{total}"))
 
     # Fig. 4d: prior maps P(a|s, goal 2)
-    fig, axes = plt.subplots(1, 4, figsize=(12, 3.2))
+    fig, axes = style.figure(1, 4, figsize=(13, 3.4))
+    cmap = matplotlib.colormaps["viridis"].with_extremes(bad=style.WALL)   # walls
     for a, ax in zip(range(4), axes):
         m = np.zeros((layout.height, layout.width))
         for s in range(layout.n_states):
             x, y = layout.xy(s)
             m[y - 1, x - 1] = learner.policy(s, 1)[a] if layout.free[y - 1, x - 1] else np.nan
-        cmap = matplotlib.colormaps["gray"].with_extremes(bad="tab:brown")   # walls
-        ax.imshow(m, cmap=cmap, origin="lower", vmin=0, vmax=1,
-                  extent=(0.5, layout.width + 0.5, 0.5, layout.height + 0.5))
-        ax.set_title(f"P({ACTIONS[a]} | s, goal 2)")
-    save_figure(fig, out / "fig4d_prior.png")
+        im = ax.imshow(m, cmap=cmap, origin="lower", vmin=0, vmax=1,
+                       extent=(0.5, layout.width + 0.5, 0.5, layout.height + 0.5))
+        ax.set_title(f"P({ACTIONS[a]} | s, goal 2)"); ax.set_xlabel("x (cells)")
+    axes[0].set_ylabel("y (cells)")
+    fig.colorbar(im, ax=axes, label="P(action | state, goal 2); brown: wall", shrink=0.9)
+    fig.suptitle("Fig. 4d: the learned prior model for goal 2")
+    style.save(fig, out / "fig4d_prior.png")
     start = layout.start_state
     numbers.append(("4d", "P(a | start, goal 2) N S E W X",
                     " ".join(f"{x:.3f}" for x in learner.policy(start, 1))))
@@ -202,12 +210,12 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
     sds = [np.std([t for n, t, _ in rows if n == s]) for s in sizes]
     slope = loglog_slope(rows, 100, 10_000)
     slope_all = loglog_slope(rows, 0, 10**9)
-    fig, ax = plt.subplots(figsize=(4.5, 3.5))
+    fig, ax = style.figure(figsize=(4.5, 3.5))
     ax.errorbar(sizes, means, yerr=sds, fmt="o-")
     ax.set_xscale("log"); ax.set_yscale("log")
     ax.set_xlabel("number of states"); ax.set_ylabel("learning time (s)")
     ax.set_title(f"Fig. 5a: slope {slope:.2f} (10x10-100x100)")
-    save_figure(fig, out / "fig5a_scaling.png")
+    style.save(fig, out / "fig5a_scaling.png")
     for s, m_, sd in zip(sizes, means, sds):
         steps = np.mean([k for n, _, k in rows if n == s])
         numbers.append(("5a", f"{s} states: mean seconds (SD)", f"{m_:.6f} ({sd:.6f})"))
@@ -225,13 +233,15 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
         x, y = layout.xy(s)
         if layout.free[y - 1, x - 1]:
             ent[y - 1, x - 1] = one.action_entropy(s, 0)
-    fig, ax = plt.subplots(figsize=(5, 5))
-    im = ax.imshow(ent, cmap=matplotlib.colormaps["gray_r"].with_extremes(bad="tab:brown"),
+    fig, ax = style.figure(figsize=(6.2, 5))
+    im = ax.imshow(ent, cmap=matplotlib.colormaps["viridis"].with_extremes(bad=style.WALL),
                    origin="lower", vmin=0, vmax=math.log(N_ACTIONS),
                    extent=(0.5, layout.width + 0.5, 0.5, layout.height + 0.5))
-    fig.colorbar(im, ax=ax, label="entropy of P(a|s, goal 1) (nats)")
-    ax.set_title("Fig. 5b: criticality (light = low entropy; brown = wall)")
-    save_figure(fig, out / "fig5b_entropy.png")
+    fig.colorbar(im, ax=ax, label="entropy of P(a | s, goal 1) (nats)")
+    ax.set_xlabel("x (cells)"); ax.set_ylabel("y (cells)")
+    ax.set_title("Fig. 5b: criticality after one trajectory\n(dark: low entropy, critical; "
+                 "yellow: unvisited; brown: wall)")
+    style.save(fig, out / "fig5b_entropy.png")
     visited = sorted(set(s1))
     numbers += [("5b", "states on the training trajectory", str(len(visited))),
                 ("5b", "mean entropy on the trajectory (nats)",
@@ -303,4 +313,10 @@ def demo(out: Path, seed: int = 0) -> None:
         guess = _argmax(post, rng) + 1
         frames.append(_frame(layout, {"instructor": s2}, {"instructor": states[:i + 2]},
                              f"3. inferring intent: best guess goal {guess} (true goal {g + 1})", post))
-    write_gif(out, frames, 120)
+    write_gif(out, frames, 120,
+              caption="Maze world (Shon et al. 2007, Fig. 4), condition standard, the paper's "
+              "protocol (stage 4): 1. the instructor walks to goal 1; 2. the learner imitates "
+              "the route; 3. the learner infers the goal of a new walk (Eq. 8).",
+              legend="Numbered ellipses: goals 1-3. Star: start. Red dot and line: the "
+              "instructor and her path. Blue dot and line: the learner and its path. Black "
+              "cells: walls. Bars (part 3): P(goal) after each step.")

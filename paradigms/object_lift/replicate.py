@@ -7,11 +7,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from infantsim.histogram import SparseHistogram  # noqa: E402
-from infantsim.records import save_figure, write_csv, write_gif  # noqa: E402
+from analysis import style  # noqa: E402
+from infantsim.records import write_csv, write_gif  # noqa: E402
 from infantsim.runner import single_threaded, subject_seed  # noqa: E402
 from infantsim.protocol import Subject  # noqa: E402
 
@@ -66,25 +66,31 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
                ("8", "switch iteration", str(res.measures["switch_iteration"])),
                ("8", "robot success, last 20 iterations", f"{res.measures['robot_success_rate']:.2f}")]
 
-    # Fig. 8: log likelihood per iteration of the two most probable actions
-    fig, ax = plt.subplots(figsize=(7, 3.5))
-    for a in top:
+    # Fig. 8: Eq. 9's score per iteration of every action the robot chose (the one it
+    # picks is the highest at that iteration; filled marks show the choice)
+    chosen = list(dict.fromkeys(robot[robot.chosen].sort_values("iteration").action))
+    fig, ax = style.figure(figsize=(8, 3.8))
+    for k, a in enumerate(chosen):
         r = robot[robot.action == a]
         kind = "two-handed" if r.two_handed.iloc[0] else "one-handed"
-        ax.plot(r.iteration, r.score, "o-", ms=3, label=f"action {a} ({kind})")
+        c = style.COLOURS[k % len(style.COLOURS)]
+        ax.plot(r.iteration, r.score, "-", color=c, lw=1.2, label=f"action {a} ({kind})")
+        pick = r[r.chosen]
+        ax.plot(pick.iteration, pick.score, "o", color=c, ms=4)
         for it, sc in zip(r.iteration, r.score):
             numbers.append(("8", f"iteration {it} action {a} log P(goal|a,s) + log P(a|s)", f"{sc:.3f}"))
     sw = res.measures["switch_iteration"]
     if sw == sw:
-        ax.axvline(sw, color="k", ls="--", lw=1, label=f"switch (iteration {int(sw)})")
-    ax.set_xlabel("robot iteration"); ax.set_ylabel("log likelihood (Eq. 9)")
-    ax.set_title("Fig. 8: the two most probable actions (and the one switched to)")
-    ax.legend(fontsize=7)
-    save_figure(fig, out / "fig8_switch.png")
+        ax.axvline(sw, color="k", ls="--", lw=1, label=f"first two-handed choice (iteration {int(sw)})")
+    ax.plot([], [], "ko", ms=4, label="chosen at that iteration")
+    ax.set_xlabel("robot iteration"); ax.set_ylabel("log P(goal | a, s) + log P(a | s) (Eq. 9)")
+    ax.set_title(f"Fig. 8: the {len(chosen)} actions the robot chose, and its switch to two hands")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    style.save(fig, out / "fig8_switch.png")
 
     # Fig. 9, left: prior against forward-model likelihood at iterations 1 and 40
     last = int(robot.iteration.max())
-    fig, axes = plt.subplots(1, 2, figsize=(7, 3.2), sharey=True)
+    fig, axes = style.figure(1, 2, figsize=(7.5, 3.4), sharey=True)
     for ax, it in zip(axes, (1, last)):
         r = robot[(robot.iteration == it) & robot.action.isin(top)].set_index("action").loc[top]
         x = np.arange(len(top))
@@ -95,16 +101,21 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
         for a, pr, fw in zip(top, r.prior_loglik, r.forward_loglik):
             numbers.append(("9 left", f"iteration {it} action {a} prior / forward", f"{pr:.3f} / {fw:.3f}"))
     axes[0].legend(fontsize=7); axes[0].set_ylabel("log likelihood")
-    save_figure(fig, out / "fig9_left_prior_forward.png")
+    for ax in axes:
+        ax.set_xlabel("action (1h: one-handed, 2h: two-handed)")
+    fig.suptitle("Fig. 9, left: prior against forward model, first and last iteration")
+    style.save(fig, out / "fig9_left_prior_forward.png")
 
     # Fig. 9, right: sparse histograms of box displacement per push
     rng = np.random.default_rng(subject_seed(seed, "object_lift/pushes", 1))
     hist = push_displacements(5 if quick else 20, rng, p)
     side = int(round(2 * HALF / CELL))
-    fig, axes = plt.subplots(1, 3, figsize=(9, 3.2))
+    fig, axes = style.figure(1, 3, figsize=(10, 3.4))
+    vmax = max(hist.probs(k).max() for k in range(len(PUSHES)))
     for k, (ax, d) in enumerate(zip(axes, PUSHES)):
         img = hist.probs(k).reshape(side, side)
-        ax.imshow(img, cmap="gray_r", origin="lower", extent=(-HALF * 100, HALF * 100, -HALF * 100, HALF * 100))
+        im = ax.imshow(img, cmap="gray_r", origin="lower", vmin=0, vmax=vmax,
+                       extent=(-HALF * 100, HALF * 100, -HALF * 100, HALF * 100))
         ax.set_title(f"push {d}"); ax.set_xlabel("dx (cm)")
         cells = hist.seen(k)
         numbers.append(("9 right", f"push {d}: occupied 1 cm cells", str(len(cells))))
@@ -112,7 +123,9 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
                         for c, n in cells.items() for _ in range(int(n))], axis=0)
         numbers.append(("9 right", f"push {d}: mean displacement (cm)", f"{mean[0] * 100:.1f}, {mean[1] * 100:.1f}"))
     axes[0].set_ylabel("dy (cm)")
-    save_figure(fig, out / "fig9_right_pushes.png")
+    fig.colorbar(im, ax=axes, label="P(box displacement in 1 cm cell | push)", shrink=0.9)
+    fig.suptitle("Fig. 9, right: where each push moves the box")
+    style.save(fig, out / "fig9_right_pushes.png")
     numbers.append(("9 right", "push classification accuracy", f"{res.measures['push_classification_accuracy']:.3f}"))
 
     write_csv(out / "figures.csv", ["figure", "quantity", "value"], numbers)
@@ -151,4 +164,9 @@ def demo(out: Path, seed: int = 0) -> None:
                         f"({'two' if hands2[chosen[i]] else 'one'}-handed)", (4, 14),
                         cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 1)
             frames.append(Image.fromarray(img))
-    write_gif(out, frames, 60)
+    write_gif(out, frames, 60,
+              caption="Object lift (Shon et al. 2007, section 4.3), condition frames_differ: "
+              "the robot's first try (one-handed, learned from watching) fails; after it "
+              "switches to a two-handed action the box lifts.",
+              legend="Top text: the robot's try and the action it chose. Grey shapes: the two "
+              "arms and the box.")
