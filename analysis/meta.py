@@ -30,8 +30,11 @@ def simulated(subjects: pd.DataFrame, measure: str, factors) -> list[dict]:
     for key, g in subjects.groupby(factors, sort=True):
         key = key if isinstance(key, tuple) else (key,)
         d, v = dz_with_variance(g[measure])
-        label = "simulated " + " ".join(str(k) for k in key)
-        out.append({"label": label, "d": d, "d_var": v, "n": len(g)})
+        parts = dict(zip(factors, key))
+        label = "simulated " + ", ".join(
+            f"{v:g} months" if f == "age_months" else str(v) for f, v in parts.items())
+        out.append({"label": label, "d": d, "d_var": v, "n": len(g),
+                    "group": str(parts.get("condition", key[0]))})
     return out
 
 
@@ -114,7 +117,7 @@ def forest_plot(s: dict, path: Path) -> None:
     for sm in sims:
         e = 1.96 * math.sqrt(sm["d_var"])
         rows.append((f"{sm['label']} (n = {sm['n']})", sm["d"], sm["d"] - e, sm["d"] + e, "sim"))
-        by_cond.setdefault(sm["label"].split()[1], []).append(sm)
+        by_cond.setdefault(sm["group"], []).append(sm)
     for cond, group in by_cond.items():
         if len(group) > 1:
             p = pool([g["d"] for g in group], [g["d_var"] for g in group])

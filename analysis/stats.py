@@ -213,14 +213,17 @@ def partial_eta2_ci(f: float, df1: float, df2: float, level: float = 0.90) -> tu
     eta2 = lambda / (lambda + df1 + df2 + 1) at the noncentrality bounds."""
     lo_q, hi_q = (1 + level) / 2, (1 - level) / 2
 
+    def g(lam, q):
+        c = stats.ncf.cdf(f, df1, df2, lam)
+        return (0.0 if not math.isfinite(c) else c) - q    # far out, scipy's cdf is NaN: 0
+
     def bound(q):
-        g = lambda lam: stats.ncf.cdf(f, df1, df2, lam) - q
-        if g(0.0) < 0:            # even lambda = 0 puts F above this quantile
+        if g(0.0, q) < 0:         # even lambda = 0 puts F above this quantile
             return 0.0
-        hi = max(10.0, 10 * f * df1)
-        while g(hi) > 0:
+        hi = max(10.0, 2 * f * df1)
+        while g(hi, q) > 0:
             hi *= 2
-        return optimize.brentq(g, 0.0, hi)
+        return optimize.brentq(g, 0.0, hi, args=(q,))
     l1, l2 = bound(lo_q), bound(hi_q)
     conv = lambda lam: lam / (lam + df1 + df2 + 1)
     return conv(l1), conv(l2)

@@ -4,6 +4,7 @@ evidence, the factorial model, the meta-analysis, tidy CSV, standalone HTML and 
 import html.parser
 import json
 import math
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -162,14 +163,17 @@ def test_html_is_a_standalone_page(battery, tmp_path):
     try:
         from playwright.sync_api import sync_playwright
     except ImportError:
-        return                             # no browser here: the parse above is the check
+        pytest.skip("playwright is not installed (the parse above still checked the page)")
     path = tmp_path / "report.html"
     path.write_text(page, encoding="utf-8")
     with sync_playwright() as pw:
         try:
             browser = pw.chromium.launch()
-        except Exception:                  # playwright without its browser installed
-            return
+        except Exception:                  # playwright's own browser absent: a system one
+            exe = shutil.which("chromium") or shutil.which("chromium-browser")
+            if exe is None:
+                pytest.skip("no Chromium for playwright")
+            browser = pw.chromium.launch(executable_path=exe)
         tab = browser.new_page()
         tab.goto(path.as_uri())
         assert tab.locator("table").count() == p.tags.count("table")
@@ -184,6 +188,19 @@ def test_latex_escapes_text_mode_symbols(battery):
     body = tex.split("\\begin{document}", 1)[1]
     assert "η" not in body and "χ" not in body and "²" not in body
     assert " < ." not in body and "$<$" in body
+
+
+def test_latex_compiles_where_a_tex_engine_is_installed(battery, tmp_path):
+    import subprocess
+    from analysis.tables import report
+    engine = shutil.which("pdflatex") or shutil.which("lualatex")
+    if engine is None:
+        pytest.skip("no TeX engine installed (the escaping test still runs)")
+    (tmp_path / "report.tex").write_text(report(battery, "latex"))
+    r = subprocess.run([engine, "-interaction=nonstopmode", "-halt-on-error", "report.tex"],
+                       cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout[-2000:]
+    assert (tmp_path / "report.pdf").stat().st_size > 0
 
 
 def test_apa_has_one_paragraph_per_planned_comparison(battery):
