@@ -601,30 +601,37 @@ def report(folder: Path, fmt: str = "md", out: Path | None = None, equal_var: bo
     """The report of every paradigm under `folder`: Markdown, a LaTeX document, a
     standalone HTML page (figures embedded), APA text, or (csv) tidy tables written to
     `out` (default `folder/tables`), one CSV per table kind; returns the text to print."""
-    from infantsim.records import atomic_write
-    parts, frames = [], {}
+    items = []
     for p in find_results(Path(folder)):
         manifest, subjects, trials = load_paradigm(p)
         t = paradigm_tables(manifest, subjects, trials, equal_var, correction)
         write_figures(t, subjects, p)
+        items.append((t, subjects, p))
+    return render_report(items, fmt, Path(out) if out is not None else Path(folder) / "tables")
+
+
+def render_report(items, fmt: str, csv_dir: Path) -> str:
+    """`report` from tables already computed: [(tables, subjects, paradigm folder)]."""
+    from infantsim.records import atomic_write
+    parts, frames = [], {}
+    for t, subjects, folder in items:
         if fmt == "csv":
             for k, v in tidy(t).items():
                 frames.setdefault(k, []).append(v)
         elif fmt == "apa":
             parts.append(f"{t['paradigm']}: {t['design'].study}\n\n" + "\n\n".join(apa_paragraphs(t, subjects)))
         elif fmt == "html":
-            parts.append(render(t, "html") + _embed(p))
+            parts.append(render(t, "html") + _embed(folder))
         else:
             parts.append(render(t, fmt))
     if fmt == "csv":
-        dest = Path(out) if out is not None else Path(folder) / "tables"
-        dest.mkdir(parents=True, exist_ok=True)
+        csv_dir.mkdir(parents=True, exist_ok=True)
         written = []
         for k, v in frames.items():
             buf = io.StringIO()
             pd.concat(v, ignore_index=True).to_csv(buf, index=False, lineterminator="\n")
-            atomic_write(dest / f"{k}.csv", buf.getvalue().encode())
-            written.append(str(dest / f"{k}.csv"))
+            atomic_write(csv_dir / f"{k}.csv", buf.getvalue().encode())
+            written.append(str(csv_dir / f"{k}.csv"))
         return "\n".join(written) + "\n"
     if fmt == "html":
         return HTML_PAGE.format(title="infantsim report", body="\n".join(parts))

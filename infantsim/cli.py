@@ -179,9 +179,8 @@ def cmd_run(args) -> int:
         if diff is not None:
             raise InfantsimError(f"{where} holds a run with {diff}; use another --out, or add "
                                  "--overwrite to replace it")
-    for p, subjects, manifest in jobs:
-        _run_paradigm(args, out, p, subjects, manifest)
-    _write_report(out, args.format)
+    items = [_run_paradigm(args, out, p, subjects, manifest) for p, subjects, manifest in jobs]
+    _write_report(out, args.format, items)
     return 0
 
 
@@ -194,7 +193,7 @@ def _stored_run(folder: Path) -> dict:
         return {}
 
 
-def _run_paradigm(args, out: Path, p, subjects, manifest) -> None:
+def _run_paradigm(args, out: Path, p, subjects, manifest) -> tuple:
     import contextlib
     import signal
     from .records import PartStore, run_key, write_paradigm
@@ -206,8 +205,7 @@ def _run_paradigm(args, out: Path, p, subjects, manifest) -> None:
     elif store.key() is None and (final / "manifest.json").exists():
         print(f"{p.name}: all {len(subjects)} subjects are already in {final}; nothing to run",
               file=sys.stderr)
-        _print_summary(final)
-        return
+        return _print_summary(final)
     store.prepare(run_key(manifest))
     done, damaged = store.finished(subjects)
     if damaged:
@@ -240,23 +238,25 @@ def _run_paradigm(args, out: Path, p, subjects, manifest) -> None:
     folder = write_paradigm(out, p.name, store.tables(subjects, p.measures), manifest)
     store.remove()
     print(f"wrote {folder}/subjects.csv, trials.csv, manifest.json", file=sys.stderr)
-    _print_summary(folder)
+    return _print_summary(folder)
 
 
-def _print_summary(folder: Path) -> None:
+def _print_summary(folder: Path) -> tuple:
+    """Print a paradigm's summary and draw its figures; returns its tables for the report."""
     from analysis.tables import paradigm_tables, summary, write_figures
     from .records import load_paradigm
     manifest, subj, trials = load_paradigm(folder)
     t = paradigm_tables(manifest, subj, trials)
     write_figures(t, subj, folder)
     print(summary(t) + "\n")
+    return t, subj, folder
 
 
-def _write_report(out: Path, fmt: str) -> None:
-    """The full report of a run's folder: OUT/report.EXT, or OUT/tables/*.csv."""
-    from analysis.tables import report
+def _write_report(out: Path, fmt: str, items: list) -> None:
+    """The full report of the run's paradigms: OUT/report.EXT, or OUT/tables/*.csv."""
+    from analysis.tables import render_report
     from .records import atomic_write
-    text = report(out, fmt)
+    text = render_report(items, fmt, out / "tables")
     if fmt == "csv":
         print(f"full tables: {out / 'tables'}", file=sys.stderr)
         return
