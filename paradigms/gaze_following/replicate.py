@@ -77,6 +77,8 @@ def demo(out: Path, seed: int = 0) -> None:
         order = np.argsort([o.x for o in env.objects])
         env.step({"learner": int(order[look])})
         img = env.render().copy()
+        t = env.objects[target]
+        cv2.drawMarker(img, (t.x, t.y - t.size - 12), (220, 40, 40), cv2.MARKER_TRIANGLE_DOWN, 14, 2)
         cap = (f"eyes seen {cue}, P(follow) {w:.2f}: "
                f"{'target' if order[look] == target else 'distractor'}")
         cv2.putText(img, cap, (6, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.42, (0, 0, 0), 1)
@@ -85,6 +87,6 @@ def demo(out: Path, seed: int = 0) -> None:
               caption="Gaze following (Brooks & Meltzoff 2002, 2005): one 18-month-old who has "
               "lived 18 months of the experience schedule watches the adult turn to a target "
               "with her eyes open, closed, under a blindfold and under a headband.",
-              legend="Top text: the eyes as the infant read them from the image, its P(she "
-              "acts on what she turned to), and whether its first look went to the target or "
-              "the distractor.")
+              legend="Red triangle: the object she turned to (the target). Green ring: the "
+              "infant's first look. Top text: the eyes as the infant read them from the image, "
+              "its P(she acts on what she turned to), and whether it looked at the target.")
