@@ -34,17 +34,23 @@ def _g(s, c):
     return s[s.condition == c].target_acts
 
 
+def _above_controls_and_device(s, measure="target_acts"):
+    """DI and DT each >= 1.5 acts above baseline and adult manipulation, and DI above the
+    device, every contrast p < .001 (Welch)."""
+    g = lambda c: s[s.condition == c][measure]
+    di, dt = g("demonstration_intention"), g("demonstration_target")
+    for group, controls in ((di, ("baseline", "adult_manipulation", "device")),
+                            (dt, ("baseline", "adult_manipulation"))):
+        for control in controls:
+            c = g(control)
+            assert group.mean() - c.mean() >= 1.5, control
+            assert stats.ttest_ind(group, c, equal_var=False).pvalue < 0.001, control
+
+
 def test_18_month_olds_re_enact_what_was_meant(batch18):
     s = batch18
-    di, dt = _g(s, "demonstration_intention"), _g(s, "demonstration_target")
-    assert abs(di.mean() - dt.mean()) <= 1.0
-    for group in (di, dt):
-        for control in ("baseline", "adult_manipulation"):
-            c = _g(s, control)
-            assert group.mean() - c.mean() >= 1.5
-            assert stats.ttest_ind(group, c).pvalue < 0.001
-    dev = _g(s, "device")
-    assert di.mean() - dev.mean() >= 1.5 and stats.ttest_ind(di, dev).pvalue < 0.001
+    assert abs(_g(s, "demonstration_intention").mean() - _g(s, "demonstration_target").mean()) <= 1.0
+    _above_controls_and_device(s)
 
 
 def test_12_month_olds_need_stage_4_for_the_unseen_goal(batch18):
@@ -109,15 +115,7 @@ def test_like_me_is_a_graded_body_correspondence():
 
 
 def test_experienced_18_month_olds_re_enact_and_not_for_a_device(lived18):
-    s = lived18
-    di, dt = _g(s, "demonstration_intention"), _g(s, "demonstration_target")
-    for group in (di, dt):
-        for control in ("baseline", "adult_manipulation"):
-            c = _g(s, control)
-            assert group.mean() - c.mean() >= 1.5
-            assert stats.ttest_ind(group, c, equal_var=False).pvalue < 0.001
-    dev = _g(s, "device")
-    assert di.mean() - dev.mean() >= 1.5 and stats.ttest_ind(di, dev, equal_var=False).pvalue < 0.001
+    _above_controls_and_device(lived18)
 
 
 def test_no_watched_actions_no_re_enactment():
@@ -150,13 +148,8 @@ def test_re_enactment_rises_from_12_to_24_months():
 def test_failed_intent_battery_as_the_issue_states_it():
     # issue 10: 18 months, 40 per condition, novel test toys (seed 1, as the README)
     s = _experience([18], 40)
-    di, dt = _g(s, "demonstration_intention"), _g(s, "demonstration_target")
-    assert abs(di.mean() - dt.mean()) <= 1.0
-    for group in (di, dt):
-        for control in ("baseline", "adult_manipulation"):
-            c = _g(s, control)
-            assert group.mean() - c.mean() >= 1.5
-            assert stats.ttest_ind(group, c, equal_var=False).pvalue < 0.001
+    assert abs(_g(s, "demonstration_intention").mean() - _g(s, "demonstration_target").mean()) <= 1.0
+    _above_controls_and_device(s)
     from paradigms.failed_intent.protocol import THRESHOLDS, sweep_measure
     for th in THRESHOLDS:
         d = s[s.condition == "demonstration_intention"][sweep_measure(th)]
