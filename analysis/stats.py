@@ -404,17 +404,19 @@ def pattern_check(df: pd.DataFrame, pattern, orders=None, equal_var: bool = Fals
                      f"(|d| < {pattern.sesoi:g})"}[expect]
     if t.test == "none":
         return ("not testable", t, p_eq, words)
-    alpha = pattern.alpha
-    sig = t.p < alpha
+    return (verdict(expect, t.statistic, t.p, p_eq, pattern.alpha), t, p_eq, words)
+
+
+def verdict(expect: str, statistic: float, p: float, p_tost: float, alpha: float = 0.05) -> str:
+    """The verdict on a published pattern from the test's p and the TOST's p (both
+    corrected for the family of patterns, when the caller corrects)."""
+    sig = p < alpha
     if expect == "none":
-        verdict = "reproduced" if p_eq < alpha else ("not reproduced" if sig else "inconclusive")
-    else:
-        right = t.statistic > 0 if expect == "greater" else t.statistic < 0
-        if sig:
-            verdict = "reproduced" if right else "not reproduced"
-        else:
-            verdict = "not reproduced" if p_eq < alpha else "inconclusive"
-    return (verdict, t, p_eq, words)
+        return "reproduced" if p_tost < alpha else ("not reproduced" if sig else "inconclusive")
+    right = statistic > 0 if expect == "greater" else statistic < 0
+    if sig:
+        return "reproduced" if right else "not reproduced"
+    return "not reproduced" if p_tost < alpha else "inconclusive"
 
 
 def dz_with_variance(x) -> tuple[float, float]:

@@ -19,7 +19,7 @@ from infantsim.protocol import Design
 from infantsim.records import find_results, load_paradigm
 
 from .stats import (apa, describe, design_tests, effect_text, fmt_level, pattern_check,
-                    planned_contrasts, statistic_text)
+                    planned_contrasts, statistic_text, verdict)
 
 FORMATS = ("md", "csv", "latex", "html", "apa")
 
@@ -100,14 +100,17 @@ def paradigm_tables(manifest: dict, subjects: pd.DataFrame, trials: pd.DataFrame
     pats = [pat for pat in design.patterns if _pattern_applies(pat, subjects)]
     patterns = [pattern_check(subjects, pat, orders, equal_var) for pat in pats]
     # one family: the pattern checks, corrected together on the p behind each verdict
+    # one family: the tests and the equivalence tests behind the verdicts are each
+    # corrected over the patterns, and the verdicts use the corrected p
     pattern_rows = []
     if patterns:
-        ps = [(eq if pat.expect == "none" else (t.p if t is not None else math.nan))
-              for pat, (_, t, eq, _) in zip(pats, patterns)]
-        adj = correct_ps(ps, correction)
-        for pat, (verdict, t, eq, words), pa in zip(pats, patterns, adj):
-            pattern_rows.append({"pattern": pat, "verdict": verdict, "test": t, "p_tost": eq,
-                                 "expected": words, "p_adj": pa})
+        p_adj = correct_ps([t.p for _, t, _, _ in patterns], correction)
+        eq_adj = correct_ps([eq for _, _, eq, _ in patterns], correction)
+        for pat, (v, t, eq, words), pa, ea in zip(pats, patterns, p_adj, eq_adj):
+            if v != "not testable":
+                v = verdict(_oriented_expect(words), t.statistic, pa, ea, pat.alpha)
+            pattern_rows.append({"pattern": pat, "verdict": v, "test": t, "p_tost": eq,
+                                 "expected": words, "p_adj": pa, "p_tost_adj": ea})
     meta = None
     if design.meta is not None and design.meta.measure in subjects:
         from .meta import by_age, summary
@@ -118,6 +121,11 @@ def paradigm_tables(manifest: dict, subjects: pd.DataFrame, trials: pd.DataFrame
             "curves": [c for c in curves if c[1]], "trajectory": trajectory_table(subjects),
             "patterns": pattern_rows, "published": published_rows(design, manifest, rows, subjects),
             "meta": meta, "correction": correction, "equal_var": equal_var}
+
+
+def _oriented_expect(words: str) -> str:
+    """The expectation in the sign convention's order, from its words ("a > b")."""
+    return "greater" if " > " in words else "less" if " < " in words else "none"
 
 
 def _pattern_applies(pat, subjects: pd.DataFrame) -> bool:
@@ -284,7 +292,7 @@ def _test_rows(tests) -> list[list[str]]:
 
 
 PATTERN_HEAD = ["published pattern", "measure", "at", "expected", "result", "test", "p",
-                "effect size [CI]", "TOST p", "p adjusted (for the result)"]
+                "p adjusted", "effect size [CI]", "TOST p", "TOST p adjusted"]
 
 
 def _pattern_rows(t: dict) -> list[list[str]]:
@@ -293,8 +301,8 @@ def _pattern_rows(t: dict) -> list[list[str]]:
         pat, test = r["pattern"], r["test"]
         where = ", ".join(f"{k} = {fmt_level(v)}" for k, v in pat.at.items())
         out.append([f"{pat.source} ({pat.status})", pat.measure, where or "all", r["expected"],
-                    r["verdict"], statistic_text(test), _p(test.p), effect_text(test),
-                    _p(r["p_tost"]), _p(r["p_adj"])])
+                    r["verdict"], statistic_text(test), _p(test.p), _p(r["p_adj"]),
+                    effect_text(test), _p(r["p_tost"]), _p(r["p_tost_adj"])])
     return out
 
 
@@ -322,8 +330,9 @@ def sections(t: dict) -> list[tuple[str, str, list, list]]:
     if t["published"]:
         out.append(("published", "Published values (each on its own scale)", PUB_HEAD, _pub_rows(t)))
     if t["patterns"]:
-        out.append(("patterns", f"Published patterns (a null needs equivalence, TOST; p adjusted: "
-                    f"{c} over this table)", PATTERN_HEAD, _pattern_rows(t)))
+        out.append(("patterns", f"Published patterns (a null needs equivalence, TOST; the "
+                    f"results use the p values adjusted by {c} over this table)", PATTERN_HEAD,
+                    _pattern_rows(t)))
     metas = _meta_rows(t)
     if metas:
         out.append(("meta", "Meta-analysis (statsmodels combine_effects; forest_plot.png)",
@@ -472,7 +481,7 @@ def tidy(t: dict) -> dict[str, pd.DataFrame]:
          "measure": r["pattern"].measure,
          "at": ", ".join(f"{k} = {fmt_level(v)}" for k, v in r["pattern"].at.items()),
          "expected": r["expected"], "sesoi_d": r["pattern"].sesoi, "verdict": r["verdict"],
-         "p_tost": r["p_tost"], "p_adjusted_for_verdict": r["p_adj"],
+         "p_tost": r["p_tost"], "p_adjusted": r["p_adj"], "p_tost_adjusted": r["p_tost_adj"],
          **{k: v for k, v in _test_record(par, "patterns", r["test"]).items()
             if k in ("test", "df1", "df2", "statistic", "p", "effect_size_value", "difference", "n")}}
         for r in t["patterns"]])
