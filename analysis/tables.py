@@ -125,7 +125,9 @@ def paradigm_tables(manifest: dict, subjects: pd.DataFrame, trials: pd.DataFrame
 
 def _oriented_expect(words: str) -> str:
     """The expectation in the sign convention's order, from its words ("a > b")."""
-    return "greater" if " > " in words else "less" if " < " in words else "none"
+    if words.startswith("no "):
+        return "none"
+    return "greater" if " > " in words else "less"
 
 
 def _pattern_applies(pat, subjects: pd.DataFrame) -> bool:

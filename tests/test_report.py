@@ -80,6 +80,22 @@ def test_a_null_is_not_reproduced_by_a_nonsignificant_difference():
     assert pattern_check(big, pat)[0] == "reproduced"
 
 
+def test_the_report_gives_each_pattern_the_verdict_of_its_numbers(battery):
+    from analysis.stats import verdict
+    from analysis.tables import paradigm_tables
+    from infantsim.records import load_paradigm
+    t = paradigm_tables(*load_paradigm(battery / "gaze_following"))
+    assert t["patterns"]
+    tested = [r for r in t["patterns"] if r["verdict"] != "not testable"]
+    assert tested
+    for r in tested:
+        expect = r["pattern"].expect
+        if expect != "none" and r["expected"].split()[0] != r["pattern"].levels[0]:
+            expect = {"greater": "less", "less": "greater"}[expect]      # re-oriented
+        assert r["verdict"] == verdict(expect, r["test"].statistic, r["p_adj"], r["p_tost_adj"])
+        assert r["p_adj"] >= r["test"].p and r["p_tost_adj"] >= r["p_tost"]
+
+
 def test_the_factorial_model_equals_statsmodels(battery, tables):
     import statsmodels.formula.api as smf
     from statsmodels.stats.anova import anova_lm
