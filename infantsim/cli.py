@@ -26,9 +26,16 @@ def _build() -> argparse.ArgumentParser:
     p = _Parser(prog="infantsim", description="Simulated developmental imitation experiments "
                 "(Shon, Storz, Meltzoff & Rao 2007).")
     sub = p.add_subparsers(dest="command", parser_class=_Parser, required=True)
-    sub.add_parser("list", help="show every paradigm with its conditions, ages and measures")
+    ls = sub.add_parser("list", help="show every paradigm, or one in full",
+                        description="Every paradigm with its conditions, ages and measures; "
+                        "with a name, that paradigm's settings with their defaults, ranges "
+                        "and meanings. Example: infantsim list gaze_following")
+    ls.add_argument("paradigm", nargs="?", metavar="PARADIGM")
 
-    r = sub.add_parser("run", help="run a batch of simulated subjects")
+    r = sub.add_parser("run", help="run a batch of simulated subjects",
+                       description="Run simulated subjects (every paradigm by default), print a "
+                       "summary and write OUT/report.md. Example: infantsim run gaze_following "
+                       "--age 9 12 --subjects 16 --out results")
     r.add_argument("paradigms", nargs="*", metavar="PARADIGM",
                    help="paradigms to run (default: every registered paradigm)")
     r.add_argument("--subjects", type=int, help="subjects per condition x age (default: the paradigm's)")
@@ -57,7 +64,7 @@ def _build() -> argparse.ArgumentParser:
 
     rep = sub.add_parser("report", help="psychology-style tables of a results folder",
                          description="Tables, tests and published comparisons of a results "
-                         "folder, e.g. `infantsim report results --format apa`.")
+                         "folder. Example: infantsim report results --format apa")
     rep.add_argument("dir", metavar="DIR")
     rep.add_argument("--format", choices=REPORT_FORMATS, default="md",
                      help="md, latex (a document), html (a standalone page, figures embedded), "
@@ -69,20 +76,26 @@ def _build() -> argparse.ArgumentParser:
     rep.add_argument("--correction", choices=("holm", "bonferroni", "fdr_bh", "none"),
                      default="holm", help="correction within each table of tests (default holm)")
 
-    rp = sub.add_parser("replicate", help="reproduce a paradigm's published figures")
+    rp = sub.add_parser("replicate", help="reproduce a paradigm's published figures",
+                        description="Reproduce the paper's figures with its protocol. "
+                        "Example: infantsim replicate maze_world --out figures")
     rp.add_argument("paradigm", metavar="PARADIGM")
     rp.add_argument("--out", required=True, metavar="DIR")
     rp.add_argument("--seed", type=int, default=0)
     rp.add_argument("--quick", action="store_true", help="fewer mazes and sizes (for tests)")
 
-    st = sub.add_parser("stimuli", help="export stimulus sets as PNGs with a CSV of parameters")
+    st = sub.add_parser("stimuli", help="export stimulus sets as PNGs with a CSV of parameters",
+                        description="Export stimuli. Example: infantsim stimuli export faces "
+                        "--set kind=faces --set n=20")
     st_sub = st.add_subparsers(dest="stimuli_command", parser_class=_Parser, required=True)
     ex = st_sub.add_parser("export", help="write a stimulus set to DIR")
     ex.add_argument("dir", metavar="DIR")
     ex.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="kind=faces|scenes, n, seed, pan, tilt, eyes_open, gesture, radius, n_objects")
 
-    d = sub.add_parser("demo", help="animate one subject for teaching")
+    d = sub.add_parser("demo", help="animate one subject for teaching",
+                       description="An animated GIF of one simulated subject, captioned. "
+                       "Example: infantsim demo maze_world --out maze.gif")
     d.add_argument("paradigm", metavar="PARADIGM")
     d.add_argument("--out", required=True, metavar="FILE.gif")
     d.add_argument("--seed", type=int, default=0)
@@ -115,7 +128,44 @@ def _split_sets(items: list[str], names: list[str]) -> dict[str, dict[str, str]]
     return per
 
 
+def _show(value) -> str:
+    if isinstance(value, (list, tuple)):
+        return ",".join(_show(v) for v in value)
+    return "(derived)" if value is None else f"{value:g}" if isinstance(value, float) else str(value)
+
+
+def list_paradigm(p) -> None:
+    """One paradigm in full: its conditions and what each manipulates, its measures, and
+    every setting with its default, what it accepts and what it means."""
+    from .protocol import accepts
+    print(f"{p.name}: {p.title}")
+    print(f"  reference:  {p.reference}")
+    print(f"  env:        {p.env_id}")
+    ages = ", ".join(f"{a:g}" for a in p.default_ages)
+    print(f"  ages:       {ages} months (default); N = {p.default_n} per group")
+    if p.age_range:
+        print(f"              accepted: {p.age_range[0]:g} to {p.age_range[1]:g} months")
+    print("  conditions (what each sets):")
+    for c, sets in p.conditions.items():
+        what = ", ".join(f"{k}={_show(v)}" for k, v in sets.items()) or "the defaults"
+        star = " (default)" if c in p.default_conditions else ""
+        print(f"    {c}{star}: {what}")
+    print("  measures:")
+    for m in p.design.measures:
+        lo, hi = m.bounds({k: st.default for k, st in p.settings.items()})
+        rng = "" if lo is None and hi is None else (
+            f", {'' if lo is None else _show(lo)} to {'' if hi is None else _show(hi)}")
+        unit = f" ({m.unit})" if m.unit else ""
+        print(f"    {m.name} [{m.kind}{rng}]{unit}: {m.description}")
+    print("  settings (--set KEY=VALUE; default; accepts; meaning):")
+    for k, st in p.settings.items():
+        print(f"    {k} = {_show(st.default)}; {accepts(st.parse)}; {st.help}")
+
+
 def cmd_list(args) -> int:
+    if args.paradigm:
+        list_paradigm(registry.get(args.paradigm))
+        return 0
     for p in registry.paradigms().values():
         print(f"{p.name}: {p.title}")
         print(f"  env:        {p.env_id}")

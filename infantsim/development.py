@@ -156,6 +156,9 @@ def parse_factor(key: str, text: str) -> float:
     return parse_float(0.0, 100.0)(key, text)
 
 
+parse_factor.accepts = "number 0 to 100 (a factor: 0 removes the kind, 2 doubles it)"
+
+
 # settings of the two accounts, for every paradigm whose learner has the four terms
 MODE_SETTINGS = {
     "development": Setting("experience", parse_choice("experience", "maturation"),

@@ -18,6 +18,27 @@ from .errors import InfantsimError
 
 
 # ---- setting parsers: text -> value, raising InfantsimError that names the key ------
+def _described(parse, text: str):
+    """Attach what a parser accepts, for `infantsim list PARADIGM`."""
+    parse.accepts = text
+    return parse
+
+
+def accepts(parse) -> str:
+    """What a setting's parser accepts, in words."""
+    return getattr(parse, "accepts", "text")
+
+
+def _range(lo, hi, fmt=str) -> str:
+    if lo is None and hi is None:
+        return ""
+    if hi is None:
+        return f" >= {fmt(lo)}"
+    if lo is None:
+        return f" <= {fmt(hi)}"
+    return f" {fmt(lo)} to {fmt(hi)}"
+
+
 def parse_int(lo: int | None = None, hi: int | None = None):
     def parse(key: str, text: str) -> int:
         try:
@@ -28,7 +49,7 @@ def parse_int(lo: int | None = None, hi: int | None = None):
             rng = f">= {lo}" if hi is None else f"between {lo} and {hi}"
             raise InfantsimError(f"--set {key}: must be {rng}, got {v}")
         return v
-    return parse
+    return _described(parse, "whole number" + _range(lo, hi))
 
 
 def parse_float(lo: float | None = None, hi: float | None = None):
@@ -44,7 +65,7 @@ def parse_float(lo: float | None = None, hi: float | None = None):
                                                    f"between {lo:g} and {hi:g}")
             raise InfantsimError(f"--set {key}: must be {rng}, got {v:g}")
         return v
-    return parse
+    return _described(parse, "number" + _range(lo, hi, lambda x: f"{x:g}"))
 
 
 def parse_bool(key: str, text: str) -> bool:
@@ -56,12 +77,15 @@ def parse_bool(key: str, text: str) -> bool:
     raise InfantsimError(f"--set {key}: expected true or false, got {text!r}")
 
 
+parse_bool.accepts = "true | false"
+
+
 def parse_choice(*choices: str):
     def parse(key: str, text: str) -> str:
         if text not in choices:
             raise InfantsimError(f"--set {key}: choose one of {', '.join(choices)}; got {text!r}")
         return text
-    return parse
+    return _described(parse, "one of " + " | ".join(choices))
 
 
 def parse_list(item, length: int | None = None):
@@ -74,13 +98,16 @@ def parse_list(item, length: int | None = None):
             raise InfantsimError(f"--set {key}: expected {length} comma-separated values, "
                                  f"got {len(parts)}")
         return [item(key, p) for p in parts]
-    return parse
+    return _described(parse, (f"{length} " if length else "") + "comma-separated: " + accepts(item))
 
 
 def parse_text(key: str, text: str) -> str:
     if not text:
         raise InfantsimError(f"--set {key}: expected a value")
     return text
+
+
+parse_text.accepts = "text"
 
 
 @dataclass(frozen=True)

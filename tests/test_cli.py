@@ -273,3 +273,29 @@ def test_console_script_end_to_end(tmp_path):
     exe = Path(sys.executable).parent / "infantsim"
     r = subprocess.run([str(exe), "run", "--subjects", "0"], capture_output=True, text=True)
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
+
+
+def test_list_shows_each_paradigms_settings_in_full(cli):
+    from infantsim import registry
+    from infantsim.protocol import accepts
+    for name, p in registry.paradigms().items():
+        status, out, _ = cli("list", name)
+        assert status == 0, name
+        for c in p.conditions:
+            assert f"    {c}" in out, (name, c)
+        for m in p.design.measures:
+            assert f"    {m.name} [{m.kind}" in out, (name, m.name)
+        for k, st in p.settings.items():
+            assert f"    {k} = " in out and st.help in out, (name, k)
+            assert accepts(st.parse) in out
+    status, _, err = cli("list", "nope")
+    assert status == 2 and err.count("\n") == 1
+
+
+def test_every_subcommand_says_what_it_does_with_an_example(capsys):
+    from infantsim.cli import main
+    for cmd in ("list", "run", "report", "replicate", "demo", "stimuli"):
+        with pytest.raises(SystemExit) as e:
+            main([cmd, "--help"])
+        out = capsys.readouterr().out
+        assert e.value.code == 0 and "Example: infantsim " in " ".join(out.split()), cmd

@@ -82,6 +82,8 @@ def parse_self_experience(key: str, text: str) -> str:
     return f"{kind}:{int(n)}"
 
 
+parse_self_experience.accepts = "none, or KIND:N with KIND " + " | ".join(SELF) + " and N 0 to 10000"
+
 SETTINGS = {
     "trials": Setting(4, parse_int(1, 100), "trials per infant"),
     "n_objects": Setting(2, parse_int(2, 5), "objects on the table"),

@@ -52,6 +52,8 @@ def parse_styles(key: str, text: str) -> list[str]:
     return styles
 
 
+parse_styles.accepts = "comma-separated: " + " | ".join(STYLES)
+
 SETTINGS = {
     "demos": Setting(25, parse_int(0), "human lift demonstrations"),
     "iterations": Setting(40, parse_int(1), "robot tries"),
