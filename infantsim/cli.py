@@ -37,7 +37,8 @@ def _build() -> argparse.ArgumentParser:
                        "summary and write OUT/report.md. Example: infantsim run gaze_following "
                        "--age 9 12 --subjects 16 --out results")
     r.add_argument("paradigms", nargs="*", metavar="PARADIGM",
-                   help="paradigms to run (default: every registered paradigm)")
+                   help="paradigms to run (default: every registered paradigm), or one study "
+                   "file (study.toml, see `infantsim init`)")
     r.add_argument("--subjects", type=int, help="subjects per condition x age (default: the paradigm's)")
     r.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
     r.add_argument("--out", default="results", help="output folder (default: results)")
@@ -61,6 +62,16 @@ def _build() -> argparse.ArgumentParser:
                    help="format of the full report written to OUT/report.EXT (csv: OUT/tables/); "
                    "a short summary is printed")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+    ini = sub.add_parser("init", help="write a study file to edit and run",
+                         description="Write a commented study file with every field and its "
+                         "default, or (--from) the study file that repeats a run. Example: "
+                         "infantsim init study.toml --paradigm gaze_following")
+    ini.add_argument("file", metavar="FILE.toml")
+    src = ini.add_mutually_exclusive_group(required=True)
+    src.add_argument("--paradigm", metavar="PARADIGM", help="a template for this paradigm")
+    src.add_argument("--from", dest="source", metavar="DIR", help="a paradigm's results folder")
+    ini.add_argument("--force", action="store_true", help="replace FILE if it exists")
 
     rep = sub.add_parser("report", help="psychology-style tables of a results folder",
                          description="Tables, tests and published comparisons of a results "
@@ -184,9 +195,25 @@ def cmd_list(args) -> int:
     return 0
 
 
+def _study_args(args):
+    """`infantsim run study.toml`: the arguments of the equivalent command line, with the
+    options given beside the file (workers, backend, format, progress, overwrite) kept."""
+    from . import study
+    s = study.load(Path(args.paradigms[0]))
+    new = _build().parse_args(study.to_argv(s))
+    for k in ("backend", "scheduler", "format", "no_progress", "overwrite"):
+        setattr(new, k, getattr(args, k))
+    if args.workers is not None:
+        new.workers = args.workers
+    new.study_text = s["text"]
+    return new
+
+
 def cmd_run(args) -> int:
     """Plan and check everything first; then run each paradigm's missing subjects into its
     part store, and merge the parts into the paradigm folder."""
+    if len(args.paradigms) == 1 and args.paradigms[0].endswith(".toml"):
+        args = _study_args(args)
     from .records import PartStore, check_writable, key_difference, package_versions, run_key
     from .runner import check_backend, plan
 
@@ -213,6 +240,7 @@ def cmd_run(args) -> int:
             "timeline": timeline.to_text(), "workers": args.workers, "backend": args.backend,
             "params": {s.condition: dict(s.params) for s in subjects},
             "design": p.design.to_dict(), "versions": package_versions(),
+            **({"study": args.study_text} if getattr(args, "study_text", None) else {}),
             "infantsim": package_versions()["infantsim"], "python": sys.version.split()[0],
         }
         jobs.append((p, subjects, manifest))
@@ -356,7 +384,32 @@ def cmd_stimuli(args) -> int:
     return 0
 
 
-COMMANDS = {"list": cmd_list, "run": cmd_run, "report": cmd_report,
+def cmd_init(args) -> int:
+    import json
+    from . import study
+    from .records import atomic_write, check_writable
+    path = Path(args.file)
+    if path.suffix != ".toml":
+        raise InfantsimError(f"{path}: a study file's name ends in .toml")
+    if path.exists() and not args.force:
+        raise InfantsimError(f"{path} exists; choose another name, or add --force to replace it")
+    if args.paradigm:
+        text = study.template(registry.get(args.paradigm))
+    else:
+        man = Path(args.source) / "manifest.json"
+        try:
+            manifest = json.loads(man.read_text())
+        except (OSError, ValueError):
+            raise InfantsimError(f"no readable manifest.json in {args.source}; give a paradigm's "
+                                 "results folder, e.g. results/gaze_following") from None
+        text = study.from_manifest(manifest)
+    check_writable(path.parent if str(path.parent) else Path("."))
+    atomic_write(path, text.encode())
+    print(f"wrote {path}; edit it, then: infantsim run {path}", file=sys.stderr)
+    return 0
+
+
+COMMANDS = {"list": cmd_list, "run": cmd_run, "report": cmd_report, "init": cmd_init,
             "replicate": cmd_replicate, "demo": cmd_demo, "stimuli": cmd_stimuli}
 
 

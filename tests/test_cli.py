@@ -1,6 +1,7 @@
 """The command line: runs, determinism, tables against scipy, and every bad input."""
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -299,3 +300,54 @@ def test_every_subcommand_says_what_it_does_with_an_example(capsys):
             main([cmd, "--help"])
         out = capsys.readouterr().out
         assert e.value.code == 0 and "Example: infantsim " in " ".join(out.split()), cmd
+
+
+def _edit(text: str, **fields) -> str:
+    for key, value in fields.items():
+        text = re.sub(rf"(?m)^{key} = .*$", f"{key} = {value}", text, count=1)
+    return text
+
+
+@pytest.mark.parametrize("name", ["maze_world", "body_babbling", "object_lift", "facial_imitation",
+                                  "gaze_following", "failed_intent"])
+def test_a_study_file_runs_as_its_command_line_does(cli, tmp_path, name):
+    from infantsim import registry
+    p = registry.get(name)
+    study = tmp_path / "study.toml"
+    assert cli("init", study, "--paradigm", name)[0] == 0
+    cond, age = p.default_conditions[0], p.default_ages[-1]
+    study.write_text(_edit(study.read_text(), conditions=f'["{cond}"]', ages_months=f"[{age!r}]",
+                           n_per_cell="1", out=f'"{tmp_path / "a"}"', seed="5"))
+    status, _, err = cli("run", study, "--no-progress", "--workers", "1")
+    assert status == 0, err
+    assert cli("run", name, "--seed", "5", "--subjects", "1", "--age", str(age), "--condition",
+               cond, "--out", tmp_path / "b", "--no-progress", "--workers", "1")[0] == 0
+    for f in ("subjects.csv", "trials.csv"):
+        assert (tmp_path / "a" / name / f).read_bytes() == (tmp_path / "b" / name / f).read_bytes()
+    ma, mb = (json.loads((tmp_path / x / name / "manifest.json").read_text()) for x in "ab")
+    assert ma.pop("study") == study.read_text()
+    ma.pop("command"), mb.pop("command")
+    assert ma == mb
+    # the manifest turns back into the study file that repeats the run
+    again = tmp_path / "again.toml"
+    assert cli("init", again, "--from", tmp_path / "b" / name)[0] == 0
+    text = again.read_text()
+    assert f'"{cond}"' in text and "n_per_cell = 1" in text and "seed = 5" in text
+
+
+def test_a_malformed_study_file_gets_one_line_with_its_line(cli, tmp_path):
+    cases = {
+        '[study]\nparadigm = "gaze_following"\n[design]\nn_per_cell = "x"\n': "line 4",
+        '[study]\nparadigm = "nope"\n': "line 2",
+        "[study\nparadigm = 1\n": "line 1",
+        '[study]\nparadigm = "gaze_following"\n[settings]\ntrials = 1000\n': "line 4",
+        '[study]\nparadigm = "gaze_following"\n[design]\nconditions = ["eyes_shut"]\n': "line 4",
+        '[study]\nparadigm = "gaze_following"\n[colours]\nx = 1\n': "line 3",
+        '[study]\nparadigm = "gaze_following"\n[[hypothesis]]\nmeasure = "nope"\nfactor = "condition"\n'
+        'levels = ["eyes_open", "eyes_closed"]\ndirection = "greater"\n': "line 4",
+    }
+    for text, where in cases.items():
+        f = tmp_path / "s.toml"
+        f.write_text(text)
+        status, _, err = cli("run", f)
+        assert status == 2 and err.count("\n") == 1 and where in err, (text, err)
