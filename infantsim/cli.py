@@ -73,6 +73,20 @@ def _build() -> argparse.ArgumentParser:
     src.add_argument("--from", dest="source", metavar="DIR", help="a paradigm's results folder")
     ini.add_argument("--force", action="store_true", help="replace FILE if it exists")
 
+    pw = sub.add_parser("power", help="power against N by simulation, for a study's hypotheses",
+                        description="Power of each [[hypothesis]] of a study file against the "
+                        "infants per cell, with Wilson CIs and the N for 80/90/95%. Example: "
+                        "infantsim power study.toml --n 8:64:8 --replications 1000")
+    pw.add_argument("file", metavar="STUDY.toml")
+    pw.add_argument("--n", default="8:64:8", metavar="LO:HI:STEP", help="N per cell (default 8:64:8)")
+    pw.add_argument("--replications", type=int, default=1000, help="simulated studies per N")
+    pw.add_argument("--out", default="power", metavar="DIR", help="output folder (default power)")
+    pw.add_argument("--fresh", action="store_true",
+                    help="new infants for every replication (slow), not draws from one population")
+    pw.add_argument("--population", type=int, default=500,
+                    help="infants per cell in the pooled population (at least 10 x the largest N)")
+    pw.add_argument("--workers", type=int, default=None, help="worker processes")
+
     rep = sub.add_parser("report", help="psychology-style tables of a results folder",
                          description="Tables, tests and published comparisons of a results "
                          "folder. Example: infantsim report results --format apa")
@@ -384,6 +398,52 @@ def cmd_stimuli(args) -> int:
     return 0
 
 
+def _grid(text: str) -> list[int]:
+    try:
+        lo, hi, step = (int(x) for x in text.split(":"))
+    except ValueError:
+        raise InfantsimError(f"--n: expected LO:HI:STEP whole numbers, e.g. 8:64:8; got {text!r}") from None
+    if not 2 <= lo <= hi <= 100000 or step < 1:
+        raise InfantsimError(f"--n: need 2 <= LO <= HI <= 100000 and STEP >= 1; got {text!r}")
+    return list(range(lo, hi + 1, step))
+
+
+def cmd_power(args) -> int:
+    from analysis import power
+    from . import study
+    from .records import atomic_write, check_writable
+    from .runner import check_backend
+    ns = _grid(args.n)
+    if not 1 <= args.replications <= 1_000_000:
+        raise InfantsimError("--replications must be between 1 and 1000000")
+    if args.population < 1:
+        raise InfantsimError("--population must be a whole number >= 1")
+    check_backend(args.workers, "local", None)
+    s = study.load(Path(args.file))
+    out = Path(args.out)
+    check_writable(out)
+    df = power.run_power(s, ns, args.replications, fresh=args.fresh, population=args.population,
+                         workers=args.workers)
+    out.mkdir(parents=True, exist_ok=True)
+    summary = power.summary_rows(df)
+    import io
+    import pandas as pd
+    for name, table in (("power.csv", df), ("power_summary.csv", pd.DataFrame(summary))):
+        buf = io.StringIO()
+        table.to_csv(buf, index=False, lineterminator="\n")
+        atomic_write(out / name, buf.getvalue().encode())
+    power.plot(df, out / "power.png")
+    for h, g in df.groupby("hypothesis", sort=False):
+        print(f"{h} ({g.method.iloc[0]}, {int(g.replications.iloc[0])} replications per N)")
+        for r in g.itertuples():
+            print(f"  N = {r.n_per_cell:4d}: power {r.power:.3f} [{r.ci_low:.3f}, {r.ci_high:.3f}]")
+    for r in summary:
+        print(f"{r['hypothesis']}: " + ", ".join(f"{k} {v if v is not None else '> grid'}"
+                                                 for k, v in r.items() if k.startswith("N for")))
+    print(f"wrote {out}/power.csv, power_summary.csv, power.png", file=sys.stderr)
+    return 0
+
+
 def cmd_init(args) -> int:
     import json
     from . import study
@@ -410,6 +470,7 @@ def cmd_init(args) -> int:
 
 
 COMMANDS = {"list": cmd_list, "run": cmd_run, "report": cmd_report, "init": cmd_init,
+            "power": cmd_power,
             "replicate": cmd_replicate, "demo": cmd_demo, "stimuli": cmd_stimuli}
 
 

@@ -1,0 +1,57 @@
+"""Simulation-based power: the vectorised tests, the curve, and pooled against fresh."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from analysis import power
+from infantsim import study
+
+STUDY = Path(__file__).parent / "data" / "gaze_power.toml"
+
+
+def test_vectorised_welch_and_tost_match_scipy_and_statsmodels():
+    from statsmodels.stats.weightstats import ttost_ind
+    rng = np.random.default_rng(0)
+    a, b = rng.normal(0.5, 1, (20, 12)), rng.normal(0, 2, (20, 12))
+    p = power.welch_p(a, b, "greater")
+    q = power.tost_p(a, b, 0.5)
+    for k in range(20):
+        ref = stats.ttest_ind(a[k], b[k], equal_var=False, alternative="greater")
+        assert p[k] == pytest.approx(ref.pvalue)
+        sp = np.sqrt((11 * a[k].var(ddof=1) + 11 * b[k].var(ddof=1)) / 22)
+        ref_q = ttost_ind(a[k], b[k], -0.5 * sp, 0.5 * sp, usevar="unequal")[0]
+        assert q[k] == pytest.approx(ref_q)
+    assert (power.welch_p(a, b, "less") == pytest.approx(1 - p))
+
+
+def test_power_needs_a_hypothesis_and_a_sane_grid(cli, tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text('[study]\nparadigm = "gaze_following"\n')
+    status, _, err = cli("power", f, "--out", tmp_path / "p")
+    assert status == 2 and "hypothesis" in err and err.count("\n") == 1
+    status, _, err = cli("power", STUDY, "--n", "8:4:2", "--out", tmp_path / "p")
+    assert status == 2 and "--n" in err
+
+
+@pytest.mark.slow
+def test_gaze_power_curve_as_the_issue_states_it():
+    # issue 13: eyes open against eyes closed at 10 months, N = 8..64, 1,000 replications
+    df = power.run_power(study.load(STUDY), list(range(8, 65, 8)), 1000, workers=2)
+    rows = df.to_dict("records")
+    for a, b in zip(rows, rows[1:]):              # monotone within the CIs
+        assert b["power"] >= a["ci_low"] and a["power"] <= b["ci_high"]
+    assert power.n_for(rows, 0.8) is not None
+
+
+@pytest.mark.slow
+def test_pooled_and_fresh_power_agree_within_their_cis():
+    s = study.load(STUDY)
+    ns = [8, 12]
+    pooled = power.run_power(s, ns, 400, workers=2)
+    fresh = power.run_power(s, ns, 100, fresh=True, workers=2)
+    for p, f in zip(pooled.itertuples(), fresh.itertuples()):
+        assert p.n_per_cell == f.n_per_cell
+        assert p.ci_low <= f.ci_high and f.ci_low <= p.ci_high, (p, f)
