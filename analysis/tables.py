@@ -9,6 +9,7 @@ from __future__ import annotations
 import html
 import io
 import math
+import warnings
 from dataclasses import replace
 from pathlib import Path
 
@@ -519,6 +520,92 @@ def tidy(t: dict) -> dict[str, pd.DataFrame]:
     return {k: v for k, v in out.items() if len(v)}
 
 
+def method_paragraph(t: dict, subjects: pd.DataFrame) -> str:
+    """The Method: simulated participants by cell, ages, design, measures, the model and
+    its settings, with the version and the seed."""
+    m = t["manifest"]
+    cells = subjects.groupby(["condition", "age_months"]).size()
+    ns = sorted(set(cells.tolist()))
+    per = f"{ns[0]}" if len(ns) == 1 else f"{ns[0]}-{ns[-1]}"
+    ages = ", ".join(fmt_level(a) for a in sorted(subjects["age_months"].unique()))
+    conds = ", ".join(m.get("conditions") or sorted(subjects["condition"].unique()))
+    first = next(iter((m.get("params") or {}).values()), {})
+    from infantsim import registry
+    try:
+        defaults = {k: st.default for k, st in registry.get(t["paradigm"]).settings.items()}
+    except Exception:                           # a paradigm no longer installed
+        defaults = {}
+    changed = [f"{k} = {v}" for k, v in first.items() if k in defaults and defaults[k] is not None
+               and v != defaults[k]]
+    measures = ", ".join(x.name for x in t["design"].measures if x.name in subjects
+                         and subjects[x.name].notna().any())
+    dev = first.get("development")
+    account = ("each infant lived its age of the experience schedule before the test "
+               "(development from experience)" if dev == "experience" else
+               "the paper's age timeline set each infant's stage (maturation)" if dev else
+               "the paradigm's protocol")
+    return (f"Method. Participants were {len(subjects)} simulated infants ({per} per cell) in a "
+            f"{len(cells.index.get_level_values(0).unique())} (condition: {conds}) x "
+            f"{subjects['age_months'].nunique()} (age: {ages} months) between-subjects design "
+            f"({t['design'].study}). {account[0].upper() + account[1:]}. Measures: {measures}. "
+            f"The model is infantsim {m.get('infantsim', '?')} (Shon, Storz, Meltzoff & Rao "
+            f"2007), with its default settings"
+            + (f" except {'; '.join(changed)}" if changed else "")
+            + f"; run seed {m.get('seed')}; the records are the same bytes for any number "
+            "of workers.")
+
+
+def hypothesis_paragraphs(t: dict, subjects: pd.DataFrame, power_dir: Path | None = None) -> list[str]:
+    """A Results paragraph per hypothesis of the study file the run came from, and the
+    power statement when a power run exists."""
+    text = t["manifest"].get("study")
+    if not text:
+        return []
+    import tomllib
+    from .stats import compare, tost
+    hyps = tomllib.loads(text).get("hypothesis", [])
+    out = []
+    powers = None
+    if power_dir is not None and (Path(power_dir) / "power_summary.csv").exists():
+        powers = pd.read_csv(Path(power_dir) / "power_summary.csv")
+    for h in hyps:
+        block = subjects
+        for k, v in (h.get("at") or {}).items():
+            block = block[block[k] == v]
+        col = block[h["factor"]]
+        a, b = (block.loc[(col == float(lev)) if h["factor"] == "age_months" else (col == lev),
+                          h["measure"]].dropna().to_numpy(dtype=float) for lev in h["levels"])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)      # a group without variance
+            x = compare(h["measure"], "continuous", h["factor"], "", [str(v) for v in h["levels"]],
+                        [a, b])
+        name = h.get("name", "hypothesis")
+        if x.test == "none":
+            out.append(f"{name}: not tested ({x.note}).")
+            continue
+        alpha = float(h.get("alpha", 0.05))
+        if h["direction"] == "none":
+            p_eq = tost(a, b, float(h.get("sesoi", 0.5)))
+            held = "supported" if p_eq < alpha else "not supported"
+            res = f"{apa(x)}; equivalence test against |d| < {h.get('sesoi', 0.5)}: {_p(p_eq).replace('= ', 'p = ').replace('< ', 'p < ')}"
+        else:
+            right = x.statistic > 0 if h["direction"] == "greater" else x.statistic < 0
+            held = "supported" if right and x.p < alpha else "not supported"
+            res = apa(x)
+        line = (f"{name} ({held}). {h['measure']} for {h['levels'][0]} (M = {a.mean():.2f}, "
+                f"SD = {a.std(ddof=1):.2f}, n = {len(a)}) against {h['levels'][1]} (M = "
+                f"{b.mean():.2f}, SD = {b.std(ddof=1):.2f}, n = {len(b)}): {res}.")
+        if powers is not None:
+            row = powers[(powers.hypothesis == name)]
+            if len(row):
+                r = row.iloc[0]
+                line += (f" By simulation ({r['method']}), 80% power needs "
+                         f"{r['N for 80%']} infants per cell, 90% {r['N for 90%']}, 95% "
+                         f"{r['N for 95%']}.")
+        out.append(line)
+    return out
+
+
 def apa_paragraphs(t: dict, subjects: pd.DataFrame) -> list[str]:
     """One APA 7 paragraph per planned comparison (and published pattern), with the
     descriptives and the test the tables give."""
@@ -608,7 +695,7 @@ img {{ max-width: 100%; }}
 
 
 def report(folder: Path, fmt: str = "md", out: Path | None = None, equal_var: bool = False,
-           correction: str = "holm") -> str:
+           correction: str = "holm", power_dir: Path | None = None) -> str:
     """The report of every paradigm under `folder`: Markdown, a LaTeX document, a
     standalone HTML page (figures embedded), APA text, or (csv) tidy tables written to
     `out` (default `folder/tables`), one CSV per table kind; returns the text to print."""
@@ -618,10 +705,11 @@ def report(folder: Path, fmt: str = "md", out: Path | None = None, equal_var: bo
         t = paradigm_tables(manifest, subjects, trials, equal_var, correction)
         write_figures(t, subjects, p)
         items.append((t, subjects, p))
-    return render_report(items, fmt, Path(out) if out is not None else Path(folder) / "tables")
+    return render_report(items, fmt, Path(out) if out is not None else Path(folder) / "tables",
+                         power_dir)
 
 
-def render_report(items, fmt: str, csv_dir: Path) -> str:
+def render_report(items, fmt: str, csv_dir: Path, power_dir: Path | None = None) -> str:
     """`report` from tables already computed: [(tables, subjects, paradigm folder)]."""
     from infantsim.records import atomic_write
     parts, frames = [], {}
@@ -630,7 +718,9 @@ def render_report(items, fmt: str, csv_dir: Path) -> str:
             for k, v in tidy(t).items():
                 frames.setdefault(k, []).append(v)
         elif fmt == "apa":
-            parts.append(f"{t['paradigm']}: {t['design'].study}\n\n" + "\n\n".join(apa_paragraphs(t, subjects)))
+            paras = ([method_paragraph(t, subjects)] + hypothesis_paragraphs(t, subjects, power_dir)
+                     + apa_paragraphs(t, subjects))
+            parts.append(f"## {t['paradigm']}: {t['design'].study}\n\n" + "\n\n".join(paras))
         elif fmt == "html":
             parts.append(render(t, "html") + _embed(folder))
         else:

@@ -98,6 +98,8 @@ def _build() -> argparse.ArgumentParser:
                      help="with --format csv: the folder for the tables (default DIR/tables)")
     rep.add_argument("--test", choices=("welch", "student"), default="welch",
                      help="two-group t test: Welch's (default) or Student's")
+    rep.add_argument("--power", metavar="DIR", default=None,
+                     help="with --format apa: a power run's folder, for the power statement")
     rep.add_argument("--correction", choices=("holm", "bonferroni", "fdr_bh", "none"),
                      default="holm", help="correction within each table of tests (default holm)")
 
@@ -360,7 +362,8 @@ def _write_report(out: Path, fmt: str, items: list) -> None:
 def cmd_report(args) -> int:
     from analysis.tables import report
     print(report(Path(args.dir), args.format, Path(args.out) if args.out else None,
-                 equal_var=args.test == "student", correction=args.correction), end="")
+                 equal_var=args.test == "student", correction=args.correction,
+                 power_dir=Path(args.power) if args.power else None), end="")
     return 0
 
 

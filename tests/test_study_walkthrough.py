@@ -26,13 +26,19 @@ def test_the_readme_walkthrough_runs_verbatim(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     lines = [ln for block in shells for ln in block.strip().splitlines()]
     assert lines[0].startswith("infantsim list") and lines[1].startswith("infantsim init")
+    printed = {}
     for k, line in enumerate(lines):
         if k == 2:
             Path("study.toml").write_text(toml)          # the edit the README shows
         argv = shlex.split(line)
         assert argv[0] == "infantsim"
-        with contextlib.redirect_stdout(io.StringIO()):
+        buf = io.StringIO()
+        with contextlib.redirect_stdout(buf):
             assert main(argv[1:]) == 0, line
+        printed[line] = buf.getvalue()
+    apa = printed["infantsim report results --format apa"]
+    assert "Method. Participants were 64 simulated infants (16 per cell)" in apa
+    assert "eyes open > eyes closed at 10 months (" in apa
     assert Path("results/gaze_following/subjects.csv").exists()
     summary = pd.read_csv("power/power_summary.csv")
     assert summary.iloc[0]["N for 80%"] > 0
