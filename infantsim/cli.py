@@ -87,6 +87,18 @@ def _build() -> argparse.ArgumentParser:
                     help="infants per cell in the pooled population (at least 10 x the largest N)")
     pw.add_argument("--workers", type=int, default=None, help="worker processes")
 
+    cmp_ = sub.add_parser("compare", help="set the simulated infants beside your own infants' data",
+                          description="The same descriptives and tests on the simulated and on "
+                          "your infants' data, side by side, with their agreement. Example: "
+                          "infantsim compare results/gaze_following --data infants.csv")
+    cmp_.add_argument("dir", metavar="RESULTS/PARADIGM")
+    cmp_.add_argument("--data", required=True, metavar="FILE.csv",
+                      help="one row per infant: subject, condition, age_months (or age_days), measures")
+    cmp_.add_argument("--map", action="append", default=[], metavar="COLUMN=MEASURE",
+                      help="rename an infant column to a measure")
+    cmp_.add_argument("--out", default=None, metavar="DIR",
+                      help="where the tables and figure go (default RESULTS/PARADIGM/compare)")
+
     rep = sub.add_parser("report", help="psychology-style tables of a results folder",
                          description="Tables, tests and published comparisons of a results "
                          "folder. Example: infantsim report results --format apa")
@@ -447,6 +459,38 @@ def cmd_power(args) -> int:
     return 0
 
 
+def cmd_compare(args) -> int:
+    import io
+    from analysis import compare as cmp
+    from analysis.tables import paradigm_tables
+    from .records import atomic_write, check_writable, load_paradigm
+    folder = Path(args.dir)
+    if not (folder / "manifest.json").exists():
+        raise InfantsimError(f"no paradigm results in {folder}; give a folder such as "
+                             "results/gaze_following")
+    manifest, subj, trials = load_paradigm(folder)
+    infants = cmp.read_infants(Path(args.data), manifest, cmp.parse_map(args.map))
+    sim = paradigm_tables(manifest, subj, trials)
+    obs = paradigm_tables(manifest, infants)
+    result = cmp.compare(sim, obs)
+    if result["cells"].empty:
+        raise InfantsimError(f"{args.data}: no condition x age cell of the infants is in the run; "
+                             "run the simulation at the infants' ages and conditions")
+    out = Path(args.out) if args.out else folder / "compare"
+    check_writable(out)
+    out.mkdir(parents=True, exist_ok=True)
+    for name, df in result.items():
+        buf = io.StringIO()
+        df.to_csv(buf, index=False, lineterminator="\n")
+        atomic_write(out / f"{name}.csv", buf.getvalue().encode())
+    cmp.plot(result["cells"], out / "simulated_against_observed.png",
+             f"{manifest['paradigm']}: simulated against observed cell means ({Path(args.data).name})")
+    print(cmp.tables_text(result))
+    print(f"wrote {out}/cells.csv, effects.csv, fit.csv, simulated_against_observed.png",
+          file=sys.stderr)
+    return 0
+
+
 def cmd_init(args) -> int:
     import json
     from . import study
@@ -473,7 +517,7 @@ def cmd_init(args) -> int:
 
 
 COMMANDS = {"list": cmd_list, "run": cmd_run, "report": cmd_report, "init": cmd_init,
-            "power": cmd_power,
+            "power": cmd_power, "compare": cmd_compare,
             "replicate": cmd_replicate, "demo": cmd_demo, "stimuli": cmd_stimuli}
 
 

@@ -250,3 +250,51 @@ def test_published_rows_only_where_they_apply(battery, tmp_path):
         assert r["scale"] in ("d", "text")
         assert r["scale"] != "text" or r["simulated"] == ""
     assert all(math.isfinite(float(r["simulated"])) for r in f["published"] if r["scale"] == "d")
+
+
+def test_compare_sets_published_cell_means_beside_the_simulation(cli, tmp_path):
+    data = Path(__file__).parent / "data" / "gaze_published_cells.csv"   # made from means
+    assert cli("run", "gaze_following", "--subjects", "6", "--age", "12", "18", "--condition",
+               "eyes_open", "eyes_closed", "--no-progress", "--workers", "2", "--out", tmp_path)[0] == 0
+    status, out, err = cli("compare", tmp_path / "gaze_following", "--data", data,
+                           "--map", "id=subject", "--map", "correct=prop_correct")
+    assert status == 0, err
+    folder = tmp_path / "gaze_following" / "compare"
+    cells = pd.read_csv(folder / "cells.csv")
+    assert len(cells) == 4 and set(cells.measure) == {"prop_correct"}
+    obs = cells.set_index(["condition", "age_months"]).obs_mean
+    assert obs["eyes_open", 12] == pytest.approx(0.906, abs=0.001)
+    fit = pd.read_csv(folder / "fit.csv")
+    assert 0 <= fit.rmse.iloc[0] <= 1 and 0 <= fit.coverage.iloc[0] <= 1
+    effects = pd.read_csv(folder / "effects.csv")
+    assert {"direction_agrees", "significance_agrees"} <= set(effects.columns) and len(effects)
+    assert (folder / "simulated_against_observed.png").stat().st_size > 0
+
+
+def test_compare_refuses_bad_infant_files_with_one_line(cli, tmp_path):
+    assert cli("run", "gaze_following", "--subjects", "2", "--age", "12", "--condition",
+               "eyes_open", "eyes_closed", "--no-progress", "--workers", "1",
+               "--out", tmp_path / "r")[0] == 0
+    good = "subject,condition,age_months,prop_correct\n"
+    faults = {
+        "missing.csv": None,                                                     # no file
+        "empty.csv": "",                                                         # empty
+        "nosubject.csv": "condition,age_months,prop_correct\neyes_open,12,1\n",   # column
+        "noage.csv": "subject,condition,prop_correct\na,eyes_open,1\n",           # age
+        "nomeasure.csv": "subject,condition,age_months,x\na,eyes_open,12,1\n",    # measure
+        "cond.csv": good + "a,eyes_shut,12,1\n",                                 # condition
+        "age.csv": good + "a,eyes_open,400,1\n",                                 # age range
+        "text.csv": good + "a,eyes_open,12,yes\n",                               # not a number
+        "range.csv": good + "a,eyes_open,12,1.5\n",                              # out of range
+        "twice.csv": good + "a,eyes_open,12,1\na,eyes_closed,12,0\n",            # duplicate
+        "binary.csv": "\x00\x01\x02",                                            # not a CSV
+    }
+    for name, text in faults.items():
+        f = tmp_path / name
+        if text is not None:
+            f.write_bytes(text.encode("latin-1"))
+        status, _, err = cli("compare", tmp_path / "r" / "gaze_following", "--data", f)
+        assert status == 2 and err.count("\n") == 1 and "Traceback" not in err, (name, err)
+    status, _, err = cli("compare", tmp_path / "r" / "gaze_following", "--data", tmp_path / "cond.csv",
+                         "--map", "nope")
+    assert status == 2 and "--map" in err

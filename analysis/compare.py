@@ -1,0 +1,177 @@
+"""Simulated infants beside a researcher's own (`infantsim compare RESULTS --data FILE`).
+
+The infants' file is a tidy CSV: one row per infant with `subject`, `condition`, the age
+(`age_months`, or `age_days`), and measure columns named as the paradigm names them (or
+mapped with `--map infant_column=measure`). Both data sets get the same descriptives and
+the same tests (`analysis.tables.paradigm_tables`), side by side, with the agreement: for
+each effect whether direction and significance agree, the RMSE and correlation of the
+cell means, and whether each observed mean lies inside the simulated 95% interval.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from infantsim.development import DAYS_PER_MONTH
+from infantsim.errors import InfantsimError
+
+
+def parse_map(items) -> dict[str, str]:
+    out = {}
+    for item in items or []:
+        src, sep, dst = item.partition("=")
+        if not sep or not src or not dst:
+            raise InfantsimError(f"--map {item!r}: expected INFANT_COLUMN=MEASURE")
+        out[src] = dst
+    return out
+
+
+def read_infants(path: Path, manifest: dict, mapping: dict[str, str]) -> pd.DataFrame:
+    """The infants' data, checked against the run's design; one line on any fault."""
+    from infantsim import registry
+    from infantsim.protocol import Design
+    path = Path(path)
+    if not path.is_file():
+        raise InfantsimError(f"no data file {path}; give a CSV with one row per infant")
+    try:
+        df = pd.read_csv(path, comment="#")
+    except (pd.errors.ParserError, UnicodeDecodeError, pd.errors.EmptyDataError) as e:
+        raise InfantsimError(f"{path} is not a readable CSV: {str(e).splitlines()[0]}") from None
+    if df.empty:
+        raise InfantsimError(f"{path} has no rows; give one row per infant")
+    for src in mapping:
+        if src not in df.columns:
+            raise InfantsimError(f"--map {src}=...: {path} has no column {src!r}")
+    df = df.rename(columns=mapping)
+    design = Design.from_dict(manifest["design"])
+    measures = [m.name for m in design.measures]
+    for col in ("subject", "condition"):
+        if col not in df.columns:
+            raise InfantsimError(f"{path} has no {col!r} column; columns needed: subject, "
+                                 "condition, age_months (or age_days) and measures")
+    if "age_months" not in df.columns:
+        if "age_days" not in df.columns:
+            raise InfantsimError(f"{path} has no age column; add age_months or age_days")
+        df["age_months"] = pd.to_numeric(df["age_days"], errors="coerce") / DAYS_PER_MONTH
+    present = [m for m in measures if m in df.columns]
+    if not present:
+        raise InfantsimError(f"{path} has none of the measures of {manifest['paradigm']} "
+                             f"({', '.join(measures)}); name or --map a column to one")
+    if df["subject"].duplicated().any():
+        row = int(df.index[df["subject"].duplicated()][0]) + 2
+        raise InfantsimError(f"{path}, row {row}: subject {df['subject'].iloc[row - 2]!r} "
+                             "appears twice; one row per infant")
+    known = set(manifest.get("conditions") or [])
+    bad = df.index[~df["condition"].astype(str).isin(known)]
+    if len(bad):
+        r = int(bad[0])
+        raise InfantsimError(f"{path}, row {r + 2}: unknown condition {df['condition'].iloc[r]!r}; "
+                             f"the run has {', '.join(sorted(known))}")
+    for col in ["age_months"] + present:
+        num = pd.to_numeric(df[col], errors="coerce")
+        bad = df.index[num.isna() & df[col].notna()]
+        if len(bad):
+            r = int(bad[0])
+            raise InfantsimError(f"{path}, row {r + 2}: {col} = {df[col].iloc[r]!r} is not a number")
+        df[col] = num
+    try:
+        p = registry.get(manifest["paradigm"])
+        lo, hi = p.age_range or (-6.0, 36.0)
+    except InfantsimError:
+        lo, hi = -6.0, 36.0
+    bad = df.index[(df["age_months"] < lo) | (df["age_months"] > hi) | df["age_months"].isna()]
+    if len(bad):
+        r = int(bad[0])
+        raise InfantsimError(f"{path}, row {r + 2}: age {df['age_months'].iloc[r]:g} months is "
+                             f"outside {lo:g} to {hi:g} months")
+    bounds = {m.name: m for m in design.measures}
+    for col in present:
+        lo_m, hi_m = bounds[col].bounds(next(iter((manifest.get("params") or {}).values()), {}))
+        out = df.index[((df[col] < lo_m) if lo_m is not None else False)
+                       | ((df[col] > hi_m) if hi_m is not None else False)]
+        if len(out):
+            r = int(out[0])
+            raise InfantsimError(f"{path}, row {r + 2}: {col} = {df[col].iloc[r]:g} is outside "
+                                 f"its range ({lo_m if lo_m is not None else ''} to "
+                                 f"{hi_m if hi_m is not None else ''})")
+    df["stage"] = np.nan
+    return df[["subject", "condition", "age_months", "stage"] + present]
+
+
+def compare(sim_tables: dict, obs_tables: dict) -> dict:
+    """Side by side: cell descriptives, each effect's agreement, RMSE and correlation of
+    the cell means, and the simulated intervals' coverage of the observed means."""
+    cells = []
+    for ro in obs_tables["rows"]:
+        rs = next((r for r in sim_tables["rows"] if r["condition"] == ro["condition"]
+                   and r["age_months"] == ro["age_months"]), None)
+        if rs is None:
+            continue
+        for m in obs_tables["design"].measures:
+            o, s = ro.get(m.name), rs.get(m.name)
+            if o is None or s is None:
+                continue
+            cells.append({"measure": m.name, "condition": ro["condition"], "age_months": ro["age_months"],
+                          "sim_n": s.n, "sim_mean": s.mean, "sim_ci_low": s.ci_low, "sim_ci_high": s.ci_high,
+                          "obs_n": o.n, "obs_mean": o.mean, "obs_ci_low": o.ci_low, "obs_ci_high": o.ci_high,
+                          "covered": bool(s.ci_low <= o.mean <= s.ci_high) if s.n > 1 else None})
+    cells = pd.DataFrame(cells)
+    effects = []
+    sim_tests = {(x.measure, x.factor, x.within): x for x in sim_tables["tests"] + sim_tables["contrasts"]}
+    for x in obs_tables["tests"] + obs_tables["contrasts"]:
+        s = sim_tests.get((x.measure, x.factor, x.within))
+        if s is None or s.test == "none" or x.test == "none":
+            continue
+        two = " - " in x.factor
+        effects.append({"measure": x.measure, "effect": x.factor, "within": x.within,
+                        "sim_statistic": s.statistic, "sim_p": s.p, "obs_statistic": x.statistic,
+                        "obs_p": x.p,
+                        "direction_agrees": bool(np.sign(s.statistic) == np.sign(x.statistic)) if two else None,
+                        "significance_agrees": bool((s.p < 0.05) == (x.p < 0.05))})
+    fit = []
+    for m, g in cells.groupby("measure", sort=False) if len(cells) else []:
+        err = g.sim_mean - g.obs_mean
+        r = float(np.corrcoef(g.sim_mean, g.obs_mean)[0, 1]) if len(g) > 2 and g.sim_mean.std() > 0 \
+            and g.obs_mean.std() > 0 else math.nan
+        fit.append({"measure": m, "cells": len(g), "rmse": float(np.sqrt((err ** 2).mean())),
+                    "correlation": r, "coverage": float(g.covered.dropna().mean())
+                    if g.covered.notna().any() else math.nan})
+    return {"cells": cells, "effects": pd.DataFrame(effects), "fit": pd.DataFrame(fit)}
+
+
+def plot(cells: pd.DataFrame, path: Path, title: str) -> None:
+    from analysis import style
+    ms = list(dict.fromkeys(cells.measure))
+    fig, axes = style.figure(1, len(ms), figsize=(4.2 * len(ms), 4), squeeze=False)
+    for ax, m in zip(axes[0], ms):
+        g = cells[cells.measure == m]
+        ax.errorbar(g.obs_mean, g.sim_mean,
+                    xerr=[g.obs_mean - g.obs_ci_low, g.obs_ci_high - g.obs_mean],
+                    yerr=[g.sim_mean - g.sim_ci_low, g.sim_ci_high - g.sim_mean],
+                    fmt="o", ms=4, capsize=2, color=style.COLOURS[0])
+        for r in g.itertuples():
+            ax.annotate(f"{r.condition}, {r.age_months}", (r.obs_mean, r.sim_mean), fontsize=6,
+                        xytext=(3, 3), textcoords="offset points")
+        lo = float(np.nanmin([g.obs_ci_low.min(), g.sim_ci_low.min()]))
+        hi = float(np.nanmax([g.obs_ci_high.max(), g.sim_ci_high.max()]))
+        ax.plot([lo, hi], [lo, hi], color="0.6", lw=0.8, ls="--", label="equal")
+        ax.set_xlabel(f"observed {style.words(m)} (95% CI)")
+        ax.set_ylabel(f"simulated {style.words(m)} (95% CI)")
+        ax.legend(frameon=False)
+    fig.suptitle(title)
+    style.save(fig, path)
+
+
+def tables_text(result: dict) -> str:
+    buf = io.StringIO()
+    for name in ("cells", "effects", "fit"):
+        df = result[name]
+        buf.write(f"\n{name}\n")
+        buf.write(df.to_string(index=False, float_format=lambda x: f"{x:.3f}") if len(df) else "(none)")
+        buf.write("\n")
+    return buf.getvalue()
