@@ -99,6 +99,18 @@ def _build() -> argparse.ArgumentParser:
     cmp_.add_argument("--out", default=None, metavar="DIR",
                       help="where the tables and figure go (default RESULTS/PARADIGM/compare)")
 
+    ft = sub.add_parser("fit", help="fit one or two settings of a study to infants' data",
+                        description="Fit free settings (e.g. an experience rate) so that the "
+                        "simulated cell means match the infants'. Example: infantsim fit "
+                        "study.toml --data infants.csv --free experience.watched_actions=0.25:4")
+    ft.add_argument("file", metavar="STUDY.toml")
+    ft.add_argument("--data", required=True, metavar="FILE.csv")
+    ft.add_argument("--free", action="append", default=[], metavar="KEY=LOW:HIGH")
+    ft.add_argument("--map", action="append", default=[], metavar="COLUMN=MEASURE")
+    ft.add_argument("--grid", type=int, default=9, help="grid points per free setting (default 9)")
+    ft.add_argument("--no-recovery", action="store_true", help="skip the parameter-recovery check")
+    ft.add_argument("--workers", type=int, default=None)
+
     rep = sub.add_parser("report", help="psychology-style tables of a results folder",
                          description="Tables, tests and published comparisons of a results "
                          "folder. Example: infantsim report results --format apa")
@@ -491,6 +503,44 @@ def cmd_compare(args) -> int:
     return 0
 
 
+def cmd_fit(args) -> int:
+    from analysis import compare as cmp
+    from analysis import fit as fitting
+    from . import study
+    from .runner import check_backend
+    s = study.load(Path(args.file))
+    free = fitting.parse_free(args.free)
+    p = s["paradigm"]
+    for k, (lo, hi) in free.items():
+        if k not in p.settings:
+            raise InfantsimError(f"--free {k}: not a setting of {p.name} (see `infantsim list {p.name}`)")
+        for v in (lo, hi):
+            p.settings[k].parse(k, repr(v))
+    if not 3 <= args.grid <= 101:
+        raise InfantsimError("--grid must be between 3 and 101")
+    check_backend(args.workers, "local", None)
+    conds = s["conditions"] or list(p.default_conditions)
+    manifest = {"paradigm": p.name, "design": p.design.to_dict(), "conditions": conds,
+                "params": {c: p.parameters({}, c) for c in conds}}
+    data = cmp.read_infants(Path(args.data), manifest, cmp.parse_map(args.map))
+    measures = [m for m in p.measures if m in data.columns]
+    res = fitting.fit(s, data, measures, free, grid=args.grid, workers=args.workers)
+    for k, v in res["estimate"].items():
+        ci = res["interval"].get(k)
+        print(f"{k}: {v:.4g}" + (f", 95% profile interval [{ci[0]:.4g}, {ci[1]:.4g}]" if ci else ""))
+    print(f"distance (chi-square over {res['cells']} cell means): {res['distance']:.3f}; "
+          f"{res['evaluations']} candidates, {res['n_per_cell']} simulated infants per cell")
+    if not args.no_recovery:
+        rec = fitting.recovery(s, measures, free, res["estimate"], res["n_per_cell"], s["seed"],
+                               args.workers, args.grid)
+        for k, v in rec["estimate"].items():
+            ci = rec["interval"].get(k)
+            print(f"recovery: data simulated at {k} = {rec['truth'][k]:.4g} fit to {v:.4g}"
+                  + (f" [{ci[0]:.4g}, {ci[1]:.4g}]: {'recovered' if rec['recovered'] else 'NOT recovered'}"
+                     if ci else ""))
+    return 0
+
+
 def cmd_init(args) -> int:
     import json
     from . import study
@@ -517,7 +567,7 @@ def cmd_init(args) -> int:
 
 
 COMMANDS = {"list": cmd_list, "run": cmd_run, "report": cmd_report, "init": cmd_init,
-            "power": cmd_power, "compare": cmd_compare,
+            "power": cmd_power, "compare": cmd_compare, "fit": cmd_fit,
             "replicate": cmd_replicate, "demo": cmd_demo, "stimuli": cmd_stimuli}
 
 

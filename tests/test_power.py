@@ -55,3 +55,14 @@ def test_pooled_and_fresh_power_agree_within_their_cis():
     for p, f in zip(pooled.itertuples(), fresh.itertuples()):
         assert p.n_per_cell == f.n_per_cell
         assert p.ci_low <= f.ci_high and f.ci_low <= p.ci_high, (p, f)
+
+
+@pytest.mark.slow
+def test_fit_recovers_a_known_experience_rate():
+    from analysis import fit
+    s = study.load(Path(__file__).parent / "data" / "maze_fit.toml")
+    free = {"experience.watched_actions": (0.25, 4.0)}
+    rec = fit.recovery(s, ["imitation_success", "intent_accuracy"], free,
+                       {"experience.watched_actions": 1.0}, n=30, seed=3, workers=2, grid=7)
+    lo, hi = rec["interval"]["experience.watched_actions"]
+    assert rec["recovered"] and lo < 1.0 < hi and hi / lo < 16        # informative, and right
