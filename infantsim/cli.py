@@ -53,6 +53,8 @@ def _build() -> argparse.ArgumentParser:
     r.add_argument("--overwrite", action="store_true",
                    help="replace results in --out made with other parameters")
     r.add_argument("--age", type=float, nargs="+", metavar="MONTHS", help="ages in months")
+    r.add_argument("--cap", action="append", default=[], metavar="AGE=N",
+                   help="at most N subjects per cell at this age (the first N of the plan)")
     r.add_argument("--condition", nargs="+", metavar="C", help="conditions to run")
     r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="a paradigm setting; PARADIGM.KEY=VALUE targets one paradigm")
@@ -235,6 +237,35 @@ def cmd_list(args) -> int:
     return 0
 
 
+def _caps(items, ages) -> dict[float, int]:
+    """--cap AGE=N items: at most N subjects per cell at that age."""
+    out = {}
+    for item in items or []:
+        a, sep, n = item.partition("=")
+        try:
+            age, cap = float(a), int(n)
+        except ValueError:
+            raise InfantsimError(f"--cap {item!r}: expected AGE=N, e.g. --cap 9=12") from None
+        if not sep or cap < 1:
+            raise InfantsimError(f"--cap {item!r}: expected AGE=N with N >= 1")
+        if age not in ages:
+            raise InfantsimError(f"--cap {item!r}: age {age:g} is not one of the run's ages")
+        out[age] = cap
+    return out
+
+
+def _capped(subjects, caps: dict[float, int]):
+    """The plan with each capped cell cut to its first N subjects (numbers and seeds kept,
+    so a capped run holds the same infants as the uncapped one)."""
+    seen, out = {}, []
+    for s in subjects:
+        key = (s.condition, s.age_months)
+        seen[key] = seen.get(key, 0) + 1
+        if seen[key] <= caps.get(s.age_months, seen[key]):
+            out.append(s)
+    return out
+
+
 def _study_args(args):
     """`infantsim run study.toml`: the arguments of the equivalent command line, with the
     options given beside the file (workers, backend, format, progress, overwrite) kept."""
@@ -272,9 +303,13 @@ def cmd_run(args) -> int:
                                      + ", ".join(p.conditions))
         n = p.default_n if args.subjects is None else args.subjects
         subjects = plan(p, n, args.seed, args.age, args.condition, sets[p.name], timeline)
+        caps = _caps(args.cap, {s.age_months for s in subjects})
+        if caps:
+            subjects = _capped(subjects, caps)
         manifest = {
             "paradigm": p.name, "command": ["infantsim"] + sys.argv[1:], "seed": args.seed,
             "subjects_per_group": n,
+            **({"caps": {f"{a:g}": c for a, c in sorted(caps.items())}} if caps else {}),
             "conditions": list(dict.fromkeys(s.condition for s in subjects)),
             "ages": list(dict.fromkeys(s.age_months for s in subjects)),
             "timeline": timeline.to_text(), "workers": args.workers, "backend": args.backend,

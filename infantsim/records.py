@@ -167,9 +167,10 @@ def frame_tables(subjects: pd.DataFrame, trials: pd.DataFrame) -> dict:
 # What makes two runs the same run (and so resumable into one folder): everything that
 # changes a subject's records. Workers, backend and progress do not.
 RUN_KEY = ("paradigm", "infantsim", "seed", "subjects_per_group", "conditions", "ages",
-           "timeline", "params")
+           "timeline", "params", "caps")
 FLAGS = {"paradigm": "paradigm", "infantsim": "infantsim version", "seed": "--seed",
          "subjects_per_group": "--subjects", "conditions": "--condition", "ages": "--age",
+         "caps": "--cap",
          "timeline": "--timeline"}
 
 

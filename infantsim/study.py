@@ -6,7 +6,7 @@ back into the study file that repeats it. A study file runs through exactly the 
 of the equivalent command line (`to_argv`), so the records are the same bytes.
 
     [study]      paradigm, seed, out, workers
-    [design]     conditions, ages_months or ages_days, n_per_cell
+    [design]     conditions, ages_months or ages_days, n_per_cell, caps (per age)
     [settings]   KEY = VALUE, as --set KEY=VALUE
     [[hypothesis]]  name, measure, factor, levels, at, direction, alpha, sesoi
 
@@ -27,7 +27,8 @@ from .protocol import accepts
 
 SECTIONS = ("study", "design", "settings", "hypothesis")
 STUDY_KEYS = {"paradigm": str, "seed": int, "out": str, "workers": int}
-DESIGN_KEYS = {"conditions": list, "ages_months": list, "ages_days": list, "n_per_cell": int}
+DESIGN_KEYS = {"conditions": list, "ages_months": list, "ages_days": list, "n_per_cell": int,
+               "caps": dict}
 HYPOTHESIS_KEYS = {"name": str, "measure": str, "factor": str, "levels": list, "at": dict,
                    "direction": str, "alpha": float, "sesoi": float}
 DIRECTIONS = ("greater", "less", "none")
@@ -65,6 +66,7 @@ def template(paradigm, seed: int = 0, out: str = "results", conditions=None, age
                 if paradigm.age_range else ""),
              f"ages_months = {_toml([float(a) for a in ages])}",
              f"n_per_cell = {n or paradigm.default_n}              # simulated infants per condition x age",
+             '# caps = { "9.0" = 12 }     # at most N per cell at an age (the first N of the plan)',
              "", "[settings]",
              "# any setting, as --set KEY=VALUE; uncomment to change it (`infantsim list "
              f"{paradigm.name}` explains each)"]
@@ -150,6 +152,8 @@ def load(path: Path) -> dict:
                 bad(sec, k, "a quoted text")
             if want is list and (not isinstance(v, list) or not v):
                 bad(sec, k, "a non-empty list")
+            if want is dict and not isinstance(v, dict):
+                bad(sec, k, 'a table of age = N, e.g. caps = { "9" = 12 }')
     if "paradigm" not in study:
         bad("study", "paradigm", 'the paradigm\'s name, e.g. paradigm = "gaze_following"')
     from . import registry
@@ -175,6 +179,15 @@ def load(path: Path) -> dict:
             ages = [round(float(a) * scale, 6) if scale != 1.0 else float(a) for a in vals]
     if design.get("n_per_cell") == 0:
         bad("design", "n_per_cell", "a whole number >= 1")
+    caps = {}
+    for a, c in (design.get("caps") or {}).items():
+        try:
+            age = float(a)
+        except ValueError:
+            bad("design", "caps", f'ages in months as keys, e.g. "9" = 12; got {a!r}')
+        if not isinstance(c, int) or isinstance(c, bool) or c < 1:
+            bad("design", "caps", f"a whole number >= 1 for age {a}")
+        caps[age] = c
     settings = data.get("settings", {})
     if not isinstance(settings, dict):
         bad("settings", None, "a table of KEY = VALUE")
@@ -209,7 +222,8 @@ def load(path: Path) -> dict:
                 bad("hypothesis", k, "a number between 0 and 1" if k == "alpha" else "a d > 0")
     return {"paradigm": paradigm, "seed": study.get("seed", 0), "out": study.get("out", "results"),
             "workers": study.get("workers"), "conditions": conds, "ages": ages,
-            "n": design.get("n_per_cell"), "settings": settings, "hypotheses": hyps, "text": text}
+            "n": design.get("n_per_cell"), "caps": caps, "settings": settings, "hypotheses": hyps,
+            "text": text}
 
 
 def _setting_text(v) -> str:
@@ -231,6 +245,8 @@ def to_argv(s: dict) -> list[str]:
         argv += ["--age"] + [repr(a) for a in s["ages"]]
     if s["conditions"]:
         argv += ["--condition"] + list(s["conditions"])
+    for age, cap in s.get("caps", {}).items():
+        argv += ["--cap", f"{age!r}={cap}"]
     for k, v in s["settings"].items():
         argv += ["--set", f"{k}={_setting_text(v)}"]
     return argv

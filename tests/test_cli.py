@@ -351,3 +351,22 @@ def test_a_malformed_study_file_gets_one_line_with_its_line(cli, tmp_path):
         f.write_text(text)
         status, _, err = cli("run", f)
         assert status == 2 and err.count("\n") == 1 and where in err, (text, err)
+
+
+def test_a_per_age_cap_keeps_the_first_infants_of_the_plan(cli, tmp_path):
+    common = ["gaze_following", "--age", "9", "12", "--condition", "eyes_open", "--subjects", "3",
+              "--no-progress", "--workers", "1"]
+    assert cli("run", *common, "--out", tmp_path / "full")[0] == 0
+    assert cli("run", *common, "--cap", "9=1", "--out", tmp_path / "cap")[0] == 0
+    full = pd.read_csv(tmp_path / "full" / "gaze_following" / "subjects.csv")
+    cap = pd.read_csv(tmp_path / "cap" / "gaze_following" / "subjects.csv")
+    assert cap.groupby("age_months").size().to_dict() == {9.0: 1, 12.0: 3}
+    kept = full.set_index("subject").loc[cap.subject]
+    assert (kept.looking_score.to_numpy() == cap.looking_score.to_numpy()).all()   # same infants
+    study = tmp_path / "s.toml"
+    study.write_text('[study]\nparadigm = "gaze_following"\nout = "%s"\n[design]\n'
+                     'conditions = ["eyes_open"]\nages_months = [9.0, 12.0]\nn_per_cell = 3\n'
+                     'caps = { "9" = 1 }\n' % (tmp_path / "st"))
+    assert cli("run", study, "--no-progress", "--workers", "1")[0] == 0
+    assert ((tmp_path / "st" / "gaze_following" / "subjects.csv").read_bytes()
+            == (tmp_path / "cap" / "gaze_following" / "subjects.csv").read_bytes())
