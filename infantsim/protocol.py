@@ -279,6 +279,28 @@ class Subject:
     stage: int | None         # the maturation account's stage; None: measured from experience
     seed: int
     params: Mapping[str, Any]
+    position: int = 0         # its place in its cell (0, 1, ...), for counterbalancing
+
+
+COUNTERBALANCING = ("none", "latin_square", "full")
+
+
+def counterbalanced(items, scheme: str, position: int) -> list:
+    """The order of a subject's trials or objects: as declared (none), the cyclic Latin
+    square's row `position mod k`, or (full) the `position mod k!`-th of all k! orders in
+    lexicographic order. Successive infants of a cell take successive rows, so every
+    complete block of a cell is balanced."""
+    import itertools
+    items = list(items)
+    if scheme == "none":
+        return items
+    if scheme == "latin_square":
+        r = position % len(items)
+        return items[r:] + items[:r]
+    if scheme == "full":
+        k = position % math.factorial(len(items))
+        return list(next(itertools.islice(itertools.permutations(items), k, None)))
+    raise InfantsimError(f"counterbalancing {scheme!r}: choose one of {', '.join(COUNTERBALANCING)}")
 
 
 @dataclass(frozen=True)

@@ -64,10 +64,10 @@ def plan(paradigm: Paradigm, n: int, seed: int, ages: Sequence[float] | None = N
     subjects, k = [], 0
     for c in conditions:
         for a in ages:
-            for _ in range(int(n)):
+            for i in range(int(n)):
                 k += 1
                 subjects.append(Subject(k, paradigm.name, c, float(a), stages[c, a],
-                                        subject_seed(seed, paradigm.name, k), params[c]))
+                                        subject_seed(seed, paradigm.name, k), params[c], i))
     return subjects
 
 

@@ -166,3 +166,18 @@ def test_di_age_sweep_as_the_issue_states_it():
     m = s.groupby("age_months").target_acts.mean()
     assert m[12] <= m[18] - 1.0
     assert m.diff().dropna().max() <= 0.70 * (m[24] - m[12])
+
+
+def test_toy_order_is_counterbalanced_within_each_cell():
+    from infantsim.protocol import counterbalanced
+    toys = list(TOYS)
+    square = [counterbalanced(toys, "latin_square", i) for i in range(5)]
+    for place in range(5):                       # every toy once in every position
+        assert sorted(row[place] for row in square) == sorted(toys)
+    full = {tuple(counterbalanced(toys, "full", i)) for i in range(120)}
+    assert len(full) == 120
+    assert counterbalanced(toys, "none", 3) == toys
+    s, trials = batch("failed_intent", 5, 1, [18], ["demonstration_intention"], workers=2,
+                      counterbalance="latin_square")
+    firsts = trials[trials.position == 1].toy.tolist()
+    assert sorted(firsts) == sorted(toys)        # the five infants start with five toys

@@ -59,7 +59,7 @@ import numpy as np
 from infantsim import development
 from infantsim.learner import Learner
 from infantsim.models import EgocentricForwardModel, TabularForwardModel
-from infantsim.protocol import Subject, SubjectResult
+from infantsim.protocol import Subject, SubjectResult, counterbalanced
 
 from .acts import (DEMOS, FAILED, HUMAN_GRIP, INFANT_GRIP, MANIPULATE, PERIOD, SLIP_GRIP, TARGET,
                    THRESHOLDS, familiar_manipulate, familiar_target, noisy, sweep_measure)
@@ -264,7 +264,8 @@ def run_experience(subject: Subject) -> SubjectResult:
     measures, trials = {}, []
     totals = {t: 0 for t in THRESHOLDS}
     total = 0
-    for toy in TOYS:
+    order = counterbalanced(TOYS, p.get("counterbalance", "none"), subject.position)
+    for place, toy in enumerate(order, 1):
         watched, rho, p_goal = [], float("nan"), float("nan")
         if demo is not None:
             programs = {"target": [("target", TARGET[toy])] * 3, "failed": FAILED[toy],
@@ -291,7 +292,7 @@ def run_experience(subject: Subject) -> SubjectResult:
         measures[f"target_act_{toy}"] = float(done)
         measures[f"latency_{toy}"] = latency
         total += done
-        trials.append({"toy": toy, "p_target_goal": p_goal, "like_me": rho,
+        trials.append({"toy": toy, "position": place, "p_target_goal": p_goal, "like_me": rho,
                        "response": ("pursues the inferred goal" if choice(p["threshold"]) == "pursue"
                                     else "plays"),
                        "program": "carry" if pursue == CARRY else "handle",

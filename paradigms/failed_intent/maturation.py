@@ -33,7 +33,7 @@ import numpy as np
 
 from infantsim.learner import Learner
 from infantsim.models import TabularForwardModel
-from infantsim.protocol import Subject, SubjectResult
+from infantsim.protocol import Subject, SubjectResult, counterbalanced
 
 from .acts import (DEMOS, FAILED, HUMAN_GRIP, INFANT_GRIP, MANIPULATE, PERIOD, SLIP_GRIP, TARGET,
                    noisy)
@@ -121,7 +121,8 @@ def run_maturation(subject: Subject) -> SubjectResult:
     demo = DEMOS[p["demonstration"]]
     body = p["demonstrator"]
     measures, trials, total = {}, [], 0
-    for toy in TOYS:
+    order = counterbalanced(TOYS, p.get("counterbalance", "none"), subject.position)
+    for place, toy in enumerate(order, 1):
         paths, seen_target = [], False
         if demo is not None:
             programs = {"target": [("target", TARGET[toy])] * 3, "failed": FAILED[toy],
@@ -158,7 +159,7 @@ def run_maturation(subject: Subject) -> SubjectResult:
         measures[f"target_act_{toy}"] = float(done)
         measures[f"latency_{toy}"] = latency
         total += done
-        trials.append({"toy": toy, "p_target_goal": p_goal, "response": why, "target_act": done,
+        trials.append({"toy": toy, "position": place, "p_target_goal": p_goal, "response": why, "target_act": done,
                        "latency": latency, "demonstration_reached_target": seen_target})
     measures["target_acts"] = float(total)
     return SubjectResult(measures, trials)
