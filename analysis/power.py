@@ -50,16 +50,21 @@ def cells_of(hypothesis: dict, conditions, ages) -> tuple[Cell, Cell]:
     return Cell(cond, float(a)), Cell(cond, float(b))
 
 
+def _welch(xa: np.ndarray, xb: np.ndarray):
+    """Row by row (replications x N): the difference of means, its Welch SE and df."""
+    va, vb = xa.var(axis=1, ddof=1) / xa.shape[1], xb.var(axis=1, ddof=1) / xb.shape[1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        df = (va + vb) ** 2 / (va ** 2 / (xa.shape[1] - 1) + vb ** 2 / (xb.shape[1] - 1))
+    return xa.mean(axis=1) - xb.mean(axis=1), np.sqrt(va + vb), df
+
+
 def welch_p(xa: np.ndarray, xb: np.ndarray, direction: str) -> np.ndarray:
     """One-sided Welch p in the predicted direction, row by row (replications x N)."""
-    ma, mb = xa.mean(axis=1), xb.mean(axis=1)
-    va, vb = xa.var(axis=1, ddof=1) / xa.shape[1], xb.var(axis=1, ddof=1) / xb.shape[1]
-    se = np.sqrt(va + vb)
+    diff, se, df = _welch(xa, xb)
     with np.errstate(divide="ignore", invalid="ignore"):
-        t = (ma - mb) / se
-        df = (va + vb) ** 2 / (va ** 2 / (xa.shape[1] - 1) + vb ** 2 / (xb.shape[1] - 1))
+        t = diff / se
         # no variance in either group: a difference is certain, no difference is no evidence
-        t = np.where(se > 0, t, np.where(ma == mb, 0.0, np.sign(ma - mb) * np.inf))
+        t = np.where(se > 0, t, np.where(diff == 0, 0.0, np.sign(diff) * np.inf))
     df = np.where(se > 0, df, xa.shape[1] + xb.shape[1] - 2)
     return stats.t.sf(t if direction == "greater" else -t, df)
 
@@ -69,11 +74,8 @@ def tost_p(xa: np.ndarray, xb: np.ndarray, sesoi: float) -> np.ndarray:
     na, nb = xa.shape[1], xb.shape[1]
     sp = np.sqrt(((na - 1) * xa.var(axis=1, ddof=1) + (nb - 1) * xb.var(axis=1, ddof=1)) / (na + nb - 2))
     bound = sesoi * sp
-    diff = xa.mean(axis=1) - xb.mean(axis=1)
-    va, vb = xa.var(axis=1, ddof=1) / na, xb.var(axis=1, ddof=1) / nb
-    se = np.sqrt(va + vb)
+    diff, se, df = _welch(xa, xb)
     with np.errstate(divide="ignore", invalid="ignore"):
-        df = (va + vb) ** 2 / (va ** 2 / (na - 1) + vb ** 2 / (nb - 1))
         lower = stats.t.sf((diff + bound) / se, df)        # H0: diff <= -bound
         upper = stats.t.cdf((diff - bound) / se, df)       # H0: diff >= +bound
     p = np.maximum(lower, upper)

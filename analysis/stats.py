@@ -261,23 +261,29 @@ def factorial_anova(df: pd.DataFrame, measure: str, factors) -> list[TestResult]
     return out
 
 
-def correct(tests: list[TestResult], method: str = "holm") -> list[TestResult]:
-    """Adjust the p values of one family of tests (those that were run)."""
+def adjust(ps, method: str = "holm") -> list[float]:
+    """The adjusted p values of one family (a NaN p, a test not run, stays NaN)."""
     if method not in CORRECTIONS:
         raise ValueError(f"unknown correction {method!r}; choose one of {', '.join(CORRECTIONS)}")
-    idx = [i for i, t in enumerate(tests) if t.test != "none" and math.isfinite(t.p)]
-    out = list(tests)
+    ps = [float(p) for p in ps]
+    idx = [i for i, p in enumerate(ps) if math.isfinite(p)]
+    out = [math.nan] * len(ps)
     if not idx:
         return out
-    p = np.array([tests[i].p for i in idx])
-    if method == "none":
-        adj = p
-    else:
+    p = np.array([ps[i] for i in idx])
+    if method != "none":
         from statsmodels.stats.multitest import multipletests
-        adj = multipletests(p, method=method)[1]
-    for i, pa in zip(idx, adj):
-        out[i] = replace(tests[i], p_adj=float(pa), correction=method)
+        p = multipletests(p, method=method)[1]
+    for i, pa in zip(idx, p):
+        out[i] = float(pa)
     return out
+
+
+def correct(tests: list[TestResult], method: str = "holm") -> list[TestResult]:
+    """Adjust the p values of one family of tests (those that were run)."""
+    adj = adjust([t.p if t.test != "none" else math.nan for t in tests], method)
+    return [replace(t, p_adj=pa, correction=method) if math.isfinite(pa) else t
+            for t, pa in zip(tests, adj)]
 
 
 def level_order(df: pd.DataFrame, factor: str, order=None) -> list:
@@ -337,6 +343,16 @@ def fmt_level(v) -> str:
     return str(v)
 
 
+def oriented_expect(pattern, df: pd.DataFrame, orders) -> tuple[tuple, str]:
+    """A pattern's two levels in the sign convention's order, and its expectation in that
+    order ("greater" becomes "less" when the levels swap)."""
+    levels, swapped = oriented(pattern.levels, df, pattern.factor, orders)
+    expect = pattern.expect
+    if swapped and expect != "none":
+        expect = {"greater": "less", "less": "greater"}[expect]
+    return levels, expect
+
+
 def oriented(levels, df: pd.DataFrame, factor: str, orders) -> tuple[tuple, bool]:
     """Two levels in the sign convention's order, and whether they were swapped."""
     order = [v for v in level_order(df, factor, orders.get(factor)) if v in set(levels)]
@@ -387,10 +403,7 @@ def pattern_check(df: pd.DataFrame, pattern, orders=None, equal_var: bool = Fals
     block = df
     for k, v in pattern.at.items():
         block = block[block[k] == v]
-    levels, swapped = oriented(pattern.levels, df, pattern.factor, orders)
-    expect = pattern.expect
-    if swapped and expect != "none":
-        expect = {"greater": "less", "less": "greater"}[expect]
+    levels, expect = oriented_expect(pattern, df, orders)
     a, b = (block.loc[block[pattern.factor] == lev, pattern.measure].to_numpy(dtype=float) for lev in levels)
     a, b = a[~np.isnan(a)], b[~np.isnan(b)]
     where = ", ".join(f"{k} = {fmt_level(v)}" for k, v in pattern.at.items())

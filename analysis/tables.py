@@ -7,7 +7,6 @@ declared design), so a new paradigm gets its table without code here.
 from __future__ import annotations
 
 import html
-import io
 import math
 import warnings
 from dataclasses import replace
@@ -19,8 +18,8 @@ from infantsim.learner import TERMS
 from infantsim.protocol import Design
 from infantsim.records import find_results, load_paradigm
 
-from .stats import (apa, describe, design_tests, effect_text, fmt_level, pattern_check,
-                    planned_contrasts, statistic_text, verdict)
+from .stats import (adjust, apa, describe, design_tests, effect_text, fmt_level,
+                    oriented_expect, pattern_check, planned_contrasts, statistic_text, verdict)
 
 FORMATS = ("md", "csv", "latex", "html", "apa")
 
@@ -100,16 +99,16 @@ def paradigm_tables(manifest: dict, subjects: pd.DataFrame, trials: pd.DataFrame
     curves = [(c, *curve_table(c, subjects, trials, factors)) for c in design.curves]
     pats = [pat for pat in design.patterns if _pattern_applies(pat, subjects)]
     patterns = [pattern_check(subjects, pat, orders, equal_var) for pat in pats]
-    # one family: the pattern checks, corrected together on the p behind each verdict
     # one family: the tests and the equivalence tests behind the verdicts are each
     # corrected over the patterns, and the verdicts use the corrected p
     pattern_rows = []
     if patterns:
-        p_adj = correct_ps([t.p for _, t, _, _ in patterns], correction)
-        eq_adj = correct_ps([eq for _, _, eq, _ in patterns], correction)
+        p_adj = adjust([t.p for _, t, _, _ in patterns], correction)
+        eq_adj = adjust([eq for _, _, eq, _ in patterns], correction)
         for pat, (v, t, eq, words), pa, ea in zip(pats, patterns, p_adj, eq_adj):
             if v != "not testable":
-                v = verdict(_oriented_expect(words), t.statistic, pa, ea, pat.alpha)
+                v = verdict(oriented_expect(pat, subjects, orders)[1], t.statistic, pa, ea,
+                            pat.alpha)
             pattern_rows.append({"pattern": pat, "verdict": v, "test": t, "p_tost": eq,
                                  "expected": words, "p_adj": pa, "p_tost_adj": ea})
     meta = None
@@ -124,13 +123,6 @@ def paradigm_tables(manifest: dict, subjects: pd.DataFrame, trials: pd.DataFrame
             "meta": meta, "correction": correction, "equal_var": equal_var}
 
 
-def _oriented_expect(words: str) -> str:
-    """The expectation in the sign convention's order, from its words ("a > b")."""
-    if words.startswith("no "):
-        return "none"
-    return "greater" if " > " in words else "less"
-
-
 def _pattern_applies(pat, subjects: pd.DataFrame) -> bool:
     """A published pattern is checked only in a run that has its groups (its ages, both
     levels) and produced its measure."""
@@ -140,14 +132,6 @@ def _pattern_applies(pat, subjects: pd.DataFrame) -> bool:
     for k, v in pat.at.items():
         block = block[block[k] == v]
     return set(pat.levels) <= set(block[pat.factor])
-
-
-def correct_ps(ps: list[float], method: str) -> list[float]:
-    """Adjusted p values of one family (NaN stays NaN)."""
-    from .stats import TestResult, correct
-    tests = [TestResult("", "", "", "t" if math.isfinite(p) else "none", (), math.nan, p, "",
-                        math.nan, 0) for p in ps]
-    return [t.p_adj for t in correct(tests, method)]
 
 
 def _applies(pub, condition: str, age: float, params: dict) -> bool:
@@ -711,7 +695,7 @@ def report(folder: Path, fmt: str = "md", out: Path | None = None, equal_var: bo
 
 def render_report(items, fmt: str, csv_dir: Path, power_dir: Path | None = None) -> str:
     """`report` from tables already computed: [(tables, subjects, paradigm folder)]."""
-    from infantsim.records import atomic_write
+    from infantsim.records import atomic_write, table_bytes
     parts, frames = [], {}
     for t, subjects, folder in items:
         if fmt == "csv":
@@ -729,9 +713,7 @@ def render_report(items, fmt: str, csv_dir: Path, power_dir: Path | None = None)
         csv_dir.mkdir(parents=True, exist_ok=True)
         written = []
         for k, v in frames.items():
-            buf = io.StringIO()
-            pd.concat(v, ignore_index=True).to_csv(buf, index=False, lineterminator="\n")
-            atomic_write(csv_dir / f"{k}.csv", buf.getvalue().encode())
+            atomic_write(csv_dir / f"{k}.csv", table_bytes(pd.concat(v, ignore_index=True)))
             written.append(str(csv_dir / f"{k}.csv"))
         return "\n".join(written) + "\n"
     if fmt == "html":

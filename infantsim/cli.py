@@ -473,7 +473,7 @@ def _grid(text: str) -> list[int]:
 def cmd_power(args) -> int:
     from analysis import power
     from . import study
-    from .records import atomic_write, check_writable
+    from .records import atomic_write, check_writable, table_bytes
     from .runner import check_backend
     ns = _grid(args.n)
     if not 1 <= args.replications <= 1_000_000:
@@ -488,12 +488,9 @@ def cmd_power(args) -> int:
                          workers=args.workers)
     out.mkdir(parents=True, exist_ok=True)
     summary = power.summary_rows(df)
-    import io
     import pandas as pd
     for name, table in (("power.csv", df), ("power_summary.csv", pd.DataFrame(summary))):
-        buf = io.StringIO()
-        table.to_csv(buf, index=False, lineterminator="\n")
-        atomic_write(out / name, buf.getvalue().encode())
+        atomic_write(out / name, table_bytes(table))
     power.plot(df, out / "power.png")
     for h, g in df.groupby("hypothesis", sort=False):
         print(f"{h} ({g.method.iloc[0]}, {int(g.replications.iloc[0])} replications per N)")
@@ -507,10 +504,9 @@ def cmd_power(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    import io
     from analysis import compare as cmp
     from analysis.tables import paradigm_tables
-    from .records import atomic_write, check_writable, load_paradigm
+    from .records import atomic_write, check_writable, load_paradigm, table_bytes
     folder = Path(args.dir)
     if not (folder / "manifest.json").exists():
         raise InfantsimError(f"no paradigm results in {folder}; give a folder such as "
@@ -527,9 +523,7 @@ def cmd_compare(args) -> int:
     check_writable(out)
     out.mkdir(parents=True, exist_ok=True)
     for name, df in result.items():
-        buf = io.StringIO()
-        df.to_csv(buf, index=False, lineterminator="\n")
-        atomic_write(out / f"{name}.csv", buf.getvalue().encode())
+        atomic_write(out / f"{name}.csv", table_bytes(df))
     cmp.plot(result["cells"], out / "simulated_against_observed.png",
              f"{manifest['paradigm']}: simulated against observed cell means ({Path(args.data).name})")
     print(cmp.tables_text(result))
