@@ -528,10 +528,15 @@ def method_paragraph(t: dict, subjects: pd.DataFrame) -> str:
                "(development from experience)" if dev == "experience" else
                "the paper's age timeline set each infant's stage (maturation)" if dev else
                "the paradigm's protocol")
+    order = {"none": " The order of trials was the same for every infant.",
+             "latin_square": " The order of trials was counterbalanced within each cell by a "
+                             "cyclic Latin square over the infants.",
+             "full": " The order of trials was counterbalanced within each cell over all "
+                     "possible orders in turn."}.get(first.get("counterbalance"), "")
     return (f"Method. Participants were {len(subjects)} simulated infants ({per} per cell) in a "
             f"{len(cells.index.get_level_values(0).unique())} (condition: {conds}) x "
             f"{subjects['age_months'].nunique()} (age: {ages} months) between-subjects design "
-            f"({t['design'].study}). {account[0].upper() + account[1:]}. Measures: {measures}. "
+            f"({t['design'].study}).{order} {account[0].upper() + account[1:]}. Measures: {measures}. "
             f"The model is infantsim {m.get('infantsim', '?')} (Shon, Storz, Meltzoff & Rao "
             f"2007), with its default settings"
             + (f" except {'; '.join(changed)}" if changed else "")

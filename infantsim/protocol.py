@@ -303,6 +303,13 @@ def counterbalanced(items, scheme: str, position: int) -> list:
     raise InfantsimError(f"counterbalancing {scheme!r}: choose one of {', '.join(COUNTERBALANCING)}")
 
 
+def counterbalance_setting(what: str, default: str = "none") -> "Setting":
+    """The `counterbalance` key of a paradigm whose trials or objects have an order."""
+    return Setting(default, parse_choice(*COUNTERBALANCING),
+                   f"the order of {what} across the infants of a cell: none (as listed), "
+                   "latin_square (cyclic rows) or full (every order in turn)")
+
+
 @dataclass(frozen=True)
 class SubjectResult:
     measures: dict[str, float]

@@ -370,3 +370,12 @@ def test_a_per_age_cap_keeps_the_first_infants_of_the_plan(cli, tmp_path):
     assert cli("run", study, "--no-progress", "--workers", "1")[0] == 0
     assert ((tmp_path / "st" / "gaze_following" / "subjects.csv").read_bytes()
             == (tmp_path / "cap" / "gaze_following" / "subjects.csv").read_bytes())
+
+
+def test_apa_method_states_the_counterbalancing(cli, tmp_path):
+    for scheme, words in (("latin_square", "cyclic Latin square"), ("none", "the same for every")):
+        out = tmp_path / scheme
+        assert cli("run", "facial_imitation", "--subjects", "2", "--age", "0", "--condition", "aim",
+                   "--set", f"counterbalance={scheme}", "--out", out)[0] == 0
+        status, text, _ = cli("report", out, "--format", "apa")
+        assert status == 0 and words in text

@@ -198,3 +198,16 @@ def test_facial_sweep_rows_carry_both_accounts_and_a_verdict_per_age():
     for r in rows:
         assert {"aim d_z", "associative d_z", "data favour", "Bayes factor"} <= set(r)
         assert r["data favour"] in ("aim", "associative") and r["Bayes factor"] >= 1.0
+
+
+def test_gesture_order_and_target_side_are_counterbalanced_within_each_cell(facial):
+    subjects, trials = facial
+    periods = trials[trials.phase == "period"].merge(subjects[["subject", "condition", "age_months"]])
+    for _, cell in periods.groupby(["condition", "age_months"]):
+        firsts = cell[cell.period == 1].model
+        assert firsts.value_counts().nunique() == 1          # 40 infants: each gesture 10 times first
+        assert firsts.nunique() == 4
+    _, trials = batch("facial_imitation", 4, 1, [0.0], ["aim"], workers=1, counterbalance="none")
+    assert trials[(trials.phase == "period") & (trials.period == 1)].model.nunique() == 1
+    _, trials = batch("gaze_following", 2, 1, [12.0], ["eyes_open"], workers=1)
+    assert sorted(trials[trials.trial == 1].target) == [1, 2]  # the two infants start on either side

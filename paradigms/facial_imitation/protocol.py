@@ -55,7 +55,8 @@ from infantsim.learner import Learner
 from infantsim.models import TabularForwardModel
 from infantsim.perception import GESTURES, find_face, recognise_gesture, supramodal
 from infantsim.protocol import (Curve, Design, Measure, MetaAnalysis, Paradigm, Published,
-                                Setting, Subject, SubjectResult, parse_float, parse_int)
+                                Setting, Subject, SubjectResult, counterbalance_setting, counterbalanced,
+                                parse_float, parse_int)
 
 from .env import FacialImitationEnv
 
@@ -68,6 +69,7 @@ SPACE = [supramodal(g) for g in GESTURES]     # supramodal states, indexed like 
 WEEK = 7.0 / development.DAYS_PER_MONTH       # months
 
 SETTINGS = {
+    "counterbalance": counterbalance_setting("the four modelled gestures", "latin_square"),
     "model_steps": Setting(6, parse_int(1), "steps each gesture is modelled"),
     "response_steps": Setting(20, parse_int(1), "steps of each response period"),
     "attempt_rate": Setting(0.3, parse_float(0.0, 1.0), "P(gesture attempt) per response step"),
@@ -216,7 +218,7 @@ def run_subject(subject: Subject) -> SubjectResult:
     lived = live(p, subject.age_months, env, learner, corr, rng)
     env.reset(seed=int(rng.integers(2**63)))           # the test session begins
     coder = Coder(p, rng)
-    order = [MODELLED[(subject.subject + k) % 4] for k in range(4)]   # Latin square
+    order = counterbalanced(MODELLED, p["counterbalance"], subject.position)
     freq, trials = {}, [{"phase": "life", **lived}]
     for period, model in enumerate(order):
         images = []

@@ -11,9 +11,9 @@ from __future__ import annotations
 
 from infantsim import development
 from infantsim.errors import InfantsimError
-from infantsim.protocol import (COUNTERBALANCING, Contrast, Design, Measure, Paradigm, Published,
-                                Setting, Subject, SubjectResult, parse_choice, parse_float,
-                                parse_int)
+from infantsim.protocol import (Contrast, Design, Measure, Paradigm, Published,
+                                Setting, Subject, SubjectResult, counterbalance_setting, parse_choice,
+                                parse_float, parse_int)
 
 from .acts import THRESHOLDS, sweep_measure
 from .experience import run_experience
@@ -40,10 +40,7 @@ SETTINGS = {
     "adult_goal_rate": Setting(None, parse_float(0.0, 1.0),
                                "experience: share of the adults' everyday acts on objects that "
                                "complete the object's act, the rest is handling (default 0.5)"),
-    "counterbalance": Setting("none", parse_choice(*COUNTERBALANCING),
-                              "the order of the five test toys across the infants of a cell: "
-                              "none (as listed), latin_square (cyclic rows) or full (every "
-                              "order)"),
+    "counterbalance": counterbalance_setting("the five test toys"),
     **development.SETTINGS,
 }
 # settings of one account only (None: not set), and their defaults

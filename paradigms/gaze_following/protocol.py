@@ -56,7 +56,8 @@ from infantsim.models import TabularForwardModel
 from infantsim.perception import (acuity_sigma_px, estimate_pose, eye_cue, find_face,
                                   find_objects, likelihood_at, pose_likelihood)
 from infantsim.protocol import (Design, Measure, Paradigm, Pattern, Published, Setting,
-                                Subject, SubjectResult, parse_choice, parse_float, parse_int)
+                                Subject, SubjectResult, counterbalance_setting, counterbalanced,
+                                parse_choice, parse_float, parse_int)
 from stimuli.faces import DEPTH
 
 from .env import GazeFollowingEnv
@@ -87,6 +88,8 @@ parse_self_experience.accepts = "none, or KIND:N with KIND " + " | ".join(SELF) 
 SETTINGS = {
     "trials": Setting(4, parse_int(1, 100), "trials per infant"),
     "n_objects": Setting(2, parse_int(2, 5), "objects on the table"),
+    "counterbalance": counterbalance_setting("the target objects, cycled over the trials",
+                                             "latin_square"),
     "pooling": Setting(2.0, parse_float(0.0, 1e6),
                        "observations' worth of the expectation from every head turn in the "
                        "expectation for each kind of eyes (a hierarchical prior; ours)"),
@@ -257,7 +260,8 @@ def run_subject(subject: Subject) -> SubjectResult:
     self_experience(p, learner, np.random.default_rng([subject.seed, 1]))
     sigma = acuity_sigma_px(subject.age_months)
     colour_prior = SparseHistogram(N_FEATURES, alpha=1.0)
-    targets = [(subject.subject + k) % p["n_objects"] for k in range(p["trials"])]   # counterbalanced
+    sides = counterbalanced(range(p["n_objects"]), p["counterbalance"], subject.position)
+    targets = [sides[k % len(sides)] for k in range(p["trials"])]
     face = None
     trials, score, errors, ws = [], 0, [], []
     for k, target in enumerate(targets):
