@@ -3,7 +3,7 @@
 The infants' file is a tidy CSV: one row per infant with `subject`, `condition`, the age
 (`age_months`, or `age_days`), and measure columns named as the paradigm names them (or
 mapped with `--map infant_column=measure`). Both data sets get the same descriptives and
-the same tests (`analysis.tables.paradigm_tables`), side by side, with the agreement: for
+the same tests (`infantsim.analysis.tables.paradigm_tables`), side by side, with the agreement: for
 each effect whether direction and significance agree, the RMSE and correlation of the
 cell means, and whether each observed mean lies inside the simulated 95% interval.
 """
@@ -33,7 +33,6 @@ def parse_map(items) -> dict[str, str]:
 
 def read_infants(path: Path, manifest: dict, mapping: dict[str, str]) -> pd.DataFrame:
     """The infants' data, checked against the run's design; one line on any fault."""
-    from infantsim import registry
     from infantsim.protocol import Design
     path = Path(path)
     if not path.is_file():
@@ -79,11 +78,7 @@ def read_infants(path: Path, manifest: dict, mapping: dict[str, str]) -> pd.Data
             r = int(bad[0])
             raise InfantsimError(f"{path}, row {r + 2}: {col} = {df[col].iloc[r]!r} is not a number")
         df[col] = num
-    try:
-        p = registry.get(manifest["paradigm"])
-        lo, hi = p.age_range or (-6.0, 36.0)
-    except InfantsimError:
-        lo, hi = -6.0, 36.0
+    lo, hi = manifest.get("age_range") or (-6.0, 36.0)
     bad = df.index[(df["age_months"] < lo) | (df["age_months"] > hi) | df["age_months"].isna()]
     if len(bad):
         r = int(bad[0])
@@ -145,7 +140,7 @@ def compare(sim_tables: dict, obs_tables: dict) -> dict:
 
 
 def plot(cells: pd.DataFrame, path: Path, title: str) -> None:
-    from analysis import style
+    from infantsim.analysis import style
     ms = list(dict.fromkeys(cells.measure))
     fig, axes = style.figure(1, len(ms), figsize=(4.2 * len(ms), 4), squeeze=False)
     for ax, m in zip(axes[0], ms):

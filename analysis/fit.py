@@ -57,32 +57,19 @@ def cell_stats(df: pd.DataFrame, measures) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def simulate(study: dict, values: dict, conditions, ages, n: int, seed: int, workers=None):
-    """Simulated infants of the study with some settings set to `values`."""
-    from infantsim.runner import plan, run_subjects, tables
-    from infantsim.study import _setting_text
-    p = study["paradigm"]
-    sets = {k: _setting_text(v) for k, v in study["settings"].items()}
-    sets.update({k: repr(float(v)) for k, v in values.items()})
-    subjects = plan(p, n, seed, ages=list(ages), conditions=list(conditions), overrides=sets)
-    return tables(subjects, run_subjects(subjects, workers=workers, progress=False), p.measures)[0]
-
-
 class Objective:
     """The distance of a candidate setting from the data, cached by candidate."""
 
-    def __init__(self, study: dict, observed: pd.DataFrame, measures, free, n: int, seed: int,
-                 workers=None):
-        self.study, self.measures, self.free, self.n, self.seed = study, measures, free, n, seed
-        self.workers = workers
+    def __init__(self, simulate, observed: pd.DataFrame, measures, free, n: int, seed: int):
+        self.simulate, self.measures, self.free, self.n, self.seed = simulate, measures, free, n, seed
         self.obs = cell_stats(observed, measures)
         self.cache: dict[tuple, float] = {}
 
     def __call__(self, values) -> float:
         key = tuple(round(float(v), 10) for v in np.atleast_1d(values))
         if key not in self.cache:
-            data = simulate(self.study, dict(zip(self.free, key)), sorted(set(self.obs.condition)),
-                            sorted(set(self.obs.age_months)), self.n, self.seed, self.workers)
+            data = self.simulate(dict(zip(self.free, key)), sorted(set(self.obs.condition)),
+                                 sorted(set(self.obs.age_months)), self.n, self.seed)
             sim = cell_stats(data, self.measures)
             both = self.obs.merge(sim, on=["condition", "age_months", "measure"],
                                   suffixes=("_obs", "_sim"))
@@ -96,13 +83,14 @@ def _grid(lo: float, hi: float, k: int) -> np.ndarray:
     return np.geomspace(lo, hi, k) if lo > 0 and hi / lo >= 4 else np.linspace(lo, hi, k)
 
 
-def fit(study: dict, observed: pd.DataFrame, measures, free: dict, n: int | None = None,
-        seed: int | None = None, grid: int = 9, workers=None, local: int = 9) -> dict:
+def fit(study: dict, simulate, observed: pd.DataFrame, measures, free: dict, n: int | None = None,
+        seed: int | None = None, grid: int = 9, local: int = 9) -> dict:
     """The estimate of the free setting(s), the distance, and (one setting) the profile
-    interval."""
+    interval. `simulate` (values, conditions, ages, n, seed) gives a subjects table with
+    the free settings set to `values`: the lab's `runner.study_simulator(study)`."""
     n = n or study["n"] or 20
     seed = study["seed"] if seed is None else seed
-    f = Objective(study, observed, measures, list(free), n, seed, workers)
+    f = Objective(simulate, observed, measures, list(free), n, seed)
     keys = list(free)
     if len(keys) == 1:
         lo, hi = free[keys[0]]
@@ -134,13 +122,13 @@ def fit(study: dict, observed: pd.DataFrame, measures, free: dict, n: int | None
             "interval": {}, "evaluations": len(f.cache), "cells": len(f.obs), "n_per_cell": n}
 
 
-def recovery(study: dict, measures, free: dict, truth: dict, n: int, seed: int, workers=None,
+def recovery(study: dict, simulate, measures, free: dict, truth: dict, n: int, seed: int,
              grid: int = 9) -> dict:
     """Simulate infants at `truth` (another seed) and fit them: is the truth recovered?"""
     conds = study["conditions"] or list(study["paradigm"].default_conditions)
     ages = study["ages"] or list(study["paradigm"].default_ages)
-    data = simulate(study, truth, conds, ages, n, seed + 7919, workers)
-    got = fit(study, data, measures, free, n=n, seed=seed, grid=grid, workers=workers)
+    data = simulate(truth, conds, ages, n, seed + 7919)
+    got = fit(study, simulate, data, measures, free, n=n, seed=seed, grid=grid)
     out = {"truth": truth, **got}
     if got["interval"]:
         k = next(iter(truth))

@@ -17,7 +17,7 @@ from .stats import dz_with_variance
 
 
 def published(dataset: str) -> pd.DataFrame:
-    res = resources.files("analysis").joinpath("data", f"{dataset}.csv")
+    res = resources.files("infantsim.analysis").joinpath("data", f"{dataset}.csv")
     if not res.is_file():
         raise InfantsimError(f"no published dataset {dataset!r} in analysis/data")
     with res.open("rb") as f:

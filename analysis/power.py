@@ -28,7 +28,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from analysis.stats import wilson
+from infantsim.analysis.stats import wilson
 
 TARGETS = (0.80, 0.90, 0.95)
 
@@ -120,30 +120,20 @@ def population_size(ns, population: int) -> int:
     return max(int(population), 10 * max(ns))
 
 
-def simulate_cells(study: dict, cells, m: int, seed: int, workers) -> dict[Cell, pd.DataFrame]:
-    """M simulated infants in each needed cell (one batch per condition x ages)."""
-    from infantsim.runner import plan, run_subjects, tables
-    p = study["paradigm"]
-    out = {}
+def simulate_cells(simulate, cells, m: int, seed: int) -> dict[Cell, pd.DataFrame]:
+    """M simulated infants in each needed cell (one batch of conditions x ages)."""
     conditions = sorted({c.condition for c in cells})
     ages = sorted({c.age for c in cells})
-    subjects = plan(p, m, seed, ages=ages, conditions=conditions,
-                    overrides={k: _text(v) for k, v in study["settings"].items()})
-    subj, _ = tables(subjects, run_subjects(subjects, workers=workers, progress=False), p.measures)
-    for c in cells:
-        out[c] = subj[(subj.condition == c.condition) & (subj.age_months == c.age)]
-    return out
+    subj = simulate({}, conditions, ages, m, seed)
+    return {c: subj[(subj.condition == c.condition) & (subj.age_months == c.age)] for c in cells}
 
 
-def _text(v) -> str:
-    from infantsim.study import _setting_text
-    return _setting_text(v)
-
-
-def run_power(study: dict, ns, replications: int, fresh: bool = False, population: int = 500,
-              seed: int | None = None, workers=None) -> pd.DataFrame:
-    """Power against N per cell for every hypothesis of a loaded study file."""
-    from infantsim.runner import subject_seed
+def run_power(study: dict, simulate, ns, replications: int, fresh: bool = False,
+              population: int = 500, seed: int | None = None) -> pd.DataFrame:
+    """Power against N per cell for every hypothesis of a loaded study file. `simulate`
+    (values, conditions, ages, n, seed) gives a subjects table: the lab's
+    `runner.study_simulator(study)`."""
+    from infantsim.protocol import subject_seed
     seed = study["seed"] if seed is None else seed
     hyps = study["hypotheses"]
     if not hyps:
@@ -156,7 +146,7 @@ def run_power(study: dict, ns, replications: int, fresh: bool = False, populatio
     rows = []
     if not fresh:
         m = population_size(ns, population)
-        pops = simulate_cells(study, needed, m, seed, workers)
+        pops = simulate_cells(simulate, needed, m, seed)
         for k, (h, (ca, cb)) in enumerate(zip(hyps, pairs)):
             rng = np.random.default_rng(subject_seed(seed, "power", k))
             a = pops[ca][h["measure"]].to_numpy(dtype=float)
@@ -168,7 +158,7 @@ def run_power(study: dict, ns, replications: int, fresh: bool = False, populatio
         # every replication's infants are new: replications x N_max per cell, run once;
         # replication j uses its own block, and its first N infants at each N
         big = max(ns) * replications
-        pops = simulate_cells(study, needed, big, seed + 1, workers)
+        pops = simulate_cells(simulate, needed, big, seed + 1)
         for k, (h, (ca, cb)) in enumerate(zip(hyps, pairs)):
             a = pops[ca][h["measure"]].to_numpy(dtype=float).reshape(replications, max(ns))
             b = pops[cb][h["measure"]].to_numpy(dtype=float).reshape(replications, max(ns))
@@ -189,7 +179,7 @@ def summary_rows(df: pd.DataFrame) -> list[dict]:
 
 
 def plot(df: pd.DataFrame, path) -> None:
-    from analysis import style
+    from infantsim.analysis import style
     fig, ax = style.figure(figsize=(8, 4))
     for k, ((h, method), g) in enumerate(df.groupby(["hypothesis", "method"], sort=False)):
         c = style.COLOURS[k % len(style.COLOURS)]

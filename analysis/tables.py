@@ -514,11 +514,7 @@ def method_paragraph(t: dict, subjects: pd.DataFrame) -> str:
     ages = ", ".join(fmt_level(a) for a in sorted(subjects["age_months"].unique()))
     conds = ", ".join(m.get("conditions") or sorted(subjects["condition"].unique()))
     first = next(iter((m.get("params") or {}).values()), {})
-    from infantsim import registry
-    try:
-        defaults = {k: st.default for k, st in registry.get(t["paradigm"]).settings.items()}
-    except Exception:                           # a paradigm no longer installed
-        defaults = {}
+    defaults = m.get("defaults") or {}
     changed = [f"{k} = {v}" for k, v in first.items() if k in defaults and defaults[k] is not None
                and v != defaults[k]]
     measures = ", ".join(x.name for x in t["design"].measures if x.name in subjects

@@ -11,9 +11,9 @@ import sys
 import numpy as np
 
 from infantsim.stages import Stage
-from paradigms.maze_world.env import MazeWorldEnv
-from paradigms.maze_world.protocol import PARADIGM, imitate, instructor_run, train
-from paradigms.maze_world.replicate import SIZES, loglog_slope, scaling
+from infantsim.paradigms.maze_world.env import MazeWorldEnv
+from infantsim.paradigms.maze_world.protocol import PARADIGM, imitate, instructor_run, train
+from infantsim.paradigms.maze_world.replicate import SIZES, loglog_slope, scaling
 from targets import best_of, print_targets
 
 

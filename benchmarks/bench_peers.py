@@ -30,13 +30,13 @@ from pathlib import Path
 
 import numpy as np
 
-from infantsim.runner import subject_seed
+from infantsim.protocol import subject_seed
 from infantsim.stages import Stage
-from paradigms.maze_world.dynamics import ShortestPathInstructor, inverse_planner
-from paradigms.maze_world.env import MazeWorldEnv
-from paradigms.maze_world.protocol import (PARADIGM, babble, instructor_run, make_learner,
+from infantsim.paradigms.maze_world.dynamics import ShortestPathInstructor, inverse_planner
+from infantsim.paradigms.maze_world.env import MazeWorldEnv
+from infantsim.paradigms.maze_world.protocol import (PARADIGM, babble, instructor_run, make_learner,
                                            train)
-from stimuli.mazes import random_maze
+from infantsim.stimuli.mazes import random_maze
 from targets import best_of, print_targets, timed
 
 SIZES = (10, 20, 50, 100)
@@ -170,7 +170,7 @@ print(r.returncode, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)"""
 def batch(n: int, out: Path, extra: list[str]) -> dict:
     """One `infantsim run maze_world` of n subjects: wall seconds, the largest process's
     peak RSS, and the peak total RSS of the process tree (sampled, if psutil is there)."""
-    cmd = [sys.executable, "-m", "infantsim.cli", "run", "maze_world", "--condition",
+    cmd = [sys.executable, "-m", "infantsim.lab.cli", "run", "maze_world", "--condition",
            "standard", "--age", "18", "--subjects", str(n), "--seed", "0", "--no-progress",
            "--out", str(out), *extra]
     proc = subprocess.Popen([sys.executable, "-c", WRAPPER, *cmd], stdout=subprocess.PIPE,
@@ -215,7 +215,7 @@ def compute_scaling(n: int = 200) -> float:
     pool of 2, with no records, files or start-up (run_chunk only)."""
     from concurrent.futures import ProcessPoolExecutor
 
-    from infantsim.runner import plan, run_chunk
+    from infantsim.lab.runner import plan, run_chunk
     subjects = plan(PARADIGM, n, 0, ages=[18])
     jobs = [subjects[i:i + 10] for i in range(0, n, 10)]
     with ProcessPoolExecutor(1) as one, ProcessPoolExecutor(2) as two:

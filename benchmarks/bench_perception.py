@@ -11,7 +11,7 @@ import time
 import numpy as np
 
 from infantsim.perception import estimate_pose, eyes_open, find_face, pose_likelihood, recognise_gesture
-from stimuli.faces import render_face, sample_face
+from infantsim.stimuli.faces import render_face, sample_face
 
 
 def measure(n: int = 500, seed: int = 2026) -> dict:

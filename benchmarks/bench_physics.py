@@ -10,11 +10,12 @@ import time
 
 import numpy as np
 
-from infantsim import registry
-from infantsim.runner import single_threaded, plan, run_one
-from paradigms.body_babbling.env import BodyBabblingEnv
-from paradigms.object_lift.env import ObjectLiftEnv
-from paradigms.object_lift.motions import lift_program
+from infantsim.lab import registry
+from infantsim.lab.runner import plan, run_one
+from infantsim.threads import single_threaded
+from infantsim.paradigms.body_babbling.env import BodyBabblingEnv
+from infantsim.paradigms.object_lift.env import ObjectLiftEnv
+from infantsim.paradigms.object_lift.motions import lift_program
 
 
 def steps_per_second(env, actions, n: int) -> float:

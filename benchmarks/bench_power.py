@@ -12,8 +12,9 @@ import sys
 import time
 from pathlib import Path
 
-from analysis import power
-from infantsim import study
+from infantsim.analysis import power
+from infantsim.lab import study
+from infantsim.lab.runner import study_simulator
 from targets import print_targets
 
 STUDY = Path(__file__).resolve().parents[1] / "tests" / "data" / "gaze_power.toml"
@@ -27,10 +28,10 @@ def main(argv=None) -> int:
     s = study.load(STUDY)
     ns = list(range(8, 65, 8))
     t0 = time.perf_counter()
-    pooled = power.run_power(s, ns, 1000, workers=2)
+    pooled = power.run_power(s, study_simulator(s, 2), ns, 1000)
     t_pooled = time.perf_counter() - t0
     t0 = time.perf_counter()
-    power.run_power(s, ns, args.fresh_replications, fresh=True, workers=2)
+    power.run_power(s, study_simulator(s, 2), ns, args.fresh_replications, fresh=True)
     t_fresh = (time.perf_counter() - t0) * 1000 / args.fresh_replications
     res = {"pooled_seconds": t_pooled, "fresh_seconds_estimated": t_fresh,
            "speedup": t_fresh / t_pooled,

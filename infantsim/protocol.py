@@ -10,9 +10,12 @@ the CLI work for every paradigm through this shape alone.
 from __future__ import annotations
 
 import math
+import zlib
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
 from typing import Any
+
+import numpy as np
 
 from .errors import InfantsimError
 
@@ -202,7 +205,7 @@ class Pattern:
     """A published qualitative result to check: `measure` compared between two `levels`
     of `factor` within the groups given by `at`; `expect` is "greater" (first level
     higher), "less", or "none" (a published null, checked by equivalence: |d| < `sesoi`).
-    See `analysis.stats.pattern_check` for the verdicts."""
+    See `infantsim.analysis.stats.pattern_check` for the verdicts."""
 
     measure: str
     factor: str
@@ -282,6 +285,12 @@ class Subject:
     position: int = 0         # its place in its cell (0, 1, ...), for counterbalancing
 
 
+def subject_seed(seed: int, paradigm: str, subject: int) -> int:
+    """A 63-bit seed for one subject, derived from (seed, paradigm, subject)."""
+    ss = np.random.SeedSequence(seed, spawn_key=(zlib.crc32(paradigm.encode()), subject))
+    return int(ss.generate_state(1, np.uint64)[0] >> np.uint64(1))
+
+
 COUNTERBALANCING = ("none", "latin_square", "full")
 
 
@@ -321,7 +330,6 @@ class Paradigm:
     name: str
     title: str
     reference: str
-    env_id: str
     conditions: Mapping[str, Mapping[str, Any]]   # condition -> parameter overrides
     default_conditions: tuple[str, ...]
     default_ages: tuple[float, ...]
@@ -344,8 +352,19 @@ class Paradigm:
         return h
 
     @property
+    def env_id(self) -> str:
+        return f"infantsim/{self.name}-v0"
+
+    @property
     def measures(self) -> tuple[str, ...]:
         return tuple(m.name for m in self.design.measures)
+
+    def record(self) -> dict:
+        """What a run's manifest keeps of its paradigm, so that the analysis reads a
+        results folder without the lab: the design, the settings' defaults, the ages."""
+        return {"design": self.design.to_dict(),
+                "defaults": {k: s.default for k, s in self.settings.items()},
+                "age_range": list(self.age_range) if self.age_range else None}
 
     def parameters(self, overrides: Mapping[str, str], condition: str) -> dict:
         """Defaults, then `--set` text overrides, then the condition's own values."""

@@ -136,7 +136,7 @@ def parse_layout(text: str, source: str = "<layout>") -> Layout:
 
 
 def shipped_layouts() -> list[str]:
-    return sorted(p.name[:-4] for p in resources.files("stimuli").joinpath(LAYOUT_DIR).iterdir()
+    return sorted(p.name[:-4] for p in resources.files("infantsim.stimuli").joinpath(LAYOUT_DIR).iterdir()
                   if p.name.endswith(".txt"))
 
 
@@ -150,7 +150,7 @@ def load_layout(name_or_path: str) -> Layout:
             raise InfantsimError(f"cannot read layout file {name_or_path!r}: "
                                  f"{getattr(e, 'strerror', None) or e}") from None
         return parse_layout(text, str(p))
-    res = resources.files("stimuli").joinpath(LAYOUT_DIR, name_or_path + ".txt")
+    res = resources.files("infantsim.stimuli").joinpath(LAYOUT_DIR, name_or_path + ".txt")
     if not res.is_file():
         raise InfantsimError(f"unknown layout {name_or_path!r}; give a file path or one of: "
                              + ", ".join(shipped_layouts()))

@@ -3,7 +3,7 @@ import os
 import pytest
 from hypothesis import HealthCheck, settings
 
-from infantsim.cli import main
+from infantsim.lab.cli import main
 
 # Every property suite runs at least 200 examples, in CI too, with no deadline (CI machines
 # vary). The default run is derandomized: the same examples every time, so a landing

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from infantsim import registry
+from infantsim.lab import registry
 
 EXE = str(Path(sys.executable).parent / "infantsim")
 # the cheapest batch that still gives every worker several subjects: 2 groups x 2
@@ -122,7 +122,7 @@ def test_stopped_batch_resumes_to_the_same_bytes(tmp_path, reference, sig):
 
 def _interrupted(cli, out, monkeypatch, after: int, extra=()):
     """Run in-process and stop it (as Ctrl-C would) after `after` subjects."""
-    import infantsim.runner as runner
+    import infantsim.lab.runner as runner
     real = runner.execute
 
     def stops(*a, **k):

@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from infantsim import registry
-from infantsim.runner import plan, run_subjects, tables
+from infantsim.lab import registry
+from infantsim.lab.runner import plan, simulate
 
 
 @pytest.fixture(scope="module")
@@ -10,8 +10,7 @@ def curves():
     p = registry.get("body_babbling")
     subjects = plan(p, 10, 5, overrides={"babbling_steps": "800", "checkpoint": "100",
                                          "held_out": "500", "reference_steps": "20000"})
-    results = run_subjects(subjects, workers=2, progress=False)
-    subj, trials = tables(subjects, results, p.measures)
+    subj, trials = simulate(subjects, p.measures, workers=2)
     t = trials.merge(subj[["subject", "condition"]], on="subject")
     return t.groupby(["condition", "babbling_steps"])["forward_model_error"].mean()
 
@@ -32,7 +31,7 @@ def test_goal_directed_reaches_random_500_error_sooner(curves):
 
 def test_forward_model_is_the_shared_histogram():
     from infantsim.histogram import SparseHistogram
-    from paradigms.body_babbling.protocol import reference
+    from infantsim.paradigms.body_babbling.protocol import reference
     ref = reference(4, 0.3, 2000)
     assert isinstance(ref.hist, SparseHistogram)
     assert ref.hist.n_entries < 16 * 9 * 16     # sparse: only what was seen

@@ -23,7 +23,7 @@ def test_list(cli):
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
-    from infantsim.cli import main
+    from infantsim.lab.cli import main
     base = tmp_path_factory.mktemp("runs")
     for w in (1, 2):
         assert main(["run", "maze_world", "--out", str(base / f"w{w}"), "--workers", str(w),
@@ -100,7 +100,7 @@ def test_report_formats(cli, runs, tmp_path):
 
 
 def test_tests_match_scipy_and_statsmodels():
-    from analysis.stats import compare
+    from infantsim.analysis.stats import compare
     from statsmodels.stats.oneway import anova_oneway
     rng = np.random.default_rng(0)
     g = [rng.normal(m, s, 12) for m, s in ((0, 1), (0.5, 2), (1.5, 1))]
@@ -143,7 +143,7 @@ def test_replicate_quick(cli, tmp_path):
     assert "slope" in out
 
 
-from infantsim import registry as _registry
+from infantsim.lab import registry as _registry
 
 
 @pytest.mark.parametrize("name", [n for n, p in _registry.paradigms().items() if p.demo])
@@ -277,7 +277,7 @@ def test_console_script_end_to_end(tmp_path):
 
 
 def test_list_shows_each_paradigms_settings_in_full(cli):
-    from infantsim import registry
+    from infantsim.lab import registry
     from infantsim.protocol import accepts
     for name, p in registry.paradigms().items():
         status, out, _ = cli("list", name)
@@ -294,7 +294,7 @@ def test_list_shows_each_paradigms_settings_in_full(cli):
 
 
 def test_every_subcommand_says_what_it_does_with_an_example(capsys):
-    from infantsim.cli import main
+    from infantsim.lab.cli import main
     for cmd in ("list", "run", "report", "replicate", "demo", "stimuli"):
         with pytest.raises(SystemExit) as e:
             main([cmd, "--help"])
@@ -311,7 +311,7 @@ def _edit(text: str, **fields) -> str:
 @pytest.mark.parametrize("name", ["maze_world", "body_babbling", "object_lift", "facial_imitation",
                                   "gaze_following", "failed_intent"])
 def test_a_study_file_runs_as_its_command_line_does(cli, tmp_path, name):
-    from infantsim import registry
+    from infantsim.lab import registry
     p = registry.get(name)
     study = tmp_path / "study.toml"
     assert cli("init", study, "--paradigm", name)[0] == 0

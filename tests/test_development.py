@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from infantsim.development import KINDS, Schedule, awake_hours
-from infantsim.runner import batch
+from infantsim.lab.runner import batch
 
 ROOT = Path(__file__).resolve().parent.parent
 AGES = [0, 3, 6, 9, 12, 18, 24]
@@ -95,10 +95,10 @@ def test_maturation_keeps_the_timeline_stage():
 
 
 def test_report_has_the_trajectory_and_its_figure(tmp_path):
-    from infantsim.cli import main
+    from infantsim.lab.cli import main
     assert main(["run", "maze_world", "--subjects", "3", "--age", "0", "12", "--seed", "2",
                  "--no-progress", "--workers", "1", "--out", str(tmp_path)]) == 0
-    from analysis.tables import report
+    from infantsim.analysis.tables import report
     text = report(tmp_path)
     assert "Developmental trajectory" in text and "first usable" in text
     assert (tmp_path / "maze_world" / "development.png").stat().st_size > 0
@@ -108,7 +108,7 @@ def test_report_has_the_trajectory_and_its_figure(tmp_path):
 
 
 def test_experience_setting_is_a_key_not_a_paradigm(tmp_path):
-    from infantsim.cli import main
+    from infantsim.lab.cli import main
     assert main(["run", "maze_world", "--subjects", "2", "--age", "18", "--no-progress",
                  "--workers", "1", "--set", "experience.watched_actions=0",
                  "--out", str(tmp_path)]) == 0

@@ -1,12 +1,14 @@
 """The PettingZoo battery, run over every registered infantsim env (no new code per env)."""
 
+import importlib
+
 import numpy as np
 import pettingzoo
 import pytest
-from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test, seed_test
-from pettingzoo.utils import parallel_to_aec
+from pettingzoo.test import (api_test, max_cycles_test, parallel_api_test, parallel_seed_test,
+                             render_test, seed_test)
 
-import paradigms
+import infantsim.paradigms
 from infantsim import InfantsimError
 
 ENV_IDS = sorted(i for i in pettingzoo.parallel_registry if i.startswith("infantsim/"))
@@ -16,17 +18,26 @@ def make(env_id, **kw):
     return pettingzoo.make("parallel", env_id, **kw)
 
 
-def test_every_paradigm_env_is_registered():
-    assert set(paradigms.ENV_IDS.values()) <= set(ENV_IDS)
-    assert "infantsim/maze_world-v0" in ENV_IDS
+def test_every_paradigm_env_is_registered_in_both_forms_under_its_folder_name():
+    names = list(infantsim.paradigms.modules())
+    assert ENV_IDS == sorted(infantsim.paradigms.env_id(n) for n in names)
+    assert set(ENV_IDS) <= set(pettingzoo.aec_registry)
+    from infantsim.lab import registry
+    for n in names:
+        p = registry.get(n)
+        assert p.env_id == f"infantsim/{n}-v0"
+        assert make(p.env_id).metadata["name"] == f"{n}_v0"
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_pettingzoo_battery(env_id):
-    parallel_api_test(make(env_id), num_cycles=500)
-    parallel_seed_test(lambda: make(env_id), num_cycles=300)
-    api_test(parallel_to_aec(make(env_id)), num_cycles=300)
-    seed_test(lambda: parallel_to_aec(make(env_id)), num_cycles=300)
+    module = importlib.import_module(pettingzoo.parallel_registry[env_id].entry_point.partition(":")[0])
+    parallel_api_test(make(env_id), num_cycles=300)
+    parallel_seed_test(lambda: make(env_id), num_cycles=200)
+    api_test(pettingzoo.make("aec", env_id), num_cycles=200)
+    seed_test(lambda: pettingzoo.make("aec", env_id), num_cycles=200)
+    render_test(lambda render_mode=None: pettingzoo.make("aec", env_id, render_mode=render_mode))
+    max_cycles_test(module)
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
@@ -54,8 +65,8 @@ def test_invalid_action_and_step_after_end(env_id):
 
 
 def test_maze_dynamics_match_p_success():
-    from paradigms.maze_world.dynamics import MazeDynamics
-    from stimuli.mazes import open_field
+    from infantsim.paradigms.maze_world.dynamics import MazeDynamics
+    from infantsim.stimuli.mazes import open_field
     dyn = MazeDynamics(open_field(9, 9), (0.9, 0.9, 0.7, 0.7, 0.9), wrap=True)
     rng = np.random.default_rng(0)
     centre = 4 * 9 + 4
@@ -68,8 +79,8 @@ def test_maze_dynamics_match_p_success():
 
 
 def test_walls_block_moves():
-    from paradigms.maze_world.env import MazeWorldEnv
-    from stimuli.mazes import parse_layout
+    from infantsim.paradigms.maze_world.env import MazeWorldEnv
+    from infantsim.stimuli.mazes import parse_layout
     e = MazeWorldEnv(parse_layout("1.#\nS#.\n"), p_success=(1, 1, 1, 1, 1))
     e.reset(seed=0)
     obs, *_ = e.step({"learner": 2, "instructor": 3})   # a wall to the east, the edge west

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from infantsim import registry
-from infantsim.runner import batch
-from paradigms.failed_intent.acts import TARGET
-from paradigms.failed_intent.toys import TOYS, Keyframe, Scene
+from infantsim.lab import registry
+from infantsim.lab.runner import batch
+from infantsim.paradigms.failed_intent.acts import TARGET
+from infantsim.paradigms.failed_intent.toys import TOYS, Keyframe, Scene
 
 
 def test_doing_nothing_scores_0_and_the_scripted_act_scores_5():
@@ -62,8 +62,8 @@ def test_12_month_olds_need_stage_4_for_the_unseen_goal(batch18):
 def test_like_me_rule():
     from infantsim.learner import Learner
     from infantsim.models import TabularForwardModel
-    from paradigms.failed_intent.maturation import N_ACTIONS, N_GOALS, N_STATES, act, familiarise, infer
-    from paradigms.failed_intent.acts import FAILED
+    from infantsim.paradigms.failed_intent.maturation import N_ACTIONS, N_GOALS, N_STATES, act, familiarise, infer
+    from infantsim.paradigms.failed_intent.acts import FAILED
     rng = np.random.default_rng(0)
     lrn = Learner(N_STATES, N_ACTIONS, N_GOALS, TabularForwardModel(N_STATES, N_ACTIONS, 0.1), 4)
     familiarise(lrn, {"familiar_acts": 4}, rng)
@@ -85,8 +85,8 @@ def lived18():
 
 
 def test_familiarisation_never_shows_the_test_toys(monkeypatch):
-    from paradigms.failed_intent import experience
-    from paradigms.failed_intent.toys import FamiliarToy
+    from infantsim.paradigms.failed_intent import experience
+    from infantsim.paradigms.failed_intent.toys import FamiliarToy
     seen = []
     real = experience.Scene
 
@@ -100,9 +100,9 @@ def test_familiarisation_never_shows_the_test_toys(monkeypatch):
 
 
 def test_like_me_is_a_graded_body_correspondence():
-    from paradigms.failed_intent.acts import FAILED
-    from paradigms.failed_intent.experience import BodyModel, body_points
-    from paradigms.failed_intent.toys import Scene
+    from infantsim.paradigms.failed_intent.acts import FAILED
+    from infantsim.paradigms.failed_intent.experience import BodyModel, body_points
+    from infantsim.paradigms.failed_intent.toys import Scene
     rng = np.random.default_rng(0)
     s = Scene("box")
     s.run(FAILED["box"][0][1], 20.0)
@@ -127,7 +127,7 @@ def test_no_watched_actions_no_re_enactment():
 def test_di_near_dt_and_device_below_at_every_threshold(lived18):
     # 16 per condition: the SE of DT - DI is about 0.4 acts, so the issue's bar (within 1
     # act at 40 per condition) is `test_failed_intent_battery_as_the_issue_states_it`
-    from paradigms.failed_intent.protocol import THRESHOLDS, sweep_measure
+    from infantsim.paradigms.failed_intent.protocol import THRESHOLDS, sweep_measure
     assert abs(_g(lived18, "demonstration_intention").mean()
                - _g(lived18, "demonstration_target").mean()) <= 1.5
     for th in THRESHOLDS:
@@ -150,7 +150,7 @@ def test_failed_intent_battery_as_the_issue_states_it():
     s = _experience([18], 40)
     assert abs(_g(s, "demonstration_intention").mean() - _g(s, "demonstration_target").mean()) <= 1.0
     _above_controls_and_device(s)
-    from paradigms.failed_intent.protocol import THRESHOLDS, sweep_measure
+    from infantsim.paradigms.failed_intent.protocol import THRESHOLDS, sweep_measure
     for th in THRESHOLDS:
         d = s[s.condition == "demonstration_intention"][sweep_measure(th)]
         dev = s[s.condition == "device"][sweep_measure(th)]

@@ -33,7 +33,7 @@ def test_bad_scale():
 def test_human_and_robot_states_meet_in_one_frame():
     """A box at rest in each workspace is the same discretised state once each pose goes
     through its own frame; without the mapping the robot's would be another state."""
-    from paradigms.object_lift.env import GOAL_STATE, REST_STATE, ObjectLiftEnv, discretise
+    from infantsim.paradigms.object_lift.env import GOAL_STATE, REST_STATE, ObjectLiftEnv, discretise
     env = ObjectLiftEnv()
     obs, _ = env.reset(seed=0)
     human_world, robot_world = obs["learner"][11:14], obs["learner"][4:7]

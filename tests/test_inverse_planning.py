@@ -5,11 +5,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from infantsim import registry
+from infantsim.lab import registry
 from infantsim.inverse_planning import InversePlanner, value_iteration
-from infantsim.runner import plan
-from paradigms.maze_world.dynamics import N_ACTIONS, inverse_planner, true_kernel
-from stimuli.mazes import parse_layout
+from infantsim.lab.runner import plan
+from infantsim.paradigms.maze_world.dynamics import N_ACTIONS, inverse_planner, true_kernel
+from infantsim.stimuli.mazes import parse_layout
 
 
 def corridor(p=1.0):

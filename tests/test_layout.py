@@ -2,7 +2,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from infantsim import InfantsimError, LayoutError
-from stimuli.mazes import load_layout, parse_layout, random_maze, shipped_layouts
+from infantsim.stimuli.mazes import load_layout, parse_layout, random_maze, shipped_layouts
 
 import numpy as np
 

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from infantsim import registry
-from infantsim.runner import plan, run_subjects
+from infantsim.lab import registry
+from infantsim.lab.runner import plan, run_subjects
 
 DATA = Path(__file__).parent / "data"
 
@@ -62,7 +62,7 @@ def test_states_only_intent_still_works():
 
 
 def test_fig4c_claim_holds_for_the_replicate_seed():
-    from paradigms.maze_world.replicate import fig4c_trial
+    from infantsim.paradigms.maze_world.replicate import fig4c_trial
     t = fig4c_trial(0)
     assert t["holds"]
     assert 40 <= len(t["actions"]) <= 50
@@ -77,14 +77,14 @@ def test_same_seed_same_subject():
 
 
 def test_fig4c_claim_rate_across_30_seeds():
-    from paradigms.maze_world.replicate import fig4c_claim_rate
+    from infantsim.paradigms.maze_world.replicate import fig4c_claim_rate
     hits, total = fig4c_claim_rate(30)
     assert total == 30 and hits >= 27          # the README reports 29 of 30
 
 
 def test_full_replication(tmp_path):
     """The whole `infantsim replicate maze_world` (about 15 s)."""
-    from infantsim.cli import main
+    from infantsim.lab.cli import main
     assert main(["replicate", "maze_world", "--out", str(tmp_path)]) == 0
     import pandas as pd
     figs = pd.read_csv(tmp_path / "figures.csv")
@@ -98,7 +98,7 @@ def test_full_replication(tmp_path):
 @pytest.mark.parametrize("stage", [2, 3, 4])
 def test_trajectory_intent_equals_step_by_step(stage):
     """Learner.intent_trajectory (vectorised, for benchmarks) = Learner.intent per step."""
-    from paradigms.maze_world.protocol import infer_intent, instructor_run, train
+    from infantsim.paradigms.maze_world.protocol import infer_intent, instructor_run, train
     p = registry.get("maze_world").parameters({}, "standard")
     rng = np.random.default_rng(stage)
     learner, env, instructor, _ = train(p, stage, rng)

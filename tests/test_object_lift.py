@@ -3,20 +3,19 @@
 import numpy as np
 import pytest
 
-from infantsim import registry
+from infantsim.lab import registry
 from infantsim.frames import Frame
-from infantsim.runner import plan, run_subjects, tables
-from paradigms.object_lift.env import in_goal
-from paradigms.object_lift.motions import lift_program, shift
-from paradigms.object_lift.physics import LiftScene
+from infantsim.lab.runner import plan, simulate
+from infantsim.paradigms.object_lift.env import in_goal
+from infantsim.paradigms.object_lift.motions import lift_program, shift
+from infantsim.paradigms.object_lift.physics import LiftScene
 
 
 @pytest.fixture(scope="module")
 def batch():
     p = registry.get("object_lift")
     subjects = plan(p, 20, 1)                       # default settings, both conditions
-    results = run_subjects(subjects, workers=2, progress=False)
-    return tables(subjects, results, p.measures)
+    return simulate(subjects, p.measures, workers=2)
 
 
 @pytest.mark.parametrize("condition", ["frames_differ", "same_frame"])
@@ -67,6 +66,6 @@ def test_physics_not_a_coin_flip():
 def test_frame_mapping_is_what_makes_it_work():
     p = registry.get("object_lift")
     subjects = plan(p, 3, 2, conditions=["frames_differ"], overrides={"map_frames": "false"})
-    subj, trials = tables(subjects, run_subjects(subjects, workers=1, progress=False), p.measures)
+    subj, trials = simulate(subjects, p.measures, workers=1)
     first = trials[(trials.phase == "robot") & (trials.iteration == 1)]
     assert (first.n_human == 0).all()          # the robot's state never met the human's

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from infantsim.perception import (GESTURES, find_face, recognise_gesture, supramodal)
-from stimuli.faces import FaceParams, render_face, sample_face
+from infantsim.stimuli.faces import FaceParams, render_face, sample_face
 from infantsim.errors import InfantsimError
 
 

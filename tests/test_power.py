@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from analysis import power
-from infantsim import study
+from infantsim.analysis import power
+from infantsim.lab import study
+from infantsim.lab.runner import study_simulator
 
 STUDY = Path(__file__).parent / "data" / "gaze_power.toml"
 
@@ -39,7 +40,8 @@ def test_power_needs_a_hypothesis_and_a_sane_grid(cli, tmp_path):
 @pytest.mark.slow
 def test_gaze_power_curve_as_the_issue_states_it():
     # issue 13: eyes open against eyes closed at 10 months, N = 8..64, 1,000 replications
-    df = power.run_power(study.load(STUDY), list(range(8, 65, 8)), 1000, workers=2)
+    s = study.load(STUDY)
+    df = power.run_power(s, study_simulator(s, 2), list(range(8, 65, 8)), 1000)
     rows = df.to_dict("records")
     for a, b in zip(rows, rows[1:]):              # monotone within the CIs
         assert b["power"] >= a["ci_low"] and a["power"] <= b["ci_high"]
@@ -50,8 +52,8 @@ def test_gaze_power_curve_as_the_issue_states_it():
 def test_pooled_and_fresh_power_agree_within_their_cis():
     s = study.load(STUDY)
     ns = [8, 12]
-    pooled = power.run_power(s, ns, 400, workers=2)
-    fresh = power.run_power(s, ns, 100, fresh=True, workers=2)
+    pooled = power.run_power(s, study_simulator(s, 2), ns, 400)
+    fresh = power.run_power(s, study_simulator(s, 2), ns, 100, fresh=True)
     for p, f in zip(pooled.itertuples(), fresh.itertuples()):
         assert p.n_per_cell == f.n_per_cell
         assert p.ci_low <= f.ci_high and f.ci_low <= p.ci_high, (p, f)
@@ -59,10 +61,10 @@ def test_pooled_and_fresh_power_agree_within_their_cis():
 
 @pytest.mark.slow
 def test_fit_recovers_a_known_experience_rate():
-    from analysis import fit
+    from infantsim.analysis import fit
     s = study.load(Path(__file__).parent / "data" / "maze_fit.toml")
     free = {"experience.watched_actions": (0.25, 4.0)}
-    rec = fit.recovery(s, ["imitation_success", "intent_accuracy"], free,
-                       {"experience.watched_actions": 1.0}, n=30, seed=3, workers=2, grid=7)
+    rec = fit.recovery(s, study_simulator(s, 2), ["imitation_success", "intent_accuracy"], free,
+                       {"experience.watched_actions": 1.0}, n=30, seed=3, grid=7)
     lo, hi = rec["interval"]["experience.watched_actions"]
     assert rec["recovered"] and lo < 1.0 < hi and hi / lo < 16        # informative, and right

@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 from hypothesis import assume, event, given, strategies as st
 
-from infantsim import registry
+from infantsim.lab import registry
 from infantsim.errors import InfantsimError
 from infantsim.learner import Learner
 from infantsim.models import TabularForwardModel
 from infantsim.protocol import SubjectResult
 from infantsim.stages import Stage, Timeline
-from stimuli.mazes import parse_layout, random_maze
+from infantsim.stimuli.mazes import parse_layout, random_maze
 
 PARADIGMS = registry.paradigms()
 KEYS = sorted((name, key) for name, p in PARADIGMS.items() for key in p.settings)
@@ -76,7 +76,7 @@ def test_timeline_parses_or_refuses(text):
                               ["kind", "n", "seed", "pan", "tilt", "eyes_open", "gesture",
                                "radius", "n_objects", "colour"]), texts)), max_size=4))
 def test_stimulus_sets_parse_or_refuse(items):
-    from stimuli.export import parse_sets
+    from infantsim.stimuli.export import parse_sets
     try:
         parse_sets(items)
     except InfantsimError as e:
@@ -191,7 +191,7 @@ def argv(draw):
 
 @given(argv())
 def test_any_command_line_succeeds_or_exits_2_with_one_line(monkeypatch_session, args):
-    from infantsim.cli import main
+    from infantsim.lab.cli import main
     with tempfile.TemporaryDirectory() as tmp:
         (Path(tmp) / "FILE").write_text("x")
         args = [a.replace("OUT", f"{tmp}/out").replace("FILE", f"{tmp}/FILE") for a in args]
@@ -213,7 +213,7 @@ def test_any_command_line_succeeds_or_exits_2_with_one_line(monkeypatch_session,
 
 @pytest.fixture(scope="module")
 def monkeypatch_session():
-    import infantsim.runner as runner
+    import infantsim.lab.runner as runner
     from infantsim.protocol import Paradigm
     mp = pytest.MonkeyPatch()
     mp.setattr(runner, "execute", _fake_execute)
@@ -257,7 +257,7 @@ experience_settings = st.fixed_dictionaries({
 def test_a_maze_subject_runs_under_any_valid_settings(settings_, age, seed):
     """The real subject, not a stand-in: measures are numbers in range or NaN (nothing to
     measure), never an exception, whatever valid settings and age."""
-    from infantsim.runner import plan
+    from infantsim.lab.runner import plan
     p = PARADIGMS["maze_world"]
     [subject] = plan(p, 1, seed, ages=[age], overrides=settings_)
     m = p.run_subject(subject).measures

@@ -11,8 +11,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.stats import pattern_check
-from infantsim import registry
+from infantsim.analysis.stats import pattern_check
+from infantsim.lab import registry
 from infantsim.protocol import Design
 
 
@@ -21,7 +21,7 @@ def battery(tmp_path_factory):
     """The default battery (every paradigm, its default ages and conditions), 3 per group."""
     import contextlib
     import io
-    from infantsim.cli import main
+    from infantsim.lab.cli import main
     out = tmp_path_factory.mktemp("battery")
     printed = io.StringIO()
     with contextlib.redirect_stdout(printed):
@@ -41,7 +41,7 @@ def test_main_job_prints_a_summary_and_writes_the_report(battery):
 
 @pytest.fixture(scope="module")
 def tables(battery, tmp_path_factory):
-    from analysis.tables import report
+    from infantsim.analysis.tables import report
     dest = tmp_path_factory.mktemp("tables")
     report(battery, "csv", dest)
     return {p.stem: pd.read_csv(p) for p in dest.glob("*.csv")}
@@ -81,8 +81,8 @@ def test_a_null_is_not_reproduced_by_a_nonsignificant_difference():
 
 
 def test_the_report_gives_each_pattern_the_verdict_of_its_numbers(battery):
-    from analysis.stats import verdict
-    from analysis.tables import paradigm_tables
+    from infantsim.analysis.stats import verdict
+    from infantsim.analysis.tables import paradigm_tables
     from infantsim.records import load_paradigm
     t = paradigm_tables(*load_paradigm(battery / "gaze_following"))
     assert t["patterns"]
@@ -119,7 +119,7 @@ def test_the_factorial_model_equals_statsmodels(battery, tables):
 
 def test_partial_eta_squared_interval_inverts_the_noncentral_f():
     from scipy import stats
-    from analysis.stats import partial_eta2_ci
+    from infantsim.analysis.stats import partial_eta2_ci
     f, d1, d2 = 5.0, 3, 120
     lo, hi = partial_eta2_ci(f, d1, d2)
     lam = lambda e: e / (1 - e) * (d1 + d2 + 1)
@@ -129,7 +129,7 @@ def test_partial_eta_squared_interval_inverts_the_noncentral_f():
 
 def test_meta_analysis_equals_statsmodels():
     from statsmodels.stats.meta_analysis import combine_effects
-    from analysis.meta import pool, published, study_level
+    from infantsim.analysis.meta import pool, published, study_level
     pub = published("neonatal_imitation")
     st = study_level(pub, "study_ID")
     assert len(st) == 26
@@ -169,7 +169,7 @@ class _Page(html.parser.HTMLParser):
 
 
 def test_html_is_a_standalone_page(battery, tmp_path):
-    from analysis.tables import report
+    from infantsim.analysis.tables import report
     page = report(battery, "html")
     assert page.startswith("<!DOCTYPE html>") and page.rstrip().endswith("</html>")
     p = _Page()
@@ -198,7 +198,7 @@ def test_html_is_a_standalone_page(battery, tmp_path):
 
 
 def test_latex_escapes_text_mode_symbols(battery):
-    from analysis.tables import report
+    from infantsim.analysis.tables import report
     tex = report(battery, "latex")
     assert tex.startswith("\\documentclass") and tex.rstrip().endswith("\\end{document}")
     body = tex.split("\\begin{document}", 1)[1]
@@ -208,7 +208,7 @@ def test_latex_escapes_text_mode_symbols(battery):
 
 def test_latex_compiles_where_a_tex_engine_is_installed(battery, tmp_path):
     import subprocess
-    from analysis.tables import report
+    from infantsim.analysis.tables import report
     engine = shutil.which("pdflatex") or shutil.which("lualatex")
     if engine is None:
         pytest.skip("no TeX engine installed (the escaping test still runs)")
@@ -220,7 +220,7 @@ def test_latex_compiles_where_a_tex_engine_is_installed(battery, tmp_path):
 
 
 def test_apa_has_one_paragraph_per_planned_comparison(battery):
-    from analysis.tables import apa_paragraphs, paradigm_tables
+    from infantsim.analysis.tables import apa_paragraphs, paradigm_tables
     from infantsim.records import load_paradigm
     manifest, subj, trials = load_paradigm(battery / "failed_intent")
     t = paradigm_tables(manifest, subj, trials)
@@ -232,8 +232,8 @@ def test_apa_has_one_paragraph_per_planned_comparison(battery):
 
 
 def test_published_rows_only_where_they_apply(battery, tmp_path):
-    from analysis.tables import paradigm_tables
-    from infantsim.cli import main
+    from infantsim.analysis.tables import paradigm_tables
+    from infantsim.lab.cli import main
     from infantsim.records import load_paradigm
     t = paradigm_tables(*load_paradigm(battery / "maze_world"))
     assert len(t["published"]) == 2                    # the paper's layout: Fig. 4 rows

@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from infantsim.runner import batch
+from infantsim.lab.runner import batch
 
 
 def facial_batch(n, ages, **sets):
@@ -61,8 +61,8 @@ def test_aim_corrects_its_attempts_when_its_face_is_new_to_it():
 
 
 def test_forest_plot_and_pooled_estimate(facial):
-    from analysis.meta import summary
-    from paradigms.facial_imitation.protocol import DESIGN
+    from infantsim.analysis.meta import summary
+    from infantsim.paradigms.facial_imitation.protocol import DESIGN
     s, _ = facial
     m = summary(DESIGN.meta, s, ["condition", "age_months"])
     assert m["pooled_all"]["DerSimonian-Laird"]["k"] == 336
@@ -73,8 +73,8 @@ def test_forest_plot_and_pooled_estimate(facial):
 
 
 def test_each_account_beside_the_infants_of_its_age(facial, tmp_path):
-    from analysis.meta import by_age, by_age_rows, forest_by_age, summary
-    from paradigms.facial_imitation.protocol import DESIGN
+    from infantsim.analysis.meta import by_age, by_age_rows, forest_by_age, summary
+    from infantsim.paradigms.facial_imitation.protocol import DESIGN
     s, _ = facial
     rows = by_age(summary(DESIGN.meta, s, ["condition", "age_months"]), s)
     assert {round(r["age_days"]) for r in rows} == {0, 42}
@@ -192,7 +192,7 @@ def test_pose_error_is_small(eyes):
 
 
 def test_facial_sweep_rows_carry_both_accounts_and_a_verdict_per_age():
-    from analysis.facial_sweep import rows_for
+    from infantsim.lab.facial_sweep import rows_for
     rows = rows_for("coder reliability", 0.5, 6, 1)
     assert [r["age_days"] for r in rows] == [0, 21, 42]
     for r in rows:

@@ -19,7 +19,7 @@ def _section() -> str:
 
 @pytest.mark.slow
 def test_the_readme_walkthrough_runs_verbatim(tmp_path, monkeypatch):
-    from infantsim.cli import main
+    from infantsim.lab.cli import main
     sec = _section()
     shells = re.findall(r"```sh\n(.*?)```", sec, re.S)
     [toml] = re.findall(r"```toml\n(.*?)```", sec, re.S)

@@ -5,7 +5,7 @@ driven by a motor, and a hand at the end of the forearm. The learner issues moto
 and feels its own body: discretised joint angles and hand position. A caregiver
 (`instructor`) is present and may stay idle.
 
-| Import             | `from paradigms.body_babbling import env, parallel_env` |
+| Import             | `from infantsim.paradigms.body_babbling import env, parallel_env` |
 |--------------------|----------------------------------------------------------|
 | Registered as      | `infantsim/body_babbling-v0` (parallel)                    |
 | Agents             | `instructor` (caregiver), `learner` (infant)               |
@@ -21,19 +21,16 @@ elbow [0, 2.6] rad; each range is cut into `bins` (default 8) equal bins.
 
 from __future__ import annotations
 
-import functools
 import math
 
 import cv2
 import numpy as np
 import pymunk
 from gymnasium import spaces
-from pettingzoo import ParallelEnv
 
-from infantsim.envs import env_functions
+from infantsim.envs import AGENTS, DyadEnv, env_functions
 from infantsim.errors import InfantsimError
 
-AGENTS = ("instructor", "learner")
 LIMITS = ((-1.5, 1.5), (0.0, 2.6))
 LENGTHS = (0.30, 0.25)
 N_COMMANDS = 9
@@ -99,92 +96,54 @@ def bin_of(x: float, lo: float, hi: float, n: int) -> int:
     return min(n - 1, max(0, int((x - lo) / (hi - lo) * n)))
 
 
-class BodyBabblingEnv(ParallelEnv):
-    metadata = {"name": "body_babbling_v0", "render_modes": ["rgb_array", "ansi"],
-                "render_fps": 10, "is_parallelizable": True}
+class BodyBabblingEnv(DyadEnv):
+    metadata = {"render_fps": 10}
+    action_help = {"learner": "motor commands", "instructor": "the caregiver has one action, 0 (idle)"}
 
     def __init__(self, bins: int = 8, hand_bins: int = 8, motor_noise: float = 0.3,
                  max_cycles: int = 1000, render_mode: str | None = None):
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise InfantsimError(f"render_mode must be one of {self.metadata['render_modes']}")
         if bins < 2 or hand_bins < 2:
             raise InfantsimError("bins and hand_bins must be at least 2")
         self.bins, self.hand_bins, self.motor_noise = int(bins), int(hand_bins), float(motor_noise)
-        self.max_cycles, self.render_mode = int(max_cycles), render_mode
-        self.possible_agents = list(AGENTS)
-        self.agents: list[str] = []
-        self._obs_space = spaces.MultiDiscrete([self.bins, self.bins, self.hand_bins, self.hand_bins])
-        self._act = {"learner": spaces.Discrete(N_COMMANDS), "instructor": spaces.Discrete(1)}
-        self.np_random = np.random.default_rng()
+        obs = spaces.MultiDiscrete([self.bins, self.bins, self.hand_bins, self.hand_bins])
+        super().__init__(dict.fromkeys(AGENTS, obs),
+                         {"learner": spaces.Discrete(N_COMMANDS), "instructor": spaces.Discrete(1)},
+                         max_cycles, render_mode)
         self.arm = Arm(noise=self.motor_noise)
         self.n_states = self.bins * self.bins
-        self.cycles = 0
-
-    @functools.lru_cache(maxsize=None)
-    def observation_space(self, agent):
-        return self._obs_space
-
-    @functools.lru_cache(maxsize=None)
-    def action_space(self, agent):
-        return self._act[agent]
 
     def body_state(self) -> int:
         """The learner's proprioceptive state code: shoulder bin x bins + elbow bin."""
         a1, a2 = self.arm.angles()
         return bin_of(a1, *LIMITS[0], self.bins) * self.bins + bin_of(a2, *LIMITS[1], self.bins)
 
-    def _obs(self) -> np.ndarray:
+    def observe(self) -> dict:
         a1, a2 = self.arm.angles()
         hx, hy = self.arm.hand()
         reach = sum(LENGTHS)
-        return np.array([bin_of(a1, *LIMITS[0], self.bins), bin_of(a2, *LIMITS[1], self.bins),
-                         bin_of(hx, -reach, reach, self.hand_bins),
-                         bin_of(hy, -reach, reach, self.hand_bins)], dtype=np.int64)
+        o = np.array([bin_of(a1, *LIMITS[0], self.bins), bin_of(a2, *LIMITS[1], self.bins),
+                      bin_of(hx, -reach, reach, self.hand_bins),
+                      bin_of(hy, -reach, reach, self.hand_bins)], dtype=np.int64)
+        return {ag: o.copy() for ag in AGENTS}
 
-    def reset(self, seed=None, options=None):
-        if seed is not None:
-            self.np_random = np.random.default_rng(seed)
-        options = options or {}
+    def reset_world(self, options: dict) -> None:
         a = options.get("angles")
         if a is None:
             a = [self.np_random.uniform(*LIMITS[0]) * 0.8, self.np_random.uniform(*LIMITS[1])]
         self.arm.set_angles(float(a[0]), float(a[1]))
-        self.agents = list(AGENTS)
-        self.cycles = 0
-        o = self._obs()
-        return {ag: o.copy() for ag in self.agents}, {ag: {} for ag in self.agents}
 
-    def step(self, actions):
-        if not self.agents:
-            raise InfantsimError("step() after the episode has ended; call reset() first")
-        a = actions.get("learner")
-        if a is None:
-            a = 4                                  # (0, 0): no motor command
-        elif not (isinstance(a, (int, np.integer)) and 0 <= a < N_COMMANDS):
-            raise InfantsimError(f"invalid action {a!r} for learner; use 0..8 (motor commands)")
-        c = actions.get("instructor")
-        if c is not None and c != 0:
-            raise InfantsimError(f"invalid action {c!r} for instructor; the caregiver has one action, 0 (idle)")
-        self.arm.step(*command(int(a)), self.np_random)
-        self.cycles += 1
-        o = self._obs()
-        done = self.cycles >= self.max_cycles
-        live = list(self.agents)
-        self.agents = [] if done else live
-        return ({ag: o.copy() for ag in live}, {ag: 0.0 for ag in live},
-                {ag: False for ag in live}, {ag: done for ag in live}, {ag: {} for ag in live})
+    def step_world(self, actions: dict) -> tuple[dict, dict]:
+        a = actions["learner"]
+        self.arm.step(*command(4 if a is None else int(a)), self.np_random)   # 4: (0, 0), no command
+        return {}, {}
 
-    def render(self):
-        if self.render_mode == "rgb_array":
-            return render_arm(self.arm)
-        if self.render_mode == "ansi":
-            a1, a2 = self.arm.angles()
-            hx, hy = self.arm.hand()
-            return f"shoulder {a1:+.2f} rad, elbow {a2:+.2f} rad, hand ({hx:+.3f}, {hy:+.3f}) m"
-        return None
+    def draw(self) -> np.ndarray:
+        return render_arm(self.arm)
 
-    def close(self):
-        pass
+    def describe(self) -> str:
+        a1, a2 = self.arm.angles()
+        hx, hy = self.arm.hand()
+        return f"shoulder {a1:+.2f} rad, elbow {a2:+.2f} rad, hand ({hx:+.3f}, {hy:+.3f}) m"
 
 
 def render_arm(arm: Arm, size: int = 240, trail: list | None = None) -> np.ndarray:

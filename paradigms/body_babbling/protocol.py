@@ -29,7 +29,7 @@ from infantsim.protocol import (Curve, Design, Measure, Paradigm, Setting, Subje
 
 from .env import N_COMMANDS, BodyBabblingEnv
 
-NAME = "body_babbling"
+NAME = __package__.rpartition(".")[2]     # a paradigm is named by its folder
 
 SETTINGS = {
     "babbling_steps": Setting(1000, parse_int(1), "motor commands to babble"),
@@ -169,7 +169,6 @@ PARADIGM = Paradigm(
     name=NAME,
     title="Body babbling: learning the arm's forward model from own motor commands",
     reference="Shon et al. (2007), section 3.1 (stage 1); Meltzoff & Moore (1997) body babbling",
-    env_id="infantsim/body_babbling-v0",
     conditions={"random": {"babbling": "random"}, "goal_directed": {"babbling": "goal_directed"}},
     default_conditions=("random", "goal_directed"),
     default_ages=(-1.0,),

@@ -3,7 +3,7 @@
 Meltzoff & Moore (1977, 1983): an adult models facial gestures to a neonate, who watches
 and then responds.
 
-| Import             | `from paradigms.facial_imitation import env, parallel_env` |
+| Import             | `from infantsim.paradigms.facial_imitation import env, parallel_env` |
 |--------------------|-------------------------------------------------------------|
 | Registered as      | `infantsim/facial_imitation-v0` (parallel)                    |
 | Agents             | `instructor` (the adult model), `learner` (the neonate)       |
@@ -20,47 +20,32 @@ reports the gesture its face made, in the same terms as perception (`supramodal`
 from __future__ import annotations
 
 import dataclasses
-import functools
 
 import numpy as np
 from gymnasium import spaces
-from pettingzoo import ParallelEnv
 
-from infantsim.envs import env_functions
+from infantsim.envs import AGENTS, DyadEnv, env_functions
 from infantsim.errors import InfantsimError
 from infantsim.perception import GESTURES
-from stimuli.faces import FACE_SIZE, render_face, sample_face
+from infantsim.stimuli.faces import FACE_SIZE, render_face, sample_face
 
-AGENTS = ("instructor", "learner")
 N = len(GESTURES)
 
 
-class FacialImitationEnv(ParallelEnv):
-    metadata = {"name": "facial_imitation_v0", "render_modes": ["rgb_array", "ansi"],
-                "render_fps": 4, "is_parallelizable": True}
+class FacialImitationEnv(DyadEnv):
+    metadata = {"render_fps": 4}
+    action_help = {"instructor": "neutral, then the four gestures; None holds still",
+                   "learner": "relax, then tongue, mouth, lips, fingers"}
 
     def __init__(self, motor_precision: float = 0.6, max_cycles: int = 200, render_mode: str | None = None):
         if not 0.0 <= motor_precision <= 1.0:
             raise InfantsimError(f"motor_precision must be in [0, 1], got {motor_precision}")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise InfantsimError(f"render_mode must be one of {self.metadata['render_modes']}")
-        self.motor_precision, self.max_cycles, self.render_mode = motor_precision, max_cycles, render_mode
-        self.possible_agents = list(AGENTS)
-        self.agents: list[str] = []
-        self._obs = {"learner": spaces.Dict({"image": spaces.Box(0, 255, (FACE_SIZE, FACE_SIZE, 3), np.uint8),
-                                             "proprioception": spaces.Discrete(N)}),
-                     "instructor": spaces.MultiDiscrete([N])}
-        self._act = spaces.Discrete(N)
-        self.np_random = np.random.default_rng()
-        self.shown, self.own, self.cycles, self.frame = 0, 0, 0, None
-
-    @functools.lru_cache(maxsize=None)
-    def observation_space(self, agent):
-        return self._obs[agent]
-
-    @functools.lru_cache(maxsize=None)
-    def action_space(self, agent):
-        return self._act
+        super().__init__({"learner": spaces.Dict({"image": spaces.Box(0, 255, (FACE_SIZE, FACE_SIZE, 3), np.uint8),
+                                                  "proprioception": spaces.Discrete(N)}),
+                          "instructor": spaces.MultiDiscrete([N])},
+                         dict.fromkeys(AGENTS, spaces.Discrete(N)), max_cycles, render_mode)
+        self.motor_precision = motor_precision
+        self.shown, self.own, self.frame, self.new_frame = 0, 0, None, True
 
     def _image(self) -> np.ndarray:
         rng = self.np_random
@@ -70,23 +55,17 @@ class FacialImitationEnv(ParallelEnv):
                                 finger_phase=int(rng.integers(5)))
         return render_face(f, rng)
 
-    def _observe(self, new_frame: bool = True) -> dict:
+    def observe(self) -> dict:
         # the adult's face is drawn anew when she acts; while she holds still (no
         # instructor action this step) the neonate sees the same frame
-        if new_frame or self.frame is None:
+        if self.new_frame or self.frame is None:
             self.frame = self._image()
         return {"learner": {"image": self.frame.copy(), "proprioception": self.own},
                 "instructor": np.array([self.own], dtype=np.int64)}
 
-    def reset(self, seed=None, options=None):
-        if seed is not None:
-            self.np_random = np.random.default_rng(seed)
-        o = options or {}
-        self.face = o.get("face") or sample_face(self.np_random, pan=0.0, tilt=0.0, gesture="neutral")
-        self.shown, self.own, self.cycles, self.frame = 0, 0, 0, None
-        self.agents = list(AGENTS)
-        obs = self._observe()
-        return {a: obs[a] for a in self.agents}, {a: {} for a in self.agents}
+    def reset_world(self, options: dict) -> None:
+        self.face = options.get("face") or sample_face(self.np_random, pan=0.0, tilt=0.0, gesture="neutral")
+        self.shown, self.own, self.frame, self.new_frame = 0, 0, None, True
 
     def move(self, command: int) -> int:
         """The neonate's face: the gesture a motor command produces."""
@@ -97,32 +76,18 @@ class FacialImitationEnv(ParallelEnv):
         others = [g for g in range(1, N) if g != command]
         return others[int(self.np_random.integers(len(others)))]
 
-    def step(self, actions):
-        if not self.agents:
-            raise InfantsimError("step() after the episode has ended; call reset() first")
-        for agent, a in actions.items():
-            if a is not None and not (isinstance(a, (int, np.integer)) and 0 <= a < N):
-                raise InfantsimError(f"invalid action {a!r} for {agent}; use 0..{N - 1}")
-        if actions.get("instructor") is not None:
+    def step_world(self, actions: dict) -> tuple[dict, dict]:
+        self.new_frame = actions["instructor"] is not None
+        if self.new_frame:
             self.shown = int(actions["instructor"])
-        self.own = self.move(int(actions.get("learner") or 0))
-        self.cycles += 1
-        done = self.cycles >= self.max_cycles
-        live = list(self.agents)
-        obs = self._observe(actions.get("instructor") is not None)
-        self.agents = [] if done else live
-        return ({a: obs[a] for a in live}, {a: 0.0 for a in live}, {a: False for a in live},
-                {a: done for a in live}, {a: {} for a in live})
+        self.own = self.move(int(actions["learner"] or 0))
+        return {}, {}
 
-    def render(self):
-        if self.render_mode == "rgb_array":
-            return self._image()[..., ::-1].copy()
-        if self.render_mode == "ansi":
-            return f"adult shows {GESTURES[self.shown]}, neonate shows {GESTURES[self.own]}"
-        return None
+    def draw(self) -> np.ndarray:
+        return self._image()[..., ::-1].copy()
 
-    def close(self):
-        pass
+    def describe(self) -> str:
+        return f"adult shows {GESTURES[self.shown]}, neonate shows {GESTURES[self.own]}"
 
 
 parallel_env, raw_env, env = env_functions(FacialImitationEnv)

@@ -60,7 +60,7 @@ from infantsim.protocol import (Curve, Design, Measure, MetaAnalysis, Paradigm, 
 
 from .env import FacialImitationEnv
 
-NAME = "facial_imitation"
+NAME = __package__.rpartition(".")[2]     # a paradigm is named by its folder
 MODELLED = GESTURES[1:]                       # the four gestures Meltzoff & Moore modelled
 FINGERS = GESTURES.index("finger_movement")
 CODES = {"tongue_protrusion": "tp", "mouth_opening": "mo", "lip_protrusion": "lp",
@@ -303,7 +303,6 @@ PARADIGM = Paradigm(
     name=NAME,
     title="Facial imitation: neonates match modelled gestures, by AIM or by association",
     reference="Meltzoff & Moore (1977, 1983); Oostenbroek et al. (2016); Shon et al. (2007), section 2.1",
-    env_id="infantsim/facial_imitation-v0",
     conditions={"aim": {"correspondence": "innate"}, "associative": {"correspondence": "learned"},
                 "no_matching": {"correspondence": "learned"}},      # the old name of associative
     default_conditions=("aim", "associative"),

@@ -3,7 +3,7 @@
 Meltzoff (1995): an instructor acts on a toy (completes the act, fails at it, handles it,
 or a device traces the failed movement); then the infant acts on the same toy.
 
-| Import             | `from paradigms.failed_intent import env, parallel_env` |
+| Import             | `from infantsim.paradigms.failed_intent import env, parallel_env` |
 |--------------------|----------------------------------------------------------|
 | Registered as      | `infantsim/failed_intent-v0` (parallel)                    |
 | Agents             | `instructor`, `learner`, each with its own copy of the toy |
@@ -18,80 +18,50 @@ is 1 on the step at which an agent's toy first reaches its target state.
 
 from __future__ import annotations
 
-import functools
-
 import cv2
 import numpy as np
 import pymunk
 from gymnasium import spaces
-from pettingzoo import ParallelEnv
 
-from infantsim.envs import env_functions
+from infantsim.envs import AGENTS, DyadEnv, env_functions
 from infantsim.errors import InfantsimError
 
 from .toys import TOYS, Scene
 
-AGENTS = ("instructor", "learner")
 GRIP_FORCE = 20.0
 
 
-class FailedIntentEnv(ParallelEnv):
-    metadata = {"name": "failed_intent_v0", "render_modes": ["rgb_array", "ansi"],
-                "render_fps": 40, "is_parallelizable": True}
+class FailedIntentEnv(DyadEnv):
+    metadata = {"render_fps": 40}
+    action_help = {a: "hand target x, y in metres and grip" for a in AGENTS}
 
     def __init__(self, max_cycles: int = 200, render_mode: str | None = None):
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise InfantsimError(f"render_mode must be one of {self.metadata['render_modes']}")
-        self.max_cycles, self.render_mode = int(max_cycles), render_mode
-        self.possible_agents = list(AGENTS)
-        self.agents: list[str] = []
-        self._act = spaces.Box(np.array([-0.5, 0.0, 0.0]), np.array([0.5, 0.5, 1.0]), dtype=np.float64)
-        self._obs = spaces.Box(-10.0, 10.0, (17,), dtype=np.float64)
-        self.np_random = np.random.default_rng()
+        super().__init__(dict.fromkeys(AGENTS, spaces.Box(-10.0, 10.0, (17,), dtype=np.float64)),
+                         dict.fromkeys(AGENTS, spaces.Box(np.array([-0.5, 0.0, 0.0]),
+                                                          np.array([0.5, 0.5, 1.0]), dtype=np.float64)),
+                         max_cycles, render_mode)
         self.scenes: dict[str, Scene] = {}
-        self.demonstrator, self.cycles, self.done_act = "hand", 0, {}
+        self.demonstrator, self.done_act = "hand", {}
 
-    @functools.lru_cache(maxsize=None)
-    def observation_space(self, agent):
-        return self._obs
-
-    @functools.lru_cache(maxsize=None)
-    def action_space(self, agent):
-        return self._act
-
-    def _observe(self) -> dict:
+    def observe(self) -> dict:
         st = {a: self.scenes[a].state() for a in AGENTS}
         body = 0.0 if self.demonstrator == "hand" else 1.0
         return {"instructor": np.concatenate([st["instructor"], st["learner"], [0.0]]),
                 "learner": np.concatenate([st["learner"], st["instructor"], [body]])}
 
-    def reset(self, seed=None, options=None):
-        if seed is not None:
-            self.np_random = np.random.default_rng(seed)
-        o = options or {}
-        toy = o.get("toy") or TOYS[int(self.np_random.integers(len(TOYS)))]
+    def reset_world(self, options: dict) -> None:
+        toy = options.get("toy") or TOYS[int(self.np_random.integers(len(TOYS)))]
         if toy not in TOYS:
             raise InfantsimError(f"unknown toy {toy!r}; use one of {', '.join(TOYS)}")
-        self.demonstrator = o.get("demonstrator", "hand")
+        self.demonstrator = options.get("demonstrator", "hand")
         self.scenes = {a: Scene(toy) for a in AGENTS}
-        self.agents, self.cycles = list(AGENTS), 0
         self.done_act = dict.fromkeys(AGENTS, False)
-        obs = self._observe()
-        return {a: obs[a] for a in self.agents}, {a: {} for a in self.agents}
 
-    def step(self, actions):
-        if not self.agents:
-            raise InfantsimError("step() after the episode has ended; call reset() first")
+    def step_world(self, actions: dict) -> tuple[dict, dict]:
         rewards = {}
-        for a in self.agents:
-            act = actions.get(a)
-            if act is not None:
-                act = np.asarray(act, dtype=float)
-                if act.shape != (3,) or not np.all(np.isfinite(act)):
-                    raise InfantsimError(f"invalid action for {a}: expected (x, y, grip), got {act!r}")
-        for a in self.agents:
-            sc, act = self.scenes[a], actions.get(a)
-            if act is None:
+        for a, act in actions.items():
+            sc = self.scenes[a]
+            if act is None:                   # no command: the hand stays, holding or not
                 sc.step_frame((sc.hand.position.x, sc.hand.position.y), sc.grip is not None, GRIP_FORCE)
             else:
                 x, y = float(np.clip(act[0], -0.5, 0.5)), float(np.clip(act[1], 0.0, 0.5))
@@ -99,24 +69,14 @@ class FailedIntentEnv(ParallelEnv):
             first = sc.target_act() and not self.done_act[a]
             self.done_act[a] = self.done_act[a] or sc.target_act()
             rewards[a] = float(first)
-        self.cycles += 1
-        done = self.cycles >= self.max_cycles
-        obs = self._observe()
-        live = list(self.agents)
-        self.agents = [] if done else live
-        return ({a: obs[a] for a in live}, {a: rewards[a] for a in live}, {a: False for a in live},
-                {a: done for a in live}, {a: {} for a in live})
+        return rewards, {}
 
-    def render(self):
-        if self.render_mode == "rgb_array":
-            return np.concatenate([draw_scene(self.scenes[a]) for a in AGENTS], axis=1)
-        if self.render_mode == "ansi":
-            return "; ".join(f"{a}: {self.scenes[a].toy}, target act {'done' if self.done_act[a] else 'not done'}"
-                             for a in AGENTS)
-        return None
+    def draw(self) -> np.ndarray:
+        return np.concatenate([draw_scene(self.scenes[a]) for a in AGENTS], axis=1)
 
-    def close(self):
-        pass
+    def describe(self) -> str:
+        return "; ".join(f"{a}: {self.scenes[a].toy}, target act {'done' if self.done_act[a] else 'not done'}"
+                         for a in AGENTS)
 
 
 def draw_scene(scene: Scene, w: int = 240, h: int = 160) -> np.ndarray:

@@ -20,7 +20,7 @@ from .experience import run_experience
 from .maturation import run_maturation
 from .toys import TOYS
 
-NAME = "failed_intent"
+NAME = __package__.rpartition(".")[2]     # a paradigm is named by its folder
 
 SETTINGS = {
     "familiar_acts": Setting(None, parse_int(1, 1000), "maturation: watched target acts (and "
@@ -106,7 +106,6 @@ PARADIGM = Paradigm(
     name=NAME,
     title="Failed-intent re-enactment: 18-month-olds do what the adult meant to do",
     reference="Meltzoff (1995), Exps. 1-2; Shon et al. (2007), sections 2.3 and 3.1",
-    env_id="infantsim/failed_intent-v0",
     conditions={"demonstration_target": {"demonstration": "demonstration_target", "demonstrator": "hand"},
                 "demonstration_intention": {"demonstration": "demonstration_intention", "demonstrator": "hand"},
                 "adult_manipulation": {"demonstration": "adult_manipulation", "demonstrator": "hand"},
@@ -120,5 +119,5 @@ PARADIGM = Paradigm(
     design=DESIGN,
     run_subject=run_subject,
     resolve=resolve,
-    demo="paradigms.failed_intent.replicate:demo",
+    demo="infantsim.paradigms.failed_intent.replicate:demo",
 )

@@ -58,11 +58,11 @@ from infantsim.perception import (acuity_sigma_px, estimate_pose, eye_cue, find_
 from infantsim.protocol import (Design, Measure, Paradigm, Pattern, Published, Setting,
                                 Subject, SubjectResult, counterbalance_setting, counterbalanced,
                                 parse_choice, parse_float, parse_int)
-from stimuli.faces import DEPTH
+from infantsim.stimuli.faces import DEPTH
 
 from .env import GazeFollowingEnv
 
-NAME = "gaze_following"
+NAME = __package__.rpartition(".")[2]     # a paradigm is named by its folder
 HUE_BINS, SIZE_BINS = 6, 3
 N_FEATURES = HUE_BINS * SIZE_BINS
 CUES = ("any head turn", "open", "closed", "covered")
@@ -295,7 +295,6 @@ PARADIGM = Paradigm(
     name=NAME,
     title="Gaze following: the first look after a head turn with the eyes open, closed or covered",
     reference="Brooks & Meltzoff (2002, 2005); Shon et al. (2007), section 4.2, Fig. 7",
-    env_id="infantsim/gaze_following-v0",
     conditions={"eyes_open": {"eyes_open": True, "occluder": "none"},
                 "eyes_closed": {"eyes_open": False, "occluder": "none"},
                 "blindfold": {"eyes_open": True, "occluder": "blindfold"},
@@ -308,6 +307,6 @@ PARADIGM = Paradigm(
     run_subject=run_subject,
     resolve=resolve,
     age_range=(6.0, 24.0),
-    replicate="paradigms.gaze_following.replicate:replicate",
-    demo="paradigms.gaze_following.replicate:demo",
+    replicate="infantsim.paradigms.gaze_following.replicate:replicate",
+    demo="infantsim.paradigms.gaze_following.replicate:demo",
 )

@@ -10,10 +10,10 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 
 from infantsim.perception import PAN_GRID, TILT_GRID, estimate_pose, find_face, pose_likelihood  # noqa: E402
-from analysis import style  # noqa: E402
+from infantsim.analysis import style  # noqa: E402
 from infantsim.records import write_csv, write_gif  # noqa: E402
-from infantsim.runner import subject_seed  # noqa: E402
-from stimuli.faces import render_face, sample_face  # noqa: E402
+from infantsim.protocol import subject_seed  # noqa: E402
+from infantsim.stimuli.faces import render_face, sample_face  # noqa: E402
 
 
 

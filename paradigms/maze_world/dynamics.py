@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from infantsim.models import GridBody
-from stimuli.mazes import Layout, distances_from
+from infantsim.stimuli.mazes import Layout, distances_from
 
 ACTIONS = ("N", "S", "E", "W", "X")
 N_ACTIONS = 5

@@ -3,13 +3,13 @@
 The paper's simulation (Shon et al. 2007, section 4.1): an instructor and a learner move
 in a stochastic grid maze with goal cells.
 
-| Import             | `from paradigms.maze_world import env, parallel_env`       |
+| Import             | `from infantsim.paradigms.maze_world import env, parallel_env`       |
 |--------------------|------------------------------------------------------------|
 | Registered as      | `infantsim/maze_world-v0` (parallel)                         |
 | Agents             | `instructor`, `learner`                                      |
 | Action space       | `Discrete(5)`: 0 N, 1 S, 2 E, 3 W, 4 X (stay)                |
 | Observation space  | `MultiDiscrete([n, n, 6])`: own cell, the other agent's cell, the other agent's last action (5 = none yet) |
-| Render modes       | `rgb_array` (numpy/opencv), `ansi`                           |
+| Render modes       | `human`, `rgb_array` (numpy/opencv), `ansi`                  |
 
 Cells are numbered (y-1)*width + (x-1) in the paper's coordinates (x right, y up).
 An agent whose target goal is set (reset options `instructor_goal`, `learner_goal`,
@@ -31,70 +31,48 @@ Reset options: `instructor_goal`, `learner_goal` (int or None), `instructor_star
 
 from __future__ import annotations
 
-import functools
-
 import cv2
 import numpy as np
 from gymnasium import spaces
-from pettingzoo import ParallelEnv
 
-from infantsim.envs import env_functions
+from infantsim.envs import AGENTS, DyadEnv, env_functions
 from infantsim.errors import InfantsimError
-from stimuli.mazes import Layout, load_layout
+from infantsim.stimuli.mazes import Layout, load_layout
 
 from .dynamics import DEFAULT_P_SUCCESS, N_ACTIONS, MazeDynamics
 
-AGENTS = ("instructor", "learner")
 NO_ACTION = N_ACTIONS
 GOAL_COLOURS = [(255, 255, 255), (190, 190, 190), (110, 110, 110), (230, 200, 120),
                 (120, 200, 230), (200, 120, 230), (120, 230, 140), (230, 120, 120), (160, 160, 60)]
 AGENT_COLOURS = {"instructor": (220, 60, 40), "learner": (40, 110, 230)}
 
 
-class MazeWorldEnv(ParallelEnv):
-    metadata = {"name": "maze_world_v0", "render_modes": ["rgb_array", "ansi"],
-                "render_fps": 8, "is_parallelizable": True}
+class MazeWorldEnv(DyadEnv):
+    metadata = {"render_fps": 8}
+    action_help = {"instructor": "N, S, E, W, X", "learner": "N, S, E, W, X"}
 
     def __init__(self, layout: Layout | str = "paper", p_success=DEFAULT_P_SUCCESS,
                  max_cycles: int = 500, wrap: bool = False, render_mode: str | None = None):
         self.layout = load_layout(layout) if isinstance(layout, str) else layout
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise InfantsimError(f"render_mode must be one of {self.metadata['render_modes']}, "
-                                 f"got {render_mode!r}")
         if len(p_success) != N_ACTIONS or not all(0.0 <= p <= 1.0 for p in p_success):
             raise InfantsimError("p_success needs five probabilities in [0, 1] for N, S, E, W, X")
-        self.dynamics = MazeDynamics(self.layout, p_success, wrap=wrap)
-        self.max_cycles = int(max_cycles)
-        self.render_mode = render_mode
-        self.possible_agents = list(AGENTS)
-        self.agents: list[str] = []
         n = self.layout.n_states
-        self._obs_space = spaces.MultiDiscrete([n, n, N_ACTIONS + 1])
-        self._act_space = spaces.Discrete(N_ACTIONS)
+        super().__init__(dict.fromkeys(AGENTS, spaces.MultiDiscrete([n, n, N_ACTIONS + 1])),
+                         dict.fromkeys(AGENTS, spaces.Discrete(N_ACTIONS)), max_cycles, render_mode)
+        self.dynamics = MazeDynamics(self.layout, p_success, wrap=wrap)
         self._goal_cells = self.layout.goal_states
-        self.np_random = np.random.default_rng()
         self.pos = {a: self.layout.start_state for a in AGENTS}
         self.last_action = dict.fromkeys(AGENTS, NO_ACTION)
         self.target: dict[str, int | None] = dict.fromkeys(AGENTS)
-        self.cycles = 0
 
-    @functools.lru_cache(maxsize=None)
-    def observation_space(self, agent):
-        return self._obs_space
+    def observe(self) -> dict:
+        def own(agent):
+            other = "learner" if agent == "instructor" else "instructor"
+            return np.array([self.pos[agent], self.pos[other], self.last_action[other]],
+                            dtype=np.int64)
+        return {a: own(a) for a in AGENTS}
 
-    @functools.lru_cache(maxsize=None)
-    def action_space(self, agent):
-        return self._act_space
-
-    def _obs(self, agent: str) -> np.ndarray:
-        other = "learner" if agent == "instructor" else "instructor"
-        return np.array([self.pos[agent], self.pos[other], self.last_action[other]],
-                        dtype=np.int64)
-
-    def reset(self, seed=None, options=None):
-        if seed is not None:
-            self.np_random = np.random.default_rng(seed)
-        options = options or {}
+    def reset_world(self, options: dict) -> None:
         start = self.layout.start_state
         n_goals = len(self._goal_cells)
         for a in AGENTS:
@@ -107,52 +85,27 @@ class MazeWorldEnv(ParallelEnv):
                 raise InfantsimError(f"{a}_start must be a cell 0..{self.layout.n_states - 1}")
             self.pos[a] = int(cell)
         self.last_action = dict.fromkeys(AGENTS, NO_ACTION)
-        self.agents = list(AGENTS)
-        self.cycles = 0
-        return {a: self._obs(a) for a in self.agents}, {a: {} for a in self.agents}
 
-    def step(self, actions):
-        if not self.agents:
-            raise InfantsimError("step() after the episode has ended; call reset() first")
-        rng, dyn = self.np_random, self.dynamics
-        rewards, terms, truncs = {}, {}, {}
-        self.cycles += 1
-        for agent in self.agents:
-            a = actions.get(agent)
-            if a is None:
-                a = N_ACTIONS - 1        # an agent that is given no action stays put
-            elif not (isinstance(a, (int, np.integer)) and 0 <= a < N_ACTIONS):
-                raise InfantsimError(f"invalid action {a!r} for {agent}; use 0..4 (N, S, E, W, X)")
-            a = int(a)
-            self.pos[agent] = dyn.step(self.pos[agent], a, rng)
+    def step_world(self, actions: dict) -> tuple[dict, dict]:
+        rewards, terms = {}, {}
+        for agent, a in actions.items():
+            a = N_ACTIONS - 1 if a is None else int(a)   # an agent given no action stays put
+            self.pos[agent] = self.dynamics.step(self.pos[agent], a, self.np_random)
             self.last_action[agent] = a
             t = self.target[agent]
-            reached = t is not None and self.pos[agent] == self._goal_cells[t]
-            rewards[agent] = 1.0 if reached else 0.0
-            terms[agent] = reached
-            truncs[agent] = self.cycles >= self.max_cycles
-        obs = {a: self._obs(a) for a in self.agents}
-        infos = {a: {} for a in self.agents}
-        self.agents = [a for a in self.agents if not (terms[a] or truncs[a])]
-        return obs, rewards, terms, truncs, infos
+            terms[agent] = t is not None and self.pos[agent] == self._goal_cells[t]
+            rewards[agent] = float(terms[agent])
+        return rewards, terms
 
-    # ---- rendering ------------------------------------------------------------------
-    def render(self):
-        if self.render_mode == "ansi":
-            return self.render_ansi()
-        if self.render_mode == "rgb_array":
-            return render_maze(self.layout, self.pos)
-        return None
+    def draw(self) -> np.ndarray:
+        return render_maze(self.layout, self.pos)
 
-    def render_ansi(self) -> str:
+    def describe(self) -> str:
         rows = [list(r) for r in self.layout.to_text().splitlines()]
         for agent, ch in (("instructor", "I"), ("learner", "L")):
             x, y = self.layout.xy(self.pos[agent])
             rows[self.layout.height - y][x - 1] = ch
         return "\n".join("".join(r) for r in rows)
-
-    def close(self):
-        pass
 
 
 def render_maze(layout: Layout, positions: dict[str, int] | None = None, cell: int = 16,

@@ -36,13 +36,13 @@ from infantsim.models import EgocentricForwardModel, GridBody
 from infantsim.protocol import (Design, Measure, Paradigm, Published, Setting, Subject,
                                 SubjectResult, parse_bool, parse_choice, parse_float,
                                 parse_int, parse_list, parse_text)
-from stimuli.mazes import Layout, load_layout, open_field
+from infantsim.stimuli.mazes import Layout, load_layout, open_field
 
 from .dynamics import (DEFAULT_P_SUCCESS, N_ACTIONS, STAY, ShortestPathInstructor,
                        inverse_planner, true_kernel)
 from .env import MazeWorldEnv
 
-NAME = "maze_world"
+NAME = __package__.rpartition(".")[2]     # a paradigm is named by its folder
 
 SETTINGS = {
     "layout": Setting("paper", parse_text, "a layout file path or a shipped layout name"),
@@ -119,7 +119,7 @@ def _layout_defaults(spec: str) -> dict:
     p = Path(spec)
     side = p.with_suffix(".json") if p.suffix == ".txt" else None
     if side is None or not side.exists():
-        res = resources.files("stimuli").joinpath("layouts", spec + ".json")
+        res = resources.files("infantsim.stimuli").joinpath("layouts", spec + ".json")
         if not res.is_file():
             return {}
         return json.loads(res.read_text())
@@ -388,7 +388,6 @@ PARADIGM = Paradigm(
     name=NAME,
     title="Maze world: imitation and intent inference in a stochastic maze",
     reference="Shon, Storz, Meltzoff & Rao (2007), section 4.1, Figs. 3-5",
-    env_id="infantsim/maze_world-v0",
     conditions={"standard": {}, "states_only": {"actions_observed": False},
                 "maze_babbling": {"babbling_arena": "maze"}, "bip": {"observer": "bip"}},
     default_conditions=("standard",),
@@ -399,6 +398,6 @@ PARADIGM = Paradigm(
     run_subject=run_subject,
     resolve=resolve,
     age_range=(development.PRENATAL_START, development.SCHEDULE_END),
-    replicate="paradigms.maze_world.replicate:replicate",
-    demo="paradigms.maze_world.replicate:demo",
+    replicate="infantsim.paradigms.maze_world.replicate:replicate",
+    demo="infantsim.paradigms.maze_world.replicate:demo",
 )

@@ -12,11 +12,11 @@ import matplotlib
 matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 
-from analysis import style  # noqa: E402
+from infantsim.analysis import style  # noqa: E402
 from infantsim.records import write_csv, write_gif  # noqa: E402
-from infantsim.runner import subject_seed  # noqa: E402
+from infantsim.protocol import subject_seed  # noqa: E402
 from infantsim.stages import Stage  # noqa: E402
-from stimuli.mazes import Layout, random_maze  # noqa: E402
+from infantsim.stimuli.mazes import Layout, random_maze  # noqa: E402
 
 from .dynamics import ACTIONS, N_ACTIONS, ShortestPathInstructor, true_kernel  # noqa: E402
 from .env import MazeWorldEnv, render_maze  # noqa: E402

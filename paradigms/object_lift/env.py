@@ -4,7 +4,7 @@ The humanoid experiment of the paper (section 4.3, Figs. 8-10) in pymunk: a huma
 instructor and a robot learner, each with two arms, each at its own table with its own box.
 The two workspaces differ: each is placed in the world by its `Frame` (offset and scale).
 
-| Import             | `from paradigms.object_lift import env, parallel_env` |
+| Import             | `from infantsim.paradigms.object_lift import env, parallel_env` |
 |--------------------|--------------------------------------------------------|
 | Registered as      | `infantsim/object_lift-v0` (parallel)                    |
 | Agents             | `instructor` (human), `learner` (robot)                  |
@@ -29,22 +29,18 @@ the goal state (lifted to chest height, level), else 0.
 
 from __future__ import annotations
 
-import functools
 import math
 
 import cv2
 import numpy as np
 from gymnasium import spaces
-from pettingzoo import ParallelEnv
 
-from infantsim.envs import env_functions
-from infantsim.errors import InfantsimError
+from infantsim.envs import AGENTS, DyadEnv, env_functions
 from infantsim.frames import Frame
 
 from .motions import BOX_H, BOX_W, CHEST, FRAMES, SHOULDERS, fk
 from .physics import LiftScene
 
-AGENTS = ("instructor", "learner")
 HUMAN_FRAME = Frame()
 ROBOT_FRAME = Frame((2.0, 0.3), 0.0, (0.6, 0.6))
 # Box states (x, y, theta) in the workspace frame, cut into bins centred on the resting
@@ -70,36 +66,22 @@ def in_goal(local_pose) -> bool:
     return discretise(local_pose) == GOAL_STATE
 
 
-class ObjectLiftEnv(ParallelEnv):
-    metadata = {"name": "object_lift_v0", "render_modes": ["rgb_array", "ansi"],
-                "render_fps": 40, "is_parallelizable": True}
+class ObjectLiftEnv(DyadEnv):
+    metadata = {"render_fps": 40}
 
     def __init__(self, human_frame: Frame = HUMAN_FRAME, robot_frame: Frame = ROBOT_FRAME,
                  human_grip: float = 3.0, human_torque: float = 3.0, robot_grip: float = 0.8,
                  robot_torque: float = 0.5, sensor_noise: float = 0.02, max_cycles: int = FRAMES,
                  render_mode: str | None = None):
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise InfantsimError(f"render_mode must be one of {self.metadata['render_modes']}")
+        super().__init__(dict.fromkeys(AGENTS, spaces.Box(-1e3, 1e3, (14,), dtype=np.float64)),  # m, rad
+                         dict.fromkeys(AGENTS, spaces.Box(-math.pi, math.pi, (4,), dtype=np.float64)),
+                         max_cycles, render_mode)
         self.frames = {"instructor": human_frame, "learner": robot_frame}
         self.scenes = {"instructor": LiftScene(human_frame, human_grip, human_torque),
                        "learner": LiftScene(robot_frame, robot_grip, robot_torque)}
-        self.sensor_noise, self.max_cycles, self.render_mode = float(sensor_noise), int(max_cycles), render_mode
-        self.possible_agents = list(AGENTS)
-        self.agents: list[str] = []
-        self._act = spaces.Box(-math.pi, math.pi, (4,), dtype=np.float64)
-        self._obs = spaces.Box(-1e3, 1e3, (14,), dtype=np.float64)   # metres and radians
-        self.np_random = np.random.default_rng()
-        self.cycles = 0
+        self.sensor_noise = float(sensor_noise)
 
-    @functools.lru_cache(maxsize=None)
-    def observation_space(self, agent):
-        return self._obs
-
-    @functools.lru_cache(maxsize=None)
-    def action_space(self, agent):
-        return self._act
-
-    def _observe(self) -> dict:
+    def observe(self) -> dict:
         noise = self.np_random.normal(0.0, self.sensor_noise, (2, 4))
         parts = {a: (self.scenes[a].angles + noise[i], self.scenes[a].box_pose())
                  for i, a in enumerate(AGENTS)}
@@ -109,58 +91,31 @@ class ObjectLiftEnv(ParallelEnv):
             out[a] = np.concatenate([parts[a][0], parts[a][1], parts[other][0], parts[other][1]])
         return out
 
-    def reset(self, seed=None, options=None):
-        if seed is not None:
-            self.np_random = np.random.default_rng(seed)
-        options = options or {}
+    def reset_world(self, options: dict) -> None:
         for a in AGENTS:
             sc = self.scenes[a]
             sc.reset()
             start = options.get(f"{a}_start")
             sc.set_pose(np.zeros(4) if start is None else np.asarray(start, dtype=float))
-        self.agents = list(AGENTS)
-        self.cycles = 0
-        obs = self._observe()
-        return {a: obs[a] for a in self.agents}, {a: {} for a in self.agents}
 
     def local_box_pose(self, agent: str) -> np.ndarray:
         """The agent's box pose in its own workspace frame."""
         return self.frames[agent].pose_to_local(self.scenes[agent].box_pose())
 
-    def step(self, actions):
-        if not self.agents:
-            raise InfantsimError("step() after the episode has ended; call reset() first")
-        for a in self.agents:
-            act = actions.get(a)
-            if act is None:
-                continue                     # no command: the arms hold their pose
-            act = np.asarray(act, dtype=float)
-            if act.shape != (4,) or not np.all(np.isfinite(act)):
-                raise InfantsimError(f"invalid action for {a}: expected 4 finite joint angles, got {act!r}")
+    def step_world(self, actions: dict) -> tuple[dict, dict]:
         for a in AGENTS:
-            act = actions.get(a)
-            sc = self.scenes[a]
-            sc.step(sc.angles if act is None else np.asarray(act, dtype=float))
-        self.cycles += 1
+            act, sc = actions.get(a), self.scenes[a]
+            sc.step(sc.angles if act is None else np.asarray(act, dtype=float))   # None: hold the pose
         done = self.cycles >= self.max_cycles
-        obs = self._observe()
-        live = list(self.agents)
-        rewards = {a: float(done and in_goal(self.local_box_pose(a))) for a in live}
-        self.agents = [] if done else live
-        return ({a: obs[a] for a in live}, rewards, {a: False for a in live},
-                {a: done for a in live}, {a: {} for a in live})
+        return {a: float(done and in_goal(self.local_box_pose(a))) for a in actions}, {}
 
-    def render(self):
-        if self.render_mode == "rgb_array":
-            return np.concatenate([render_scene(self.scenes[a], self.frames[a]) for a in AGENTS], axis=1)
-        if self.render_mode == "ansi":
-            return "\n".join(f"{a}: box at x={p[0]:+.3f} y={p[1]:+.3f} theta={p[2]:+.2f} (local), "
-                             f"grips {[g is not None for g in self.scenes[a].grips]}"
-                             for a in AGENTS for p in [self.local_box_pose(a)])
-        return None
+    def draw(self) -> np.ndarray:
+        return np.concatenate([render_scene(self.scenes[a], self.frames[a]) for a in AGENTS], axis=1)
 
-    def close(self):
-        pass
+    def describe(self) -> str:
+        return "\n".join(f"{a}: box at x={p[0]:+.3f} y={p[1]:+.3f} theta={p[2]:+.2f} (local), "
+                         f"grips {[g is not None for g in self.scenes[a].grips]}"
+                         for a in AGENTS for p in [self.local_box_pose(a)])
 
 
 def render_scene(scene: LiftScene, frame: Frame, size: int = 240) -> np.ndarray:

@@ -40,7 +40,7 @@ from infantsim.protocol import (Curve, Design, Measure, Paradigm, Published, Set
 from .env import GOAL_STATE, N_BOX_STATES, ObjectLiftEnv, discretise
 from .motions import PUSHES, STYLES, lift_program, push_program, shift, style_weights
 
-NAME = "object_lift"
+NAME = __package__.rpartition(".")[2]     # a paradigm is named by its folder
 
 
 def parse_styles(key: str, text: str) -> list[str]:
@@ -256,7 +256,6 @@ PARADIGM = Paradigm(
     name=NAME,
     title="Object lift: a robot learns a lift by watching a human, then by trying",
     reference="Shon, Storz, Meltzoff & Rao (2007), section 4.3, Eq. 9, Figs. 8-10",
-    env_id="infantsim/object_lift-v0",
     conditions={"frames_differ": {}, "same_frame": {"robot_offset": [0.0, 0.0], "robot_scale": 1.0}},
     default_conditions=("frames_differ", "same_frame"),
     default_ages=(18.0,),
@@ -264,6 +263,6 @@ PARADIGM = Paradigm(
     settings=SETTINGS,
     design=DESIGN,
     run_subject=run_subject,
-    replicate="paradigms.object_lift.replicate:replicate",
-    demo="paradigms.object_lift.replicate:demo",
+    replicate="infantsim.paradigms.object_lift.replicate:replicate",
+    demo="infantsim.paradigms.object_lift.replicate:demo",
 )

@@ -10,9 +10,10 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 
 from infantsim.histogram import SparseHistogram  # noqa: E402
-from analysis import style  # noqa: E402
+from infantsim.analysis import style  # noqa: E402
 from infantsim.records import write_csv, write_gif  # noqa: E402
-from infantsim.runner import single_threaded, subject_seed  # noqa: E402
+from infantsim.protocol import subject_seed
+from infantsim.threads import single_threaded  # noqa: E402
 from infantsim.protocol import Subject  # noqa: E402
 
 from .motions import PUSH_SHOULDER, PUSHES, fk, push_program, shift  # noqa: E402

@@ -15,25 +15,20 @@ import sys
 import threading
 import time
 import warnings
-import zlib
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 
 import numpy as np
 import pandas as pd
 
-from . import development, registry
-from .errors import InfantsimError
-from .protocol import Paradigm, Subject, SubjectResult
-from .records import SUBJECT_COLUMNS, development_columns
-from .stages import DEFAULT_TIMELINE, Timeline
-
-
-def subject_seed(seed: int, paradigm: str, subject: int) -> int:
-    """A 63-bit seed for one subject, derived from (seed, paradigm, subject)."""
-    ss = np.random.SeedSequence(seed, spawn_key=(zlib.crc32(paradigm.encode()), subject))
-    return int(ss.generate_state(1, np.uint64)[0] >> np.uint64(1))
+from .. import development
+from ..errors import InfantsimError
+from ..protocol import Paradigm, Subject, SubjectResult, subject_seed
+from ..records import read_tables, record_tables
+from ..stages import DEFAULT_TIMELINE, Timeline
+from ..threads import single_threaded
+from . import registry
 
 
 def plan(paradigm: Paradigm, n: int, seed: int, ages: Sequence[float] | None = None,
@@ -80,25 +75,6 @@ def run_chunk(chunk: Sequence[Subject]) -> list[tuple[int, SubjectResult]]:
     """Run a few subjects in one job (fewer round trips for fast paradigms)."""
     single_threaded()
     return [(s.subject, run_one(s)) for s in chunk]
-
-
-THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
-_single = False
-
-
-def single_threaded() -> None:
-    """One BLAS/OpenMP thread per job: subjects are the parallel unit, and small matrices
-    (HMMs, k-means) run far slower when several processes each spin up threads. The
-    variables cover libraries loaded later (OpenMP reads them at load); threadpoolctl
-    covers those already loaded. A value the user set is kept. Done once per process."""
-    global _single
-    if _single:
-        return
-    for v in THREAD_VARS:
-        os.environ.setdefault(v, "1")
-    from threadpoolctl import threadpool_limits
-    threadpool_limits(1)
-    _single = True
 
 
 def _worker_init() -> None:
@@ -255,7 +231,18 @@ def batch(name: str, n: int, seed: int, ages: Sequence[float] | None = None,
     p = registry.get(name)
     subjects = plan(p, n, seed, ages=None if ages is None else list(ages), conditions=conditions,
                     overrides={k: str(v) for k, v in sets.items()})
-    return tables(subjects, run_subjects(subjects, workers=workers, progress=False), p.measures)
+    return simulate(subjects, p.measures, workers)
+
+
+def simulate(subjects: Sequence[Subject], measures: Sequence[str], workers: int | None = None
+             ) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Run planned subjects in memory; (subjects, trials) as the CLI would write them."""
+    results = dict(zip((s.subject for s in subjects),
+                       run_subjects(subjects, workers=workers, progress=False)))
+    def record(s):
+        r = results[s.subject]
+        return {"measures": r.measures, "trials": r.trials}
+    return read_tables(record_tables(subjects, record, measures))
 
 
 def progress_bar(total: int, desc: str, enabled: bool, initial: int = 0):
@@ -264,21 +251,15 @@ def progress_bar(total: int, desc: str, enabled: bool, initial: int = 0):
                 file=sys.stderr, leave=False, initial=initial)
 
 
-def tables(subjects: Sequence[Subject], results: Iterable[SubjectResult],
-           measures: Sequence[str]) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Tidy tables: one row per subject and one row per trial."""
-    rows, trial_rows = [], []
-    extra = development_columns(subjects)
-    for s, r in zip(subjects, results):
-        row = {"subject": s.subject, "paradigm": s.paradigm, "condition": s.condition,
-               "age_months": s.age_months, "stage": r.measures.get("stage", s.stage),
-               "seed": s.seed}
-        row.update({m: r.measures.get(m, np.nan) for m in list(measures) + extra})
-        rows.append(row)
-        for t in r.trials:
-            trial_rows.append({"subject": s.subject, **t})
-    subj = pd.DataFrame(rows, columns=SUBJECT_COLUMNS + list(measures) + extra)
-    trials = pd.DataFrame(trial_rows)
-    if trials.empty:
-        trials = pd.DataFrame(columns=["subject"])
-    return subj, trials
+def study_simulator(study: dict, workers: int | None = None):
+    """simulate(values, conditions, ages, n, seed) -> the subjects table of a loaded study
+    file's infants, with settings set to `values` (analysis' power and fit call it)."""
+    from .study import _setting_text
+    p = study["paradigm"]
+    base = {k: _setting_text(v) for k, v in study["settings"].items()}
+
+    def run(values: dict, conditions, ages, n: int, seed: int) -> pd.DataFrame:
+        sets = {**base, **{k: repr(float(v)) for k, v in values.items()}}
+        subjects = plan(p, n, seed, ages=list(ages), conditions=list(conditions), overrides=sets)
+        return simulate(subjects, p.measures, workers)[0]
+    return run

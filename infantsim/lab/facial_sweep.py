@@ -1,6 +1,6 @@
 """Neonatal imitation's predicted d across its free constants, beside MetaLab by age.
 
-`python -m analysis.facial_sweep [--out DIR] [--subjects N] [--seed S]` runs both accounts
+`python -m infantsim.lab.facial_sweep [--out DIR] [--subjects N] [--seed S]` runs both accounts
 (aim, associative) at 0, 3 and 6 weeks with each free constant of the facial-imitation
 paradigm halved, as set and doubled (probabilities capped at 1): the attempt rate, the
 base rate, motor precision, the coder's reliability (detection and accuracy together),
@@ -9,7 +9,7 @@ its own hand) and the strength of AIM's innate map.
 
 For each setting it reports each account's d_z of the matching contrast by age, and which
 account the MetaLab effect sizes of infants that age favour (pooled over studies by random
-effects; `analysis.meta.by_age`), with the Bayes factor. It prints a markdown table and
+effects; `infantsim.analysis.meta.by_age`), with the Bayes factor. It prints a markdown table and
 writes `facial_sweep.csv` (atomically) to DIR.
 """
 
@@ -21,10 +21,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from infantsim import registry
-from infantsim.runner import batch
+from infantsim.lab import registry
+from infantsim.lab.runner import batch
 
-from .meta import by_age, summary
+from infantsim.analysis.meta import by_age, summary
 from .sensitivity import write_and_print
 
 CONSTANTS = {"attempt_rate": ("attempt_rate",), "base_rate": ("base_rate",),
@@ -58,7 +58,7 @@ def rows_for(label: str, factor: float, n: int, seed: int) -> list[dict]:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m analysis.facial_sweep", description=__doc__,
+    ap = argparse.ArgumentParser(prog="python -m infantsim.lab.facial_sweep", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="facial_sweep")
     ap.add_argument("--subjects", type=int, default=40)

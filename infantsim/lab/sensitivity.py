@@ -1,6 +1,6 @@
 """Sensitivity of the headline age effects to the experience schedule's rates.
 
-`python -m analysis.sensitivity [--out DIR] [--subjects N] [--seed S]` runs, for every kind
+`python -m infantsim.lab.sensitivity [--out DIR] [--subjects N] [--seed S]` runs, for every kind
 of experience with its rate halved, as set and doubled (`experience.KIND=0.5|1|2`):
 
 * the maze (ages 0, 3, 6, 9, 12, 18 and 24 months): per-step intent accuracy at 0, 9 and
@@ -25,9 +25,9 @@ import pandas as pd
 
 from infantsim.development import KINDS, TERMS
 from infantsim.records import atomic_write, table_bytes
-from infantsim.runner import batch
+from infantsim.lab.runner import batch
 
-from .stats import dz_with_variance
+from infantsim.analysis.stats import dz_with_variance
 
 MAZE_AGES = (0, 3, 6, 9, 12, 18, 24)
 FI_AGES = (6, 12, 18)
@@ -64,7 +64,7 @@ def row(kind: str | None, factor: float, n: int, seed: int) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m analysis.sensitivity", description=__doc__,
+    ap = argparse.ArgumentParser(prog="python -m infantsim.lab.sensitivity", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="sensitivity")
     ap.add_argument("--subjects", type=int, default=30)

@@ -21,9 +21,9 @@ import shlex
 import tomllib
 from pathlib import Path
 
-from .development import DAYS_PER_MONTH
-from .errors import InfantsimError
-from .protocol import accepts
+from ..development import DAYS_PER_MONTH
+from ..errors import InfantsimError
+from ..protocol import accepts
 
 SECTIONS = ("study", "design", "settings", "hypothesis")
 STUDY_KEYS = {"paradigm": str, "seed": int, "out": str, "workers": int}

@@ -10,8 +10,8 @@ import sys
 from pathlib import Path
 
 from . import registry
-from .errors import InfantsimError, Interrupted
-from .stages import DEFAULT_TIMELINE, Timeline
+from ..errors import InfantsimError, Interrupted
+from ..stages import DEFAULT_TIMELINE, Timeline
 
 
 class _Parser(argparse.ArgumentParser):
@@ -190,7 +190,7 @@ def _show(value) -> str:
 def list_paradigm(p) -> None:
     """One paradigm in full: its conditions and what each manipulates, its measures, and
     every setting with its default, what it accepts and what it means."""
-    from .protocol import accepts
+    from ..protocol import accepts
     print(f"{p.name}: {p.title}")
     print(f"  reference:  {p.reference}")
     print(f"  env:        {p.env_id}")
@@ -285,7 +285,8 @@ def cmd_run(args) -> int:
     part store, and merge the parts into the paradigm folder."""
     if len(args.paradigms) == 1 and args.paradigms[0].endswith(".toml"):
         args = _study_args(args)
-    from .records import PartStore, check_writable, key_difference, package_versions, run_key
+    from ..records import package_versions
+    from .parts import PartStore, check_writable, key_difference, run_key
     from .runner import check_backend, plan
 
     names = args.paradigms or list(registry.paradigms())
@@ -314,7 +315,7 @@ def cmd_run(args) -> int:
             "ages": list(dict.fromkeys(s.age_months for s in subjects)),
             "timeline": timeline.to_text(), "workers": args.workers, "backend": args.backend,
             "params": {s.condition: dict(s.params) for s in subjects},
-            "design": p.design.to_dict(), "versions": package_versions(),
+            **p.record(), "versions": package_versions(),
             **({"study": args.study_text} if getattr(args, "study_text", None) else {}),
             "infantsim": package_versions()["infantsim"], "python": sys.version.split()[0],
         }
@@ -339,7 +340,7 @@ def cmd_run(args) -> int:
 
 def _stored_run(folder: Path) -> dict:
     import json
-    from .records import run_key
+    from .parts import run_key
     try:
         return run_key(json.loads((folder / "manifest.json").read_text()))
     except (OSError, ValueError, AttributeError):
@@ -349,7 +350,8 @@ def _stored_run(folder: Path) -> dict:
 def _run_paradigm(args, out: Path, p, subjects, manifest) -> tuple:
     import contextlib
     import signal
-    from .records import PartStore, run_key, write_paradigm
+    from ..records import write_paradigm
+    from .parts import PartStore, run_key
     from .runner import execute, progress_bar
 
     store, final = PartStore(out, p.name), out / p.name
@@ -396,8 +398,8 @@ def _run_paradigm(args, out: Path, p, subjects, manifest) -> tuple:
 
 def _print_summary(folder: Path) -> tuple:
     """Print a paradigm's summary and draw its figures; returns its tables for the report."""
-    from analysis.tables import paradigm_tables, summary, write_figures
-    from .records import load_paradigm
+    from infantsim.analysis.tables import paradigm_tables, summary, write_figures
+    from ..records import load_paradigm
     manifest, subj, trials = load_paradigm(folder)
     t = paradigm_tables(manifest, subj, trials)
     write_figures(t, subj, folder)
@@ -407,8 +409,8 @@ def _print_summary(folder: Path) -> tuple:
 
 def _write_report(out: Path, fmt: str, items: list) -> None:
     """The full report of the run's paradigms: OUT/report.EXT, or OUT/tables/*.csv."""
-    from analysis.tables import render_report
-    from .records import atomic_write
+    from infantsim.analysis.tables import render_report
+    from ..records import atomic_write
     text = render_report(items, fmt, out / "tables")
     if fmt == "csv":
         print(f"full tables: {out / 'tables'}", file=sys.stderr)
@@ -419,7 +421,7 @@ def _write_report(out: Path, fmt: str, items: list) -> None:
 
 
 def cmd_report(args) -> int:
-    from analysis.tables import report
+    from infantsim.analysis.tables import report
     print(report(Path(args.dir), args.format, Path(args.out) if args.out else None,
                  equal_var=args.test == "student", correction=args.correction,
                  power_dir=Path(args.power) if args.power else None), end="")
@@ -430,7 +432,7 @@ def cmd_replicate(args) -> int:
     p = registry.get(args.paradigm)
     if p.replicate is None:
         raise InfantsimError(f"{p.name} has no replication of published figures")
-    from .records import check_writable
+    from .parts import check_writable
     check_writable(Path(args.out))
     p.hook("replicate")(Path(args.out), seed=args.seed, quick=args.quick)
     return 0
@@ -443,7 +445,7 @@ def cmd_demo(args) -> int:
     out = Path(args.out)
     if out.suffix.lower() != ".gif":
         raise InfantsimError(f"--out must name a .gif file, got {out}")
-    from .records import check_writable
+    from .parts import check_writable
     check_writable(out.parent if str(out.parent) else Path("."))
     p.hook("demo")(out, seed=args.seed)
     print(f"wrote {out}", file=sys.stderr)
@@ -451,9 +453,9 @@ def cmd_demo(args) -> int:
 
 
 def cmd_stimuli(args) -> int:
-    from stimuli.export import export, parse_sets
+    from infantsim.stimuli.export import export, parse_sets
     parse_sets(args.set)                         # bad input fails before anything is written
-    from .records import check_writable
+    from .parts import check_writable
     check_writable(Path(args.dir).parent if str(Path(args.dir).parent) else Path("."))
     folder = export(Path(args.dir), args.set)
     print(f"wrote {folder}/stimuli.csv and its images", file=sys.stderr)
@@ -471,10 +473,11 @@ def _grid(text: str) -> list[int]:
 
 
 def cmd_power(args) -> int:
-    from analysis import power
+    from infantsim.analysis import power
     from . import study
-    from .records import atomic_write, check_writable, table_bytes
-    from .runner import check_backend
+    from ..records import atomic_write, table_bytes
+    from .parts import check_writable
+    from .runner import check_backend, study_simulator
     ns = _grid(args.n)
     if not 1 <= args.replications <= 1_000_000:
         raise InfantsimError("--replications must be between 1 and 1000000")
@@ -484,8 +487,8 @@ def cmd_power(args) -> int:
     s = study.load(Path(args.file))
     out = Path(args.out)
     check_writable(out)
-    df = power.run_power(s, ns, args.replications, fresh=args.fresh, population=args.population,
-                         workers=args.workers)
+    df = power.run_power(s, study_simulator(s, args.workers), ns, args.replications,
+                         fresh=args.fresh, population=args.population)
     out.mkdir(parents=True, exist_ok=True)
     summary = power.summary_rows(df)
     import pandas as pd
@@ -504,9 +507,10 @@ def cmd_power(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from analysis import compare as cmp
-    from analysis.tables import paradigm_tables
-    from .records import atomic_write, check_writable, load_paradigm, table_bytes
+    from infantsim.analysis import compare as cmp
+    from infantsim.analysis.tables import paradigm_tables
+    from ..records import atomic_write, load_paradigm, table_bytes
+    from .parts import check_writable
     folder = Path(args.dir)
     if not (folder / "manifest.json").exists():
         raise InfantsimError(f"no paradigm results in {folder}; give a folder such as "
@@ -533,10 +537,10 @@ def cmd_compare(args) -> int:
 
 
 def cmd_fit(args) -> int:
-    from analysis import compare as cmp
-    from analysis import fit as fitting
+    from infantsim.analysis import compare as cmp
+    from infantsim.analysis import fit as fitting
     from . import study
-    from .runner import check_backend
+    from .runner import check_backend, study_simulator
     s = study.load(Path(args.file))
     free = fitting.parse_free(args.free)
     p = s["paradigm"]
@@ -549,19 +553,20 @@ def cmd_fit(args) -> int:
         raise InfantsimError("--grid must be between 3 and 101")
     check_backend(args.workers, "local", None)
     conds = s["conditions"] or list(p.default_conditions)
-    manifest = {"paradigm": p.name, "design": p.design.to_dict(), "conditions": conds,
+    manifest = {"paradigm": p.name, **p.record(), "conditions": conds,
                 "params": {c: p.parameters({}, c) for c in conds}}
     data = cmp.read_infants(Path(args.data), manifest, cmp.parse_map(args.map))
     measures = [m for m in p.measures if m in data.columns]
-    res = fitting.fit(s, data, measures, free, grid=args.grid, workers=args.workers)
+    sim = study_simulator(s, args.workers)
+    res = fitting.fit(s, sim, data, measures, free, grid=args.grid)
     for k, v in res["estimate"].items():
         ci = res["interval"].get(k)
         print(f"{k}: {v:.4g}" + (f", 95% profile interval [{ci[0]:.4g}, {ci[1]:.4g}]" if ci else ""))
     print(f"distance (chi-square over {res['cells']} cell means): {res['distance']:.3f}; "
           f"{res['evaluations']} candidates, {res['n_per_cell']} simulated infants per cell")
     if not args.no_recovery:
-        rec = fitting.recovery(s, measures, free, res["estimate"], res["n_per_cell"], s["seed"],
-                               args.workers, args.grid)
+        rec = fitting.recovery(s, sim, measures, free, res["estimate"], res["n_per_cell"],
+                               s["seed"], args.grid)
         for k, v in rec["estimate"].items():
             ci = rec["interval"].get(k)
             print(f"recovery: data simulated at {k} = {rec['truth'][k]:.4g} fit to {v:.4g}"
@@ -573,7 +578,8 @@ def cmd_fit(args) -> int:
 def cmd_init(args) -> int:
     import json
     from . import study
-    from .records import atomic_write, check_writable
+    from ..records import atomic_write
+    from .parts import check_writable
     path = Path(args.file)
     if path.suffix != ".toml":
         raise InfantsimError(f"{path}: a study file's name ends in .toml")

@@ -1,0 +1,176 @@
+"""The part store of resumable runs: while a run works, one part file per finished
+subject in `DIR/<paradigm>.parts/`; a rerun of the same command completes only the
+missing ones, and the final tables are streamed from the parts."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InfantsimError
+from ..protocol import Subject
+from ..records import atomic_write, record_tables
+
+
+def check_writable(out: Path) -> None:
+    """Fail early, before any work, if `out` cannot hold results."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise InfantsimError(f"output folder {out} is a file; choose a folder with --out")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=out, prefix=".write-test.")
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as e:
+        raise InfantsimError(f"cannot write to output folder {out}: {e.strerror or e}; "
+                             "choose another with --out") from None
+
+
+
+# ---- resumable runs: one part file per finished subject, merged at the end ----------
+# What makes two runs the same run (and so resumable into one folder): everything that
+# changes a subject's records. Workers, backend and progress do not.
+RUN_KEY = ("paradigm", "infantsim", "seed", "subjects_per_group", "conditions", "ages",
+           "timeline", "params", "caps")
+FLAGS = {"paradigm": "paradigm", "infantsim": "infantsim version", "seed": "--seed",
+         "subjects_per_group": "--subjects", "conditions": "--condition", "ages": "--age",
+         "caps": "--cap",
+         "timeline": "--timeline"}
+
+
+def run_key(manifest: dict) -> dict:
+    return {k: manifest.get(k) for k in RUN_KEY}
+
+
+def _show(v) -> str:
+    if isinstance(v, list):
+        return ",".join(_show(x) for x in v)
+    return f"{v:g}" if isinstance(v, float) else str(v)
+
+
+def key_difference(old: dict, new: dict) -> str | None:
+    """What differs between two runs, in the user's terms (None if they are the same run)."""
+    old, new = json.loads(json.dumps(old)), json.loads(json.dumps(new))   # same types
+    for k in RUN_KEY:
+        a, b = old.get(k), new.get(k)
+        if a == b:
+            continue
+        if k != "params" or not isinstance(a, dict) or not isinstance(b, dict):
+            return f"{FLAGS[k]} {_show(a)} (this command: {FLAGS[k]} {_show(b)})"
+        for cond in list(dict.fromkeys([*a, *b])):
+            pa, pb = a.get(cond, {}), b.get(cond, {})
+            for key in list(dict.fromkeys([*pa, *pb])):
+                if pa.get(key) != pb.get(key):
+                    return (f"--set {key}={_show(pa.get(key))} in condition {cond} "
+                            f"(this command: {key}={_show(pb.get(key))})")
+        return "its parameters"
+    return None
+
+
+def _jsonable(v):
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, np.floating):
+        return float(v)
+    if isinstance(v, np.bool_):
+        return bool(v)
+    if isinstance(v, (tuple, set)):
+        return list(v)
+    raise TypeError(f"cannot record a {type(v).__name__} in a part file")
+
+
+class PartStore:
+    """`DIR/<paradigm>.parts/`: `run.json` says which run it belongs to, and each finished
+    subject has one part file (its records as JSON, then the SHA-256 of that line),
+    written atomically. A part that is truncated, corrupt or from another plan does not
+    count as finished, so that subject runs again."""
+
+    def __init__(self, out: Path, name: str):
+        self.folder = Path(out) / f"{name}.parts"
+
+    def path(self, subject: int) -> Path:
+        return self.folder / f"subject-{subject:07d}.part"
+
+    def key(self) -> dict | None:
+        try:
+            return json.loads((self.folder / "run.json").read_text())
+        except FileNotFoundError:
+            return None
+        except (OSError, ValueError):
+            return {}            # unreadable: treated as a different run
+
+    def prepare(self, key: dict) -> None:
+        self.folder.mkdir(parents=True, exist_ok=True)
+        for tmp in self.folder.glob(".*.tmp"):      # left by a killed run
+            tmp.unlink(missing_ok=True)
+        if self.key() != key:
+            atomic_write(self.folder / "run.json", (json.dumps(key, indent=2) + "\n").encode())
+
+    def write(self, subject: Subject, measures: dict, trials: list[dict]) -> None:
+        payload = json.dumps({"subject": subject.subject, "seed": subject.seed,
+                              "measures": measures, "trials": trials},
+                             default=_jsonable, separators=(",", ":")).encode()
+        digest = hashlib.sha256(payload).hexdigest().encode()
+        atomic_write(self.path(subject.subject), payload + b"\n" + digest + b"\n")
+
+    def read(self, subject: Subject) -> dict | None:
+        """The subject's records, or None if its part is missing, damaged or not its own."""
+        try:
+            data = self.path(subject.subject).read_bytes()
+        except OSError:
+            return None
+        parts = data.split(b"\n")
+        if len(parts) != 3 or parts[2] != b"":
+            return None
+        if hashlib.sha256(parts[0]).hexdigest().encode() != parts[1]:
+            return None
+        try:
+            rec = json.loads(parts[0])
+        except ValueError:
+            return None
+        if rec.get("subject") != subject.subject or rec.get("seed") != subject.seed:
+            return None
+        return rec
+
+    def finished(self, subjects: Sequence[Subject]) -> tuple[set[int], int]:
+        """Subjects whose parts are sound, and how many parts were damaged (and removed)."""
+        if not self.folder.is_dir():
+            return set(), 0
+        done, damaged = set(), 0
+        for s in subjects:
+            p = self.path(s.subject)
+            if not p.exists():
+                continue
+            if self.read(s) is None:
+                damaged += 1
+                p.unlink(missing_ok=True)
+            else:
+                done.add(s.subject)
+        return done, damaged
+
+    def count(self) -> int:
+        return sum(1 for _ in self.folder.glob("subject-*.part")) if self.folder.is_dir() else 0
+
+    def remove(self) -> None:
+        shutil.rmtree(self.folder, ignore_errors=True)
+
+    def tables(self, subjects: Sequence[Subject], measures: Sequence[str]) -> dict:
+        """subjects.csv and trials.csv streamed from the parts (`records.record_tables`)."""
+        return record_tables(subjects, self._need, measures)
+
+    def _need(self, s: Subject) -> dict:
+        rec = self.read(s)
+        if rec is None:
+            raise InfantsimError(f"part file for subject {s.subject} in {self.folder} changed "
+                                 "during the merge; run the same command again")
+        return rec
+
+
