@@ -186,3 +186,14 @@ def test_other_parameters_are_refused_by_name_unless_overwrite(cli, tmp_path, mo
     status, _, err = cli("run", "maze_world", "--subjects", "10", "--age", "18", "--seed", "1",
                          "--no-progress", "--out", tmp_path / "p")
     assert status == 2 and "maze_world.parts holds a run with --seed 0" in err
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(registry.paradigms()))
+def test_records_are_the_bytes_written_before_the_house_moved(cli, tmp_path, name):
+    # tests/data/records/README.md: the same command, the same bytes
+    assert cli("run", name, "--subjects", "2", "--seed", "5", "--workers", "1",
+               "--out", tmp_path)[0] == 0
+    ref = Path(__file__).parent / "data" / "records" / name
+    for table in ("subjects.csv", "trials.csv"):
+        assert (tmp_path / name / table).read_bytes() == (ref / table).read_bytes(), table

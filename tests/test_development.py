@@ -71,8 +71,8 @@ def test_no_age_or_stage_gate_in_the_code():
     paradigms have none left (issue 11): gaze following's only function of age is acuity."""
     # stages.py, learner.py and failed_intent/maturation.py hold the maturation account;
     # runner.py gives a maturation subject its timeline stage; cli.py shows it in `list`
-    allowed = {"infantsim/stages.py", "infantsim/learner.py", "infantsim/runner.py",
-               "infantsim/cli.py", "paradigms/failed_intent/maturation.py"}
+    allowed = {"infantsim/stages.py", "infantsim/learner.py", "infantsim/lab/runner.py",
+               "infantsim/lab/cli.py", "paradigms/failed_intent/maturation.py"}
     gate = re.compile(r"stage_at\(|\.can\(|can\(\"|\bStage\.[A-Z_]+\s*[<>]|\.stage\s*[<>]=?|"
                       r"age_months\s*[<>]=?|uses_(prior_model|state_model|goal_prior)|"
                       r"has_(prior_model|state_model|goal_prior)|\bLIKE_ME\b|"

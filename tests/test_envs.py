@@ -87,3 +87,31 @@ def test_walls_block_moves():
     assert obs["learner"][0] == 0 and obs["instructor"][0] == 0
     obs, *_ = e.step({"learner": 0, "instructor": 4})
     assert obs["learner"][0] == 3
+
+
+def test_every_protocol_runs_its_subject_through_its_registered_env(monkeypatch):
+    """Each paradigm's subject, with `step` of its registered env instrumented: both the
+    instructor and the learner act through it."""
+    from infantsim.envs import DyadEnv
+    from infantsim.lab import registry
+    from infantsim.lab.runner import plan, run_one
+    acted = {}
+    real = DyadEnv.step
+
+    def step(self, actions):
+        for agent, a in actions.items():
+            if a is not None:
+                acted.setdefault(type(self), set()).add(agent)
+        return real(self, actions)
+    monkeypatch.setattr(DyadEnv, "step", step)
+    small = {"body_babbling": {"babbling_steps": "200", "held_out": "50", "reference_steps": "500",
+                               "checkpoint": "100"},
+             "object_lift": {"demos": "4", "iterations": "3", "push_train": "2", "push_demos": "2"}}
+    for name, p in registry.paradigms().items():
+        acted.clear()
+        condition = next(c for c in p.default_conditions if c != "baseline")
+        subject = plan(p, 1, 0, ages=[p.default_ages[-1]], conditions=[condition],
+                       overrides=small.get(name, {}))[0]
+        run_one(subject)
+        env_class = type(pettingzoo.make("parallel", p.env_id))
+        assert acted.get(env_class) == {"instructor", "learner"}, name

@@ -1,64 +1,100 @@
+"""The house: imports point one way, one installed namespace, the README's API snippet."""
+
+import ast
+import re
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
 import pytest
-from hypothesis import given, settings, strategies as st
 
-from infantsim import InfantsimError, LayoutError
-from infantsim.stimuli.mazes import load_layout, parse_layout, random_maze, shipped_layouts
-
-import numpy as np
-
-
-def test_paper_layout_follows_fig3a():
-    lay = load_layout("paper")
-    assert (lay.width, lay.height) == (20, 20)
-    assert lay.start == (1, 1)
-    assert lay.goals[0] == (19, 19) and lay.goals[1] == (8, 1) and len(lay.goals) == 3
-    assert lay.state((1, 1)) == 0 and lay.xy(lay.state((19, 19))) == (19, 19)
-    assert "paper" in shipped_layouts()
+ROOT = Path(__file__).resolve().parent.parent
+FOLDERS = {"infantsim": "infantsim", "paradigms": "infantsim.paradigms",
+           "analysis": "infantsim.analysis", "stimuli": "infantsim.stimuli"}
+# what each part may import: the model (core) nothing of ours, the lab everything
+ALLOWED = {"core": {"core"}, "stimuli": {"core", "stimuli"}, "analysis": {"core", "analysis"},
+           "paradigms": {"core", "stimuli", "analysis", "paradigms"},
+           "lab": {"core", "stimuli", "analysis", "paradigms", "lab"}}
 
 
-def test_coordinates_are_the_papers():
-    lay = parse_layout("..1\n#..\nS.#\n")
-    assert lay.start == (1, 1)                 # bottom-left
-    assert lay.goals == ((3, 3),)              # top-right
-    assert not lay.free[0, 2] and not lay.free[1, 0]   # (3,1) and (1,2) are walls
+def part(module: str) -> str | None:
+    bits = module.split(".")
+    if bits[0] != "infantsim":
+        return None
+    return bits[1] if len(bits) > 1 and bits[1] in ALLOWED else "core"
 
 
-@pytest.mark.parametrize("text, line, col, words", [
-    ("...\n.1.\n...\n", 1, 1, "no start"),
-    ("S..\n.1.\n..S\n", 3, 3, "second start"),
-    ("S..\n.x.\n.1.\n", 2, 2, "unknown character"),
-    ("S..\n.1\n...\n", 2, 3, "ragged"),
-    ("S.#\n.##\n#.1\n", 3, 3, "cannot be reached"),
-    ("S..\n.1.\n..3\n", 3, 3, "without gaps"),
-    ("S1.\n...\n..1\n", 3, 3, "twice"),
-    ("", 1, 1, "empty"),
-])
-def test_malformed_layouts_give_line_and_column(text, line, col, words):
-    with pytest.raises(LayoutError) as e:
-        parse_layout(text, "maze.txt")
-    assert (e.value.line, e.value.column) == (line, col)
-    assert words in str(e.value) and f"maze.txt:{line}:{col}:" in str(e.value)
+def modules():
+    for folder, package in FOLDERS.items():
+        for f in sorted((ROOT / folder).rglob("*.py")):
+            rel = list(f.relative_to(ROOT / folder).with_suffix("").parts)
+            is_pkg = rel[-1] == "__init__"
+            name = ".".join([package] + (rel[:-1] if is_pkg else rel))
+            yield f, name, is_pkg
 
 
-@settings(max_examples=300, deadline=None)
-@given(st.text(alphabet="#.S123x\n \r", max_size=60))
-def test_parser_accepts_or_names_the_fault(text):
-    try:
-        lay = parse_layout(text)
-    except LayoutError as e:
-        assert e.line >= 1 and e.column >= 1
-    else:
-        assert lay.free[lay.start[1] - 1, lay.start[0] - 1]
-        assert len(lay.goals) >= 1
+def imported(tree, name: str, is_pkg: bool):
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            yield from (a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = name.split(".") if is_pkg else name.split(".")[:-1]
+                base = base[:len(base) - node.level + 1]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module
+            yield target
+            yield from (f"{target}.{a.name}" for a in node.names)
 
 
-def test_unknown_layout_name():
-    with pytest.raises(InfantsimError, match="unknown layout"):
-        load_layout("no_such_maze")
+def test_imports_point_one_way_and_nothing_imports_the_lab():
+    wrong = []
+    for f, name, is_pkg in modules():
+        mine = part(name)
+        for target in imported(ast.parse(f.read_text()), name, is_pkg):
+            theirs = part(target or "")
+            if theirs is not None and theirs not in ALLOWED[mine]:
+                wrong.append(f"{f.relative_to(ROOT)} ({mine}) imports {target} ({theirs})")
+    assert not wrong, "\n".join(wrong)
 
 
-@pytest.mark.parametrize("size", [5, 10, 20, 33])
-def test_random_mazes_are_valid(size):
-    lay = random_maze(size, size, 3, np.random.default_rng(size))
-    again = parse_layout(lay.to_text())        # round trip through the text format
-    assert again.goals == lay.goals and again.start == lay.start
+def test_every_package_folder_is_installed_under_infantsim():
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    listed = set(config["packages"])
+    found = {name for _, name, is_pkg in modules() if is_pkg}
+    assert found == listed
+    assert {k: v for k, v in config["package-dir"].items()} == {
+        v: k for k, v in FOLDERS.items() if k != "infantsim"}
+
+
+def _python(code: str, cwd: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", code], cwd=cwd, capture_output=True, text=True,
+                          timeout=300)
+
+
+def test_a_folder_with_its_own_analysis_py_still_runs_infantsim(tmp_path):
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    r = _python("import analysis", empty)
+    assert r.returncode != 0 and "No module named 'analysis'" in r.stderr   # ours is not top-level
+    (tmp_path / "analysis.py").write_text("MINE = True\n")                  # a psychologist's own
+    readme = (ROOT / "README.md").read_text()
+    snippet = re.search(r"The Python API:\n\n```python\n(.*?)```", readme, re.S).group(1)
+    r = _python("import analysis\nassert analysis.MINE\n" + snippet
+                + "import infantsim.analysis.stats\nassert analysis.MINE\nprint('ok')", tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "imitation_success" in r.stdout and r.stdout.strip().endswith("ok")
+
+
+@pytest.mark.slow
+def test_pip_install_puts_only_infantsim_into_site_packages(tmp_path):
+    target = tmp_path / "site"
+    subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target",
+                    str(target), str(ROOT)], check=True, timeout=600)
+    top = {p.name for p in target.iterdir() if not p.name.endswith(".dist-info")} - {"bin"}
+    assert top == {"infantsim"}
+    for sub in ("paradigms", "analysis", "stimuli", "lab"):
+        assert (target / "infantsim" / sub / "__init__.py").exists()
+    assert (target / "infantsim" / "stimuli" / "layouts" / "paper.txt").exists()

@@ -29,6 +29,8 @@ from infantsim.protocol import (Curve, Design, Measure, Paradigm, Setting, Subje
 
 from .env import N_COMMANDS, BodyBabblingEnv
 
+IDLE = 0          # the caregiver is present and idle: her one action
+
 NAME = __package__.rpartition(".")[2]     # a paradigm is named by its folder
 
 SETTINGS = {
@@ -60,7 +62,7 @@ def _rollout(env: BodyBabblingEnv, n: int, rng: np.random.Generator, choose=None
     s, out = env.body_state(), []
     for _ in range(n):
         a = int(rng.integers(N_COMMANDS)) if choose is None else choose(s, rng)
-        env.step({"learner": a})
+        env.step({"instructor": IDLE, "learner": a})
         s2 = env.body_state()
         out.append((s, a, s2))
         s = s2
@@ -130,7 +132,7 @@ def run_subject(subject: Subject) -> SubjectResult:
         n = min(p["checkpoint"], p["babbling_steps"] - done)
         for _ in range(n):      # one step at a time: goal-directed choices use what was learned
             a = learner.babble(rng) if choose is None else choose(s, rng)
-            env.step({"learner": a})
+            env.step({"instructor": IDLE, "learner": a})
             s2 = env.body_state()
             learner.learn_forward([s], [a], [s2])
             s = s2
@@ -155,7 +157,7 @@ def _demo(out, seed: int = 0) -> None:
     env.reset(seed=seed)
     frames, trail = [], []
     for _ in range(120):
-        env.step({"learner": int(rng.integers(N_COMMANDS))})
+        env.step({"instructor": IDLE, "learner": int(rng.integers(N_COMMANDS))})
         trail.append(env.arm.hand())
         frames.append(Image.fromarray(render_arm(env.arm, trail=trail[-40:])))
     write_gif(out, frames, 100,

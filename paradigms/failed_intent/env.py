@@ -1,19 +1,31 @@
 """# Failed intent
 
 Meltzoff (1995): an instructor acts on a toy (completes the act, fails at it, handles it,
-or a device traces the failed movement); then the infant acts on the same toy.
+or a device traces the failed movement); then the infant acts on its own copy of the toy.
 
 | Import             | `from infantsim.paradigms.failed_intent import env, parallel_env` |
 |--------------------|----------------------------------------------------------|
-| Registered as      | `infantsim/failed_intent-v0` (parallel)                    |
+| Registered as      | `infantsim/failed_intent-v0` (parallel and AEC)            |
 | Agents             | `instructor`, `learner`, each with its own copy of the toy |
-| Action space       | `Box([-0.5, 0, 0], [0.5, 0.5, 1], (3,))`: hand target x, y (m) and grip (>= 0.5 holds) |
-| Observation space  | `Box(17,)`: own toy parts and hand (8), the other's (8), the other's body (0 hand, 1 device) |
-| Render modes       | `rgb_array`, `ansi`                                         |
+| Action space       | `Box([-0.5, 0, 0], [0.5, 0.5, 1], (3,))`: hand target x, y (m) and grip (>= 0.5 holds); `None` keeps the hand where it is, holding or not |
+| Observation space  | `Box(11,)`: what an onlooker sees of its own scene (hand x, y, the moved part's x, y, held) and of the other's (5 more), and the other's body (0 a hand, 1 a device) |
+| Render modes       | `human`, `rgb_array`, `ansi`                                 |
 
-Each step is one control frame (1/40 s, 6 physics steps). Reset options: `toy` (one of
-`toys.TOYS`; default drawn at random), `demonstrator` ("hand" or "device"). The reward
-is 1 on the step at which an agent's toy first reaches its target state.
+Each step is one control frame (1/40 s, 6 physics steps). The reward is 1 on the step at
+which an agent's toy first reaches its target state.
+
+### Arguments
+| argument | default | meaning |
+|---|---|---|
+| `max_cycles` | 200 | control frames before truncation |
+| `render_mode` | None | `human`, `rgb_array` or `ansi` |
+
+Reset options: `toy` (one of `toys.TOYS`, or a `FamiliarToy`; default drawn at random),
+`demonstrator` (`hand` or `device`), `instructor_grip` / `learner_grip` (grip force in N,
+default 20), `instructor_hand` / `learner_hand` (the hand's start, x and y in m).
+
+### Version History
+- v0: the version of infantsim 0.1.
 """
 
 from __future__ import annotations
@@ -26,7 +38,7 @@ from gymnasium import spaces
 from infantsim.envs import AGENTS, DyadEnv, env_functions
 from infantsim.errors import InfantsimError
 
-from .toys import TOYS, Scene
+from .toys import FPS, TOYS, FamiliarToy, Scene
 
 GRIP_FORCE = 20.0
 
@@ -36,25 +48,31 @@ class FailedIntentEnv(DyadEnv):
     action_help = {a: "hand target x, y in metres and grip" for a in AGENTS}
 
     def __init__(self, max_cycles: int = 200, render_mode: str | None = None):
-        super().__init__(dict.fromkeys(AGENTS, spaces.Box(-10.0, 10.0, (17,), dtype=np.float64)),
+        super().__init__(dict.fromkeys(AGENTS, spaces.Box(-10.0, 10.0, (11,), dtype=np.float64)),
                          dict.fromkeys(AGENTS, spaces.Box(np.array([-0.5, 0.0, 0.0]),
                                                           np.array([0.5, 0.5, 1.0]), dtype=np.float64)),
                          max_cycles, render_mode)
         self.scenes: dict[str, Scene] = {}
-        self.demonstrator, self.done_act = "hand", {}
+        self.demonstrator, self.done_act, self.grip_force = "hand", {}, {}
 
     def observe(self) -> dict:
-        st = {a: self.scenes[a].state() for a in AGENTS}
+        seen = {a: np.array(self.scenes[a].view(), dtype=np.float64) for a in AGENTS}
         body = 0.0 if self.demonstrator == "hand" else 1.0
-        return {"instructor": np.concatenate([st["instructor"], st["learner"], [0.0]]),
-                "learner": np.concatenate([st["learner"], st["instructor"], [body]])}
+        return {"instructor": np.concatenate([seen["instructor"], seen["learner"], [0.0]]),
+                "learner": np.concatenate([seen["learner"], seen["instructor"], [body]])}
 
     def reset_world(self, options: dict) -> None:
         toy = options.get("toy") or TOYS[int(self.np_random.integers(len(TOYS)))]
-        if toy not in TOYS:
+        if not isinstance(toy, FamiliarToy) and toy not in TOYS:
             raise InfantsimError(f"unknown toy {toy!r}; use one of {', '.join(TOYS)}")
         self.demonstrator = options.get("demonstrator", "hand")
+        if self.demonstrator not in ("hand", "device"):
+            raise InfantsimError(f"demonstrator must be hand or device, got {self.demonstrator!r}")
         self.scenes = {a: Scene(toy) for a in AGENTS}
+        self.grip_force = {a: float(options.get(f"{a}_grip", GRIP_FORCE)) for a in AGENTS}
+        for a in AGENTS:
+            if options.get(f"{a}_hand") is not None:
+                self.scenes[a].hand.position = tuple(map(float, options[f"{a}_hand"]))
         self.done_act = dict.fromkeys(AGENTS, False)
 
     def step_world(self, actions: dict) -> tuple[dict, dict]:
@@ -62,10 +80,11 @@ class FailedIntentEnv(DyadEnv):
         for a, act in actions.items():
             sc = self.scenes[a]
             if act is None:                   # no command: the hand stays, holding or not
-                sc.step_frame((sc.hand.position.x, sc.hand.position.y), sc.grip is not None, GRIP_FORCE)
+                sc.step_frame((sc.hand.position.x, sc.hand.position.y), sc.grip is not None,
+                              self.grip_force[a])
             else:
                 x, y = float(np.clip(act[0], -0.5, 0.5)), float(np.clip(act[1], 0.0, 0.5))
-                sc.step_frame((x, y), act[2] >= 0.5, GRIP_FORCE)
+                sc.step_frame((x, y), act[2] >= 0.5, self.grip_force[a])
             first = sc.target_act() and not self.done_act[a]
             self.done_act[a] = self.done_act[a] or sc.target_act()
             rewards[a] = float(first)
@@ -100,6 +119,34 @@ def draw_scene(scene: Scene, w: int = 240, h: int = 160) -> np.ndarray:
             c = body.local_to_world(shape.offset)
             cv2.circle(img, px(c), max(2, int(shape.radius * s)), colour, -1)
     return img
+
+
+SETTLE = 1.0          # s the toy is left to settle after an act, the hand withdrawn
+REST = (-0.3, 0.35)   # where a withdrawn hand waits
+
+
+def perform(env: FailedIntentEnv, agent: str, toy, keyframes, grip_force: float,
+            demonstrator: str = "hand", film: list | None = None) -> tuple[bool, list[tuple]]:
+    """One act through the env: `agent` plays a motor program on its copy of `toy`, one
+    step per control frame (the other agent does nothing), then lets go and withdraws
+    its hand, up and away, while the toy settles. Returns whether the toy is in its
+    target state once settled, and what the other agent saw of the act, frame by frame:
+    (hand x, y, the moved part's x, y, held). `film`, if given, gets every other frame
+    of the agent's scene as an image."""
+    other = "learner" if agent == "instructor" else "instructor"
+    obs, _ = env.reset(options={"toy": toy, "demonstrator": demonstrator,
+                                f"{agent}_grip": grip_force,
+                                f"{agent}_hand": (keyframes[0].x, keyframes[0].y)})
+    seen = []
+    for (x, y), grip in env.scenes[agent].hand_path(keyframes):
+        obs, *_ = env.step({agent: (x, y, float(grip)), other: None})
+        seen.append(tuple(obs[other][5:10]))
+        if film is not None and len(seen) % 2 == 1:
+            film.append(draw_scene(env.scenes[agent]))
+    x = env.scenes[agent].hand.position.x
+    for k in range(int(SETTLE * FPS)):
+        env.step({agent: (x, REST[1], 0.0) if k == 0 else (*REST, 0.0), other: None})
+    return env.scenes[agent].target_act(), seen
 
 
 parallel_env, raw_env, env = env_functions(FailedIntentEnv)

@@ -63,7 +63,8 @@ from infantsim.protocol import Subject, SubjectResult, counterbalanced
 
 from .acts import (DEMOS, FAILED, HUMAN_GRIP, INFANT_GRIP, MANIPULATE, PERIOD, SLIP_GRIP, TARGET,
                    THRESHOLDS, familiar_manipulate, familiar_target, noisy, sweep_measure)
-from .toys import FAMILIAR, TOYS, FamiliarToy, Scene
+from .env import FailedIntentEnv, perform
+from .toys import FAMILIAR, PART_SITE, TOYS, FamiliarToy, Scene
 
 HAND_BINS = (0.015, 0.03, 0.05, 0.08, 0.12, 0.18)   # m, the hand's distance to the site
 PART_BINS = (0.01, 0.02, 0.04, 0.07, 0.11)          # m, the moved part's distance to it
@@ -240,12 +241,13 @@ def intent(learner: Learner, watched, how: str) -> float:
     return float(learner.goal_posterior_product(watched)[TARGET_GOAL])
 
 
-def respond(toy: str, plan: list[int], p: dict, rng) -> tuple[bool, float]:
-    """Run a response period: attempts 2 s apart until the target act or 20 s."""
+def respond(env: FailedIntentEnv, toy: str, plan: list[int], p: dict, rng) -> tuple[bool, float]:
+    """Run a response period through the env: the infant's attempts on its copy of the
+    toy, 2 s apart, until the target act or 20 s."""
     t, latency, done = 2.0, float("nan"), False
     for prog in plan:
         frames = TARGET[toy] if prog == CARRY else MANIPULATE[toy]
-        ok, _ = act(toy, noisy(frames, rng, p["motor_noise"]), INFANT_GRIP)
+        ok, _ = perform(env, "learner", toy, noisy(frames, rng, p["motor_noise"]), INFANT_GRIP)
         if ok and t <= PERIOD:
             return True, t + frames[-1].t
         t += frames[-1].t + 2.0
@@ -258,6 +260,7 @@ def run_experience(subject: Subject) -> SubjectResult:
     p = subject.params
     rng = np.random.default_rng(subject.seed)
     learner, motor, body, dev = live(p, subject.age_months, rng)
+    env = FailedIntentEnv(max_cycles=10**9)            # the test session, through the env
     demo, who = DEMOS[p["demonstration"]], p["demonstrator"]
     # the motor program Eq. 5 picks towards the part at its site
     pursue = int(np.argmax(motor.action_posterior(0, 1, TARGET_GOAL)))
@@ -272,9 +275,10 @@ def run_experience(subject: Subject) -> SubjectResult:
                         "manipulate": [("manipulate", MANIPULATE[toy])] * 3}[demo]
             pts = []
             for kind, frames in programs:
-                _, scene = act(toy, noisy(frames, rng, 0.002), SLIP_GRIP if kind == "slip" else HUMAN_GRIP)
-                watched.append(perceive(scene.seen, scene.part_site))
-                pts.append(body_points(scene.seen, who, rng))
+                _, seen = perform(env, "instructor", toy, noisy(frames, rng, 0.002),
+                                  SLIP_GRIP if kind == "slip" else HUMAN_GRIP, who)
+                watched.append(perceive(seen, PART_SITE[toy]))
+                pts.append(body_points(seen, who, rng))
             rho = body.correspondence(np.concatenate(pts))
             p_goal = rho * intent(learner, watched, p["intent"])
         # both possible responses run from their own streams, so every threshold of the
@@ -282,7 +286,7 @@ def run_experience(subject: Subject) -> SubjectResult:
         plans = {"pursue": [pursue] * 3,
                  "play": [HANDLE] * p["play_attempts"]}
         seeds = rng.integers(2**63, size=2)
-        outcome = {k: respond(toy, plan, p, np.random.default_rng(int(sd)))
+        outcome = {k: respond(env, toy, plan, p, np.random.default_rng(int(sd)))
                    for (k, plan), sd in zip(plans.items(), seeds)}
         def choice(th: float, p_goal: float = p_goal) -> str:
             return "pursue" if demo is not None and p_goal > th else "play"

@@ -37,6 +37,7 @@ from infantsim.protocol import Subject, SubjectResult, counterbalanced
 
 from .acts import (DEMOS, FAILED, HUMAN_GRIP, INFANT_GRIP, MANIPULATE, PERIOD, SLIP_GRIP, TARGET,
                    noisy)
+from .env import FailedIntentEnv, perform
 from .toys import TOYS, Scene
 
 BINS = 4
@@ -118,6 +119,7 @@ def run_maturation(subject: Subject) -> SubjectResult:
     motor = Learner(2 * len(TOYS), len(PROGRAMS), N_GOALS,
                     TabularForwardModel(2 * len(TOYS), len(PROGRAMS), 0.1), subject.stage)
     familiarise(learner, p, rng, motor)
+    env = FailedIntentEnv(max_cycles=10**9)            # the test session, through the env
     demo = DEMOS[p["demonstration"]]
     body = p["demonstrator"]
     measures, trials, total = {}, [], 0
@@ -128,8 +130,9 @@ def run_maturation(subject: Subject) -> SubjectResult:
             programs = {"target": [("target", TARGET[toy])] * 3, "failed": FAILED[toy],
                         "manipulate": [("manipulate", MANIPULATE[toy])] * 3}[demo]
             for kind, frames in programs:
-                ok, path = act(toy, noisy(frames, rng, 0.002), SLIP_GRIP if kind == "slip" else HUMAN_GRIP)
-                paths.append(path)
+                ok, seen = perform(env, "instructor", toy, noisy(frames, rng, 0.002),
+                                   SLIP_GRIP if kind == "slip" else HUMAN_GRIP, body)
+                paths.append([(x, y) for x, y, *_ in seen])
                 seen_target = seen_target or ok
         p_goal = infer(learner, paths, toy, body) if demo is not None else np.nan
         # what the infant does: its stage decides
@@ -150,7 +153,7 @@ def run_maturation(subject: Subject) -> SubjectResult:
             frames = {"target": TARGET[toy], "manipulate": MANIPULATE[toy],
                       "copy": (programs[k % len(programs)][1] if demo else MANIPULATE[toy])}[kind]
             grip = SLIP_GRIP if kind == "copy" and demo == "failed" and programs[k % 3][0] == "slip" else INFANT_GRIP
-            ok, _ = act(toy, noisy(frames, rng, p["motor_noise"]), grip)
+            ok, _ = perform(env, "learner", toy, noisy(frames, rng, p["motor_noise"]), grip)
             if ok and not done and t <= PERIOD:
                 latency, done = t + frames[-1].t, True
             t += frames[-1].t + 2.0

@@ -269,12 +269,10 @@ class Scene:
         `self.seen` holds, per control frame, (hand x, y, moved part x, y, held)."""
         self.hand.position = (keyframes[0].x, keyframes[0].y)
         seen, self.seen = [], []
-        part = self.parts[PART[self.toy]]
         for target, grip in self.hand_path(keyframes):
             self.step_frame(target, grip, grip_force)
             seen.append((self.hand.position.x, self.hand.position.y))
-            self.seen.append((self.hand.position.x, self.hand.position.y, part.position.x,
-                              part.position.y, self.grip is not None or self.toy == "box"))
+            self.seen.append(self.view())
         self._release()
         dt = 1.0 / (FPS * SUBSTEPS)
         self.hand.velocity = (0, 0)
@@ -304,6 +302,13 @@ class Scene:
             return abs(b.x - sx) < wide and abs(b.y - sy) < 0.01 and p["block"].velocity.length < 0.05
         sq = p["square"].position
         return abs(sq.x - 0.1) < 0.012 and sq.y < 0.02
+
+    def view(self) -> tuple:
+        """What an onlooker sees of the scene: (hand x, y, the moved part's x, y, whether
+        the hand holds it); the box's button counts as held while the hand is on it."""
+        part = self.parts[PART[self.toy]].position
+        return (self.hand.position.x, self.hand.position.y, part.x, part.y,
+                self.grip is not None or self.toy == "box")
 
     def state(self) -> np.ndarray:
         """Positions of every toy part and the hand (for observations)."""
