@@ -71,6 +71,14 @@ def read_infants(path: Path, manifest: dict, mapping: dict[str, str]) -> pd.Data
         r = int(bad[0])
         raise InfantsimError(f"{path}, row {r + 2}: unknown condition {df['condition'].iloc[r]!r}; "
                              f"the run has {', '.join(sorted(known))}")
+    _check_values(df, path, manifest, design, present)
+    df["stage"] = np.nan
+    return df[["subject", "condition", "age_months", "stage"] + present]
+
+
+def _check_values(df: pd.DataFrame, path: Path, manifest: dict, design, present: list) -> None:
+    """Numbers where numbers belong, ages in the paradigm's range, measures in theirs;
+    converts the columns to numbers in place."""
     for col in ["age_months"] + present:
         num = pd.to_numeric(df[col], errors="coerce")
         bad = df.index[num.isna() & df[col].notna()]
@@ -94,8 +102,6 @@ def read_infants(path: Path, manifest: dict, mapping: dict[str, str]) -> pd.Data
             raise InfantsimError(f"{path}, row {r + 2}: {col} = {df[col].iloc[r]:g} is outside "
                                  f"its range ({lo_m if lo_m is not None else ''} to "
                                  f"{hi_m if hi_m is not None else ''})")
-    df["stage"] = np.nan
-    return df[["subject", "condition", "age_months", "stage"] + present]
 
 
 def compare(sim_tables: dict, obs_tables: dict) -> dict:

@@ -162,17 +162,27 @@ def compare(measure: str, kind: str, factor: str, within: str, labels, groups,
     if all(np.ptp(g) == 0 for g in groups):
         return none("no variance within groups")
     if len(groups) == 2:
-        a, b = groups
-        res = stats.ttest_ind(a, b, equal_var=equal_var)
-        d, ci = cohens_d(a, b)
-        if equal_var:
-            df = float(len(a) + len(b) - 2)
-        else:
-            va, vb = a.var(ddof=1) / len(a), b.var(ddof=1) / len(b)
-            df = float((va + vb) ** 2 / (va ** 2 / (len(a) - 1) + vb ** 2 / (len(b) - 1)))
-        return TestResult(measure, name, within, "t" if equal_var else "Welch t", (df,),
-                          float(res.statistic), float(res.pvalue), "d", d, n, effect_ci=ci,
-                          diff=float(a.mean() - b.mean()))
+        return _two_groups(measure, name, within, groups, n, equal_var)
+    return _several_groups(measure, factor, within, groups, n, equal_var)
+
+
+def _two_groups(measure, name, within, groups, n, equal_var) -> TestResult:
+    """Student's or Welch's t, with Cohen's d and its 95% CI."""
+    a, b = groups
+    res = stats.ttest_ind(a, b, equal_var=equal_var)
+    d, ci = cohens_d(a, b)
+    if equal_var:
+        df = float(len(a) + len(b) - 2)
+    else:
+        va, vb = a.var(ddof=1) / len(a), b.var(ddof=1) / len(b)
+        df = float((va + vb) ** 2 / (va ** 2 / (len(a) - 1) + vb ** 2 / (len(b) - 1)))
+    return TestResult(measure, name, within, "t" if equal_var else "Welch t", (df,),
+                      float(res.statistic), float(res.pvalue), "d", d, n, effect_ci=ci,
+                      diff=float(a.mean() - b.mean()))
+
+
+def _several_groups(measure, factor, within, groups, n, equal_var) -> TestResult:
+    """The one-way F (classic or Welch's), with eta squared."""
     allx = np.concatenate(groups)
     ss_total = float(((allx - allx.mean()) ** 2).sum())
     ss_between = float(sum(len(g) * (g.mean() - allx.mean()) ** 2 for g in groups))

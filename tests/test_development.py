@@ -1,4 +1,4 @@
-"""Development from experience (issue 10): what emerges from the schedule, never an age gate."""
+"""Development from experience: what emerges from the schedule, never an age gate."""
 
 import re
 from pathlib import Path
@@ -8,14 +8,15 @@ import pandas as pd
 import pytest
 
 from infantsim.development import KINDS, Schedule, awake_hours
-from infantsim.lab.runner import batch
+
+from helpers import infants
 
 ROOT = Path(__file__).resolve().parent.parent
 AGES = [0, 3, 6, 9, 12, 18, 24]
 
 
 def run(name, ages, n, seed=1, conditions=None, **sets):
-    return batch(name, n, seed, ages, conditions, workers=2, **sets)[0]
+    return infants(name, n, ages, conditions, seed, **sets)
 
 
 @pytest.fixture(scope="module")
@@ -68,7 +69,7 @@ def test_deprivation_is_one_setting():
 def test_no_age_or_stage_gate_in_the_code():
     """Nothing in infantsim/ or paradigms/ decides behaviour from an age, a stage onset, a
     capability or a demonstrator's label, except the maturation account. The social
-    paradigms have none left (issue 11): gaze following's only function of age is acuity."""
+    paradigms have none left: gaze following's only function of age is acuity."""
     # stages.py, learner.py and failed_intent/maturation.py hold the maturation account;
     # runner.py gives a maturation subject its timeline stage; cli.py shows it in `list`
     allowed = {"infantsim/stages.py", "infantsim/learner.py", "infantsim/lab/runner.py",

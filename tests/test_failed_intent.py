@@ -6,6 +6,8 @@ from scipy import stats
 
 from infantsim.lab import registry
 from infantsim.lab.runner import batch
+
+from helpers import infants
 from infantsim.paradigms.failed_intent.acts import TARGET
 from infantsim.paradigms.failed_intent.toys import TOYS, Keyframe, Scene
 
@@ -76,7 +78,7 @@ def test_like_me_rule():
 
 # ---- development from experience (the default) ---------------------------------------
 def _experience(ages, n, conditions=None, **sets):
-    return batch("failed_intent", n, 1, ages, conditions, workers=2, **sets)[0]
+    return infants("failed_intent", n, ages, conditions, **sets)
 
 
 @pytest.fixture(scope="module")
@@ -126,7 +128,7 @@ def test_no_watched_actions_no_re_enactment():
 
 def test_di_near_dt_and_device_below_at_every_threshold(lived18):
     # 16 per condition: the SE of DT - DI is about 0.4 acts, so the issue's bar (within 1
-    # act at 40 per condition) is `test_failed_intent_battery_as_the_issue_states_it`
+    # act at 40 per condition) is `test_failed_intent_battery_at_40_per_condition`
     from infantsim.paradigms.failed_intent.protocol import THRESHOLDS, sweep_measure
     assert abs(_g(lived18, "demonstration_intention").mean()
                - _g(lived18, "demonstration_target").mean()) <= 1.5
@@ -145,8 +147,8 @@ def test_re_enactment_rises_from_12_to_24_months():
 
 
 @pytest.mark.slow
-def test_failed_intent_battery_as_the_issue_states_it():
-    # issue 10: 18 months, 40 per condition, novel test toys (seed 1, as the README)
+def test_failed_intent_battery_at_40_per_condition():
+    # 18 months, 40 per condition, novel test toys (seed 1, as the README)
     s = _experience([18], 40)
     assert abs(_g(s, "demonstration_intention").mean() - _g(s, "demonstration_target").mean()) <= 1.0
     _above_controls_and_device(s)
@@ -159,8 +161,8 @@ def test_failed_intent_battery_as_the_issue_states_it():
 
 
 @pytest.mark.slow
-def test_di_age_sweep_as_the_issue_states_it():
-    # issue 10: DI at 12, 14, 16, 18, 20, 24 months (40 per age, seed 1): 12 months at
+def test_di_rises_gradually_from_12_to_24_months():
+    # DI at 12, 14, 16, 18, 20, 24 months (40 per age, seed 1): 12 months at
     # least 1 act below 18, and no step between adjacent ages over 70% of the rise
     s = _experience([12, 14, 16, 18, 20, 24], 40, conditions=["demonstration_intention"])
     m = s.groupby("age_months").target_acts.mean()

@@ -98,3 +98,14 @@ def test_pip_install_puts_only_infantsim_into_site_packages(tmp_path):
     for sub in ("paradigms", "analysis", "stimuli", "lab"):
         assert (target / "infantsim" / sub / "__init__.py").exists()
     assert (target / "infantsim" / "stimuli" / "layouts" / "paper.txt").exists()
+
+
+def test_no_function_is_over_60_lines():
+    long = []
+    for f, name, _ in modules():
+        for node in ast.walk(ast.parse(f.read_text())):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                n = node.end_lineno - node.lineno + 1
+                if n > 60:
+                    long.append(f"{f.relative_to(ROOT)}:{node.lineno} {node.name} ({n} lines)")
+    assert not long, "\n".join(long)

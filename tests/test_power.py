@@ -38,8 +38,8 @@ def test_power_needs_a_hypothesis_and_a_sane_grid(cli, tmp_path):
 
 
 @pytest.mark.slow
-def test_gaze_power_curve_as_the_issue_states_it():
-    # issue 13: eyes open against eyes closed at 10 months, N = 8..64, 1,000 replications
+def test_gaze_power_curve_is_monotone_with_n_for_80_percent():
+    # eyes open against eyes closed at 10 months, N = 8..64, 1,000 replications
     s = study.load(STUDY)
     df = power.run_power(s, study_simulator(s, 2), list(range(8, 65, 8)), 1000)
     rows = df.to_dict("records")

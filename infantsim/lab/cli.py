@@ -26,12 +26,21 @@ def _build() -> argparse.ArgumentParser:
     p = _Parser(prog="infantsim", description="Simulated developmental imitation experiments "
                 "(Shon, Storz, Meltzoff & Rao 2007).")
     sub = p.add_subparsers(dest="command", parser_class=_Parser, required=True)
+    for add in (_add_list, _add_run, _add_init, _add_power, _add_compare, _add_fit, _add_report,
+                _add_replicate, _add_stimuli, _add_demo):
+        add(sub)
+    return p
+
+
+def _add_list(sub) -> None:
     ls = sub.add_parser("list", help="show every paradigm, or one in full",
                         description="Every paradigm with its conditions, ages and measures; "
                         "with a name, that paradigm's settings with their defaults, ranges "
                         "and meanings. Example: infantsim list gaze_following")
     ls.add_argument("paradigm", nargs="?", metavar="PARADIGM")
 
+
+def _add_run(sub) -> None:
     r = sub.add_parser("run", help="run a batch of simulated subjects",
                        description="Run simulated subjects (every paradigm by default), print a "
                        "summary and write OUT/report.md. Example: infantsim run gaze_following "
@@ -65,6 +74,8 @@ def _build() -> argparse.ArgumentParser:
                    "a short summary is printed")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
 
+
+def _add_init(sub) -> None:
     ini = sub.add_parser("init", help="write a study file to edit and run",
                          description="Write a commented study file with every field and its "
                          "default, or (--from) the study file that repeats a run. Example: "
@@ -75,6 +86,8 @@ def _build() -> argparse.ArgumentParser:
     src.add_argument("--from", dest="source", metavar="DIR", help="a paradigm's results folder")
     ini.add_argument("--force", action="store_true", help="replace FILE if it exists")
 
+
+def _add_power(sub) -> None:
     pw = sub.add_parser("power", help="power against N by simulation, for a study's hypotheses",
                         description="Power of each [[hypothesis]] of a study file against the "
                         "infants per cell, with Wilson CIs and the N for 80/90/95%. Example: "
@@ -89,6 +102,8 @@ def _build() -> argparse.ArgumentParser:
                     help="infants per cell in the pooled population (at least 10 x the largest N)")
     pw.add_argument("--workers", type=int, default=None, help="worker processes")
 
+
+def _add_compare(sub) -> None:
     cmp_ = sub.add_parser("compare", help="set the simulated infants beside your own infants' data",
                           description="The same descriptives and tests on the simulated and on "
                           "your infants' data, side by side, with their agreement. Example: "
@@ -101,6 +116,8 @@ def _build() -> argparse.ArgumentParser:
     cmp_.add_argument("--out", default=None, metavar="DIR",
                       help="where the tables and figure go (default RESULTS/PARADIGM/compare)")
 
+
+def _add_fit(sub) -> None:
     ft = sub.add_parser("fit", help="fit one or two settings of a study to infants' data",
                         description="Fit free settings (e.g. an experience rate) so that the "
                         "simulated cell means match the infants'. Example: infantsim fit "
@@ -113,6 +130,8 @@ def _build() -> argparse.ArgumentParser:
     ft.add_argument("--no-recovery", action="store_true", help="skip the parameter-recovery check")
     ft.add_argument("--workers", type=int, default=None)
 
+
+def _add_report(sub) -> None:
     rep = sub.add_parser("report", help="psychology-style tables of a results folder",
                          description="Tables, tests and published comparisons of a results "
                          "folder. Example: infantsim report results --format apa")
@@ -129,6 +148,8 @@ def _build() -> argparse.ArgumentParser:
     rep.add_argument("--correction", choices=("holm", "bonferroni", "fdr_bh", "none"),
                      default="holm", help="correction within each table of tests (default holm)")
 
+
+def _add_replicate(sub) -> None:
     rp = sub.add_parser("replicate", help="reproduce a paradigm's published figures",
                         description="Reproduce the paper's figures with its protocol. "
                         "Example: infantsim replicate maze_world --out figures")
@@ -137,6 +158,8 @@ def _build() -> argparse.ArgumentParser:
     rp.add_argument("--seed", type=int, default=0)
     rp.add_argument("--quick", action="store_true", help="fewer mazes and sizes (for tests)")
 
+
+def _add_stimuli(sub) -> None:
     st = sub.add_parser("stimuli", help="export stimulus sets as PNGs with a CSV of parameters",
                         description="Export stimuli. Example: infantsim stimuli export faces "
                         "--set kind=faces --set n=20")
@@ -146,13 +169,14 @@ def _build() -> argparse.ArgumentParser:
     ex.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="kind=faces|scenes, n, seed, pan, tilt, eyes_open, gesture, radius, n_objects")
 
+
+def _add_demo(sub) -> None:
     d = sub.add_parser("demo", help="animate one subject for teaching",
                        description="An animated GIF of one simulated subject, captioned. "
                        "Example: infantsim demo maze_world --out maze.gif")
     d.add_argument("paradigm", metavar="PARADIGM")
     d.add_argument("--out", required=True, metavar="FILE.gif")
     d.add_argument("--seed", type=int, default=0)
-    return p
 
 
 def _split_sets(items: list[str], names: list[str]) -> dict[str, dict[str, str]]:

@@ -135,6 +135,23 @@ def load(path: Path) -> dict:
         where = f"[{section}] {key}" if key else f"[{section}]"
         raise InfantsimError(f"{path}, line {line}: {where}: expected {expected}")
 
+    study, design = _check_tables(data, bad)
+    from . import registry
+    try:
+        paradigm = registry.get(study["paradigm"])
+    except InfantsimError as e:
+        bad("study", "paradigm", str(e).split("; ", 1)[-1])
+    conds, ages, caps = _check_design(design, paradigm, bad)
+    settings = _check_settings(data.get("settings", {}), paradigm, bad)
+    hyps = _check_hypotheses(data.get("hypothesis", []), paradigm, bad)
+    return {"paradigm": paradigm, "seed": study.get("seed", 0), "out": study.get("out", "results"),
+            "workers": study.get("workers"), "conditions": conds, "ages": ages,
+            "n": design.get("n_per_cell"), "caps": caps, "settings": settings, "hypotheses": hyps,
+            "text": text}
+
+
+def _check_tables(data: dict, bad) -> tuple[dict, dict]:
+    """The sections, and the keys and types of [study] and [design]."""
     for sec in data:
         if sec not in SECTIONS:
             bad(sec, None, f"one of the sections {', '.join('[' + s + ']' for s in SECTIONS)}")
@@ -156,17 +173,16 @@ def load(path: Path) -> dict:
                 bad(sec, k, 'a table of age = N, e.g. caps = { "9" = 12 }')
     if "paradigm" not in study:
         bad("study", "paradigm", 'the paradigm\'s name, e.g. paradigm = "gaze_following"')
-    from . import registry
-    try:
-        paradigm = registry.get(study["paradigm"])
-    except InfantsimError as e:
-        bad("study", "paradigm", str(e).split("; ", 1)[-1])
+    return study, design
+
+
+def _check_design(design: dict, paradigm, bad) -> tuple[list | None, list | None, dict]:
+    """Conditions, ages (in months) and per-age caps of [design]."""
     conds = design.get("conditions")
-    if conds is not None:
-        for c in conds:
-            if c not in paradigm.conditions:
-                bad("design", "conditions", f"conditions of {paradigm.name}: "
-                    f"{', '.join(paradigm.conditions)}; got {c!r}")
+    for c in conds or []:
+        if c not in paradigm.conditions:
+            bad("design", "conditions", f"conditions of {paradigm.name}: "
+                f"{', '.join(paradigm.conditions)}; got {c!r}")
     if "ages_months" in design and "ages_days" in design:
         bad("design", "ages_days", "ages_months or ages_days, not both")
     ages = None
@@ -188,7 +204,10 @@ def load(path: Path) -> dict:
         if not isinstance(c, int) or isinstance(c, bool) or c < 1:
             bad("design", "caps", f"a whole number >= 1 for age {a}")
         caps[age] = c
-    settings = data.get("settings", {})
+    return conds, ages, caps
+
+
+def _check_settings(settings, paradigm, bad) -> dict:
     if not isinstance(settings, dict):
         bad("settings", None, "a table of KEY = VALUE")
     for k, v in settings.items():
@@ -200,7 +219,10 @@ def load(path: Path) -> dict:
             paradigm.settings[k].parse(k, _setting_text(v))
         except InfantsimError:
             bad("settings", k, f"{accepts(paradigm.settings[k].parse)}; got {v!r}")
-    hyps = data.get("hypothesis", [])
+    return settings
+
+
+def _check_hypotheses(hyps, paradigm, bad) -> list:
     if not isinstance(hyps, list):
         bad("hypothesis", None, "[[hypothesis]] tables")
     measures = set(paradigm.measures)
@@ -220,10 +242,7 @@ def load(path: Path) -> dict:
         for k in ("alpha", "sesoi"):
             if k in h and not (isinstance(h[k], (int, float)) and 0 < h[k] < (1 if k == "alpha" else 100)):
                 bad("hypothesis", k, "a number between 0 and 1" if k == "alpha" else "a d > 0")
-    return {"paradigm": paradigm, "seed": study.get("seed", 0), "out": study.get("out", "results"),
-            "workers": study.get("workers"), "conditions": conds, "ages": ages,
-            "n": design.get("n_per_cell"), "caps": caps, "settings": settings, "hypotheses": hyps,
-            "text": text}
+    return hyps
 
 
 def _setting_text(v) -> str:

@@ -206,6 +206,38 @@ def felt_target(corr: SparseHistogram, seen: int, rng) -> int:
     return int(best[int(rng.integers(len(best)))]) + 1
 
 
+def respond(env, learner: Learner, p: dict, target: int, seen: int, rng, record) -> list[int]:
+    """A response period through the env, the adult holding a neutral face: spontaneous
+    gestures at the base rate, attempts at the attempt rate (towards the felt target by
+    Eq. 5, from the neutral face), rest otherwise. The gestures the face made, each step."""
+    n = len(GESTURES)
+    produced, attempt = [], 0
+    for _ in range(p["response_steps"]):
+        u = rng.random()
+        if u < p["base_rate"]:
+            a = int(rng.integers(1, n))
+        elif u < p["base_rate"] + (1 - p["base_rate"]) * p["attempt_rate"]:
+            if target:
+                post = learner.action_posterior(0, target, target)     # Eq. 5, s = neutral
+                post[0] = 0.0                                          # an attempt moves something
+                a = int(np.argmax(post))
+            else:
+                a = int(rng.integers(1, n))
+            attempt += 1
+        else:
+            a = 0
+        obs, *_ = env.step({"instructor": None, "learner": a})    # she holds a neutral face
+        made = int(obs["learner"]["proprioception"])
+        produced.append(made)
+        if a:
+            learner.learn_forward([0], [a], [made])            # proprioceptive feedback
+            if u >= p["base_rate"]:
+                record({"phase": "attempt", "attempt": attempt,
+                        "matched": SPACE[made] == SPACE[seen] and seen != 0,
+                        "target_seen": GESTURES[seen], "felt_target": GESTURES[target]})
+    return produced
+
+
 def run_subject(subject: Subject) -> SubjectResult:
     p = subject.params
     rng = np.random.default_rng(subject.seed)
@@ -231,31 +263,8 @@ def run_subject(subject: Subject) -> SubjectResult:
             for _ in images:
                 learner.watch([0, target], None, target)
         env.step({"instructor": 0, "learner": 0})
-        produced, attempt = [], 0
-        for _ in range(p["response_steps"]):
-            u = rng.random()
-            if u < p["base_rate"]:
-                a = int(rng.integers(1, n))
-            elif u < p["base_rate"] + (1 - p["base_rate"]) * p["attempt_rate"]:
-                if target:
-                    post = learner.action_posterior(0, target, target)     # Eq. 5, s = neutral
-                    post[0] = 0.0                                          # an attempt moves something
-                    a = int(np.argmax(post))
-                else:
-                    a = int(rng.integers(1, n))
-                attempt += 1
-            else:
-                a = 0
-            obs, *_ = env.step({"instructor": None, "learner": a})    # she holds a neutral face
-            made = int(obs["learner"]["proprioception"])
-            produced.append(made)
-            if a:
-                learner.learn_forward([0], [a], [made])            # proprioceptive feedback
-                if u >= p["base_rate"]:
-                    trials.append({"phase": "attempt", "period": period + 1, "model": CODES[model],
-                                   "attempt": attempt, "matched": SPACE[made] == SPACE[seen]
-                                   and seen != 0, "target_seen": GESTURES[seen],
-                                   "felt_target": GESTURES[target]})
+        produced = respond(env, learner, p, target, seen, rng,
+                           lambda row: trials.append({"period": period + 1, "model": CODES[model], **row}))
         coded = coder.score(produced)
         for g in MODELLED:
             freq[f"freq_{CODES[g]}_after_{CODES[model]}"] = float(coded[GESTURES.index(g)])

@@ -121,15 +121,9 @@ def loglog_slope(rows, lo: int = 100, hi: int = 10_000) -> float:
     return float(np.polyfit(np.log(sizes), np.log(means), 1)[0])
 
 
-def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    p = _params()
-    numbers: list[tuple[str, str, str]] = []
-    trial = fig4c_trial(seed, p)
-    learner, env, layout = trial["learner"], trial["env"], trial["env"].layout
-
-    # Fig. 3c: true and learned kernels
+def _fig3c(out: Path, learner, p: dict) -> list:
+    """Fig. 3c: true and learned kernels; the figure's numbers."""
+    numbers = []
     k_true, k_learned = true_kernel(p["p_success"]), learner.forward.kernel()
     fig, axes = style.figure(1, 2, figsize=(7.5, 3.2))
     for ax, k, title in zip(axes, (k_true, k_learned), ("true", "learned (500 babbling steps)")):
@@ -144,8 +138,12 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
             numbers.append(("3c", f"true P({ACTIONS[e]}|{ACTIONS[a]})", f"{k_true[a, e]:.4f}"))
             numbers.append(("3c", f"learned P({ACTIONS[e]}|{ACTIONS[a]})", f"{k_learned[a, e]:.4f}"))
     numbers.append(("3c", "mean absolute error", f"{np.abs(k_true - k_learned).mean():.4f}"))
+    return numbers
 
-    # Fig. 4a: an instructor trajectory beside the observer's imitation
+
+def _fig4a(out: Path, trial: dict, learner, env, layout) -> list:
+    """Fig. 4a: an instructor trajectory beside the observer's imitation; the figure's numbers."""
+    numbers = []
     rng = trial["rng"]
     demo_states, demo_actions, _ = instructor_run(env, trial["instructor"], 0, rng)
     ok, n, path = imitate(learner, env, 0, rng)
@@ -160,8 +158,12 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
     style.save(fig, out / "fig4a_imitation.png")
     numbers += [("4a", "instructor steps", str(len(demo_actions))), ("4a", "observer steps", str(n)),
                 ("4a", "observer reached goal 1", str(ok))]
+    return numbers
 
-    # Fig. 4c: goal posterior in 5-step epochs
+
+def _fig4c(out: Path, trial: dict, quick: bool) -> list:
+    """Fig. 4c: goal posterior in 5-step epochs; the figure's numbers."""
+    numbers = []
     epochs, acc = trial["epochs"], epoch_means(trial["accumulated"])
     fig, axes = style.figure(1, 2, figsize=(9, 3.4), sharey=True)
     for ax, e, title in zip(axes, (epochs, acc), ("per step (Eq. 8, the paper's)",
@@ -182,8 +184,12 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
     numbers.append(("4c", "goal 1 argmax in every epoch (this seed)", str(trial["holds"])))
     hits, total = fig4c_claim_rate(10 if quick else 30)
     numbers.append(("4c", f"goal 1 argmax in every epoch (seeds 0-{total - 1})", f"{hits}/{total}"))
+    return numbers
 
-    # Fig. 4d: prior maps P(a|s, goal 2)
+
+def _fig4d(out: Path, learner, layout) -> list:
+    """Fig. 4d: prior maps P(a|s, goal 2); the figure's numbers."""
+    numbers = []
     fig, axes = style.figure(1, 4, figsize=(13, 3.4))
     cmap = matplotlib.colormaps["viridis"].with_extremes(bad=style.WALL)   # walls
     for a, ax in zip(range(4), axes):
@@ -201,8 +207,12 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
     start = layout.start_state
     numbers.append(("4d", "P(a | start, goal 2) N S E W X",
                     " ".join(f"{x:.3f}" for x in learner.policy(start, 1))))
+    return numbers
 
-    # Fig. 5a: learning time against the number of states
+
+def _fig5a(out: Path, quick: bool, seed: int) -> list:
+    """Fig. 5a: learning time against the number of states; the figure's numbers."""
+    numbers = []
     rows = scaling(QUICK_SIZES if quick else SIZES, mazes=3 if quick else 10, seed=seed)
     write_csv(out / "scaling.csv", ["n_states", "seconds"], [(n, f"{t:.6g}") for n, t, _ in rows])
     sizes = sorted({n for n, *_ in rows})
@@ -223,10 +233,14 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
     numbers += [("5a", "log-log slope, 100-10000 states", f"{slope:.3f}"),
                 ("5a", "log-log slope, all sizes", f"{slope_all:.3f}"),
                 ("5a", "paper's slope (5x5-50x50)", "0.97")]
+    return numbers
 
-    # Fig. 5b: entropy of P(a|s, goal 1) after one training trajectory
+
+def _fig5b(out: Path, trial: dict, env, layout, p: dict) -> list:
+    """Fig. 5b: entropy of P(a|s, goal 1) after one training trajectory; the figure's numbers."""
+    numbers = []
     one = make_learner(layout, Stage.INFERRING_INTENT, p)
-    s1, a1, _ = instructor_run(env, trial["instructor"], 0, rng)
+    s1, a1, _ = instructor_run(env, trial["instructor"], 0, trial["rng"])
     one.watch(s1, a1, 0)
     ent = np.full((layout.height, layout.width), np.nan)
     for s in range(layout.n_states):
@@ -247,7 +261,18 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
                 ("5b", "mean entropy on the trajectory (nats)",
                  f"{np.mean([one.action_entropy(s, 0) for s in visited]):.3f}"),
                 ("5b", "entropy off the trajectory (nats)", f"{math.log(N_ACTIONS):.3f}")]
+    return numbers
 
+
+def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    p = _params()
+    trial = fig4c_trial(seed, p)
+    learner, env, layout = trial["learner"], trial["env"], trial["env"].layout
+    numbers = (_fig3c(out, learner, p) + _fig4a(out, trial, learner, env, layout)
+               + _fig4c(out, trial, quick) + _fig4d(out, learner, layout)
+               + _fig5a(out, quick, seed) + _fig5b(out, trial, env, layout, p))
     write_csv(out / "figures.csv", ["figure", "quantity", "value"], numbers)
     for fig_, q, v in numbers:
         if fig_ in ("4c", "5a", "4a") or q == "mean absolute error":

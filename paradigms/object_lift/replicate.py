@@ -49,26 +49,10 @@ def run_one(seed: int):
     return p, run_subject(s)
 
 
-def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
-    single_threaded()
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    p, res = run_one(seed)
-    import pandas as pd
-    t = pd.DataFrame(res.trials)
-    robot = t[t.phase == "robot"].copy()
-    robot["score"] = robot.prior_loglik + robot.forward_loglik
-    prior = robot[robot.iteration == 1].sort_values("prior_loglik", ascending=False)
-    top = prior.action.tolist()[:2]
-    switched = robot[robot.chosen & robot.two_handed].action.tolist()
-    if switched and switched[0] not in top:      # also show the action the robot switches to
-        top.append(switched[0])
-    numbers = [("8", "actions discovered", str(res.measures["actions_discovered"])),
-               ("8", "switch iteration", str(res.measures["switch_iteration"])),
-               ("8", "robot success, last 20 iterations", f"{res.measures['robot_success_rate']:.2f}")]
-
-    # Fig. 8: Eq. 9's score per iteration of every action the robot chose (the one it
-    # picks is the highest at that iteration; filled marks show the choice)
+def _fig8(out: Path, robot, res) -> list:
+    """Fig. 8: Eq. 9's score per iteration of every action the robot chose (the one it
+    picks is the highest at that iteration; filled marks show the choice)."""
+    numbers = []
     chosen = list(dict.fromkeys(robot[robot.chosen].sort_values("iteration").action))
     fig, ax = style.figure(figsize=(8, 3.8))
     for k, a in enumerate(chosen):
@@ -88,8 +72,12 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
     ax.set_title(f"Fig. 8: the {len(chosen)} actions the robot chose, and its switch to two hands")
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     style.save(fig, out / "fig8_switch.png")
+    return numbers
 
-    # Fig. 9, left: prior against forward-model likelihood at iterations 1 and 40
+
+def _fig9_left(out: Path, robot, top) -> list:
+    """Fig. 9, left: prior against forward-model likelihood at the first and last iteration."""
+    numbers = []
     last = int(robot.iteration.max())
     fig, axes = style.figure(1, 2, figsize=(7.5, 3.4), sharey=True)
     for ax, it in zip(axes, (1, last)):
@@ -106,8 +94,12 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
         ax.set_xlabel("action (1h: one-handed, 2h: two-handed)")
     fig.suptitle("Fig. 9, left: prior against forward model, first and last iteration")
     style.save(fig, out / "fig9_left_prior_forward.png")
+    return numbers
 
-    # Fig. 9, right: sparse histograms of box displacement per push
+
+def _fig9_right(out: Path, res, p: dict, seed: int, quick: bool) -> list:
+    """Fig. 9, right: sparse histograms of box displacement per push."""
+    numbers = []
     rng = np.random.default_rng(subject_seed(seed, "object_lift/pushes", 1))
     hist = push_displacements(5 if quick else 20, rng, p)
     side = int(round(2 * HALF / CELL))
@@ -128,6 +120,28 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
     fig.suptitle("Fig. 9, right: where each push moves the box")
     style.save(fig, out / "fig9_right_pushes.png")
     numbers.append(("9 right", "push classification accuracy", f"{res.measures['push_classification_accuracy']:.3f}"))
+    return numbers
+
+
+def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
+    single_threaded()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    p, res = run_one(seed)
+    import pandas as pd
+    t = pd.DataFrame(res.trials)
+    robot = t[t.phase == "robot"].copy()
+    robot["score"] = robot.prior_loglik + robot.forward_loglik
+    prior = robot[robot.iteration == 1].sort_values("prior_loglik", ascending=False)
+    top = prior.action.tolist()[:2]
+    switched = robot[robot.chosen & robot.two_handed].action.tolist()
+    if switched and switched[0] not in top:      # also show the action the robot switches to
+        top.append(switched[0])
+    numbers = [("8", "actions discovered", str(res.measures["actions_discovered"])),
+               ("8", "switch iteration", str(res.measures["switch_iteration"])),
+               ("8", "robot success, last 20 iterations", f"{res.measures['robot_success_rate']:.2f}")]
+    numbers += (_fig8(out, robot, res) + _fig9_left(out, robot, top)
+                + _fig9_right(out, res, p, seed, quick))
 
     write_csv(out / "figures.csv", ["figure", "quantity", "value"], numbers)
     for f, q, v in numbers:

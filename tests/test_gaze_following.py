@@ -1,0 +1,117 @@
+"""Gaze following: cue validity and the Like-Me route, from the simulation itself."""
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+
+from infantsim.lab.runner import batch
+
+from helpers import infants
+
+
+
+def gaze_batch(n, conditions, ages, **sets):
+    return infants("gaze_following", n, ages, conditions, **sets)
+
+
+@pytest.fixture(scope="module")
+def eyes():
+    """Brooks & Meltzoff (2005)'s design, 32 per cell, and eyes closed at 8 and 24 months."""
+    a = gaze_batch(32, ["eyes_open", "eyes_closed"], [9.0, 10.0, 11.0])
+    b = gaze_batch(32, ["eyes_closed"], [8.0, 24.0])
+    return pd.concat([a, b], ignore_index=True)
+
+
+@pytest.fixture(scope="module")
+def occluders():
+    """Brooks & Meltzoff (2002), Exp. 2: headband against blindfold, 32 per cell."""
+    return gaze_batch(32, ["headband", "blindfold"], [12.0, 14.0, 18.0])
+
+
+def _welch(s, age, a, b):
+    g = s[s.age_months == age]
+    return stats.ttest_ind(g[g.condition == a].looking_score, g[g.condition == b].looking_score,
+                           equal_var=False)
+
+
+def _diff(s, age, a, b):
+    g = s[s.age_months == age]
+    return g[g.condition == a].prop_correct.mean() - g[g.condition == b].prop_correct.mean()
+
+
+def test_eyes_open_beat_eyes_closed_at_10_and_11_months(eyes):
+    for age in (10.0, 11.0):
+        r = _welch(eyes, age, "eyes_open", "eyes_closed")
+        assert r.statistic > 0 and r.pvalue < 0.05, age
+
+
+def test_following_closed_eyes_fades_with_watched_closed_eye_turns(eyes):
+    m = eyes[eyes.condition == "eyes_closed"].groupby("age_months")
+    assert m.prop_correct.mean()[24.0] < m.prop_correct.mean()[8.0] - 0.1
+    assert m.p_follow.mean()[24.0] < m.p_follow.mean()[8.0] - 0.1
+    # an infant who has never watched a closed-eye turn follows one at any age
+    never = gaze_batch(32, ["eyes_closed"], [24.0], closed_turn_share=0)
+    assert never.prop_correct.mean() >= 0.9
+
+
+@pytest.fixture(scope="module")
+def battery():
+    """The gaze battery: the default design and seed of `infantsim run`, 32 per cell."""
+    return batch("gaze_following", 32, 0, workers=2)[0]
+
+
+@pytest.mark.slow
+def test_gaze_battery_eyes_open_over_closed_at_10_11_and_headband_over_blindfold_at_14_18(battery):
+    for age in (10.0, 11.0):
+        assert _welch(battery, age, "eyes_open", "eyes_closed").pvalue < 0.05
+    for age in (14.0, 18.0):
+        assert _welch(battery, age, "headband", "blindfold").pvalue < 0.05
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="the model's age differences between adjacent ages are "
+                   "smaller than sampling noise at 32 per cell (README: disagreements); it "
+                   "passes when the model meets the bar")
+def test_gaze_battery_fine_age_contrasts_at_32_per_cell(battery):
+    m = battery[battery.condition == "eyes_closed"].groupby("age_months").prop_correct.mean()
+    m = m.reindex([8.0, 9.0, 10.0, 11.0, 12.0, 14.0, 18.0]).to_numpy()
+    fall = m[0] - m[-1]
+    assert fall > 0.1 and (-np.diff(m)).max() <= 0.6 * fall
+    assert _diff(battery, 9.0, "eyes_open", "eyes_closed") < _diff(battery, 11.0, "eyes_open", "eyes_closed")
+    d12 = _diff(battery, 12.0, "headband", "blindfold")
+    assert d12 < _diff(battery, 14.0, "headband", "blindfold")
+    assert d12 < _diff(battery, 18.0, "headband", "blindfold")
+
+
+def test_headband_beats_blindfold_from_14_months(occluders):
+    for age in (14.0, 18.0):
+        r = _welch(occluders, age, "headband", "blindfold")
+        assert r.statistic > 0 and r.pvalue < 0.05, age
+    # the blindfold's expectation falls as covered-eye turns are watched
+    pf = occluders[occluders.condition == "blindfold"].groupby("age_months").p_follow.mean()
+    assert pf[18.0] < pf[12.0]
+
+
+def test_self_experience_with_a_blindfold_changes_the_looks():
+    """Meltzoff & Brooks (2008)'s training: an infant who has worn an opaque blindfold
+    expects a blindfolded adult not to see; one who has worn a see-through one expects her
+    to see. The same 12-month-olds (same seeds), only the self-experience differs."""
+    runs = {k: gaze_batch(24, ["blindfold"], [12.0], self_experience=f"{k}:20")
+            for k in ("blindfold_opaque", "blindfold_see_through")}
+    opaque, through = (runs[k].sort_values("subject") for k in runs)
+    assert opaque.p_follow.mean() < 0.6 < through.p_follow.mean()
+    assert opaque.prop_correct.mean() < through.prop_correct.mean() - 0.2
+    # a headband leaves the eyes seen open, so its self-experience says nothing of blindfolds
+    band = gaze_batch(24, ["blindfold"], [12.0], self_experience="headband:20")
+    base = gaze_batch(24, ["blindfold"], [12.0])
+    assert band.prop_correct.mean() == pytest.approx(base.prop_correct.mean())
+
+
+def test_pose_error_is_small(eyes):
+    assert eyes.pose_error_deg.median() <= 5
+
+
+def test_target_side_is_counterbalanced_within_each_cell():
+    _, trials = batch("gaze_following", 2, 1, [12.0], ["eyes_open"], workers=1)
+    assert sorted(trials[trials.trial == 1].target) == [1, 2]  # the two infants start on either side
