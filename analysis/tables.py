@@ -21,7 +21,6 @@ from infantsim.records import find_results, load_paradigm
 from .stats import (adjust, apa, describe, design_tests, effect_text, fmt_level,
                     oriented_expect, pattern_check, planned_contrasts, statistic_text, verdict)
 
-FORMATS = ("md", "csv", "latex", "html", "apa")
 
 
 def _f(x: float, digits: int = 2) -> str:

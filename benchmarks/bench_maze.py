@@ -29,7 +29,7 @@ def decision_and_intent(seed: int = 0):
     watched = []
     for _ in range(10):
         g = int(rng.choice(3, p=p["goal_prior"]))
-        states, actions, _ = instructor_run(env, instructor, g, rng)
+        (states, actions), _ = instructor_run(env, instructor, g, rng)
         watched += list(zip(states[:-1], actions, states[1:]))
     act_rng = np.random.default_rng(1)
 

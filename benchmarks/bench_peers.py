@@ -47,7 +47,7 @@ def _watch(env, instructor, p, rng, n):
     out = []
     for _ in range(n):
         g = int(rng.choice(len(p["goal_prior"]), p=p["goal_prior"]))
-        states, actions, _ = instructor_run(env, instructor, g, rng)
+        (states, actions), _ = instructor_run(env, instructor, g, rng)
         out.append((states, actions, g))
     return out
 

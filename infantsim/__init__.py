@@ -17,11 +17,11 @@ if (_checkout / "pyproject.toml").is_file() and (_checkout / "paradigms" / "__in
 from .development import Schedule
 from .errors import InfantsimError, LayoutError
 from .histogram import SparseHistogram, encode
-from .learner import IntentTracker, Learner
+from .learner import IntentTracker, Learner, Trajectory
 from .models import EgocentricForwardModel, GridBody, TabularForwardModel
 from .stages import DEFAULT_TIMELINE, Stage, Timeline
 
 __version__ = "0.1.0"
 __all__ = ["InfantsimError", "LayoutError", "SparseHistogram", "encode", "Learner",
-           "IntentTracker", "EgocentricForwardModel", "GridBody", "TabularForwardModel",
+           "IntentTracker", "Trajectory", "EgocentricForwardModel", "GridBody", "TabularForwardModel",
            "Stage", "Timeline", "DEFAULT_TIMELINE", "Schedule"]

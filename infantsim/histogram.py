@@ -196,10 +196,6 @@ class SparseHistogram:
         order, corder = np.argsort(keys), np.argsort(conds)
         return ("sorted", keys[order], vals[order], conds[corder], tots[corder])
 
-    def log_prob(self, condition: int, outcome: int) -> float:
-        p = self.prob(condition, outcome)
-        return math.log(p) if p > 0.0 else -math.inf
-
     def seen(self, condition: int) -> dict[int, float]:
         """The observed outcomes of a condition and their counts (a read-only view)."""
         return self._rows.get(condition, {})

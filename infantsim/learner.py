@@ -40,6 +40,41 @@ LOG_FLOOR = -745.0     # log of a zero probability: below the log of any float >
 TERMS = ("forward", "prior", "state", "goal")     # the four terms of Eq. 8, in order
 
 
+class Trajectory:
+    """A watched or lived trajectory: states s_0..s_T and the actions a_0..a_{T-1} between
+    them (None: the actions were not observed). Immutable; unpacks as (states, actions)."""
+
+    __slots__ = ("states", "actions")
+
+    def __init__(self, states, actions=None):
+        st = np.array(states, dtype=np.int64)
+        if st.ndim != 1 or len(st) < 1:
+            raise InfantsimError(f"a trajectory needs at least one state, got {len(st)}")
+        ac = None
+        if actions is not None:
+            ac = np.array(actions, dtype=np.int64)
+            if ac.ndim != 1 or len(ac) != len(st) - 1:
+                raise InfantsimError(f"a trajectory of {len(st)} states has {len(st) - 1} "
+                                     f"actions between them, got {len(ac)}")
+            ac.setflags(write=False)
+        st.setflags(write=False)
+        object.__setattr__(self, "states", st)
+        object.__setattr__(self, "actions", ac)
+
+    def __setattr__(self, name, value):
+        raise AttributeError("a Trajectory is immutable")
+
+    def __iter__(self):
+        return iter((self.states, self.actions))
+
+    def __len__(self) -> int:
+        """Its steps (transitions)."""
+        return len(self.states) - 1
+
+    def __repr__(self) -> str:
+        return f"Trajectory({len(self.states)} states, actions {'seen' if self.actions is not None else 'unseen'})"
+
+
 def _log(p: float) -> float:
     """log p, with a zero (possible when a pseudocount is 0) floored at LOG_FLOOR."""
     return math.log(p) if p > 0.0 else LOG_FLOOR
@@ -187,7 +222,7 @@ class Learner:
         observed: then each step adds the Eq. 5 posterior P(a|s,s',g) as soft counts
         (an online EM step with the current prior model).
         """
-        states = np.asarray(states, dtype=np.int64)
+        states, actions = Trajectory(states, actions)        # lengths checked
         if self._learns(0) and len(states) > 1:
             codes = states[:-1] * self.n_goals + goal
             if actions is not None:
@@ -351,7 +386,7 @@ class Learner:
         steps as independent draws: P(g) prod_t P(a_t|s_t,g) P(s_t|g), the per-step terms of
         Eq. 8 multiplied, P(g) once (our variant beside per-step Eq. 8; actions seen)."""
         logs = np.asarray(self.goal_logprior(), dtype=float)
-        for states, actions in trajectories:
+        for states, actions in map(lambda t: Trajectory(*t), trajectories):
             if len(states) > 1:
                 logs = logs + self._step_logliks(states, actions).sum(axis=1)
         return _normalise_logs(logs.tolist())

@@ -252,6 +252,18 @@ class Design:
     contrasts: tuple[Contrast, ...] = ()
     plot_by_age: tuple[str, ...] = ()     # measures drawn against age, per condition
 
+    def check_measures(self, paradigm: str, measures: Mapping[str, Any], also=()) -> None:
+        """A subject's measures are the design's (NaN where one does not apply), plus any
+        of `also`: a missing or unknown measure is an error that names it."""
+        declared = {m.name for m in self.measures}
+        unknown = sorted(set(measures) - declared - set(also))
+        missing = sorted(declared - set(measures))
+        if unknown or missing:
+            what = "; ".join(x for x in (f"unknown measure {', '.join(unknown)}" if unknown else "",
+                                         f"missing measure {', '.join(missing)}" if missing else "") if x)
+            raise InfantsimError(f"{paradigm}'s run_subject returned {what}; measures are "
+                                 "declared in its Design (Measure(name, ...))")
+
     def to_dict(self) -> dict:
         return asdict(self)
 

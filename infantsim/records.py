@@ -56,7 +56,7 @@ def table_bytes(df: pd.DataFrame) -> bytes:
     return df.to_csv(index=False, lineterminator="\n", float_format="%.10g").encode()
 
 
-def _umask() -> int:
+def current_umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
@@ -69,7 +69,7 @@ def atomic_write(path: Path, data: bytes) -> None:
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
-        os.chmod(tmp, 0o666 & ~_umask())     # mkstemp makes 0600 files
+        os.chmod(tmp, 0o666 & ~current_umask())     # mkstemp makes 0600 files
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -126,7 +126,7 @@ def write_paradigm(out: Path, name: str, tables: dict[str, tuple[list[str], Iter
     final = out / name
     tmp = Path(tempfile.mkdtemp(dir=out, prefix=f".{name}.tmp-"))
     try:
-        os.chmod(tmp, 0o777 & ~_umask())
+        os.chmod(tmp, 0o777 & ~current_umask())
         files = {fname: _write_table(tmp / fname, header, rows)
                  for fname, (header, rows) in tables.items()}
         manifest = dict(manifest, files=files)

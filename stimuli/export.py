@@ -20,6 +20,7 @@ import cv2
 import numpy as np
 
 from infantsim.errors import InfantsimError
+from infantsim.records import current_umask
 from infantsim.protocol import parse_bool, parse_choice, parse_float, parse_int
 
 from .faces import (GESTURES, SCENE_FACE_XY, gaze_angles, render_face, render_scene, sample_face,
@@ -44,13 +45,41 @@ def parse_sets(items: list[str]) -> dict:
     return out
 
 
-def export(folder: Path, items: list[str]) -> Path:
+def _earlier_set(folder: Path) -> bool:
+    """Whether `folder` holds only an earlier export: its stimuli.csv and the images it lists."""
+    try:
+        with open(folder / "stimuli.csv", newline="") as f:
+            listed = {row["file"] for row in csv.DictReader(f)} | {"stimuli.csv"}
+    except (OSError, KeyError, csv.Error, UnicodeDecodeError):
+        return False
+    return {p.name for p in folder.iterdir()} <= listed
+
+
+def check_target(folder: Path, overwrite: bool) -> None:
+    """Refuse a folder that holds files, unless it holds only an earlier set and
+    `overwrite` is given (the new set then replaces it)."""
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise InfantsimError(f"{folder} is a file; give a folder for the stimulus set")
+    if folder.is_dir() and any(folder.iterdir()):
+        if not overwrite:
+            raise InfantsimError(f"{folder} already holds files; choose an empty folder, or add "
+                                 "--overwrite to replace an earlier stimulus set there")
+        if not _earlier_set(folder):
+            raise InfantsimError(f"{folder} holds files that are not a stimulus set; "
+                                 "--overwrite replaces only an earlier set; choose another folder")
+
+
+def export(folder: Path, items: list[str], overwrite: bool = False) -> Path:
+    """Write the set into a temporary sibling, then rename it into place (replacing an
+    earlier set only with `overwrite`)."""
+    check_target(folder, overwrite)
     s = parse_sets(items)
     fixed = {k: s[k] for k in ("pan", "tilt", "eyes_open", "gesture", "radius") if k in s}
     rng = np.random.default_rng(s["seed"])
     sample_face(np.random.default_rng(0), **fixed)          # check the fixed values first
     folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
+    folder.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=folder.parent, prefix=f".{folder.name}.tmp-"))
     try:
         rows = []
@@ -77,8 +106,15 @@ def export(folder: Path, items: list[str]) -> Path:
         w.writeheader()
         w.writerows(rows)
         (tmp / "stimuli.csv").write_text(buf.getvalue())
-        for p in tmp.iterdir():                               # move in, file by file
-            os.replace(p, folder / p.name)
+        os.chmod(tmp, 0o777 & ~current_umask())
+        old = None
+        if folder.exists():                     # empty, or an earlier set (checked above)
+            old = Path(tempfile.mkdtemp(dir=folder.parent, prefix=f".{folder.name}.old-"))
+            os.replace(folder, old / folder.name)
+        os.replace(tmp, folder)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return folder
+

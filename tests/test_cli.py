@@ -163,6 +163,16 @@ def test_stimuli_export(cli, tmp_path):
     assert all((tmp_path / "faces" / f).stat().st_size > 0 for f in rows.file)
     status, _, err = cli("stimuli", "export", tmp_path / "scenes", "--set", "kind=scenes", "--set", "n=2")
     assert status == 0 and len(pd.read_csv(tmp_path / "scenes" / "stimuli.csv")) == 2
+    # a folder with a set is refused, or (--overwrite) the new set replaces it, old images gone
+    status, _, err = cli("stimuli", "export", tmp_path / "faces", "--set", "n=2")
+    assert status == 2 and "already holds files" in err and "--overwrite" in err
+    status, _, err = cli("stimuli", "export", tmp_path / "faces", "--set", "n=2", "--overwrite")
+    assert status == 0 and sorted(p.name for p in (tmp_path / "faces").iterdir()) == [
+        "face_00000.png", "face_00001.png", "stimuli.csv"]
+    (tmp_path / "faces" / "notes.txt").write_text("mine")
+    status, _, err = cli("stimuli", "export", tmp_path / "faces", "--set", "n=2", "--overwrite")
+    assert status == 2 and "not a stimulus set" in err
+    assert (tmp_path / "faces" / "notes.txt").read_text() == "mine"
 
 
 def test_replicate_gaze_following(cli, tmp_path):

@@ -115,3 +115,11 @@ def test_every_protocol_runs_its_subject_through_its_registered_env(monkeypatch)
         run_one(subject)
         env_class = type(pettingzoo.make("parallel", p.env_id))
         assert acted.get(env_class) == {"instructor", "learner"}, name
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_env_docstring_has_the_pettingzoo_sections(env_id):
+    doc = importlib.import_module(type(make(env_id)).__module__).__doc__
+    for section in ("| Registered as", "(parallel and AEC)", "| Render modes", "`human`",
+                    "### Arguments", "### Version History"):
+        assert section in doc, section

@@ -90,9 +90,12 @@ def test_a_folder_with_its_own_analysis_py_still_runs_infantsim(tmp_path):
 
 @pytest.mark.slow
 def test_pip_install_puts_only_infantsim_into_site_packages(tmp_path):
-    target = tmp_path / "site"
+    import shutil
+    source, target = tmp_path / "source", tmp_path / "site"     # setuptools builds in-tree
+    shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(
+        ".venv", ".git", "build", "*.egg-info", "results", "__pycache__", ".pytest_cache"))
     subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target",
-                    str(target), str(ROOT)], check=True, timeout=600)
+                    str(target), str(source)], check=True, timeout=600)
     top = {p.name for p in target.iterdir() if not p.name.endswith(".dist-info")} - {"bin"}
     assert top == {"infantsim"}
     for sub in ("paradigms", "analysis", "stimuli", "lab"):

@@ -103,6 +103,6 @@ def test_trajectory_intent_equals_step_by_step(stage):
     rng = np.random.default_rng(stage)
     learner, env, instructor, _ = train(p, stage, rng)
     for g in range(3):
-        states, actions, _ = instructor_run(env, instructor, g, rng)
+        (states, actions), _ = instructor_run(env, instructor, g, rng)
         per, _ = infer_intent(learner, states, actions, True)
         np.testing.assert_allclose(learner.intent_trajectory(states, actions), per, atol=1e-12)

@@ -197,3 +197,16 @@ def test_records_are_the_bytes_written_before_the_house_moved(cli, tmp_path, nam
     ref = Path(__file__).parent / "data" / "records" / name
     for table in ("subjects.csv", "trials.csv"):
         assert (tmp_path / name / table).read_bytes() == (ref / table).read_bytes(), table
+
+
+def test_a_measure_outside_the_design_is_an_error_that_names_it(monkeypatch):
+    from dataclasses import replace
+
+    from infantsim import InfantsimError
+    from infantsim.lab.runner import plan, run_one
+    from infantsim.protocol import SubjectResult
+    p = registry.get("gaze_following")
+    misspelt = replace(p, run_subject=lambda s: SubjectResult({"prop_corect": 1.0}))
+    monkeypatch.setattr(registry, "get", lambda name: misspelt)
+    with pytest.raises(InfantsimError, match="unknown measure prop_corect.*missing measure"):
+        run_one(plan(p, 1, 0, ages=[12], conditions=["eyes_open"])[0])

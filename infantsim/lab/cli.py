@@ -168,6 +168,8 @@ def _add_stimuli(sub) -> None:
     ex.add_argument("dir", metavar="DIR")
     ex.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="kind=faces|scenes, n, seed, pan, tilt, eyes_open, gesture, radius, n_objects")
+    ex.add_argument("--overwrite", action="store_true",
+                    help="replace an earlier stimulus set in DIR (a folder with other files is refused)")
 
 
 def _add_demo(sub) -> None:
@@ -481,7 +483,7 @@ def cmd_stimuli(args) -> int:
     parse_sets(args.set)                         # bad input fails before anything is written
     from .parts import check_writable
     check_writable(Path(args.dir).parent if str(Path(args.dir).parent) else Path("."))
-    folder = export(Path(args.dir), args.set)
+    folder = export(Path(args.dir), args.set, overwrite=args.overwrite)
     print(f"wrote {folder}/stimuli.csv and its images", file=sys.stderr)
     return 0
 

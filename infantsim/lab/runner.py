@@ -67,8 +67,12 @@ def plan(paradigm: Paradigm, n: int, seed: int, ages: Sequence[float] | None = N
 
 
 def run_one(subject: Subject) -> SubjectResult:
-    """Run one subject (the job a worker process executes)."""
-    return registry.get(subject.paradigm).run_subject(subject)
+    """Run one subject (the job a worker process executes), its measures checked
+    against the paradigm's Design."""
+    p = registry.get(subject.paradigm)
+    result = p.run_subject(subject)
+    p.design.check_measures(p.name, result.measures, ("stage",) + development.RECORD_COLUMNS)
+    return result
 
 
 def run_chunk(chunk: Sequence[Subject]) -> list[tuple[int, SubjectResult]]:

@@ -7,16 +7,28 @@ and feels its own body: discretised joint angles and hand position. A caregiver
 
 | Import             | `from infantsim.paradigms.body_babbling import env, parallel_env` |
 |--------------------|----------------------------------------------------------|
-| Registered as      | `infantsim/body_babbling-v0` (parallel)                    |
+| Registered as      | `infantsim/body_babbling-v0` (parallel and AEC)                 |
 | Agents             | `instructor` (caregiver), `learner` (infant)               |
 | Action space       | learner `Discrete(9)`: (shoulder, elbow) motor commands in {-1, 0, +1}^2, index 3*(m1+1)+(m2+1); caregiver `Discrete(1)` (idle) |
 | Observation space  | `MultiDiscrete([bins, bins, hand_bins, hand_bins])`: shoulder bin, elbow bin, hand x bin, hand y bin (both agents see the arm) |
-| Render modes       | `rgb_array`, `ansi`                                         |
+| Render modes       | `human`, `rgb_array`, `ansi`                                         |
 
 Physics (ours): upper arm 0.30 m and forearm 0.25 m, 0.5 kg each; motor speed 2 rad/s,
 max torque 5 N m, with Gaussian command noise (SD `motor_noise` x speed); each command
 is held for 0.15 s (6 physics steps of 25 ms); joint limits shoulder [-1.5, 1.5] rad,
 elbow [0, 2.6] rad; each range is cut into `bins` (default 8) equal bins.
+
+### Arguments
+| argument | default | meaning |
+|---|---|---|
+| `bins` | 8 | bins of each joint's range (proprioceptive states: bins x bins) |
+| `hand_bins` | 8 | bins of the hand's x and y |
+| `motor_noise` | 0.3 | SD of the command noise, as a share of the motor speed |
+| `max_cycles` | 1000 | steps before truncation |
+| `render_mode` | None | `human`, `rgb_array` or `ansi` |
+
+### Version History
+- v0: the version of infantsim 0.1.
 """
 
 from __future__ import annotations

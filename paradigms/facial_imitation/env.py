@@ -5,16 +5,28 @@ and then responds.
 
 | Import             | `from infantsim.paradigms.facial_imitation import env, parallel_env` |
 |--------------------|-------------------------------------------------------------|
-| Registered as      | `infantsim/facial_imitation-v0` (parallel)                    |
+| Registered as      | `infantsim/facial_imitation-v0` (parallel and AEC)                 |
 | Agents             | `instructor` (the adult model), `learner` (the neonate)       |
 | Action space       | instructor `Discrete(5)`: show neutral, tongue protrusion, mouth opening, lip protrusion, finger movement; learner `Discrete(5)`: relax, or move the tongue, mouth, lips or fingers |
 | Observation space  | learner: `Dict(image=Box(0, 255, (160, 160, 3), uint8), proprioception=Discrete(5))`: the adult's face as rendered (a new frame when she acts, the same while she holds still: instructor action `None`), and its own face's configuration; instructor: `MultiDiscrete([5])`, the neonate's face |
-| Render modes       | `rgb_array`, `ansi`                                            |
+| Render modes       | `human`, `rgb_array`, `ansi`                                            |
 
 The neonate's face (ours): a motor command for an organ produces that organ's gesture with
 probability `motor_precision` (default 0.6), otherwise one of the other three gestures
 (immature motor control); relaxing returns the face to neutral. Its proprioception
 reports the gesture its face made, in the same terms as perception (`supramodal`).
+
+### Arguments
+| argument | default | meaning |
+|---|---|---|
+| `motor_precision` | 0.6 | P(a motor command makes its own gesture) |
+| `max_cycles` | 200 | steps before truncation |
+| `render_mode` | None | `human`, `rgb_array` or `ansi` |
+
+Reset options: `face` (a `FaceParams` for the adult; default drawn from the env's generator).
+
+### Version History
+- v0: the version of infantsim 0.1.
 """
 
 from __future__ import annotations

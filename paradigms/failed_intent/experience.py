@@ -57,7 +57,7 @@ import math
 import numpy as np
 
 from infantsim import development
-from infantsim.learner import Learner
+from infantsim.learner import Learner, Trajectory
 from infantsim.models import EgocentricForwardModel, TabularForwardModel
 from infantsim.protocol import Subject, SubjectResult, counterbalanced
 
@@ -77,7 +77,7 @@ ADULT_ARM, SHOULDER = (0.32, 0.30), (-0.45, 0.40)
 RAIL = (-0.5, 0.45)                         # the device: a carriage on a rail, a rod down
 
 
-def perceive(seen, site) -> tuple[list[int], list[int]]:
+def perceive(seen, site) -> Trajectory:
     """Generic states and actions, every 0.1 s, from (hand x, y, part x, y, held) frames:
     the hand's distance to the site, the part's, whether the hand holds the part, and the
     quadrant (above or below, left or right of the site) the hand is in."""
@@ -90,7 +90,7 @@ def perceive(seen, site) -> tuple[list[int], list[int]]:
     states = ((code * 2 + held.astype(int)) * 4 + quad).tolist()
     step = np.diff(dh)
     actions = np.where(step < -0.004, 0, np.where(step > 0.004, 2, 1)).tolist()
-    return states, actions
+    return Trajectory(states, actions)
 
 
 class HandBody:

@@ -36,7 +36,7 @@ from infantsim.models import TabularForwardModel
 from infantsim.protocol import Subject, SubjectResult, counterbalanced
 
 from .acts import (DEMOS, FAILED, HUMAN_GRIP, INFANT_GRIP, MANIPULATE, PERIOD, SLIP_GRIP, TARGET,
-                   noisy)
+                   THRESHOLDS, noisy, sweep_measure)
 from .env import FailedIntentEnv, perform
 from .toys import TOYS, Scene
 
@@ -165,4 +165,6 @@ def run_maturation(subject: Subject) -> SubjectResult:
         trials.append({"toy": toy, "position": place, "p_target_goal": p_goal, "response": why, "target_act": done,
                        "latency": latency, "demonstration_reached_target": seen_target})
     measures["target_acts"] = float(total)
+    # the threshold sweep belongs to the experience account's decision: not applicable
+    measures.update({sweep_measure(th): float("nan") for th in THRESHOLDS})
     return SubjectResult(measures, trials)

@@ -5,16 +5,26 @@ of two or more objects on a table; the infant's first look is scored.
 
 | Import             | `from infantsim.paradigms.gaze_following import env, parallel_env` |
 |--------------------|-----------------------------------------------------------|
-| Registered as      | `infantsim/gaze_following-v0` (parallel)                    |
+| Registered as      | `infantsim/gaze_following-v0` (parallel and AEC)                 |
 | Agents             | `instructor`, `learner`                                     |
 | Action space       | instructor `Discrete(n_objects + 1)`: look at object k, or at the infant (n); learner `Discrete(n_objects)`: look at object k |
 | Observation space  | learner: `Box(0, 255, (220, 320, 3), uint8)`, the rendered scene; instructor: `Discrete`-coded last look of the learner (`MultiDiscrete([n + 1])`) |
-| Render modes       | `rgb_array`, `ansi`                                          |
+| Render modes       | `human`, `rgb_array`, `ansi`                                          |
 
 One episode is one trial: the instructor turns (step 1), then the learner looks (step 2);
 the learner's reward is 1 if it looks at the instructor's object. Reset options:
 `eyes_open` (bool), `occluder` (none, blindfold or headband), `objects` (list of `SceneObject`), `face` (a `FaceParams` for the
 instructor's appearance); otherwise they are drawn from the env's generator.
+
+### Arguments
+| argument | default | meaning |
+|---|---|---|
+| `n_objects` | 2 | objects on the table (2 to 5) |
+| `max_cycles` | 2 | steps per episode (one trial: the turn, then the look) |
+| `render_mode` | None | `human`, `rgb_array` or `ansi` |
+
+### Version History
+- v0: the version of infantsim 0.1.
 """
 
 from __future__ import annotations

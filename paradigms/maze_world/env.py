@@ -5,7 +5,7 @@ in a stochastic grid maze with goal cells.
 
 | Import             | `from infantsim.paradigms.maze_world import env, parallel_env`       |
 |--------------------|------------------------------------------------------------|
-| Registered as      | `infantsim/maze_world-v0` (parallel)                         |
+| Registered as      | `infantsim/maze_world-v0` (parallel and AEC)                      |
 | Agents             | `instructor`, `learner`                                      |
 | Action space       | `Discrete(5)`: 0 N, 1 S, 2 E, 3 W, 4 X (stay)                |
 | Observation space  | `MultiDiscrete([n, n, 6])`: own cell, the other agent's cell, the other agent's last action (5 = none yet) |
@@ -27,6 +27,9 @@ block each other. All agents are truncated after `max_cycles` steps.
 
 Reset options: `instructor_goal`, `learner_goal` (int or None), `instructor_start`,
 `learner_start` (cell; default the layout's start).
+
+### Version History
+- v0: the version of infantsim 0.1.
 """
 
 from __future__ import annotations

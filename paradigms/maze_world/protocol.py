@@ -31,7 +31,7 @@ import numpy as np
 
 from infantsim import development
 from infantsim.errors import InfantsimError
-from infantsim.learner import Learner
+from infantsim.learner import Learner, Trajectory
 from infantsim.models import EgocentricForwardModel, GridBody
 from infantsim.protocol import (Design, Measure, Paradigm, Published, Setting, Subject,
                                 SubjectResult, parse_bool, parse_choice, parse_float,
@@ -206,8 +206,9 @@ def babble(learner: Learner, layout: Layout, p: dict, rng: np.random.Generator,
 
 
 def instructor_run(env: MazeWorldEnv, instructor: ShortestPathInstructor, goal: int,
-                   rng: np.random.Generator) -> tuple[list[int], list[int], bool]:
-    """One instructor trajectory as the learner perceives it: its cells and actions."""
+                   rng: np.random.Generator) -> tuple[Trajectory, bool]:
+    """One instructor trajectory as the learner perceives it (its cells and actions), and
+    whether she reached her goal."""
     obs, _ = env.reset(seed=_env_seed(rng), options={"instructor_goal": goal})
     states, actions = [int(obs["learner"][1])], []
     while "instructor" in env.agents:
@@ -216,15 +217,15 @@ def instructor_run(env: MazeWorldEnv, instructor: ShortestPathInstructor, goal: 
         states.append(int(obs["learner"][1]))
         actions.append(int(obs["learner"][2]))
         if term["instructor"]:
-            return states, actions, True
-    return states, actions, False
+            return Trajectory(states, actions), True
+    return Trajectory(states, actions), False
 
 
 def watch_one(learner: Learner, env: MazeWorldEnv, instructor, goal: int, p: dict,
               rng: np.random.Generator) -> tuple[bool, int]:
     """Watch one instructor trajectory towards `goal`, labelled by the goal cell the
     learner saw it end on (one that ends elsewhere is not learned from)."""
-    states, actions, reached = instructor_run(env, instructor, goal, rng)
+    (states, actions), reached = instructor_run(env, instructor, goal, rng)
     goals = env.layout.goal_states
     label = goals.index(states[-1]) if states[-1] in goals else None
     if label is not None:
@@ -350,7 +351,7 @@ def run_subject(subject: Subject) -> SubjectResult:
     n_steps = n_ok = n_ok_acc = 0
     goals = rng.choice(len(layout.goals), size=p["intent_trials"], p=p["goal_prior"]).tolist()
     for g in goals:
-        states, actions, ok = instructor_run(env, instructor, g, rng)
+        (states, actions), ok = instructor_run(env, instructor, g, rng)
         per, acc = infer_intent(learner, states, actions, p["actions_observed"])
         hit = sum(_argmax(x, rng) == g for x in per)
         hit_acc = sum(_argmax(x, rng) == g for x in acc)

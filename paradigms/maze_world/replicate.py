@@ -51,7 +51,7 @@ def fig4c_trial(seed: int, p: dict | None = None):
     learner, env, instructor, _ = train(p, Stage.INFERRING_INTENT, rng)
     best = None
     for _ in range(200):
-        states, actions, ok = instructor_run(env, instructor, 0, rng)
+        (states, actions), ok = instructor_run(env, instructor, 0, rng)
         if ok and (best is None or abs(len(actions) - TARGET_LENGTH) < abs(len(best[1]) - TARGET_LENGTH)):
             best = (states, actions)
         if ok and abs(len(actions) - TARGET_LENGTH) <= 5:
@@ -102,7 +102,7 @@ def scaling(sizes=SIZES, mazes: int = 10, trajectories: int = 50, seed: int = 0)
             demos = []
             for _ in range(trajectories):
                 g = int(rng.choice(3, p=p["goal_prior"]))
-                states, actions, ok = instructor_run(env, instructor, g, rng)
+                (states, actions), ok = instructor_run(env, instructor, g, rng)
                 demos.append((states, actions, g))
             learner = make_learner(layout, Stage.INFERRING_INTENT, p)
             t0 = time.perf_counter()
@@ -145,7 +145,7 @@ def _fig4a(out: Path, trial: dict, learner, env, layout) -> list:
     """Fig. 4a: an instructor trajectory beside the observer's imitation; the figure's numbers."""
     numbers = []
     rng = trial["rng"]
-    demo_states, demo_actions, _ = instructor_run(env, trial["instructor"], 0, rng)
+    (demo_states, demo_actions), _ = instructor_run(env, trial["instructor"], 0, rng)
     ok, n, path = imitate(learner, env, 0, rng)
     fig, ax = style.figure(figsize=(7.2, 5))
     _maze_axes(ax, layout)
@@ -240,7 +240,7 @@ def _fig5b(out: Path, trial: dict, env, layout, p: dict) -> list:
     """Fig. 5b: entropy of P(a|s, goal 1) after one training trajectory; the figure's numbers."""
     numbers = []
     one = make_learner(layout, Stage.INFERRING_INTENT, p)
-    s1, a1, _ = instructor_run(env, trial["instructor"], 0, trial["rng"])
+    (s1, a1), _ = instructor_run(env, trial["instructor"], 0, trial["rng"])
     one.watch(s1, a1, 0)
     ent = np.full((layout.height, layout.width), np.nan)
     for s in range(layout.n_states):
@@ -318,7 +318,7 @@ def demo(out: Path, seed: int = 0) -> None:
     learner, env, instructor, _ = train(p, Stage.INFERRING_INTENT, rng)
     layout = env.layout
     frames = []
-    demo_states, _, _ = instructor_run(env, instructor, 0, rng)
+    (demo_states, _), _ = instructor_run(env, instructor, 0, rng)
     for i in range(len(demo_states)):
         frames.append(_frame(layout, {"instructor": demo_states[i]},
                              {"instructor": demo_states[:i + 1]},
@@ -328,7 +328,7 @@ def demo(out: Path, seed: int = 0) -> None:
         frames.append(_frame(layout, {"learner": path[i]}, {"learner": path[:i + 1]},
                              f"2. the learner imitates ({'reached' if ok else 'not reached'} in {n} steps)"))
     g = int(rng.choice(len(layout.goals), p=p["goal_prior"]))
-    states, actions, _ = instructor_run(env, instructor, g, rng)
+    (states, actions), _ = instructor_run(env, instructor, g, rng)
     tracker = learner.intent_tracker()
     post = np.exp(np.array(learner.goal_logprior()))
     post /= post.sum()

@@ -6,11 +6,11 @@ The two workspaces differ: each is placed in the world by its `Frame` (offset an
 
 | Import             | `from infantsim.paradigms.object_lift import env, parallel_env` |
 |--------------------|--------------------------------------------------------|
-| Registered as      | `infantsim/object_lift-v0` (parallel)                    |
+| Registered as      | `infantsim/object_lift-v0` (parallel and AEC)                 |
 | Agents             | `instructor` (human), `learner` (robot)                  |
 | Action space       | `Box(-pi, pi, (4,))`: joint-angle targets, left shoulder, left elbow, right shoulder, right elbow |
 | Observation space  | `Box(14,)`: own joint angles (with sensor noise), own box pose (x, y, theta) in the world, the other's joint angles (with sensor noise), the other's box pose |
-| Render modes       | `rgb_array`, `ansi`                                       |
+| Render modes       | `human`, `rgb_array`, `ansi`                                       |
 
 Each step is one control frame of 1/40 s (4 physics steps). A hand grips the box when it
 comes to rest at a side of the box (see physics.py); an episode is one attempt and ends
@@ -25,6 +25,9 @@ the goal state (lifted to chest height, level), else 0.
 | `robot_grip`, `robot_torque` | 0.8, 0.5 | the same for the robot |
 | `sensor_noise` | 0.02 | SD (rad) of the joint-angle readings in observations |
 | `max_cycles` | 72 | frames per attempt (one lift) |
+
+### Version History
+- v0: the version of infantsim 0.1.
 """
 
 from __future__ import annotations

@@ -113,7 +113,6 @@ def shift(program: np.ndarray, lags, gains=(1.0, 1.0)) -> np.ndarray:
 
 # ---- pushes (top view of the table, one arm) ----------------------------------------
 PUSH_SHOULDER = (0.0, -0.45)
-PUSH_FRAMES = 40
 
 
 def push_hand_path(direction: str) -> np.ndarray:
