@@ -342,3 +342,47 @@ def main(argv=None) -> int:
 
 if __name__ == "__main__":
     sys.exit(main())
+
+
+def _g(x: float, digits: int = 3) -> str:
+    """A time in the README's style: 3 significant figures, thousands separated."""
+    return f"{x:,.0f}" if x >= 1000 else f"{x:.{digits}g}"
+
+
+def readme_tables(res: dict) -> list[str]:
+    """The README's two tables of this benchmark, from its JSON (`--json FILE`):
+    tests/test_readme.py checks that the README quotes exactly these."""
+    b = res["batches"]
+    l1, l2, dk, big = b["local_1"], b["local_2"], b["dask_2"], b["local_2_large"]
+    rows = [("1,000-subject maze batch, 1 worker",
+             f"{l1['seconds']:.1f} s ({l1['subjects_per_second']:.0f} subjects/s)", ""),
+            ("the same, 2 workers", f"{l2['seconds']:.1f} s: **{l1['seconds'] / l2['seconds']:.2f}×** faster",
+             "≥ 1.7×"),
+            ("the same, Dask LocalCluster of 2",
+             f"{dk['seconds']:.1f} s: **+{100 * (dk['seconds'] / l2['seconds'] - 1):.0f}%** over the "
+             "local pool", "≤ 20%"),
+            (f"{big['subjects']:,} subjects, 2 workers",
+             f"{big['seconds']:.0f} s ({big['subjects_per_second']:.0f} subjects/s)", ""),
+            ("peak memory, largest process, 10,000 against 1,000",
+             f"{big['peak_process_mib']:.0f} / {l2['peak_process_mib']:.0f} MiB: "
+             f"**{big['peak_process_mib'] / l2['peak_process_mib']:.2f}×**", "≤ 1.5×"),
+            ("peak memory, whole process tree (sampled)",
+             f"{big['peak_tree_mib']:.0f} / {l2['peak_tree_mib']:.0f} MiB: "
+             f"**{big['peak_tree_mib'] / l2['peak_tree_mib']:.2f}×**", "≤ 1.5×"),
+            ("`subjects.csv` of every local-1, local-2 and Dask run",
+             "byte-identical" if b["identical"] else "DIFFERENT", "identical")]
+    first = "| quantity | measured | target |\n| --- | --- | --- |\n" + "".join(
+        f"| {a} | {m} | {t} |\n" for a, m, t in rows)
+    head = ("| maze | states | steps watched | greedy accuracy | BIP M1 | BIP M2 | greedy µs/step | "
+            "greedy learning, ms | BIP planning, ms | BIP µs/step, planning included | BIP / greedy time |\n"
+            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n")
+    body = ""
+    for name, r in res["intent"].items():
+        ratio = f"{r['speed_ratio_median']:.0f}×"
+        if name == "50x50":
+            ratio = f"**{ratio}**"
+        body += (f"| {name.replace('x', '×')} | {r['n_states']:,.0f} | {r['steps']:,.0f} | "
+                 f"{r['greedy_accuracy']:.3f} | {r['bip_m1_accuracy']:.3f} | {r['bip_m2_accuracy']:.3f} | "
+                 f"{r['greedy_us_per_step']:.2f} | {r['greedy_learning_ms']:.1f} | "
+                 f"{_g(r['bip_planning_ms'])} | {_g(r['bip_us_per_step'])} | {ratio} |\n")
+    return [first, head + body]
