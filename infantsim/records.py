@@ -43,6 +43,35 @@ def package_versions() -> dict[str, str]:
     return out
 
 
+MAX_INPUT_BYTES = 20 * 2**20     # an input file (layout, sidecar, study, data) may hold 20 MiB
+
+
+def read_input(path, what: str, limit: int = MAX_INPUT_BYTES) -> str:
+    """The text of an input file, which must be a regular file (not a folder, a device or
+    a pipe, also behind a link) of at most `limit` bytes, in UTF-8."""
+    import stat
+    p = Path(path)
+    try:
+        st = p.stat()
+    except FileNotFoundError:
+        raise InfantsimError(f"cannot read {what} {p}: there is no such file; check the path") from None
+    except OSError as e:
+        raise InfantsimError(f"cannot read {what} {p}: {e.strerror or e}") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise InfantsimError(f"{what} {p} is not a regular file; give a text file")
+    if st.st_size > limit:
+        raise InfantsimError(f"{what} {p} has {st.st_size:,} bytes, more than the "
+                             f"{limit:,} an input file may have")
+    try:
+        with open(p, "rb") as f:
+            data = f.read(limit + 1)
+        return data[:limit].decode("utf-8")
+    except UnicodeDecodeError:
+        raise InfantsimError(f"{what} {p} is not UTF-8 text") from None
+    except OSError as e:
+        raise InfantsimError(f"cannot read {what} {p}: {e.strerror or e}") from None
+
+
 def sha256(path: Path) -> str:
     h = hashlib.sha256()
     with open(path, "rb") as f:
@@ -215,13 +244,11 @@ def load_paradigm(folder: Path, trials: bool | None = None) -> tuple[dict, pd.Da
     trials.csv is read only if `trials`, or (None) if the design plots curves from it:
     it is the table that grows with the number of subjects times trials."""
     folder = Path(folder)
-    try:
-        manifest = json.loads((folder / "manifest.json").read_text())
-        files = manifest["files"]
-        manifest["design"]
-    except (OSError, ValueError, KeyError, TypeError) as e:
-        raise InfantsimError(f"corrupt results in {folder}: manifest.json unreadable ({e}); "
-                             "rerun `infantsim run`") from None
+    if not (folder / "manifest.json").exists():
+        raise InfantsimError(f"no results in {folder}: it has no manifest.json; give a folder "
+                             "that `infantsim run` wrote")
+    manifest = _manifest(folder)
+    files = manifest["files"]
     tables = {}
     for fname in ("subjects.csv", "trials.csv"):
         path = folder / fname
@@ -239,10 +266,43 @@ def load_paradigm(folder: Path, trials: bool | None = None) -> tuple[dict, pd.Da
             tables[fname] = pd.read_csv(path)
         except (ValueError, pd.errors.ParserError) as e:
             raise InfantsimError(f"corrupt results in {folder}: cannot parse {fname} ({e})") from None
-    missing = [c for c in SUBJECT_COLUMNS if c not in tables["subjects.csv"].columns]
+    subjects = tables["subjects.csv"]
+    missing = [c for c in SUBJECT_COLUMNS if c not in subjects.columns]
     if missing:
         raise InfantsimError(f"corrupt results in {folder}: subjects.csv lacks {', '.join(missing)}")
-    return manifest, tables["subjects.csv"], tables["trials.csv"]
+    for m in manifest["design"]["measures"]:           # a measure's column holds numbers
+        name = m.get("name") if isinstance(m, dict) else None
+        if name in subjects.columns and not pd.api.types.is_numeric_dtype(subjects[name]):
+            bad = pd.to_numeric(subjects[name], errors="coerce").isna() & subjects[name].notna()
+            if bad.any():
+                row = int(bad.to_numpy().nonzero()[0][0]) + 2
+                raise InfantsimError(f"corrupt results in {folder}: subjects.csv, row {row}: "
+                                     f"{name} = {subjects[name].iloc[row - 2]!r} is not a number")
+    return manifest, subjects, tables["trials.csv"]
+
+
+def _manifest(folder: Path) -> dict:
+    """manifest.json, with the fields the analysis reads checked."""
+    try:
+        manifest = json.loads(read_input(folder / "manifest.json", "manifest"))
+    except (InfantsimError, ValueError) as e:
+        raise InfantsimError(f"corrupt results in {folder}: manifest.json unreadable "
+                             f"({str(e).splitlines()[0]}); rerun `infantsim run`") from None
+    design = manifest.get("design") if isinstance(manifest, dict) else None
+    ok = (isinstance(manifest, dict) and isinstance(manifest.get("files"), dict)
+          and isinstance(design, dict) and isinstance(design.get("measures"), list)
+          and isinstance(design.get("between"), list) and design["measures"]
+          and all(isinstance(m, dict) and isinstance(m.get("name"), str) for m in design["measures"]))
+    if ok:
+        from .protocol import Design
+        try:
+            Design.from_dict(design)
+        except (TypeError, KeyError, ValueError, AttributeError):
+            ok = False
+    if not ok:
+        raise InfantsimError(f"corrupt results in {folder}: manifest.json lacks its files or "
+                             "its design; rerun `infantsim run`")
+    return manifest
 
 
 def save_figure(fig, path: Path, dpi: int = 110) -> None:

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from infantsim.errors import InfantsimError, LayoutError
+from infantsim.records import read_input
 
 LAYOUT_DIR = "layouts"
 
@@ -144,12 +145,7 @@ def load_layout(name_or_path: str) -> Layout:
     """A shipped layout by name (see `shipped_layouts()`), or a path to a layout file."""
     p = Path(name_or_path)
     if p.suffix == ".txt" or p.exists() or "/" in name_or_path:
-        try:
-            text = p.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as e:
-            raise InfantsimError(f"cannot read layout file {name_or_path!r}: "
-                                 f"{getattr(e, 'strerror', None) or e}") from None
-        return parse_layout(text, str(p))
+        return parse_layout(read_input(p, "layout file"), str(p))
     res = resources.files("infantsim.stimuli").joinpath(LAYOUT_DIR, name_or_path + ".txt")
     if not res.is_file():
         raise InfantsimError(f"unknown layout {name_or_path!r}; give a file path or one of: "

@@ -6,11 +6,14 @@ Bad input prints one line on stderr and exits with status 2; nothing is half-wri
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import sys
+import warnings as _warnings
 from pathlib import Path
 
 from . import registry
-from ..errors import InfantsimError, Interrupted
+from ..errors import InfantsimError, InfantsimWarning, Interrupted, os_error_message
 from ..stages import DEFAULT_TIMELINE, Timeline
 
 
@@ -306,14 +309,55 @@ def _study_args(args):
     return new
 
 
+MAX_SUBJECTS = 100_000          # per cell: "hundreds per condition and age" with room to spare
+
+
+def _check_run_args(args) -> None:
+    """Refuse, before any work, what cannot be what was meant."""
+    if not str(args.out).strip():
+        raise InfantsimError("--out is empty; give a folder, e.g. --out results")
+    for flag, values in (("--age", args.age), ("--condition", args.condition),
+                         ("paradigm", args.paradigms)):
+        seen = set()
+        for v in values or []:
+            if v in seen:
+                shown = f"{v:g}" if isinstance(v, float) else v
+                raise InfantsimError(f"{flag} {shown} is given twice; give each once")
+            seen.add(v)
+    if args.subjects is not None and not 1 <= args.subjects <= MAX_SUBJECTS:
+        raise InfantsimError(f"--subjects must be between 1 and {MAX_SUBJECTS:,} per cell, "
+                             f"got {args.subjects}")
+    from .runner import default_workers
+    if args.backend == "local" and args.workers is not None and args.workers > default_workers():
+        print(f"infantsim: note: --workers {args.workers} is more than this machine's "
+              f"{default_workers()} cores; using {default_workers()}", file=sys.stderr)
+        args.workers = default_workers()
+
+
+def _input_files(subjects) -> dict[str, str]:
+    """The SHA-256 of every input file the run's settings name (a layout and its sidecar),
+    so that a resume refuses a file that changed in between."""
+    from ..records import sha256
+    files = {}
+    for params in {s.condition: s.params for s in subjects}.values():
+        for v in params.values():
+            if isinstance(v, str) and v and Path(v).is_file():
+                for f in (Path(v), Path(v).with_suffix(".json")):
+                    if f.is_file():
+                        files[str(f)] = sha256(f)
+    return dict(sorted(files.items()))
+
+
 def cmd_run(args) -> int:
     """Plan and check everything first; then run each paradigm's missing subjects into its
     part store, and merge the parts into the paradigm folder."""
     if len(args.paradigms) == 1 and args.paradigms[0].endswith(".toml"):
         args = _study_args(args)
     from ..records import package_versions
-    from .parts import PartStore, check_writable, key_difference, run_key
+    from .parts import check_writable
     from .runner import check_backend, plan
+    check_backend(args.workers, args.backend, args.scheduler)
+    _check_run_args(args)
 
     names = args.paradigms or list(registry.paradigms())
     paradigms = [registry.get(n) for n in names]
@@ -337,6 +381,7 @@ def cmd_run(args) -> int:
             "paradigm": p.name, "command": ["infantsim"] + sys.argv[1:], "seed": args.seed,
             "subjects_per_group": n,
             **({"caps": {f"{a:g}": c for a, c in sorted(caps.items())}} if caps else {}),
+            **({"inputs": inputs} if (inputs := _input_files(subjects)) else {}),
             "conditions": list(dict.fromkeys(s.condition for s in subjects)),
             "ages": list(dict.fromkeys(s.age_months for s in subjects)),
             "timeline": timeline.to_text(), "workers": args.workers, "backend": args.backend,
@@ -347,6 +392,13 @@ def cmd_run(args) -> int:
         }
         jobs.append((p, subjects, manifest))
     check_writable(out)
+    from .lock import FolderLock
+    with FolderLock(out, "infantsim " + " ".join(sys.argv[1:])):
+        return _run_jobs(args, out, jobs)
+
+
+def _run_jobs(args, out: Path, jobs) -> int:
+    from .parts import PartStore, key_difference, run_key
     for p, _, manifest in jobs:             # refuse a folder holding another run, up front
         if args.overwrite:
             continue
@@ -373,9 +425,22 @@ def _stored_run(folder: Path) -> dict:
         return {}
 
 
+@contextlib.contextmanager
+def _stopped_by_signals():
+    """Ctrl-C and SIGTERM raise KeyboardInterrupt here, so that the work stops cleanly
+    (also when started in the background, where a shell leaves SIGINT ignored)."""
+    def stop(signum, frame):
+        raise KeyboardInterrupt
+    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
 def _run_paradigm(args, out: Path, p, subjects, manifest) -> tuple:
     import contextlib
-    import signal
     from ..records import write_paradigm
     from .parts import PartStore, run_key
     from .runner import execute, progress_bar
@@ -399,13 +464,9 @@ def _run_paradigm(args, out: Path, p, subjects, manifest) -> tuple:
     by_number = {s.subject: s for s in todo}
     bar = progress_bar(len(subjects), p.name, not args.no_progress, initial=len(done))
 
-    def stop(signum, frame):
-        raise KeyboardInterrupt
-    # Ctrl-C and SIGTERM stop cleanly (also when started in the background, where a shell
-    # leaves SIGINT ignored)
-    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        with contextlib.closing(execute(todo, args.workers, args.backend, args.scheduler)) as results:
+        with _stopped_by_signals(), contextlib.closing(
+                execute(todo, args.workers, args.backend, args.scheduler)) as results:
             for k, r in results:
                 store.write(by_number[k], r.measures, r.trials)
                 bar.update(1)
@@ -413,8 +474,6 @@ def _run_paradigm(args, out: Path, p, subjects, manifest) -> tuple:
         raise Interrupted(f"stopped; {store.count()} of {len(subjects)} {p.name} subjects are "
                           f"saved in {store.folder}; run the same command again to finish") from None
     finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
         bar.close()
     folder = write_paradigm(out, p.name, store.tables(subjects, p.measures), manifest)
     store.remove()
@@ -483,7 +542,8 @@ def cmd_stimuli(args) -> int:
     parse_sets(args.set)                         # bad input fails before anything is written
     from .parts import check_writable
     check_writable(Path(args.dir).parent if str(Path(args.dir).parent) else Path("."))
-    folder = export(Path(args.dir), args.set, overwrite=args.overwrite)
+    with _stopped_by_signals():                # its temporary folder goes on any stop
+        folder = export(Path(args.dir), args.set, overwrite=args.overwrite)
     print(f"wrote {folder}/stimuli.csv and its images", file=sys.stderr)
     return 0
 
@@ -638,12 +698,31 @@ def _printable(text: str) -> str:
     return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
+_show_warning = _warnings.showwarning
+
+
+def _warn(message, category, filename, lineno, file=None, line=None):
+    if issubclass(category, InfantsimWarning):
+        print(f"infantsim: warning: {_printable(str(message))}", file=sys.stderr)
+    else:
+        _show_warning(message, category, filename, lineno, file, line)
+
+
 def main(argv: list[str] | None = None) -> int:
+    previous = _warnings.showwarning
+    _warnings.showwarning = _warn
     try:
         args = _build().parse_args(argv)
         return COMMANDS[args.command](args)
     except InfantsimError as e:
         print(f"infantsim: error: {_printable(str(e))}", file=sys.stderr)
+        return 2
+    except OSError as e:
+        print(f"infantsim: error: {_printable(os_error_message(e))}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print("infantsim: error: not enough memory for this run; use fewer --subjects or "
+              "smaller settings", file=sys.stderr)
         return 2
     except Interrupted as e:
         print(f"infantsim: {e}", file=sys.stderr)
@@ -651,6 +730,8 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("infantsim: interrupted", file=sys.stderr)
         return 130
+    finally:
+        _warnings.showwarning = previous
 
 
 if __name__ == "__main__":

@@ -39,10 +39,10 @@ def check_writable(out: Path) -> None:
 # What makes two runs the same run (and so resumable into one folder): everything that
 # changes a subject's records. Workers, backend and progress do not.
 RUN_KEY = ("paradigm", "infantsim", "seed", "subjects_per_group", "conditions", "ages",
-           "timeline", "params", "caps")
+           "timeline", "params", "caps", "inputs")
 FLAGS = {"paradigm": "paradigm", "infantsim": "infantsim version", "seed": "--seed",
          "subjects_per_group": "--subjects", "conditions": "--condition", "ages": "--age",
-         "caps": "--cap",
+         "caps": "--cap", "inputs": "input files",
          "timeline": "--timeline"}
 
 
@@ -63,6 +63,10 @@ def key_difference(old: dict, new: dict) -> str | None:
         a, b = old.get(k), new.get(k)
         if a == b:
             continue
+        if k == "inputs" and isinstance(a, dict) and isinstance(b, dict):
+            changed = [f for f in dict.fromkeys([*a, *b]) if a.get(f) != b.get(f)]
+            return (f"another content of {changed[0]} (the file changed since that run; restore "
+                    "it)")
         if k != "params" or not isinstance(a, dict) or not isinstance(b, dict):
             return f"{FLAGS[k]} {_show(a)} (this command: {FLAGS[k]} {_show(b)})"
         for cond in list(dict.fromkeys([*a, *b])):
@@ -87,6 +91,30 @@ def _jsonable(v):
     raise TypeError(f"cannot record a {type(v).__name__} in a part file")
 
 
+PART_LIMIT = 64 * 2**20       # a part larger than this is not one of ours
+
+
+def _regular_bytes(path: Path) -> bytes | None:
+    """A regular file's bytes (not through a link, at most PART_LIMIT); None otherwise."""
+    import stat
+    try:
+        st = os.lstat(path)
+        if not stat.S_ISREG(st.st_mode) or st.st_size > PART_LIMIT:
+            return None
+        with open(path, "rb") as f:
+            return f.read(PART_LIMIT + 1)
+    except OSError:
+        return None
+
+
+def _remove(path: Path) -> None:
+    """Remove a file, a link or a folder."""
+    if path.is_symlink() or (path.exists() and not path.is_dir()):
+        path.unlink(missing_ok=True)
+    else:
+        shutil.rmtree(path, ignore_errors=True)
+
+
 class PartStore:
     """`DIR/<paradigm>.parts/`: `run.json` says which run it belongs to, and each finished
     subject has one part file (its records as JSON, then the SHA-256 of that line),
@@ -100,12 +128,17 @@ class PartStore:
         return self.folder / f"subject-{subject:07d}.part"
 
     def key(self) -> dict | None:
+        if self.folder.is_symlink() or (self.folder.exists() and not self.folder.is_dir()):
+            raise InfantsimError(f"{self.folder} is not a parts folder; remove it, or add "
+                                 "--overwrite to replace it")
+        data = _regular_bytes(self.folder / "run.json")
+        if data is None:
+            return None if not (self.folder / "run.json").exists() else {}
         try:
-            return json.loads((self.folder / "run.json").read_text())
-        except FileNotFoundError:
-            return None
-        except (OSError, ValueError):
+            key = json.loads(data)
+        except ValueError:
             return {}            # unreadable: treated as a different run
+        return key if isinstance(key, dict) else {}
 
     def prepare(self, key: dict) -> None:
         self.folder.mkdir(parents=True, exist_ok=True)
@@ -123,9 +156,8 @@ class PartStore:
 
     def read(self, subject: Subject) -> dict | None:
         """The subject's records, or None if its part is missing, damaged or not its own."""
-        try:
-            data = self.path(subject.subject).read_bytes()
-        except OSError:
+        data = _regular_bytes(self.path(subject.subject))
+        if data is None:
             return None
         parts = data.split(b"\n")
         if len(parts) != 3 or parts[2] != b"":
@@ -151,7 +183,7 @@ class PartStore:
                 continue
             if self.read(s) is None:
                 damaged += 1
-                p.unlink(missing_ok=True)
+                _remove(p)
             else:
                 done.add(s.subject)
         return done, damaged
@@ -160,7 +192,7 @@ class PartStore:
         return sum(1 for _ in self.folder.glob("subject-*.part")) if self.folder.is_dir() else 0
 
     def remove(self) -> None:
-        shutil.rmtree(self.folder, ignore_errors=True)
+        _remove(self.folder)
 
     def tables(self, subjects: Sequence[Subject], measures: Sequence[str]) -> dict:
         """subjects.csv and trials.csv streamed from the parts (`records.record_tables`)."""

@@ -82,9 +82,11 @@ def run_chunk(chunk: Sequence[Subject]) -> list[tuple[int, SubjectResult]]:
 
 
 def _worker_init() -> None:
-    """Worker processes leave Ctrl-C to the main process, which stops them cleanly, and
-    exit if the main process dies (kill -9) rather than linger as orphans."""
+    """Worker processes leave Ctrl-C and SIGTERM (also sent to the whole process group) to
+    the main process, which stops them cleanly (SIGKILL), and exit if the main process
+    dies (kill -9) rather than linger as orphans."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     single_threaded()
     parent = os.getppid()
 
@@ -109,10 +111,13 @@ def chunks(subjects: Sequence[Subject], workers: int) -> list[list[Subject]]:
     return [list(subjects[i:i + size]) for i in range(0, len(subjects), size)]
 
 
+MAX_WORKERS = 256
+
+
 def check_backend(workers: int | None, backend: str, scheduler: str | None) -> None:
     """Refuse an impossible backend choice (callers check before any work is done)."""
-    if workers is not None and int(workers) < 1:
-        raise InfantsimError(f"--workers must be >= 1, got {workers}")
+    if workers is not None and not 1 <= int(workers) <= MAX_WORKERS:
+        raise InfantsimError(f"--workers must be between 1 and {MAX_WORKERS}, got {workers}")
     if backend not in BACKENDS:
         raise InfantsimError(f"unknown --backend {backend!r}; choose local or dask")
     if scheduler is not None and backend != "dask":
@@ -145,7 +150,7 @@ def execute(subjects: Sequence[Subject], workers: int | None = None, backend: st
         for s in subjects:
             yield s.subject, run_one(s)
     else:
-        yield from _execute_pool(subjects, workers)
+        yield from _execute_pool(subjects, min(workers, len(subjects)))
 
 
 def _execute_pool(subjects, workers):
@@ -170,7 +175,7 @@ def _execute_pool(subjects, workers):
             for f in pending:
                 f.cancel()
             for proc in list(getattr(pool, "_processes", {}).values()):
-                proc.terminate()
+                proc.kill()                     # they ignore SIGTERM
         pool.shutdown(wait=not pending, cancel_futures=True)
 
 

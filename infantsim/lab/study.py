@@ -23,6 +23,7 @@ from pathlib import Path
 
 from ..development import DAYS_PER_MONTH
 from ..errors import InfantsimError
+from ..records import read_input
 from ..protocol import accepts
 
 SECTIONS = ("study", "design", "settings", "hypothesis")
@@ -121,10 +122,7 @@ def _line(text: str, section: str, key: str | None) -> int:
 def load(path: Path) -> dict:
     """Read and check a study file; InfantsimError (one line) when it is malformed."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise InfantsimError(f"cannot read study file {path}: {e}") from None
+    text = read_input(path, "study file")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:

@@ -34,10 +34,10 @@ IDLE = 0          # the caregiver is present and idle: her one action
 NAME = __package__.rpartition(".")[2]     # a paradigm is named by its folder
 
 SETTINGS = {
-    "babbling_steps": Setting(1000, parse_int(1), "motor commands to babble"),
-    "checkpoint": Setting(50, parse_int(1), "learning-curve spacing in steps"),
-    "held_out": Setting(1000, parse_int(10), "held-out test transitions"),
-    "reference_steps": Setting(40000, parse_int(100), "transitions that estimate the true P(s'|s,a)"),
+    "babbling_steps": Setting(1000, parse_int(1, 1_000_000), "motor commands to babble"),
+    "checkpoint": Setting(50, parse_int(1, 1_000_000), "learning-curve spacing in steps"),
+    "held_out": Setting(1000, parse_int(10, 1_000_000), "held-out test transitions"),
+    "reference_steps": Setting(40000, parse_int(100, 10_000_000), "transitions that estimate the true P(s'|s,a)"),
     "bins": Setting(8, parse_int(2, 64), "bins per joint angle"),
     "motor_noise": Setting(0.3, parse_float(0.0, 10.0), "motor noise (SD, fraction of speed)"),
     "alpha": Setting(0.01, parse_float(0.0, 1e6), "pseudocount per next state"),

@@ -70,8 +70,8 @@ WEEK = 7.0 / development.DAYS_PER_MONTH       # months
 
 SETTINGS = {
     "counterbalance": counterbalance_setting("the four modelled gestures", "latin_square"),
-    "model_steps": Setting(6, parse_int(1), "steps each gesture is modelled"),
-    "response_steps": Setting(20, parse_int(1), "steps of each response period"),
+    "model_steps": Setting(6, parse_int(1, 1000), "steps each gesture is modelled"),
+    "response_steps": Setting(20, parse_int(1, 10_000), "steps of each response period"),
     "attempt_rate": Setting(0.3, parse_float(0.0, 1.0), "P(gesture attempt) per response step"),
     "base_rate": Setting(0.05, parse_float(0.0, 1.0), "P(spontaneous gesture) per step"),
     "motor_precision": Setting(0.6, parse_float(0.0, 1.0), "P(a command makes its own gesture)"),

@@ -24,19 +24,21 @@ from __future__ import annotations
 
 import functools
 import json
+import warnings
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
 from infantsim import development
-from infantsim.errors import InfantsimError
+from infantsim.errors import InfantsimError, InfantsimWarning
+from infantsim.records import read_input
 from infantsim.learner import Learner, Trajectory
 from infantsim.models import EgocentricForwardModel, GridBody
 from infantsim.protocol import (Design, Measure, Paradigm, Published, Setting, Subject,
                                 SubjectResult, parse_bool, parse_choice, parse_float,
                                 parse_int, parse_list, parse_text)
-from infantsim.stimuli.mazes import Layout, load_layout, open_field
+from infantsim.stimuli.mazes import Layout, distances_from, load_layout, open_field
 
 from .dynamics import (DEFAULT_P_SUCCESS, N_ACTIONS, STAY, ShortestPathInstructor,
                        inverse_planner, true_kernel)
@@ -48,20 +50,20 @@ SETTINGS = {
     "layout": Setting("paper", parse_text, "a layout file path or a shipped layout name"),
     "goal_prior": Setting(None, parse_list(parse_float(0.0, 1.0)),
                           "P(g) of the instructor, one per goal (default: the layout's, else uniform)"),
-    "demos": Setting(None, parse_list(parse_int(0)),
+    "demos": Setting(None, parse_list(parse_int(0, 1000)),
                      "the paper's protocol: demonstrations per goal (default: the layout's, "
                      "else 10 split evenly)"),
-    "babbling_steps": Setting(None, parse_int(0), "the paper's protocol: random motor commands "
+    "babbling_steps": Setting(None, parse_int(0, 1_000_000), "the paper's protocol: random motor commands "
                               "before watching (default 500)"),
     "p_success": Setting(list(DEFAULT_P_SUCCESS), parse_list(parse_float(0.0, 1.0), 5),
                          "P(intended effect) for N, S, E, W, X"),
-    "max_steps": Setting(200, parse_int(1), "step limit of every trajectory"),
+    "max_steps": Setting(200, parse_int(1, 1_000_000), "step limit of every trajectory"),
     "actions_observed": Setting(True, parse_bool,
                                 "whether the learner sees the instructor's actions"),
-    "goal_observations": Setting(None, parse_int(0), "the paper's protocol: watched goal "
+    "goal_observations": Setting(None, parse_int(0, 1_000_000), "the paper's protocol: watched goal "
                                  "choices from which P(g) is learned (default 100)"),
-    "imitation_trials": Setting(1, parse_int(1), "imitation trials per goal"),
-    "intent_trials": Setting(10, parse_int(1), "instructor trajectories for intent inference"),
+    "imitation_trials": Setting(1, parse_int(1, 1000), "imitation trials per goal"),
+    "intent_trials": Setting(10, parse_int(1, 10_000), "instructor trajectories for intent inference"),
     "epsilon": Setting(0.1, parse_float(0.0, 1.0), "the instructor's lapse rate"),
     "babbling_arena": Setting("open", parse_choice("open", "maze"),
                               "where the body babbles: an open field or the maze"),
@@ -115,18 +117,65 @@ def _layout(spec: str) -> Layout:
 
 
 def _layout_defaults(spec: str) -> dict:
-    """Optional sidecar `<layout>.json` with default goal_prior and demos."""
+    """Optional sidecar `<layout>.json` with default goal_prior and demos (checked in
+    `_check_sidecar` once the layout's goals are known)."""
     p = Path(spec)
     side = p.with_suffix(".json") if p.suffix == ".txt" else None
-    if side is None or not side.exists():
+    if side is None or not (side.exists() or side.is_symlink()):
         res = resources.files("infantsim.stimuli").joinpath("layouts", spec + ".json")
         if not res.is_file():
             return {}
         return json.loads(res.read_text())
     try:
-        return json.loads(side.read_text())
+        data = json.loads(read_input(side, "layout sidecar"))
     except ValueError as e:
         raise InfantsimError(f"layout sidecar {side} is not valid JSON: {e}") from None
+    if not isinstance(data, dict):
+        raise InfantsimError(f"layout sidecar {side}: expected an object such as "
+                             '{"goal_prior": [0.5, 0.5], "demos": [5, 5]}')
+    return {**data, "_path": str(side)}
+
+
+def _check_sidecar(side: dict, k: int) -> dict:
+    """Each field of a sidecar: goal_prior, k probabilities summing to 1; demos, k whole
+    numbers 0 to 1000; description, a text. Anything else is refused by name."""
+    where = f"layout sidecar {side.get('_path', '(shipped)')}"
+    out = {}
+    for key, value in side.items():
+        if key == "_path":
+            continue
+        if key == "description":
+            if not isinstance(value, str):
+                raise InfantsimError(f"{where}: description must be a text")
+        elif key in ("goal_prior", "demos"):
+            ok = isinstance(value, list) and len(value) == k and all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) for x in value)
+            if key == "demos":
+                ok = ok and all(isinstance(x, int) and 0 <= x <= 1000 for x in value)
+            else:
+                ok = ok and all(0 <= x <= 1 for x in value) and abs(sum(value) - 1) < 1e-6
+            if not ok:
+                want = ("probabilities that sum to 1" if key == "goal_prior"
+                        else "whole numbers from 0 to 1000")
+                raise InfantsimError(f"{where}: {key} must be a list of {k} {want} (one per "
+                                     f"goal), got {value!r}")
+            out[key] = value
+        else:
+            raise InfantsimError(f"{where}: unknown field {key!r}; the fields are goal_prior, "
+                                 "demos and description")
+    return out
+
+
+def _warn_far_goals(layout: Layout, max_steps: int) -> None:
+    """A goal farther from the start than max_steps can never be reached: say so."""
+    dist = distances_from(layout.free, layout.start)
+    far = [(i + 1, int(dist[y - 1, x - 1])) for i, (x, y) in enumerate(layout.goals)
+           if dist[y - 1, x - 1] > max_steps]
+    if far:
+        g, d = far[0]
+        warnings.warn(InfantsimWarning(
+            f"goal {g} of layout {layout.name} is {d} steps from the start, more than "
+            f"max_steps {max_steps}: no trajectory can reach it; raise --set max_steps"), stacklevel=2)
 
 
 # the paper's protocol (maturation and `replicate`): its amounts of experience, which the
@@ -148,7 +197,8 @@ def resolve(params: dict) -> dict:
             p[key] = default
     layout = _layout(p["layout"])
     k = len(layout.goals)
-    side = _layout_defaults(p["layout"])
+    side = _check_sidecar(_layout_defaults(p["layout"]), k)
+    _warn_far_goals(layout, p["max_steps"])
     if p["goal_prior"] is None:
         p["goal_prior"] = list(side.get("goal_prior", [1.0 / k] * k))
     if p["demos"] is None:

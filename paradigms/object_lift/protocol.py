@@ -55,8 +55,8 @@ def parse_styles(key: str, text: str) -> list[str]:
 parse_styles.accepts = "comma-separated: " + " | ".join(STYLES)
 
 SETTINGS = {
-    "demos": Setting(25, parse_int(0), "human lift demonstrations"),
-    "iterations": Setting(40, parse_int(1), "robot tries"),
+    "demos": Setting(25, parse_int(0, 1000), "human lift demonstrations"),
+    "iterations": Setting(40, parse_int(1, 10_000), "robot tries"),
     "styles": Setting(list(STYLES), parse_styles, "lift styles the human uses (comma list)"),
     "epsilon": Setting(0.0, parse_float(), "Viterbi threshold: normalised log likelihood for joining a model"),
     "hmm_states": Setting(5, parse_int(1, 50), "hidden states per action HMM"),
@@ -75,8 +75,8 @@ SETTINGS = {
     "robot_scale": Setting(0.6, parse_float(0.05, 20.0), "robot workspace scale"),
     "map_frames": Setting(True, parse_bool, "map observed states through O_h and O_r"),
     "max_actions": Setting(32, parse_int(2, 1000), "capacity of the action library"),
-    "push_train": Setting(5, parse_int(1), "training pushes per direction"),
-    "push_demos": Setting(20, parse_int(1), "classified pushes per direction"),
+    "push_train": Setting(5, parse_int(1, 1000), "training pushes per direction"),
+    "push_demos": Setting(20, parse_int(1, 10_000), "classified pushes per direction"),
     # no schedule here: the protocol is the experience. Every term is always used (Eq. 5
     # and Eq. 9 as written); the stage is measured from what was learned
     **{k: development.MODE_SETTINGS[k] for k in ("development", "usable_evidence")},
