@@ -139,9 +139,10 @@ def test_di_near_dt_and_device_below_at_every_threshold(lived18):
         assert stats.ttest_ind(di, dev, equal_var=False).pvalue < 0.001, th
 
 
-def test_re_enactment_rises_from_12_to_24_months():
-    s = _experience([12, 18, 24], 12, conditions=["demonstration_intention"])
+def test_re_enactment_rises_from_12_to_24_months(lived18):
+    s = _experience([12, 24], 12, conditions=["demonstration_intention"])
     m = s.groupby("age_months").target_acts.mean()
+    m[18.0] = _g(lived18, "demonstration_intention").mean()       # 16 at 18 months
     assert m[12] < m[18] - 0.5 and m[18] < m[24]
     assert m[12] < m[24] - 1.0
 

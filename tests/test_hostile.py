@@ -146,19 +146,7 @@ def test_a_goal_beyond_max_steps_is_warned_about(cli, tmp_path):
 
 def test_a_layout_edited_before_the_resume_is_refused_by_name(cli, tmp_path, maze, monkeypatch):
     out = tmp_path / "o"
-    from infantsim.lab import runner
-    real = runner.run_one
-    calls = {"n": 0}
-
-    def stop_after_one(s):
-        calls["n"] += 1
-        if calls["n"] > 1:
-            raise KeyboardInterrupt
-        return real(s)
-    monkeypatch.setattr(runner, "run_one", stop_after_one)
-    status, _, err = cli(*run(out, "--set", f"layout={maze}"))
-    assert status == 130 and (out / "maze_world.parts").is_dir()
-    monkeypatch.setattr(runner, "run_one", real)
+    assert _parts_with_one_done(cli, out, monkeypatch, "--set", f"layout={maze}").is_dir()
     maze.write_text(maze.read_text().replace("#1......#", "#1...#..#"))
     err = refused(cli, *run(out, "--set", f"layout={maze}"))
     assert str(maze) in err and "changed" in err
@@ -209,7 +197,8 @@ def test_report_on_edited_tables(cli, tmp_path, done):
     assert "no results" in refused(cli, "report", tmp_path / "nothing")
 
 
-def _parts_with_one_done(cli, out, monkeypatch):
+def _parts_with_one_done(cli, out, monkeypatch, *extra):
+    """A run stopped (Ctrl-C) after its first subject: its parts folder."""
     from infantsim.lab import runner
     real = runner.run_one
     calls = {"n": 0}
@@ -220,7 +209,7 @@ def _parts_with_one_done(cli, out, monkeypatch):
             raise KeyboardInterrupt
         return real(s)
     monkeypatch.setattr(runner, "run_one", stop_after_one)
-    assert cli(*run(out))[0] == 130
+    assert cli(*run(out, *extra))[0] == 130
     monkeypatch.setattr(runner, "run_one", real)
     return out / "maze_world.parts"
 

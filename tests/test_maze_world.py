@@ -12,16 +12,17 @@ import pytest
 from infantsim.lab import registry
 from infantsim.lab.runner import plan, run_subjects
 
+from helpers import infants
+
 DATA = Path(__file__).parent / "data"
 
 
 def batch(ages, n=30, seed=1, **sets):
+    """The paper's protocol: each age's measures as arrays."""
     sets.setdefault("development", "maturation")
-    p = registry.get("maze_world")
-    subjects = plan(p, n, seed, ages=ages, overrides={k: str(v) for k, v in sets.items()})
-    results = run_subjects(subjects, workers=2, progress=False)
-    return {a: {m: np.array([r.measures[m] for s, r in zip(subjects, results) if s.age_months == a])
-                for m in p.measures} for a in ages}
+    df = infants("maze_world", n, ages, seed=seed, **sets)
+    return {a: {m: df.loc[df.age_months == a, m].to_numpy(dtype=float)
+                for m in registry.get("maze_world").measures} for a in ages}
 
 
 @pytest.fixture(scope="module")
