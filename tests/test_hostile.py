@@ -85,9 +85,11 @@ def test_every_whole_number_setting_shows_its_maximum():
 def test_subjects_and_workers_have_limits(cli, tmp_path, capsys):
     assert "100,000" in refused(cli, "run", "maze_world", "--subjects", 10**12, "--out", tmp_path / "o")
     assert "256" in refused(cli, "run", "maze_world", "--workers", 1000, "--out", tmp_path / "o")
-    status, _, err = cli("run", "maze_world", "--subjects", "1", "--age", "18", "--workers", "64",
+    from infantsim.lab.runner import default_workers
+    more = min(default_workers() + 1, 256)
+    status, _, err = cli("run", "maze_world", "--subjects", "1", "--age", "18", "--workers", more,
                          "--no-progress", "--out", tmp_path / "o")
-    assert status == 0 and "note: --workers 64 is more than this machine's" in err
+    assert status == 0 and f"note: --workers {more} is more than this machine's" in err
 
 
 def test_duplicates_and_an_empty_out_are_refused(cli, tmp_path):

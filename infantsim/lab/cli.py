@@ -335,13 +335,14 @@ def _check_run_args(args) -> None:
 
 
 def _input_files(subjects) -> dict[str, str]:
-    """The SHA-256 of every input file the run's settings name (a layout and its sidecar),
-    so that a resume refuses a file that changed in between."""
+    """The SHA-256 of every input file the run's settings name (a path: a layout and its
+    sidecar), so that a resume refuses a file that changed in between."""
     from ..records import sha256
     files = {}
     for params in {s.condition: s.params for s in subjects}.values():
         for v in params.values():
-            if isinstance(v, str) and v and Path(v).is_file():
+            if (isinstance(v, str) and ("/" in v or Path(v).suffix in (".txt", ".json", ".csv"))
+                    and Path(v).is_file()):
                 for f in (Path(v), Path(v).with_suffix(".json")):
                     if f.is_file():
                         files[str(f)] = sha256(f)

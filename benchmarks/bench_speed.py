@@ -1,0 +1,110 @@
+"""Issue 15's speed targets, each measured as a ratio against a base commit in the same run.
+
+    python benchmarks/bench_speed.py [--base 38249e8] [--json FILE] [--skip-battery]
+
+The base commit is checked out into a temporary git worktree with its own virtual
+environment (pip, from the package index); then, alternately, the base and this tree:
+- the default battery, `infantsim run` on 2 workers (target < 60 s);
+- one decision (Eq. 5) plus one intent update (Eq. 8, per-step and accumulated) in the
+  paper maze, `bench_maze.decision_and_intent` (target <= 20 µs per step);
+- `pettingzoo.test.parallel_api_test` on gaze following, 1,000 cycles (target <= 10 s).
+It prints a table and, with --json, writes the numbers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+DECISION = """
+import sys, json
+sys.path.insert(0, "benchmarks")
+import bench_maze
+decision, intent = bench_maze.decision_and_intent(0)
+print(json.dumps({"decision_us": decision * 1e6, "intent_us": intent * 1e6}))
+"""
+GAZE = """
+import time, pettingzoo
+try:
+    import infantsim.paradigms
+except ImportError:
+    import paradigms
+from pettingzoo.test import parallel_api_test
+env = pettingzoo.make("parallel", "infantsim/gaze_following-v0")
+t = time.perf_counter()
+parallel_api_test(env, num_cycles=1000)
+print(time.perf_counter() - t)
+"""
+
+
+def base_tree(base: str, work: Path) -> tuple[Path, Path]:
+    """The base commit's worktree and the python of a venv with it installed."""
+    tree = work / "base"
+    subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree), base],
+                   check=True, capture_output=True)
+    subprocess.run([sys.executable, "-m", "venv", str(work / "venv")], check=True)
+    py = work / "venv" / "bin" / "python"
+    subprocess.run([str(py), "-m", "pip", "install", "-q", "-e", str(tree)], check=True)
+    return tree, py
+
+
+def timed(cmd, cwd) -> tuple[float, str]:
+    t = time.perf_counter()
+    r = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True)
+    if r.returncode != 0:
+        raise SystemExit(f"{' '.join(map(str, cmd))} failed:\n{r.stderr[-2000:]}")
+    return time.perf_counter() - t, r.stdout
+
+
+def measure(py: Path, tree: Path, out: Path, battery: bool) -> dict:
+    res = {}
+    if battery:
+        cli = [str(py.parent / "infantsim"), "run", "--workers", "2", "--no-progress",
+               "--out", str(out)]
+        res["battery_seconds"], _ = timed(cli, tree)
+    _, text = timed([str(py), "-c", DECISION], tree)
+    res.update(json.loads(text.strip().splitlines()[-1]))
+    res["decision_plus_intent_us"] = res["decision_us"] + res["intent_us"]
+    _, text = timed([str(py), "-c", GAZE], tree)
+    res["gaze_api_1000_seconds"] = float(text.strip().splitlines()[-1])
+    return res
+
+
+TARGETS = {"battery_seconds": ("the default battery, 2 workers", "< 60 s"),
+           "decision_plus_intent_us": ("decision + intent update per step, paper maze", "<= 20 µs"),
+           "gaze_api_1000_seconds": ("parallel_api_test, gaze following, 1,000 cycles", "<= 10 s")}
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--base", default="38249e8")
+    ap.add_argument("--json", default=None)
+    ap.add_argument("--skip-battery", action="store_true")
+    args = ap.parse_args(argv)
+    with tempfile.TemporaryDirectory() as d:
+        work = Path(d)
+        tree, base_py = base_tree(args.base, work)
+        try:
+            base = measure(base_py, tree, work / "out-base", not args.skip_battery)
+            here = measure(Path(sys.executable), ROOT, work / "out-here", not args.skip_battery)
+        finally:
+            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)],
+                           capture_output=True)
+    print(f"| quantity | {args.base} | this tree | ratio | target |\n| --- | --- | --- | --- | --- |")
+    for k, (what, target) in TARGETS.items():
+        if k in here:
+            print(f"| {what} | {base[k]:.3g} | {here[k]:.3g} | {base[k] / here[k]:.2f}× | {target} |")
+    if args.json:
+        Path(args.json).write_text(json.dumps({"base": args.base, "base_results": base,
+                                               "results": here}, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()
