@@ -176,7 +176,10 @@ def _execute_pool(subjects, workers):
                 f.cancel()
             for proc in list(getattr(pool, "_processes", {}).values()):
                 proc.kill()                     # they ignore SIGTERM
-        pool.shutdown(wait=not pending, cancel_futures=True)
+        # wait even when interrupted: the workers are dead, so this is quick, and it lets
+        # the pool's manager thread end before the interpreter does (else its atexit
+        # wake-up can hit a closed pipe and print a traceback)
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _execute_dask(subjects, workers, scheduler):
