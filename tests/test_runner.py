@@ -16,6 +16,7 @@ SMALL = {name: ["--subjects", "2", "--age", str(registry.get(name).default_ages[
                 "--condition", *list(registry.get(name).default_conditions)[:2]]
          for name in registry.paradigms()}
 CHEAP = {"object_lift": ["demos=8", "iterations=8", "push_train=2", "push_demos=4"],
+         "failed_intent": ["experience.watched_actions=0.2", "experience.object_play=0.2"],
          "body_babbling": ["reference_steps=4000", "babbling_steps=300", "held_out=200"]}
 for name, sets in CHEAP.items():
     for item in sets:
