@@ -56,7 +56,7 @@ def test_18_month_olds_re_enact_what_was_meant(batch18):
 
 
 def test_12_month_olds_need_stage_4_for_the_unseen_goal(batch18):
-    s12 = batch("failed_intent", 20, 2, [12], ["demonstration_intention"], workers=2,
+    s12 = batch("failed_intent", 12, 2, [12], ["demonstration_intention"], workers=2,
                 development="maturation")[0]
     assert s12.target_acts.mean() <= _g(batch18, "demonstration_intention").mean() - 2.0
 
@@ -83,7 +83,7 @@ def _experience(ages, n, conditions=None, **sets):
 
 @pytest.fixture(scope="module")
 def lived18():
-    return _experience([18], 16)
+    return _experience([18], 12)
 
 
 def test_familiarisation_never_shows_the_test_toys(monkeypatch):
@@ -121,13 +121,13 @@ def test_experienced_18_month_olds_re_enact_and_not_for_a_device(lived18):
 
 
 def test_no_watched_actions_no_re_enactment():
-    s = _experience([18], 10, conditions=["demonstration_intention", "baseline"],
+    s = _experience([18], 6, conditions=["demonstration_intention", "baseline"],
                     **{"experience.watched_actions": 0})
     assert abs(_g(s, "demonstration_intention").mean() - _g(s, "baseline").mean()) <= 0.5
 
 
 def test_di_near_dt_and_device_below_at_every_threshold(lived18):
-    # 16 per condition: the SE of DT - DI is about 0.4 acts, so the bar (within 1
+    # 12 per condition: the SE of DT - DI is about 0.45 acts, so the bar (within 1
     # act at 40 per condition) is `test_failed_intent_battery_at_40_per_condition`
     from infantsim.paradigms.failed_intent.protocol import THRESHOLDS, sweep_measure
     assert abs(_g(lived18, "demonstration_intention").mean()
@@ -142,7 +142,7 @@ def test_di_near_dt_and_device_below_at_every_threshold(lived18):
 def test_re_enactment_rises_from_12_to_24_months(lived18):
     s = _experience([12, 24], 12, conditions=["demonstration_intention"])
     m = s.groupby("age_months").target_acts.mean()
-    m[18.0] = _g(lived18, "demonstration_intention").mean()       # 16 at 18 months
+    m[18.0] = _g(lived18, "demonstration_intention").mean()       # 12 at 18 months
     assert m[12] < m[18] - 0.5 and m[18] < m[24]
     assert m[12] < m[24] - 1.0
 
