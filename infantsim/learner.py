@@ -386,7 +386,8 @@ class Learner:
         steps as independent draws: P(g) prod_t P(a_t|s_t,g) P(s_t|g), the per-step terms of
         Eq. 8 multiplied, P(g) once (our variant beside per-step Eq. 8; actions seen)."""
         logs = np.asarray(self.goal_logprior(), dtype=float)
-        for states, actions in map(lambda t: Trajectory(*t), trajectories):
+        for t in trajectories:
+            states, actions = t if isinstance(t, Trajectory) else Trajectory(*t)
             if len(states) > 1:
                 logs = logs + self._step_logliks(states, actions).sum(axis=1)
         return _normalise_logs(logs.tolist())

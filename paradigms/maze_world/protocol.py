@@ -116,16 +116,16 @@ def _layout(spec: str) -> Layout:
     return load_layout(spec)
 
 
-def _layout_defaults(spec: str) -> dict:
-    """Optional sidecar `<layout>.json` with default goal_prior and demos (checked in
-    `_check_sidecar` once the layout's goals are known)."""
+def _layout_defaults(spec: str) -> tuple[dict, str]:
+    """Optional sidecar `<layout>.json` with default goal_prior and demos, and where it
+    is (checked in `_check_sidecar` once the layout's goals are known)."""
     p = Path(spec)
     side = p.with_suffix(".json") if p.suffix == ".txt" else None
     if side is None or not (side.exists() or side.is_symlink()):
         res = resources.files("infantsim.stimuli").joinpath("layouts", spec + ".json")
         if not res.is_file():
-            return {}
-        return json.loads(res.read_text())
+            return {}, "(none)"
+        return json.loads(res.read_text()), f"(shipped) {spec}.json"
     try:
         data = json.loads(read_input(side, "layout sidecar"))
     except ValueError as e:
@@ -133,17 +133,15 @@ def _layout_defaults(spec: str) -> dict:
     if not isinstance(data, dict):
         raise InfantsimError(f"layout sidecar {side}: expected an object such as "
                              '{"goal_prior": [0.5, 0.5], "demos": [5, 5]}')
-    return {**data, "_path": str(side)}
+    return data, str(side)
 
 
-def _check_sidecar(side: dict, k: int) -> dict:
+def _check_sidecar(side: dict, path: str, k: int) -> dict:
     """Each field of a sidecar: goal_prior, k probabilities summing to 1; demos, k whole
     numbers 0 to 1000; description, a text. Anything else is refused by name."""
-    where = f"layout sidecar {side.get('_path', '(shipped)')}"
+    where = f"layout sidecar {path}"
     out = {}
     for key, value in side.items():
-        if key == "_path":
-            continue
         if key == "description":
             if not isinstance(value, str):
                 raise InfantsimError(f"{where}: description must be a text")
@@ -166,11 +164,17 @@ def _check_sidecar(side: dict, k: int) -> dict:
     return out
 
 
-def _warn_far_goals(layout: Layout, max_steps: int) -> None:
-    """A goal farther from the start than max_steps can never be reached: say so."""
+@functools.lru_cache(maxsize=16)
+def _goal_distances(spec: str) -> tuple[int, ...]:
+    """Each goal's step distance from the start (one search per layout, not per resolve)."""
+    layout = _layout(spec)
     dist = distances_from(layout.free, layout.start)
-    far = [(i + 1, int(dist[y - 1, x - 1])) for i, (x, y) in enumerate(layout.goals)
-           if dist[y - 1, x - 1] > max_steps]
+    return tuple(int(dist[y - 1, x - 1]) for x, y in layout.goals)
+
+
+def _warn_far_goals(layout: Layout, spec: str, max_steps: int) -> None:
+    """A goal farther from the start than max_steps can never be reached: say so."""
+    far = [(i + 1, d) for i, d in enumerate(_goal_distances(spec)) if d > max_steps]
     if far:
         g, d = far[0]
         warnings.warn(InfantsimWarning(
@@ -197,8 +201,8 @@ def resolve(params: dict) -> dict:
             p[key] = default
     layout = _layout(p["layout"])
     k = len(layout.goals)
-    side = _check_sidecar(_layout_defaults(p["layout"]), k)
-    _warn_far_goals(layout, p["max_steps"])
+    side = _check_sidecar(*_layout_defaults(p["layout"]), k)
+    _warn_far_goals(layout, p["layout"], p["max_steps"])
     if p["goal_prior"] is None:
         p["goal_prior"] = list(side.get("goal_prior", [1.0 / k] * k))
     if p["demos"] is None:
