@@ -23,6 +23,8 @@ what "no action" means (stay put, hold still, keep the same frame).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
@@ -102,6 +104,9 @@ class DyadEnv(ParallelEnv):
         if isinstance(space, spaces.Discrete):
             ok = isinstance(action, (int, np.integer)) and 0 <= action < space.n
             hint = f"use 0..{space.n - 1}"
+        elif (type(action) is tuple and space.shape == (len(action),)
+              and all(type(v) is float and math.isfinite(v) for v in action)):
+            return                              # the common case, checked without numpy
         else:
             try:
                 a = np.asarray(action, dtype=float)

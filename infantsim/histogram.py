@@ -55,7 +55,7 @@ class SparseHistogram:
         condition is treated as uniform, so no probability is ever NaN.
     """
 
-    __slots__ = ("n_outcomes", "alpha", "_rows", "_totals", "_frozen", "_effective")
+    __slots__ = ("n_outcomes", "alpha", "_rows", "_totals", "_frozen", "_effective", "version")
 
     def __init__(self, n_outcomes: int, alpha: float = 1.0):
         if int(n_outcomes) < 1:
@@ -68,6 +68,7 @@ class SparseHistogram:
         self._totals: dict[int, float] = {}
         self._frozen = None          # sorted arrays for vectorised reads; reset on learning
         self._effective = 0.0        # effective observations, for `evidence`
+        self.version = 0             # counts learning events, for readers' caches
 
     # ---- learning -------------------------------------------------------------------
     def add(self, condition: int, outcome: int, weight: float = 1.0,
@@ -75,6 +76,7 @@ class SparseHistogram:
         """Add one (weighted) observation; the scalar fast path. `effective`: how many
         effective observations it is (default: its weight)."""
         self._frozen = None
+        self.version += 1
         self._effective += weight if effective is None else effective
         row = self._rows.get(condition)
         if row is None:
@@ -97,6 +99,7 @@ class SparseHistogram:
             raise InfantsimError(f"outcome outside the declared support 0..{self.n_outcomes - 1}")
         w = np.ones(c.size) if weights is None else np.asarray(weights, dtype=float).ravel()
         self._frozen = None
+        self.version += 1
         self._effective += float(w.sum()) if effective is None else float(effective)
         keys, inverse = np.unique(c * self.n_outcomes + o, return_inverse=True)
         sums = np.bincount(inverse, weights=w)
@@ -128,6 +131,18 @@ class SparseHistogram:
         if denom <= 0.0:
             return 1.0 / self.n_outcomes
         return (row.get(outcome, 0.0) + self.alpha) / denom
+
+    def prob_row(self, condition: int) -> list[float]:
+        """`prob(condition, o)` for every outcome o, as a list (for small supports)."""
+        row = self._rows.get(condition)
+        k = self.n_outcomes
+        if row is None:
+            return [1.0 / k] * k
+        denom = self._totals[condition] + self.alpha * k
+        if denom <= 0.0:
+            return [1.0 / k] * k
+        alpha, get = self.alpha, row.get
+        return [(get(o, 0.0) + alpha) / denom for o in range(k)]
 
     def probs(self, condition: int) -> np.ndarray:
         """The dense distribution over the whole support (use for small supports)."""

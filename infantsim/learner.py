@@ -89,8 +89,14 @@ def _normalise_logs(logs: list[float]) -> np.ndarray:
     m = max(logs)
     if m == -math.inf:
         return np.full(len(logs), 1.0 / len(logs))
-    p = np.exp(np.array(logs) - m)
-    return p / p.sum()
+    p = np.array(logs)
+    p -= m
+    np.exp(p, out=p)
+    p /= _sum(p)
+    return p
+
+
+_sum = np.add.reduce
 
 
 class Learner:
@@ -141,6 +147,7 @@ class Learner:
         self.action_selection = action_selection
         self._trail: list[int] = []
         self._uses: tuple[bool, bool, bool] | None = None     # cache, reset on learning
+        self._goal_logs = None                                 # (key, log P(g)), cached
 
     # ---- evidence, and which terms are used -----------------------------------------
     def evidence(self) -> dict[str, float]:
@@ -248,14 +255,20 @@ class Learner:
     # ---- action selection, Eq. 1-5 --------------------------------------------------
     def action_posterior(self, s: int, s_next: int, g: int) -> np.ndarray:
         """P(a|s,s',g) ∝ P(s'|s,a) P(a|s,g), Eq. 5. Uniform if no action can reach s'."""
-        c = self._code(s, g)
-        fwd, pri = self.forward.prob, self.prior.prob
-        w = [fwd(s, a, s_next) * (pri(c, a) if self.uses_prior_model else 1.0)
-             for a in range(self.n_actions)]
+        w = self._action_weights(s, s_next, g)
         z = sum(w)
         if z <= 0.0:
             return np.full(self.n_actions, 1.0 / self.n_actions)
         return np.array(w) / z
+
+    def _action_weights(self, s: int, s_next: int, g: int) -> list[float]:
+        """P(s'|s,a) P(a|s,g) for every a, unnormalised (Eq. 5)."""
+        probs_to = getattr(self.forward, "probs_to", None)    # a model may only have prob
+        fwd = (probs_to(s, s_next) if probs_to is not None
+               else [self.forward.prob(s, a, s_next) for a in range(self.n_actions)])
+        if not self.uses_prior_model:
+            return fwd
+        return [f * p for f, p in zip(fwd, self.prior.prob_row(self._code(s, g)))]
 
     def begin_episode(self) -> None:
         """Forget the trail of own states (call before each imitation trial)."""
@@ -281,8 +294,7 @@ class Learner:
         c = self._code(s, g)
         if self.prior.total(c) > 0.0:
             pred: dict[int, float] = {}
-            for a in range(self.n_actions):
-                pa = self.prior.prob(c, a)
+            for a, pa in enumerate(self.prior.prob_row(c)):
                 for s2, p in self.forward.predict(s, a).items():
                     pred[s2] = pred.get(s2, 0.0) + pa * p
             pred.pop(s, None)
@@ -309,12 +321,14 @@ class Learner:
         target = self.desired_next_state(s, g)
         if target is None:
             return self.babble(rng)
-        post = self.action_posterior(s, target, g)
         if self.action_selection == "sample":
-            return int(rng.choice(self.n_actions, p=post))
-        best = post.max()
-        ties = np.flatnonzero(post >= best - 1e-12)
-        return int(ties[0] if len(ties) == 1 else rng.choice(ties))
+            return int(rng.choice(self.n_actions, p=self.action_posterior(s, target, g)))
+        w = self._action_weights(s, target, g)     # the MAP action, as action_posterior
+        z = sum(w)                                 # would give it, without numpy
+        post = [x / z for x in w] if z > 0.0 else [1.0 / self.n_actions] * self.n_actions
+        best = max(post)
+        ties = [a for a, x in enumerate(post) if x >= best - 1e-12]
+        return ties[0] if len(ties) == 1 else int(rng.choice(ties))
 
     # ---- intent inference, Eq. 6-8 --------------------------------------------------
     def intent_loglik(self, s: int, a: int | None, s_next: int,
@@ -324,36 +338,60 @@ class Learner:
         With a = None (actions not observed) the first two terms become
         sum_a P(s'|s,a) P(a|s,g): the forward model then matters. Locked terms drop out.
         """
-        logs = []
-        fwd = self.forward.prob
         if a is not None:
-            pf = fwd(s, a, s_next)
-            lf = _log(pf)
-        else:
-            fa = [fwd(s, b, s_next) for b in range(self.n_actions)]
+            return self._loglik_seen(s, a, s_next, state_term)
+        fwd = self.forward.prob
+        uses_prior, uses_state, _ = self._terms_used()
+        logs = []
+        fa = [fwd(s, b, s_next) for b in range(self.n_actions)]
         for g in range(self.n_goals):
             c = self._code(s, g)
-            if a is not None:
-                l = lf + (_log(self.prior.prob(c, a)) if self.uses_prior_model else 0.0)
-            elif self.uses_prior_model:
+            if uses_prior:
                 m = sum(fb * self.prior.prob(c, b) for b, fb in enumerate(fa))
                 l = _log(m)
             else:
                 m = sum(fa) / self.n_actions
                 l = _log(m)
-            if state_term and self.uses_state_model:
+            if state_term and uses_state:
                 l += _log(self.state_model.prob(g, s))
             logs.append(l)
         return logs
 
+    def _loglik_seen(self, s: int, a: int, s_next: int, state_term: bool,
+                     plus: list[float] | None = None) -> list[float]:
+        """`intent_loglik` with the action seen, in one pass over the goals (the hot path
+        of intent inference); `plus[g]` is added last, as a caller adding it would."""
+        uses_prior, uses_state, _ = self._terms_used()
+        state_term = state_term and uses_state
+        lf, base = _log(self.forward.prob(s, a, s_next)), s * self.n_goals
+        pri, sta, log, floor = self.prior.prob, self.state_model.prob, math.log, LOG_FLOOR
+        logs = []
+        for g in range(self.n_goals):
+            if uses_prior:
+                p = pri(base + g, a)
+                x = lf + (log(p) if p > 0.0 else floor)
+            else:
+                x = lf + 0.0
+            if state_term:
+                p = sta(g, s)
+                x += log(p) if p > 0.0 else floor
+            logs.append(x if plus is None else x + plus[g])
+        return logs
+
     def goal_logprior(self) -> list[float]:
-        if not self.uses_goal_prior:
-            return [0.0] * self.n_goals
-        return [_log(self.goal_prior.prob(0, g)) for g in range(self.n_goals)]
+        """log P(g) for every goal (zeros while the goal prior is not in use)."""
+        key = (self._terms_used(), self.goal_prior.version)
+        if self._goal_logs is None or self._goal_logs[0] != key:
+            logs = ([_log(self.goal_prior.prob(0, g)) for g in range(self.n_goals)]
+                    if key[0][2] else [0.0] * self.n_goals)
+            self._goal_logs = (key, logs)
+        return list(self._goal_logs[1])
 
     def intent(self, s: int, a: int | None, s_next: int) -> np.ndarray:
         """Per-step goal posterior P(g|s,a,s') of Eq. 8 (the paper's version)."""
         lp = self.goal_logprior()
+        if a is not None:
+            return _normalise_logs(self._loglik_seen(s, a, s_next, True, lp))
         return _normalise_logs([x + y for x, y in zip(self.intent_loglik(s, a, s_next), lp)])
 
     def intent_trajectory(self, states, actions) -> np.ndarray:
@@ -434,8 +472,16 @@ class IntentTracker:
             if lrn.uses_state_model:
                 self.log_post = [x + _log(lrn.state_model.prob(g, s))
                                  for g, x in enumerate(self.log_post)]
-        ll = lrn.intent_loglik(s, a, s_next, state_term=False)
-        post = [x + y for x, y in zip(self.log_post, ll)]
+        if a is not None:
+            post = lrn._loglik_seen(s, a, s_next, False, self.log_post)
+        else:
+            post = [x + y for x, y in zip(self.log_post, lrn.intent_loglik(s, a, s_next, False))]
         m = max(post)
-        self.log_post = [x - m for x in post]   # keep it bounded
-        return _normalise_logs(self.log_post)
+        if m == -math.inf:
+            self.log_post = [x - m for x in post]
+            return _normalise_logs(self.log_post)
+        self.log_post = [x - m for x in post]   # keep it bounded; its maximum is now 0
+        p = np.array(self.log_post)
+        np.exp(p, out=p)
+        p /= _sum(p)
+        return p

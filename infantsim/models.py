@@ -31,6 +31,10 @@ class TabularForwardModel:
     def prob(self, s: int, a: int, s_next: int) -> float:
         return self.hist.prob(s * self.n_actions + a, s_next)
 
+    def probs_to(self, s: int, s_next: int) -> list[float]:
+        """P(s'|s,a) for every action a."""
+        return [self.prob(s, a, s_next) for a in range(self.n_actions)]
+
     def predict(self, s: int, a: int) -> dict[int, float]:
         """The observed next states of (s, a) with their probabilities."""
         c = s * self.n_actions + a
@@ -98,6 +102,7 @@ class EgocentricForwardModel:
         self.body, self.n_actions = body, int(n_actions)
         self.hist = SparseHistogram(body.n_effects, alpha)
         self._kernel: list[list[float]] | None = None
+        self._predicted: dict[tuple[int, int], dict[int, float]] = {}   # reset on learning
 
     def update(self, s, a, s_next, stream: bool = False) -> None:
         """Learn the effects of transitions (as `TabularForwardModel.update`)."""
@@ -106,7 +111,7 @@ class EgocentricForwardModel:
         a = np.asarray(a)[keep]
         n = runs(np.asarray(s)[keep], a, np.asarray(s_next)[keep]) if stream else None
         self.hist.update(a, e[keep], effective=n)
-        self._kernel = None
+        self._kernel, self._predicted = None, {}
 
     def kernel(self) -> np.ndarray:
         """The learned |A| x |effects| matrix, rows P(effect | a)."""
@@ -121,12 +126,21 @@ class EgocentricForwardModel:
         e = self.body.effect(s, s_next)
         return 0.0 if e < 0 else self._rows()[a][e]
 
+    def probs_to(self, s: int, s_next: int) -> list[float]:
+        """P(s'|s,a) for every action a (the effect is found once)."""
+        e = self.body.effect(s, s_next)
+        return [0.0] * self.n_actions if e < 0 else [row[e] for row in self._rows()]
+
     def predict(self, s: int, a: int) -> dict[int, float]:
-        out: dict[int, float] = {}
-        apply = self.body.apply
-        for e, p in enumerate(self._rows()[a]):
-            s2 = apply(s, e)
-            out[s2] = out.get(s2, 0.0) + p
+        """The next states of (s, a) with their probabilities (do not modify the dict)."""
+        out = self._predicted.get((s, a))
+        if out is None:
+            out = {}
+            apply = self.body.apply
+            for e, p in enumerate(self._rows()[a]):
+                s2 = apply(s, e)
+                out[s2] = out.get(s2, 0.0) + p
+            self._predicted[s, a] = out
         return out
 
     def samples(self, s: int, a: int) -> float:
@@ -158,6 +172,10 @@ class WatchedAndOwnForwardModel:
 
     def samples(self, s: int, a: int) -> float:
         return max(self.human.samples(s, a), self.robot.samples(s, a))
+
+    def probs_to(self, s: int, s_next: int) -> list[float]:
+        """P(s'|s,a) for every action a."""
+        return [self.prob(s, a, s_next) for a in range(self.human.n_actions)]
 
     def evidence(self) -> float:
         return max(self.human.evidence(), self.robot.evidence())

@@ -15,6 +15,7 @@ Head model (shared with the renderer in stimuli/faces.py): features on a unit sp
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -113,25 +114,47 @@ PAN_GRID = np.arange(-90.0, 90.5, 1.0)
 TILT_GRID = np.arange(-45.0, 45.5, 1.0)
 
 
-def pose_likelihood(img: np.ndarray, face: Face | None = None, sigma_px: float = 1.0,
-                    pans=PAN_GRID, tilts=TILT_GRID, jitter=(0.0, 0.0)):
-    """Likelihood over (tilt, pan) of the nose position (Fig. 7b); None if no face/nose.
-
-    sigma_px is the observer's positional noise; `jitter` (px) shifts the measured nose,
-    for an observer whose reading of the face is itself noisy."""
-    face = face or find_face(img)
-    if face is None:
-        return None
-    nose = _nose(img, face)
-    if nose is None:
-        return None
-    ox = (nose[0] + jitter[0] - face.cx) / face.radius
-    oy = -(nose[1] + jitter[1] - face.cy) / face.radius
+def _nose_surface(pans, tilts) -> tuple[np.ndarray, np.ndarray]:
+    """Where the nose appears (x, y in face radii) at each (tilt, pan) of the grid."""
+    if pans is PAN_GRID and tilts is TILT_GRID:
+        return _default_nose_surface()
     az, el, r = HEAD_FEATURES["nose"]
     P, T = np.meshgrid(np.radians(pans), np.radians(tilts))
     x, y, z = r * math.sin(az) * math.cos(el), r * math.sin(el), r * math.cos(az) * math.cos(el)
     x1, z1 = x * np.cos(P) + z * np.sin(P), -x * np.sin(P) + z * np.cos(P)
-    y2 = y * np.cos(T) + z1 * np.sin(T)
+    return x1, y * np.cos(T) + z1 * np.sin(T)
+
+
+@functools.cache
+def _default_nose_surface() -> tuple[np.ndarray, np.ndarray]:
+    """The default grid's surface, computed once (read-only)."""
+    out = _nose_surface(PAN_GRID.copy(), TILT_GRID.copy())
+    for a in out:
+        a.flags.writeable = False
+    return out
+
+
+def find_nose(img: np.ndarray, face: Face):
+    """The nose's centroid and area in pixels, (x, y, area), or None."""
+    return _nose(img, face)
+
+
+def pose_likelihood(img: np.ndarray, face: Face | None = None, sigma_px: float = 1.0,
+                    pans=PAN_GRID, tilts=TILT_GRID, jitter=(0.0, 0.0), nose=None):
+    """Likelihood over (tilt, pan) of the nose position (Fig. 7b); None if no face/nose.
+
+    sigma_px is the observer's positional noise; `jitter` (px) shifts the measured nose,
+    for an observer whose reading of the face is itself noisy. `nose`, from `find_nose`,
+    saves finding it again in the same image."""
+    face = face or find_face(img)
+    if face is None:
+        return None
+    nose = _nose(img, face) if nose is None else nose
+    if nose is None:
+        return None
+    ox = (nose[0] + jitter[0] - face.cx) / face.radius
+    oy = -(nose[1] + jitter[1] - face.cy) / face.radius
+    x1, y2 = _nose_surface(pans, tilts)
     s = sigma_px / face.radius
     ll = -((x1 - ox) ** 2 + (y2 - oy) ** 2) / (2 * s * s)
     L = np.exp(ll - ll.max())

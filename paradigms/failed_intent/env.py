@@ -37,6 +37,7 @@ from gymnasium import spaces
 
 from infantsim.envs import AGENTS, DyadEnv, env_functions
 from infantsim.errors import InfantsimError
+from infantsim.physics import position
 
 from .toys import FPS, TOYS, FamiliarToy, Scene
 
@@ -80,14 +81,13 @@ class FailedIntentEnv(DyadEnv):
         for a, act in actions.items():
             sc = self.scenes[a]
             if act is None:                   # no command: the hand stays, holding or not
-                sc.step_frame((sc.hand.position.x, sc.hand.position.y), sc.grip is not None,
-                              self.grip_force[a])
+                sc.step_frame(position(sc.hand), sc.grip is not None, self.grip_force[a])
             else:
-                x, y = float(np.clip(act[0], -0.5, 0.5)), float(np.clip(act[1], 0.0, 0.5))
+                x, y = min(max(float(act[0]), -0.5), 0.5), min(max(float(act[1]), 0.0), 0.5)
                 sc.step_frame((x, y), act[2] >= 0.5, self.grip_force[a])
-            first = sc.target_act() and not self.done_act[a]
-            self.done_act[a] = self.done_act[a] or sc.target_act()
-            rewards[a] = float(first)
+            done = sc.target_act()
+            rewards[a] = float(done and not self.done_act[a])
+            self.done_act[a] = self.done_act[a] or done
         return rewards, {}
 
     def draw(self) -> np.ndarray:

@@ -281,15 +281,17 @@ def run_experience(subject: Subject) -> SubjectResult:
                 pts.append(body_points(seen, who, rng))
             rho = body.correspondence(np.concatenate(pts))
             p_goal = rho * intent(learner, watched, p["intent"])
-        # both possible responses run from their own streams, so every threshold of the
-        # sweep is scored from the same physics
+        # both possible responses have their own streams, so every threshold of the
+        # sweep is scored from the same physics; a response that no threshold would
+        # choose is not run (its stream is drawn all the same)
         plans = {"pursue": [pursue] * 3,
                  "play": [HANDLE] * p["play_attempts"]}
-        seeds = rng.integers(2**63, size=2)
-        outcome = {k: respond(env, toy, plan, p, np.random.default_rng(int(sd)))
-                   for (k, plan), sd in zip(plans.items(), seeds)}
+        seeds = dict(zip(plans, rng.integers(2**63, size=2)))
         def choice(th: float, p_goal: float = p_goal) -> str:
             return "pursue" if demo is not None and p_goal > th else "play"
+        chosen = {choice(th) for th in (*THRESHOLDS, p["threshold"])}
+        outcome = {k: respond(env, toy, plans[k], p, np.random.default_rng(int(seeds[k])))
+                   for k in plans if k in chosen}
         for th in THRESHOLDS:
             totals[th] += outcome[choice(th)][0]
         done, latency = outcome[choice(p["threshold"])]

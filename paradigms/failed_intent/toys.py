@@ -21,8 +21,11 @@ from dataclasses import dataclass
 import numpy as np
 import pymunk
 
+from infantsim.physics import advance, distance, position, world_point
+
 G = 9.81
 FPS, SUBSTEPS = 40, 6
+DT = 1.0 / (FPS * SUBSTEPS)       # s, one physics step
 TOYS = ("dumbbell", "box", "prong", "cylinder", "square")
 # familiarisation toys, never the test toys: a block to put on a platform, a block to drop
 # into a cup; their geometry is drawn anew for every episode (`FamiliarToy`)
@@ -83,6 +86,7 @@ class Scene:
         self.parts: dict[str, pymunk.Body] = {}
         self.joints: dict[str, pymunk.Constraint] = {}
         self.record = {"button_depth": 0.0}
+        self._join = None
         getattr(self, f"_build_{toy}")()
         self.part_site = PART_SITE.get(toy, getattr(self, "goal_site", None))
 
@@ -112,6 +116,7 @@ class Scene:
         join = pymunk.DampedSpring(left, right, (0.025, 0.0), (-0.025, 0.0), 0.0, 2000.0, 5.0)
         self.space.add(join)
         self.joints.update(join=join)
+        self._join = (join, left, tuple(join.anchor_a), right, tuple(join.anchor_b), join.stiffness)
         self.break_force = 6.0
         self.goal_site = (0.2, 0.02)
 
@@ -215,10 +220,10 @@ class Scene:
         if (body.position - self.hand.position).length > 0.03:
             return
         k = 400.0
-        spring = pymunk.DampedSpring(self.hand, body, (0, 0), body.world_to_local(self.hand.position),
-                                     0.0, k, 0.5)
+        anchor = body.world_to_local(self.hand.position)
+        spring = pymunk.DampedSpring(self.hand, body, (0, 0), anchor, 0.0, k, 0.5)
         self.space.add(spring)
-        self.grip = (spring, force)
+        self.grip = (spring, force, body, tuple(spring.anchor_b), k)
 
     def _release(self) -> None:
         if self.grip is not None:
@@ -226,21 +231,26 @@ class Scene:
             self.grip = None
 
     def _check(self) -> None:
+        """After every physics step: a grip too weak slips, the dumbbell's halves come
+        apart above their break force, the box's button records its depth."""
         if self.grip is not None:
-            spring, force = self.grip
-            a = self.hand.position
-            b = spring.b.local_to_world(spring.anchor_b)
-            if spring.stiffness * (a - b).length > force:
+            spring, force, body, anchor, k = self.grip
+            if k * distance(position(self.hand), world_point(body, anchor)) > force:
                 self._release()                            # the hand slips off
-        if self.toy == "dumbbell" and "join" in self.joints:
-            j = self.joints["join"]
-            stretch = (j.a.local_to_world(j.anchor_a) - j.b.local_to_world(j.anchor_b)).length
-            if j.stiffness * stretch > self.break_force:
+        if self._join is not None:
+            j, a, anchor_a, b, anchor_b, k = self._join
+            if k * distance(world_point(a, anchor_a), world_point(b, anchor_b)) > self.break_force:
                 self.space.remove(j)
                 del self.joints["join"]
+                self._join = None
         if self.toy == "box":
-            depth = self.rest_button - self.parts["button"].position.y
+            depth = self.rest_button - position(self.parts["button"])[1]
             self.record["button_depth"] = max(self.record["button_depth"], depth)
+
+    def _checks(self):
+        """`_check`, or None when it has nothing to do (no grip, no joint, no button)."""
+        return self._check if (self.grip is not None or self._join is not None
+                               or self.toy == "box") else None
 
     def step_frame(self, target, grip: bool, grip_force: float) -> None:
         """One control frame (1/FPS s): move the hand towards target, grip or let go."""
@@ -250,10 +260,7 @@ class Scene:
             self._release()
         self.hand.velocity = ((target[0] - self.hand.position.x) * FPS,
                               (target[1] - self.hand.position.y) * FPS)
-        dt = 1.0 / (FPS * SUBSTEPS)
-        for _ in range(SUBSTEPS):
-            self.space.step(dt)
-            self._check()
+        advance(self.space, DT, SUBSTEPS, self._checks())
 
     def hand_path(self, keyframes: list[Keyframe]):
         """(frame targets, grips) of a motor program, one per control frame."""
@@ -274,12 +281,9 @@ class Scene:
             seen.append((self.hand.position.x, self.hand.position.y))
             self.seen.append(self.view())
         self._release()
-        dt = 1.0 / (FPS * SUBSTEPS)
         self.hand.velocity = (0, 0)
         self.hand.position = (-0.3, 0.35)
-        for _ in range(int(settle * FPS * SUBSTEPS)):
-            self.space.step(dt)
-            self._check()
+        advance(self.space, DT, int(settle * FPS * SUBSTEPS), self._checks())
         return seen
 
     # ---- the detector -------------------------------------------------------------------
@@ -306,9 +310,8 @@ class Scene:
     def view(self) -> tuple:
         """What an onlooker sees of the scene: (hand x, y, the moved part's x, y, whether
         the hand holds it); the box's button counts as held while the hand is on it."""
-        part = self.parts[PART[self.toy]].position
-        return (self.hand.position.x, self.hand.position.y, part.x, part.y,
-                self.grip is not None or self.toy == "box")
+        part, hand = self.parts[PART[self.toy]].position, self.hand.position
+        return (hand.x, hand.y, part.x, part.y, self.grip is not None or self.toy == "box")
 
     def state(self) -> np.ndarray:
         """Positions of every toy part and the hand (for observations)."""

@@ -54,7 +54,7 @@ from infantsim.histogram import SparseHistogram
 from infantsim.learner import Learner
 from infantsim.models import TabularForwardModel
 from infantsim.perception import (acuity_sigma_px, estimate_pose, eye_cue, find_face,
-                                  find_objects, likelihood_at, pose_likelihood)
+                                  find_nose, find_objects, likelihood_at, pose_likelihood)
 from infantsim.protocol import (Design, Measure, Paradigm, Pattern, Published, Setting,
                                 Subject, SubjectResult, counterbalance_setting, counterbalanced,
                                 parse_choice, parse_float, parse_int)
@@ -232,8 +232,9 @@ def perceive_and_look(img, learner: Learner, colour_prior: SparseHistogram, sigm
         return int(rng.integers(max(1, len(objects)))), "", float("nan"), None, objects
     cue = eye_cue(img, face)
     w = p_follow(learner, CUES.index(cue), pooling)
-    L = pose_likelihood(img, face, sigma_px=sigma, jitter=tuple(rng.normal(0.0, sigma, 2)))
-    exact = pose_likelihood(img, face)
+    nose = find_nose(img, face)
+    L = pose_likelihood(img, face, sigma_px=sigma, jitter=tuple(rng.normal(0.0, sigma, 2)), nose=nose)
+    exact = pose_likelihood(img, face, nose=nose)
     pose = estimate_pose(exact) if exact is not None else None
     area = np.array([o.area for o in objects])
     post = area / area.sum()

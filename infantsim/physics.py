@@ -1,0 +1,79 @@
+"""Stepping a pymunk space many times at the cost of the physics, not of the wrapper.
+
+`pymunk.Space.step` does per-call bookkeeping in Python (the mass check of new bodies,
+queued adds and removes, post-step callbacks) that costs more than the C step itself for
+our few-body scenes. Our scenes register no collision handlers or post-step callbacks,
+so after one full `step` has flushed that bookkeeping, calling Chipmunk's `cpSpaceStep`
+directly does exactly the same computation: the same bytes, about 3 times faster. The
+same holds for reading a point: `position` and `world_point` return the floats that
+`Body.position` and `Body.local_to_world` would, without building a Vec2d.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import pymunk
+
+try:                                    # pymunk's cffi binding; absent, use the public API
+    from pymunk._chipmunk import lib as _lib
+    _raw_step, _get_position, _to_world = (_lib.cpSpaceStep, _lib.cpBodyGetPosition,
+                                           _lib.cpBodyLocalToWorld)
+except (ImportError, AttributeError):   # pragma: no cover - another pymunk layout
+    _raw_step = None
+
+
+def position(body: pymunk.Body) -> tuple[float, float]:
+    """`body.position` as a tuple."""
+    if _raw_step is None:               # pragma: no cover
+        return tuple(body.position)
+    v = _get_position(body._body)
+    return v.x, v.y
+
+
+def world_point(body: pymunk.Body, local: tuple[float, float]) -> tuple[float, float]:
+    """`body.local_to_world(local)` as a tuple."""
+    if _raw_step is None:               # pragma: no cover
+        return tuple(body.local_to_world(local))
+    v = _to_world(body._body, local)
+    return v.x, v.y
+
+
+def distance(p: tuple[float, float], q: tuple[float, float]) -> float:
+    """|p - q|, computed as pymunk's `(p - q).length` is."""
+    return math.sqrt((p[0] - q[0]) ** 2 + (p[1] - q[1]) ** 2)
+
+
+def _queued(space: pymunk.Space) -> bool:
+    return bool(getattr(space, "_add_later", None) or getattr(space, "_remove_later", None)
+                or getattr(space, "_post_step_callbacks", None)
+                or getattr(space, "_bodies_to_check", None))
+
+
+def advance(space: pymunk.Space, dt: float, n: int,
+            after: Callable[[], None] | None = None) -> None:
+    """`n` steps of `dt`, calling `after()` (if given) after each, as
+    `for _ in range(n): space.step(dt); after()` would. `after` may remove things from
+    the space (removal outside a step is immediate), not add bodies."""
+    if n <= 0:
+        return
+    raw = getattr(space, "_space", None) if _raw_step is not None else None
+    if raw is None or _queued(space):
+        space.step(dt)                  # flushes the bookkeeping
+        if after is not None:
+            after()
+        n -= 1
+        if raw is None:
+            for _ in range(n):
+                space.step(dt)
+                if after is not None:
+                    after()
+            return
+    if after is None:
+        for _ in range(n):
+            _raw_step(raw, dt)
+    else:
+        for _ in range(n):
+            _raw_step(raw, dt)
+            after()
