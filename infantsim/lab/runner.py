@@ -106,8 +106,9 @@ BACKENDS = ("local", "dask")
 
 
 def chunks(subjects: Sequence[Subject], workers: int) -> list[list[Subject]]:
-    """Jobs of up to 16 subjects, at least 8 jobs per worker when there are enough."""
-    size = max(1, min(16, len(subjects) // (workers * 8)))
+    """Jobs of up to 16 subjects, at least 24 jobs per worker when there are enough (so
+    that the last jobs, which leave workers idle, are short)."""
+    size = max(1, min(16, len(subjects) // (workers * 24)))
     return [list(subjects[i:i + size]) for i in range(0, len(subjects), size)]
 
 

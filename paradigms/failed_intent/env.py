@@ -12,7 +12,9 @@ or a device traces the failed movement); then the infant acts on its own copy of
 | Render modes       | `human`, `rgb_array`, `ansi`                                 |
 
 Each step is one control frame (1/40 s, 6 physics steps). The reward is 1 on the step at
-which an agent's toy first reaches its target state.
+which an agent's toy first reaches its target state. A copy of the toy that no one acts
+on (action `None`) and whose parts are all still and free is not simulated for that
+step, as a physics engine lets resting bodies sleep.
 
 ### Arguments
 | argument | default | meaning |
@@ -80,7 +82,9 @@ class FailedIntentEnv(DyadEnv):
         rewards = {}
         for a, act in actions.items():
             sc = self.scenes[a]
-            if act is None:                   # no command: the hand stays, holding or not
+            if act is None and sc.at_rest():  # left alone and still: nothing to simulate
+                pass
+            elif act is None:                 # no command: the hand stays, holding or not
                 sc.step_frame(position(sc.hand), sc.grip is not None, self.grip_force[a])
             else:
                 x, y = min(max(float(act[0]), -0.5), 0.5), min(max(float(act[1]), 0.0), 0.5)

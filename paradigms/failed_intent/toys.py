@@ -86,7 +86,7 @@ class Scene:
         self.parts: dict[str, pymunk.Body] = {}
         self.joints: dict[str, pymunk.Constraint] = {}
         self.record = {"button_depth": 0.0}
-        self._join = None
+        self._join, self.frames = None, 0          # frames: control frames simulated
         getattr(self, f"_build_{toy}")()
         self.part_site = PART_SITE.get(toy, getattr(self, "goal_site", None))
 
@@ -213,8 +213,10 @@ class Scene:
                 "square": ("square", (-0.15, 0.0075))}[self.toy]
 
     def _try_grip(self, force: float) -> None:
+        if self.grip is not None:
+            return
         name, _ = self.grip_point()
-        if not name or self.grip is not None:
+        if not name:
             return
         body = self.parts[name]
         if (body.position - self.hand.position).length > 0.03:
@@ -258,9 +260,10 @@ class Scene:
             self._try_grip(grip_force)
         else:
             self._release()
-        self.hand.velocity = ((target[0] - self.hand.position.x) * FPS,
-                              (target[1] - self.hand.position.y) * FPS)
+        x, y = position(self.hand)
+        self.hand.velocity = ((target[0] - x) * FPS, (target[1] - y) * FPS)
         advance(self.space, DT, SUBSTEPS, self._checks())
+        self.frames += 1
 
     def hand_path(self, keyframes: list[Keyframe]):
         """(frame targets, grips) of a motor program, one per control frame."""
@@ -278,13 +281,22 @@ class Scene:
         seen, self.seen = [], []
         for target, grip in self.hand_path(keyframes):
             self.step_frame(target, grip, grip_force)
-            seen.append((self.hand.position.x, self.hand.position.y))
-            self.seen.append(self.view())
+            view = self.view()
+            seen.append(view[:2])
+            self.seen.append(view)
         self._release()
         self.hand.velocity = (0, 0)
         self.hand.position = (-0.3, 0.35)
         advance(self.space, DT, int(settle * FPS * SUBSTEPS), self._checks())
         return seen
+
+    def at_rest(self, speed: float = 1e-4) -> bool:
+        """Nothing holds or pulls a part and every part is still (below `speed` m/s, or
+        rad/s): left alone, the scene stays as it is."""
+        if self.grip is not None or self._join is not None or not self.frames:
+            return False                # (a new scene must first settle under gravity)
+        return all(b.velocity.length < speed and abs(b.angular_velocity) < speed
+                   for b in self.parts.values())
 
     # ---- the detector -------------------------------------------------------------------
     def target_act(self) -> bool:
@@ -310,8 +322,8 @@ class Scene:
     def view(self) -> tuple:
         """What an onlooker sees of the scene: (hand x, y, the moved part's x, y, whether
         the hand holds it); the box's button counts as held while the hand is on it."""
-        part, hand = self.parts[PART[self.toy]].position, self.hand.position
-        return (hand.x, hand.y, part.x, part.y, self.grip is not None or self.toy == "box")
+        return (*position(self.hand), *position(self.parts[PART[self.toy]]),
+                self.grip is not None or self.toy == "box")
 
     def state(self) -> np.ndarray:
         """Positions of every toy part and the hand (for observations)."""

@@ -28,6 +28,7 @@ import numpy as np
 import pymunk
 
 from infantsim.frames import Frame
+from infantsim.physics import advance, distance, position, world_point
 
 from .motions import BOX_H, BOX_W, FPS, SHOULDERS, fk
 
@@ -44,6 +45,7 @@ class LiftScene:
         if frame.rotation != 0.0 or frame.scale[0] != frame.scale[1]:
             raise ValueError("a physics frame needs rotation 0 and a uniform scale")
         self.frame, self.scale = frame, frame.scale[0]
+        self._origin = tuple(map(float, frame.offset))
         self.weight = BOX_MASS * G
         self.grip_force = grip * self.weight
         self.grip_torque = torque * self.weight * self.scale * BOX_W / 2
@@ -74,8 +76,9 @@ class LiftScene:
         self._place([0.0] * 4, first=True)
 
     def hand_world(self, k: int, angles) -> tuple[float, float]:
-        local = fk(angles[2 * k], angles[2 * k + 1], SHOULDERS[k])
-        return tuple(self.frame.to_world(local))
+        lx, ly = fk(float(angles[2 * k]), float(angles[2 * k + 1]), SHOULDERS[k])
+        # Frame.to_world with rotation 0 (checked in __init__), without numpy: the same floats
+        return lx * self.scale + self._origin[0], ly * self.scale + self._origin[1]
 
     def _place(self, angles, first: bool = False) -> None:
         for k, hb in enumerate(self.hands):
@@ -84,8 +87,10 @@ class LiftScene:
                 hb.position = target
                 self.speed[k] = 0.0
             else:
-                hb.velocity = ((target[0] - hb.position.x) * FPS, (target[1] - hb.position.y) * FPS)
-                self.speed[k] = hb.velocity.length / self.scale
+                x, y = position(hb)
+                v = ((target[0] - x) * FPS, (target[1] - y) * FPS)
+                hb.velocity = v
+                self.speed[k] = distance(v, (0.0, 0.0)) / self.scale
 
     def set_pose(self, angles) -> None:
         """Put the hands at a program's first frame without moving anything else."""
@@ -101,10 +106,8 @@ class LiftScene:
         """One control frame (1/FPS s): move the hands towards the joint angles."""
         self.angles = np.asarray(angles, dtype=float)
         self._place(self.angles)
-        dt = 1.0 / (FPS * SUBSTEPS)
-        for _ in range(SUBSTEPS):
-            self.space.step(dt)
-            self._check_grips()
+        advance(self.space, 1.0 / (FPS * SUBSTEPS), SUBSTEPS,
+                self._check_grips if self.grips != [None, None] else None)
         for hb in self.hands:
             hb.velocity = (0, 0)
         self._try_grasp()
@@ -123,17 +126,17 @@ class LiftScene:
                 rot = pymunk.DampedRotarySpring(hb, self.box, self.box.angle, k_rot,
                                                 0.1 * k_rot)
                 self.space.add(spring, rot)
-                self.grips[k] = (spring, rot)
+                self.grips[k] = (spring, rot, tuple(spring.anchor_a), tuple(spring.anchor_b),
+                                 spring.stiffness, rot.stiffness, rot.rest_angle)
 
     def _check_grips(self) -> None:
         for k, g in enumerate(self.grips):
             if g is None:
                 continue
-            spring, rot = g
-            a = self.hands[k].local_to_world(spring.anchor_a)
-            b = self.box.local_to_world(spring.anchor_b)
-            force = spring.stiffness * (a - b).length
-            torque = abs(rot.stiffness * (self.box.angle - rot.rest_angle))
+            spring, rot, anchor_a, anchor_b, k_lin, k_rot, rest = g
+            force = k_lin * distance(world_point(self.hands[k], anchor_a),
+                                     world_point(self.box, anchor_b))
+            torque = abs(k_rot * (self.box.angle - rest))
             if force > self.grip_force or torque > self.grip_torque:
                 self.space.remove(spring, rot)
                 self.grips[k] = None
