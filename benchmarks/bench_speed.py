@@ -77,9 +77,11 @@ def measure(py: Path, tree: Path, out: Path, battery: bool) -> dict:
     return res
 
 
-TARGETS = {"battery_seconds": ("the default battery, 2 workers", "< 60 s"),
-           "decision_plus_intent_us": ("decision + intent update per step, paper maze", "<= 20 µs"),
-           "gaze_api_1000_seconds": ("parallel_api_test, gaze following, 1,000 cycles", "<= 10 s")}
+TARGETS = {"battery_seconds": ("the default battery, 2 workers", "< 60 s", "s", lambda v: v < 60),
+           "decision_plus_intent_us": ("decision + intent update per step, paper maze", "≤ 20 µs",
+                                       "µs", lambda v: v <= 20),
+           "gaze_api_1000_seconds": ("parallel_api_test, gaze following, 1,000 cycles", "≤ 10 s", "s",
+                                     lambda v: v <= 10)}
 
 
 def main(argv=None) -> None:
@@ -97,13 +99,21 @@ def main(argv=None) -> None:
         finally:
             subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)],
                            capture_output=True)
-    print(f"| quantity | {args.base} | this tree | ratio | target |\n| --- | --- | --- | --- | --- |")
-    for k, (what, target) in TARGETS.items():
-        if k in here:
-            print(f"| {what} | {base[k]:.3g} | {here[k]:.3g} | {base[k] / here[k]:.2f}× | {target} |")
+    res = {"base": args.base, "base_results": base, "results": here}
+    print(readme_tables(res)[0], end="")
     if args.json:
-        Path(args.json).write_text(json.dumps({"base": args.base, "base_results": base,
-                                               "results": here}, indent=2) + "\n")
+        Path(args.json).write_text(json.dumps(res, indent=2) + "\n")
+
+
+def readme_tables(res: dict) -> list[str]:
+    """The table this benchmark prints, from its JSON (the README quotes it)."""
+    base, here = res["base_results"], res["results"]
+    out = f"| quantity | {res['base']} | this tree | ratio | target | met |\n| --- | --- | --- | --- | --- | --- |\n"
+    for k, (what, target, unit, ok) in TARGETS.items():
+        if k in here:
+            out += (f"| {what} | {base[k]:.3g} {unit} | {here[k]:.3g} {unit} | "
+                    f"{base[k] / here[k]:.2f}× | {target} | {'yes' if ok(here[k]) else 'no'} |\n")
+    return [out]
 
 
 if __name__ == "__main__":

@@ -73,9 +73,10 @@ def _check(kind, arg, block):
     if kind == "file":
         assert block.strip("`\n") == (ROOT / arg).read_text().strip("\n"), arg
         return
-    if kind == "json":
+    if kind == "json":      # benchmarks/results-NAME.json is rendered by bench_NAME.py
         sys.path.insert(0, str(ROOT / "benchmarks"))
-        spec = importlib.util.spec_from_file_location("bench_peers", ROOT / "benchmarks" / "bench_peers.py")
+        name = "bench_" + Path(arg).stem.removeprefix("results-")
+        spec = importlib.util.spec_from_file_location(name, ROOT / "benchmarks" / f"{name}.py")
         mod = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(mod)
         rendered = [_lines(t) for t in mod.readme_tables(json.loads((ROOT / arg).read_text()))]
