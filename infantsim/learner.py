@@ -147,7 +147,7 @@ class Learner:
         self.action_selection = action_selection
         self._trail: list[int] = []
         self._uses: tuple[bool, bool, bool] | None = None     # cache, reset on learning
-        self._goal_logs = None                                 # (key, log P(g)), cached
+        self._goal_logs = None                # (terms used, version, log P(g)), cached
 
     # ---- evidence, and which terms are used -----------------------------------------
     def evidence(self) -> dict[str, float]:
@@ -380,16 +380,21 @@ class Learner:
 
     def goal_logprior(self) -> list[float]:
         """log P(g) for every goal (zeros while the goal prior is not in use)."""
-        key = (self._terms_used(), self.goal_prior.version)
-        if self._goal_logs is None or self._goal_logs[0] != key:
+        return list(self._goal_logprior())
+
+    def _goal_logprior(self) -> list[float]:
+        """`goal_logprior`, cached until the goal prior learns (do not modify it)."""
+        uses, version = self._terms_used(), self.goal_prior.version
+        cached = self._goal_logs
+        if cached is None or cached[0] is not uses or cached[1] != version:
             logs = ([_log(self.goal_prior.prob(0, g)) for g in range(self.n_goals)]
-                    if key[0][2] else [0.0] * self.n_goals)
-            self._goal_logs = (key, logs)
-        return list(self._goal_logs[1])
+                    if uses[2] else [0.0] * self.n_goals)
+            self._goal_logs = cached = (uses, version, logs)
+        return cached[2]
 
     def intent(self, s: int, a: int | None, s_next: int) -> np.ndarray:
         """Per-step goal posterior P(g|s,a,s') of Eq. 8 (the paper's version)."""
-        lp = self.goal_logprior()
+        lp = self._goal_logprior()
         if a is not None:
             return _normalise_logs(self._loglik_seen(s, a, s_next, True, lp))
         return _normalise_logs([x + y for x, y in zip(self.intent_loglik(s, a, s_next), lp)])
