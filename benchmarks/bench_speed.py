@@ -9,6 +9,11 @@ environment (pip, from the package index); then, alternately, the base and this 
   paper maze, `bench_maze.decision_and_intent` (target <= 20 µs per step);
 - `pettingzoo.test.parallel_api_test` on gaze following, 1,000 cycles (target <= 10 s).
 It prints a table and, with --json, writes the numbers.
+
+    python benchmarks/bench_speed.py --per-subject
+
+prints instead, for this tree only, each paradigm's mean time per subject on one core
+(24 subjects spread over its default plan) and the battery's CPU-seconds it implies.
 """
 
 from __future__ import annotations
@@ -84,12 +89,39 @@ TARGETS = {"battery_seconds": ("the default battery, 2 workers", "< 60 s", "s", 
                                      lambda v: v <= 10)}
 
 
+def per_subject(sample: int = 24) -> list[tuple[str, int, float]]:
+    """(paradigm, subjects in its default plan, mean seconds per subject) on one core."""
+    from infantsim.lab import registry
+    from infantsim.lab.runner import plan, run_one
+    from infantsim.threads import single_threaded
+    single_threaded()
+    rows = []
+    for name in registry.paradigms():
+        p = registry.get(name)
+        subjects = plan(p, p.default_n, 0, None, None, {})
+        picked = subjects[::max(1, len(subjects) // sample)]
+        run_one(picked[0])                              # imports and caches warm
+        t = time.perf_counter()
+        for s in picked:
+            run_one(s)
+        rows.append((name, len(subjects), (time.perf_counter() - t) / len(picked)))
+    return rows
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--base", default="38249e8")
     ap.add_argument("--json", default=None)
     ap.add_argument("--skip-battery", action="store_true")
+    ap.add_argument("--per-subject", action="store_true")
     args = ap.parse_args(argv)
+    if args.per_subject:
+        rows = per_subject()
+        print("| paradigm | subjects | ms per subject | CPU-s |\n| --- | --- | --- | --- |")
+        for name, n, sec in rows:
+            print(f"| {name} | {n} | {sec * 1e3:.1f} | {sec * n:.1f} |")
+        print(f"| all | {sum(n for _, n, _ in rows)} | | {sum(s * n for _, n, s in rows):.1f} |")
+        return
     with tempfile.TemporaryDirectory() as d:
         work = Path(d)
         tree, base_py = base_tree(args.base, work)
