@@ -91,6 +91,11 @@ def _normalise_logs(logs: list[float]) -> np.ndarray:
         return np.full(len(logs), 1.0 / len(logs))
     p = np.array(logs)
     p -= m
+    return _exp_normalised(p)
+
+
+def _exp_normalised(p: np.ndarray) -> np.ndarray:
+    """exp(p) / sum exp(p), in place, for logs whose maximum is already 0."""
     np.exp(p, out=p)
     p /= _sum(p)
     return p
@@ -482,11 +487,7 @@ class IntentTracker:
         else:
             post = [x + y for x, y in zip(self.log_post, lrn.intent_loglik(s, a, s_next, False))]
         m = max(post)
-        if m == -math.inf:
-            self.log_post = [x - m for x in post]
-            return _normalise_logs(self.log_post)
         self.log_post = [x - m for x in post]   # keep it bounded; its maximum is now 0
-        p = np.array(self.log_post)
-        np.exp(p, out=p)
-        p /= _sum(p)
-        return p
+        if m == -math.inf:
+            return _normalise_logs(self.log_post)
+        return _exp_normalised(np.array(self.log_post))

@@ -93,8 +93,9 @@ def find_face(img: np.ndarray) -> Face | None:
     return Face(cx, cy, r, skin, disc, bool(hand))
 
 
-def _nose(img: np.ndarray, face: Face):
-    """Centroid of nose pixels: skin hue, darker than the skin (62% of its value)."""
+def find_nose(img: np.ndarray, face: Face):
+    """Centroid of nose pixels, (x, y, area), or None: skin hue, darker than the skin (62%
+    of its value)."""
     hsv = cv2.cvtColor(img, cv2.COLOR_BGR2HSV).astype(float)
     h, s, v = hsv[..., 0], hsv[..., 1], hsv[..., 2]
     sv = face.skin[2]
@@ -134,11 +135,6 @@ def _default_nose_surface() -> tuple[np.ndarray, np.ndarray]:
     return out
 
 
-def find_nose(img: np.ndarray, face: Face):
-    """The nose's centroid and area in pixels, (x, y, area), or None."""
-    return _nose(img, face)
-
-
 def pose_likelihood(img: np.ndarray, face: Face | None = None, sigma_px: float = 1.0,
                     pans=PAN_GRID, tilts=TILT_GRID, jitter=(0.0, 0.0), nose=None):
     """Likelihood over (tilt, pan) of the nose position (Fig. 7b); None if no face/nose.
@@ -149,7 +145,7 @@ def pose_likelihood(img: np.ndarray, face: Face | None = None, sigma_px: float =
     face = face or find_face(img)
     if face is None:
         return None
-    nose = _nose(img, face) if nose is None else nose
+    nose = find_nose(img, face) if nose is None else nose
     if nose is None:
         return None
     ox = (nose[0] + jitter[0] - face.cx) / face.radius

@@ -82,10 +82,9 @@ class FailedIntentEnv(DyadEnv):
         rewards = {}
         for a, act in actions.items():
             sc = self.scenes[a]
-            if act is None and sc.at_rest():  # left alone and still: nothing to simulate
-                pass
-            elif act is None:                 # no command: the hand stays, holding or not
-                sc.step_frame(position(sc.hand), sc.grip is not None, self.grip_force[a])
+            if act is None:                   # no command: the hand stays, holding or not
+                if not sc.at_rest():          # (left alone and still: nothing to simulate)
+                    sc.step_frame(position(sc.hand), sc.grip is not None, self.grip_force[a])
             else:
                 x, y = min(max(float(act[0]), -0.5), 0.5), min(max(float(act[1]), 0.0), 0.5)
                 sc.step_frame((x, y), act[2] >= 0.5, self.grip_force[a])
