@@ -50,9 +50,21 @@ def test_following_closed_eyes_fades_with_watched_closed_eye_turns(eyes):
     m = eyes[eyes.condition == "eyes_closed"].groupby("age_months")
     assert m.prop_correct.mean()[24.0] < m.prop_correct.mean()[8.0] - 0.1
     assert m.p_follow.mean()[24.0] < m.p_follow.mean()[8.0] - 0.1
-    # an infant who has never watched a closed-eye turn follows one at any age
-    never = gaze_batch(32, ["eyes_closed"], [24.0], closed_turn_share=0)
+    # an infant who has never seen closed eyes in others nor had its own shut while playing
+    # follows a closed-eye turn at any age
+    never = gaze_batch(32, ["eyes_closed"], [24.0], closed_turn_share=0, self_closed_share=0)
     assert never.prop_correct.mean() >= 0.9
+
+
+def test_own_closed_eyes_deepen_the_fall_like_me(eyes):
+    """The Like-Me route by default: an infant whose own eyes are never shut during object
+    play learns only from the closed-eye turns it watches, and follows them more at 11 and
+    24 months than the same infants (same seeds) who also felt their own."""
+    watched = gaze_batch(32, ["eyes_closed"], [11.0, 24.0], self_closed_share=0)
+    both = eyes[eyes.condition == "eyes_closed"]
+    for age in (11.0, 24.0):
+        assert (watched[watched.age_months == age].p_follow.mean()
+                > both[both.age_months == age].p_follow.mean() + 0.1), age
 
 
 @pytest.fixture(scope="module")
@@ -70,10 +82,10 @@ def test_gaze_battery_eyes_open_over_closed_at_10_11_and_headband_over_blindfold
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="the model's age differences between adjacent ages are "
-                   "smaller than sampling noise at 32 per cell (README: disagreements); it "
-                   "passes when the model meets the bar")
 def test_gaze_battery_fine_age_contrasts_at_32_per_cell(battery):
+    """Issue 11's bar at the battery's size and seed. Differences between adjacent ages are
+    near the sampling noise of 32 per cell: over seeds 0-9 all of these hold in 5 (README,
+    disagreements), so another seed may fail it."""
     m = battery[battery.condition == "eyes_closed"].groupby("age_months").prop_correct.mean()
     m = m.reindex([8.0, 9.0, 10.0, 11.0, 12.0, 14.0, 18.0]).to_numpy()
     fall = m[0] - m[-1]
@@ -115,3 +127,25 @@ def test_pose_error_is_small(eyes):
 def test_target_side_is_counterbalanced_within_each_cell():
     _, trials = batch("gaze_following", 2, 1, [12.0], ["eyes_open"], workers=1)
     assert sorted(trials[trials.trial == 1].target) == [1, 2]  # the two infants start on either side
+
+
+def test_p_follow_weighs_whether_the_eyes_matter():
+    """The spike-and-slab expectation: w_any with no turn of that kind seen, the pooled
+    estimate when `eyes_prior` is 1, w_any when it is 0, and between them it moves to the
+    pooled estimate only as the evidence that these eyes differ builds up."""
+    from infantsim.paradigms.gaze_following import protocol as G
+    p = {k: s.default for k, s in G.SETTINGS.items()}
+    L = G.new_learner(p, None)
+    G.watch_turns(L, np.full(200, G.ANY), np.zeros(200, int))      # every turn was followed
+    w = G.p_follow(L, G.ANY, 2.0)
+    assert G.p_follow(L, G.CLOSED, 2.0, 0.01) == w                   # none seen yet
+    G.watch_turns(L, np.full(2, G.CLOSED), np.array([G.ON_TURNED, G.ELSEWHERE]))
+    pooled = (1 + 2 * w) / (2 + 2)
+    assert G.p_follow(L, G.CLOSED, 2.0, 1.0) == pytest.approx(pooled)
+    assert G.p_follow(L, G.CLOSED, 2.0, 0.0) == w
+    few = G.p_follow(L, G.CLOSED, 2.0, 0.01)
+    assert pooled < few < w
+    G.watch_turns(L, np.full(18, G.CLOSED), np.arange(18) % 2)      # 10 of 20 followed
+    many = G.p_follow(L, G.CLOSED, 2.0, 0.01)
+    assert many == pytest.approx((10 + 2 * w) / 22, abs=1e-3)       # the eyes count apart
+    assert many < few - 0.2

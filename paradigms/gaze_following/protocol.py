@@ -15,13 +15,23 @@ P(she acts on the thing she turned to | what her eyes showed), with the states
 
     any head turn (every episode), eyes seen open, eyes seen closed, eyes covered.
 
-For the eyes it sees, the infant's estimate is partially pooled with its estimate for any
-head turn (a hierarchical prior worth `pooling` observations): with no turn of that kind
-watched it expects what head turns in general have shown it, and the more it has
-watched, the more its own counts decide. Nothing says when the eyes matter; it depends on
-how many closed-eye (or covered-eye) turns it has watched.
+For the eyes it sees, the infant weighs two hypotheses (a spike-and-slab prior, ours):
+these eyes change nothing (she does what any head turn shows, P = w_any), or they have a
+rate of their own, drawn from a Beta prior centred on w_any and worth `pooling`
+observations. Its prior belief in the second is `eyes_prior`; the evidence is the
+beta-binomial against the binomial likelihood of what it has seen. With no turn of that
+kind watched it expects what head turns in general have shown it; the eyes count apart
+once what it has seen of them says they differ. Nothing says when the eyes matter; it
+depends on how many closed-eye (or covered-eye) turns it has seen, and felt.
 
-Self-experience, the Like-Me route (`--set self_experience=KIND:N`): N episodes before the
+Its own vision, the Like-Me route: in a share of its own object-play episodes of the
+schedule (`self_closed_share`, `self_covered_share`) its eyes are shut, or something is
+over them, and it notices that it sees nothing: it acts on the thing it turned to only by
+chance. It maps that onto others who look as it would (eyes closed, eyes covered).
+Object play begins at 3 months (`infantsim.development`), so this experience comes later
+than watched head turns and grows fastest in the second half of the first year.
+
+Extra self-experience, a training study (`--set self_experience=KIND:N`): N episodes before the
 test in which the infant wears KIND and sees through it (`blindfold_see_through`,
 `headband`) or does not (`blindfold_opaque`). What it learns of its own vision it maps
 onto others who look as it looked: a blindfold, opaque or see-through, looks the same
@@ -47,6 +57,7 @@ import math
 
 import cv2
 import numpy as np
+from scipy.special import betaln, expit
 
 from infantsim import development
 from infantsim.errors import InfantsimError
@@ -92,7 +103,10 @@ SETTINGS = {
                                              "latin_square"),
     "pooling": Setting(2.0, parse_float(0.0, 1e6),
                        "observations' worth of the expectation from every head turn in the "
-                       "expectation for each kind of eyes (a hierarchical prior; ours)"),
+                       "Beta prior of a kind of eyes with a rate of its own (ours)"),
+    "eyes_prior": Setting(0.01, parse_float(0.0, 1.0),
+                          "prior probability that a kind of seen eyes has a rate of its own "
+                          "(1: always partially pooled; 0: the eyes never matter; ours)"),
     "look": Setting("sample", parse_choice("sample", "map"),
                     "first look: sampled from P(target) (probability matching) or its MAP"),
     "closed_turn_share": Setting(0.005, parse_float(0.0, 1.0),
@@ -100,6 +114,11 @@ SETTINGS = {
                                  "eyes shut long enough to be seen (ours)"),
     "covered_turn_share": Setting(0.0025, parse_float(0.0, 1.0),
                                   "share made with something over the eyes (ours)"),
+    "self_closed_share": Setting(0.3, parse_float(0.0, 1.0),
+                                 "share of the infant's own object-play episodes in which its eyes "
+                                 "are shut and it notices it sees nothing (ours)"),
+    "self_covered_share": Setting(0.15, parse_float(0.0, 1.0),
+                                  "share in which something covers its eyes (ours)"),
     "self_experience": Setting("none", parse_self_experience,
                                "KIND:N: N episodes before the test wearing KIND (blindfold_opaque, "
                                "blindfold_see_through or headband), or none"),
@@ -148,10 +167,10 @@ DESIGN = Design(
 
 
 def resolve(params: dict) -> dict:
-    """Refuse shares of everyday turns that add up to more than all of them."""
-    if params["closed_turn_share"] + params["covered_turn_share"] > 1.0:
-        raise InfantsimError("--set closed_turn_share and covered_turn_share add up to more than 1; "
-                             "lower one of them")
+    """Refuse shares of episodes that add up to more than all of them."""
+    for a, b in (("closed_turn_share", "covered_turn_share"), ("self_closed_share", "self_covered_share")):
+        if params[a] + params[b] > 1.0:
+            raise InfantsimError(f"--set {a} and {b} add up to more than 1; lower one of them")
     return params
 
 
@@ -181,19 +200,28 @@ def watch_turns(learner: Learner, cues, outcomes) -> None:
     learner.watch(np.append(cues, cues[-1]), outcomes, 0, stream=False)
 
 
+def _eyes(u, closed: float, covered: float, otherwise: int):
+    return np.where(u < closed, CLOSED, np.where(u < closed + covered, COVERED, otherwise))
+
+
 def live(p: dict, age: float, learner: Learner, rng) -> None:
-    """The everyday head turns the infant has watched by this age, month by month."""
-    n, q_closed, q_cov = p["n_objects"], p["closed_turn_share"], p["covered_turn_share"]
+    """The infant's life to this age, month by month: the everyday head turns it has
+    watched, and its own object play with its eyes shut or covered (Like me)."""
+    n = p["n_objects"]
     for _, got in development.schedule_of(p).lifetime(age, rng):
         k = got["watched_goals"]
-        if k == 0:
-            continue
-        u = rng.random(k)
-        eyes = np.where(u < q_closed, CLOSED, np.where(u < q_closed + q_cov, COVERED, OPEN))
-        # who sees acts on what she turned to; who does not, on any of the n at random
-        outcome = np.where((eyes == OPEN) | (rng.random(k) < 1.0 / n), ON_TURNED, ELSEWHERE)
-        watch_turns(learner, np.full(k, ANY), outcome)
-        watch_turns(learner, eyes, outcome)
+        if k:
+            eyes = _eyes(rng.random(k), p["closed_turn_share"], p["covered_turn_share"], OPEN)
+            # who sees acts on what she turned to; who does not, on any of the n at random
+            outcome = np.where((eyes == OPEN) | (rng.random(k) < 1.0 / n), ON_TURNED, ELSEWHERE)
+            watch_turns(learner, np.full(k, ANY), outcome)
+            watch_turns(learner, eyes, outcome)
+        k = got["object_play"]
+        if k:
+            own = _eyes(rng.random(k), p["self_closed_share"], p["self_covered_share"], -1)
+            own = own[own >= 0]
+            if own.size:       # it does not see, so it acts on what it turned to by chance
+                watch_turns(learner, own, np.where(rng.random(own.size) < 1.0 / n, ON_TURNED, ELSEWHERE))
 
 
 def self_experience(p: dict, learner: Learner, rng) -> None:
@@ -208,21 +236,40 @@ def self_experience(p: dict, learner: Learner, rng) -> None:
         watch_turns(learner, np.full(k, looks), outcome)
 
 
-def p_follow(learner: Learner, cue: int, pooling: float) -> float:
-    """P(she acts on what she turned to | the eyes seen): the estimate for these eyes,
-    partially pooled with the estimate for every head turn (a hierarchical prior worth
-    `pooling` observations): (k + pooling w_any) / (n + pooling). With no turn of this
-    kind watched it is w_any; the more it has watched, the more its own counts decide."""
-    w_any = float(learner.policy(ANY, 0)[ON_TURNED])
+def p_follow(learner: Learner, cue: int, pooling: float, eyes_prior: float = 1.0) -> float:
+    """P(she acts on what she turned to | the eyes seen), averaged over two hypotheses
+    about these eyes (a spike-and-slab prior, ours), with w = w_any, k of n turns of this
+    kind seen ending on the turned-to thing, a = pooling w, b = pooling (1 - w):
+
+        H0 (the eyes change nothing): P = w, P(data | H0) = w^k (1 - w)^(n - k)
+        H1 (a rate of their own, from Beta(a, b)): P = (k + a) / (n + pooling),
+            P(data | H1) = B(k + a, n - k + b) / B(a, b)
+        P(H1 | data) ∝ eyes_prior P(data | H1);  P(H0 | data) ∝ (1 - eyes_prior) P(data | H0)
+
+    With no turn of this kind seen it is w. `eyes_prior=1` leaves H1 alone: the partially
+    pooled estimate (k + pooling w) / (n + pooling)."""
+    w = float(learner.policy(ANY, 0)[ON_TURNED])
     if cue == ANY:
-        return w_any
-    counts, total = learner.prior_counts(cue, 0)
-    n = total + pooling
-    return w_any if n <= 0 else (counts[ON_TURNED] + pooling * w_any) / n
+        return w
+    counts, n = learner.prior_counts(cue, 0)
+    k = float(counts[ON_TURNED])
+    if n + pooling <= 0:
+        return w
+    pooled = (k + pooling * w) / (n + pooling)
+    if eyes_prior >= 1.0 or n == 0:
+        return pooled
+    if eyes_prior <= 0.0:
+        return w
+    a, b = pooling * w, pooling * (1.0 - w)
+    # (w is a posterior mean of Beta counts, so 0 < w < 1; pooling 0 makes the slab improper)
+    log_h1 = betaln(k + a, n - k + b) - betaln(a, b) if a > 0 and b > 0 else 0.0
+    log_h0 = k * math.log(w) + (n - k) * math.log1p(-w)
+    h1 = float(expit(math.log(eyes_prior) - math.log1p(-eyes_prior) + log_h1 - log_h0))
+    return (1.0 - h1) * w + h1 * pooled
 
 
 def perceive_and_look(img, learner: Learner, colour_prior: SparseHistogram, sigma: float, rng,
-                      pooling: float = 2.0, look: str = "sample"):
+                      pooling: float = 2.0, look: str = "sample", eyes_prior: float = 1.0):
     """One first look from one image; returns (look, eyes seen, w, pose estimate, objects)."""
     if sigma > 1.0:                                  # the image as the infant's acuity renders it
         img = cv2.GaussianBlur(img, (0, 0), sigma)
@@ -231,7 +278,7 @@ def perceive_and_look(img, learner: Learner, colour_prior: SparseHistogram, sigm
     if face is None or not objects:
         return int(rng.integers(max(1, len(objects)))), "", float("nan"), None, objects
     cue = eye_cue(img, face)
-    w = p_follow(learner, CUES.index(cue), pooling)
+    w = p_follow(learner, CUES.index(cue), pooling, eyes_prior)
     nose = find_nose(img, face)
     L = pose_likelihood(img, face, sigma_px=sigma, jitter=tuple(rng.normal(0.0, sigma, 2)), nose=nose)
     exact = pose_likelihood(img, face, nose=nose)
@@ -271,7 +318,7 @@ def run_subject(subject: Subject) -> SubjectResult:
         face = env.base_face                      # the same instructor on every trial
         obs, *_ = env.step({"instructor": target})
         look, cue, w, pose, objects = perceive_and_look(obs["learner"], learner, colour_prior, sigma, rng,
-                                                        p["pooling"], p["look"])
+                                                        p["pooling"], p["look"], p["eyes_prior"])
         # map the look (an index into the objects it saw, left to right) onto the scene's
         order = np.argsort([o.x for o in env.objects])
         scene_look = int(order[look]) if look < len(order) else -1
