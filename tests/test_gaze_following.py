@@ -6,6 +6,7 @@ import pytest
 from scipy import stats
 
 from infantsim.lab.runner import batch
+from infantsim.paradigms.gaze_following.seeds import contrasts
 
 from helpers import infants
 
@@ -33,11 +34,6 @@ def _welch(s, age, a, b):
     g = s[s.age_months == age]
     return stats.ttest_ind(g[g.condition == a].looking_score, g[g.condition == b].looking_score,
                            equal_var=False)
-
-
-def _diff(s, age, a, b):
-    g = s[s.age_months == age]
-    return g[g.condition == a].prop_correct.mean() - g[g.condition == b].prop_correct.mean()
 
 
 def test_eyes_open_beat_eyes_closed_at_10_and_11_months(eyes):
@@ -75,25 +71,21 @@ def battery():
 
 @pytest.mark.slow
 def test_gaze_battery_eyes_open_over_closed_at_10_11_and_headband_over_blindfold_at_14_18(battery):
-    for age in (10.0, 11.0):
-        assert _welch(battery, age, "eyes_open", "eyes_closed").pvalue < 0.05
-    for age in (14.0, 18.0):
-        assert _welch(battery, age, "headband", "blindfold").pvalue < 0.05
+    c = contrasts(battery)
+    assert c["open > closed at 10, 11"] and c["headband > blindfold at 14, 18"]
 
 
 @pytest.mark.slow
 def test_gaze_battery_fine_age_contrasts_at_32_per_cell(battery):
-    """Issue 11's bar at the battery's size and seed. Differences between adjacent ages are
-    near the sampling noise of 32 per cell: over seeds 0-9 all of these hold in 5 (README,
-    disagreements), so another seed may fail it."""
-    m = battery[battery.condition == "eyes_closed"].groupby("age_months").prop_correct.mean()
-    m = m.reindex([8.0, 9.0, 10.0, 11.0, 12.0, 14.0, 18.0]).to_numpy()
-    fall = m[0] - m[-1]
-    assert fall > 0.1 and (-np.diff(m)).max() <= 0.6 * fall
-    assert _diff(battery, 9.0, "eyes_open", "eyes_closed") < _diff(battery, 11.0, "eyes_open", "eyes_closed")
-    d12 = _diff(battery, 12.0, "headband", "blindfold")
-    assert d12 < _diff(battery, 14.0, "headband", "blindfold")
-    assert d12 < _diff(battery, 18.0, "headband", "blindfold")
+    """Issue 11's bar at the battery's size and seed: the eyes-closed fall from 8 to 18
+    months is over 0.1 and no step between adjacent ages holds over 60% of it; eyes open
+    minus closed is smaller at 9 months than at 11; headband minus blindfold is smaller
+    at 12 months than at 14 and 18. Differences between adjacent ages are near the
+    sampling noise of 32 per cell: over seeds 0-9 all three hold in 5 (README,
+    disagreements; `python -m infantsim.paradigms.gaze_following.seeds`), so another
+    seed may fail it."""
+    c = contrasts(battery)
+    assert c["graded fall"] and c["9 < 11 months"] and c["headband 12 < 14, 18"], c
 
 
 def test_headband_beats_blindfold_from_14_months(occluders):

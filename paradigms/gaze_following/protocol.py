@@ -217,7 +217,7 @@ def live(p: dict, age: float, learner: Learner, rng) -> None:
             watch_turns(learner, np.full(k, ANY), outcome)
             watch_turns(learner, eyes, outcome)
         k = got["object_play"]
-        if k:
+        if k and (p["self_closed_share"] or p["self_covered_share"]):
             own = _eyes(rng.random(k), p["self_closed_share"], p["self_covered_share"], -1)
             own = own[own >= 0]
             if own.size:       # it does not see, so it acts on what it turned to by chance
@@ -247,7 +247,8 @@ def p_follow(learner: Learner, cue: int, pooling: float, eyes_prior: float = 1.0
         P(H1 | data) ∝ eyes_prior P(data | H1);  P(H0 | data) ∝ (1 - eyes_prior) P(data | H0)
 
     With no turn of this kind seen it is w. `eyes_prior=1` leaves H1 alone: the partially
-    pooled estimate (k + pooling w) / (n + pooling)."""
+    pooled estimate (k + pooling w) / (n + pooling). Section 4.2 of the paper reads the
+    head pose (Fig. 7) but says nothing of the eyes, so all of this is ours."""
     w = float(learner.policy(ANY, 0)[ON_TURNED])
     if cue == ANY:
         return w
@@ -260,9 +261,10 @@ def p_follow(learner: Learner, cue: int, pooling: float, eyes_prior: float = 1.0
         return pooled
     if eyes_prior <= 0.0:
         return w
-    a, b = pooling * w, pooling * (1.0 - w)
-    # (w is a posterior mean of Beta counts, so 0 < w < 1; pooling 0 makes the slab improper)
-    log_h1 = betaln(k + a, n - k + b) - betaln(a, b) if a > 0 and b > 0 else 0.0
+    # w is a posterior mean of Beta counts, so 0 < w < 1; with pooling 0 the Beta prior
+    # would be improper, so the evidence for H1 is then taken under a uniform one
+    a, b = (pooling * w, pooling * (1.0 - w)) if pooling > 0 else (1.0, 1.0)
+    log_h1 = betaln(k + a, n - k + b) - betaln(a, b)
     log_h0 = k * math.log(w) + (n - k) * math.log1p(-w)
     h1 = float(expit(math.log(eyes_prior) - math.log1p(-eyes_prior) + log_h1 - log_h0))
     return (1.0 - h1) * w + h1 * pooled
