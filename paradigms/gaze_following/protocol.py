@@ -247,8 +247,9 @@ def p_follow(learner: Learner, cue: int, pooling: float, eyes_prior: float = 1.0
         P(H1 | data) ∝ eyes_prior P(data | H1);  P(H0 | data) ∝ (1 - eyes_prior) P(data | H0)
 
     With no turn of this kind seen it is w. `eyes_prior=1` leaves H1 alone: the partially
-    pooled estimate (k + pooling w) / (n + pooling). Section 4.2 of the paper reads the
-    head pose (Fig. 7) but says nothing of the eyes, so all of this is ours."""
+    pooled estimate (k + pooling w) / (n + pooling). The paper's Fig. 6 notes that from
+    10 months infants use open eyes as a cue, but its gaze model (section 4.2, Fig. 7)
+    reads only the head pose: how the eyes come to matter is ours."""
     w = float(learner.policy(ANY, 0)[ON_TURNED])
     if cue == ANY:
         return w
