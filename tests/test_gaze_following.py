@@ -6,7 +6,7 @@ import pytest
 from scipy import stats
 
 from infantsim.lab.runner import batch
-from infantsim.paradigms.gaze_following.seeds import contrasts
+from infantsim.lab.gaze_seeds import contrasts
 
 from helpers import infants
 
@@ -82,7 +82,7 @@ def test_gaze_battery_fine_age_contrasts_at_32_per_cell(battery):
     minus closed is smaller at 9 months than at 11; headband minus blindfold is smaller
     at 12 months than at 14 and 18. Differences between adjacent ages are near the
     sampling noise of 32 per cell: over seeds 0-9 all three hold in 5 (README,
-    disagreements; `python -m infantsim.paradigms.gaze_following.seeds`), so another
+    disagreements; `python -m infantsim.lab.gaze_seeds`), so another
     seed may fail it."""
     c = contrasts(battery)
     assert c["graded fall"] and c["9 < 11 months"] and c["headband 12 < 14, 18"], c

@@ -2,7 +2,7 @@
 (4 conditions, 8 ages, 32 per cell) at seeds A..B-1, for each setting given. Prints a
 markdown table, one row per setting.
 
-    python -m infantsim.paradigms.gaze_following.seeds --seeds 0:10 \\
+    python -m infantsim.lab.gaze_seeds --seeds 0:10 \\
         --setting "" --setting "eyes_prior=1 self_closed_share=0 self_covered_share=0"
 """
 
@@ -12,6 +12,9 @@ import argparse
 
 import numpy as np
 from scipy import stats
+
+from ..errors import InfantsimError
+from .runner import batch
 
 AGES = (8.0, 9.0, 10.0, 11.0, 12.0, 14.0, 18.0)
 
@@ -44,26 +47,37 @@ def contrasts(s) -> dict:
     }
 
 
+def _seeds(text: str) -> tuple[int, int]:
+    a, sep, b = text.partition(":")
+    if not (sep and a.isdigit() and b.isdigit() and int(a) < int(b)):
+        raise argparse.ArgumentTypeError(f"expected A:B with whole numbers A < B, got {text!r}")
+    return int(a), int(b)
+
+
 FINE = ("graded fall", "9 < 11 months", "headband 12 < 14, 18")
 MAIN = ("open > closed at 10, 11", "headband > blindfold at 14, 18")
 
 
 def main(argv=None) -> int:
-    from infantsim.lab.runner import batch
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--seeds", default="0:10", help="A:B, the seeds A to B-1")
+    ap.add_argument("--seeds", default="0:10", type=_seeds, help="A:B, the seeds A to B-1")
     ap.add_argument("--setting", action="append", default=None,
                     help='space-separated KEY=VALUE --set values ("" for the defaults); repeatable')
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args(argv)
-    a, b = map(int, args.seeds.split(":"))
+    a, b = args.seeds
     print("| setting | " + " | ".join(FINE) + " | all three | main contrasts (p < .05) "
           "| mean fall 8 to 18 months | eyes closed 12–18 months |")
     print("|---" * (len(FINE) + 5) + "|")
     for setting in args.setting or [""]:
+        if any("=" not in kv for kv in setting.split()):
+            ap.error(f"--setting {setting!r}: expected space-separated KEY=VALUE pairs")
         sets = dict(kv.split("=", 1) for kv in setting.split())
-        runs = [contrasts(batch("gaze_following", 32, seed, workers=args.workers, **sets)[0])
-                for seed in range(a, b)]
+        try:
+            runs = [contrasts(batch("gaze_following", 32, seed, workers=args.workers, **sets)[0])
+                    for seed in range(a, b)]
+        except InfantsimError as e:
+            ap.exit(2, f"infantsim.lab.gaze_seeds: {e}\n")
         n = len(runs)
         count = lambda keys: sum(all(r[k] for k in keys) for r in runs)  # noqa: E731
         cells = [f"{count([k])}/{n}" for k in FINE] + [f"{count(FINE)}/{n}", f"{count(MAIN)}/{n}",
