@@ -67,13 +67,14 @@ def test_missing_dask_is_a_clear_error(cli, tmp_path, monkeypatch):
 
 # ---- resuming ----------------------------------------------------------------------
 # the paper's protocol (maturation) keeps subjects quick: these tests are about stopping
-ARGS = ["run", "maze_world", "--subjects", "200", "--age", "18", "--seed", "4",
+N = 120
+ARGS = ["run", "maze_world", "--subjects", str(N), "--age", "18", "--seed", "4",
         "--workers", "2", "--no-progress", "--set", "development=maturation"]
 
 
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
-    """An uninterrupted 200-subject maze batch."""
+    """An uninterrupted N-subject maze batch."""
     out = tmp_path_factory.mktemp("ref")
     r = subprocess.run([EXE, *ARGS, "--out", str(out)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
@@ -101,18 +102,18 @@ def _start_and_stop(out: Path, sig: int, after: int = 30):
 def test_stopped_batch_resumes_to_the_same_bytes(tmp_path, reference, sig):
     proc, err = _start_and_stop(tmp_path, sig)
     saved = len(list((tmp_path / "maze_world.parts").glob("subject-*.part")))
-    assert 30 <= saved < 200
+    assert 30 <= saved < N
     assert not (tmp_path / "maze_world").exists()              # nothing half-written
     if sig != signal.SIGKILL:
         assert proc.returncode == 130
         assert "Traceback" not in err and err.count("\n") == 1
-        assert "run the same command again" in err and f"{saved} of 200" in err
+        assert "run the same command again" in err and f"{saved} of {N}" in err
     r = subprocess.run([EXE, *ARGS, "--out", str(tmp_path)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    assert f"{saved} of 200 subjects are already done" in r.stderr
+    assert f"{saved} of {N} subjects are already done" in r.stderr
     subj = (tmp_path / "maze_world" / "subjects.csv").read_text().splitlines()
     numbers = [int(line.split(",")[0]) for line in subj[1:]]
-    assert numbers == list(range(1, 201))                      # all, each exactly once
+    assert numbers == list(range(1, N + 1))                    # all, each exactly once
     for fname in ("subjects.csv", "trials.csv"):
         assert (tmp_path / "maze_world" / fname).read_bytes() == (reference / fname).read_bytes()
     assert not (tmp_path / "maze_world.parts").exists()

@@ -197,22 +197,26 @@ def test_html_is_a_standalone_page(battery, tmp_path):
         browser.close()
 
 
-def test_latex_escapes_text_mode_symbols(battery):
+@pytest.fixture(scope="module")
+def latex(battery):
     from infantsim.analysis.tables import report
-    tex = report(battery, "latex")
+    return report(battery, "latex")
+
+
+def test_latex_escapes_text_mode_symbols(latex):
+    tex = latex
     assert tex.startswith("\\documentclass") and tex.rstrip().endswith("\\end{document}")
     body = tex.split("\\begin{document}", 1)[1]
     assert "η" not in body and "χ" not in body and "²" not in body
     assert " < ." not in body and "$<$" in body
 
 
-def test_latex_compiles_where_a_tex_engine_is_installed(battery, tmp_path):
+def test_latex_compiles_where_a_tex_engine_is_installed(latex, tmp_path):
     import subprocess
-    from infantsim.analysis.tables import report
     engine = shutil.which("pdflatex") or shutil.which("lualatex")
     if engine is None:
         pytest.skip("no TeX engine installed (the escaping test still runs)")
-    (tmp_path / "report.tex").write_text(report(battery, "latex"))
+    (tmp_path / "report.tex").write_text(latex)
     r = subprocess.run([engine, "-interaction=nonstopmode", "-halt-on-error", "report.tex"],
                        cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stdout[-2000:]
