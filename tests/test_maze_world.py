@@ -83,8 +83,11 @@ def test_fig4c_claim_rate_across_30_seeds():
     assert total == 30 and hits >= 27          # the README reports 29 of 30
 
 
+@pytest.mark.slow
 def test_full_replication(tmp_path):
-    """The whole `infantsim replicate maze_world` (about 15 s)."""
+    """The whole `infantsim replicate maze_world` (about 30 s, most of it Fig. 5a's scaling
+    to 10,000 states); `test_cli.py::test_replicate_quick` runs it quick in the default run,
+    and `test_fig4c_claim_rate_across_30_seeds` the 30-seed rate."""
     from infantsim.lab.cli import main
     assert main(["replicate", "maze_world", "--out", str(tmp_path)]) == 0
     import pandas as pd
