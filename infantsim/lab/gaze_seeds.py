@@ -9,6 +9,7 @@ markdown table, one row per setting.
 from __future__ import annotations
 
 import argparse
+import warnings
 
 import numpy as np
 from scipy import stats
@@ -25,7 +26,10 @@ def _cell(s, condition, age):
 
 def _greater(s, a, b, age) -> bool:
     """a > b at this age on the looking score (Welch's t, p < .05)."""
-    r = stats.ttest_ind(_cell(s, a, age).looking_score, _cell(s, b, age).looking_score, equal_var=False)
+    with warnings.catch_warnings():     # eyes-open cells are often all 4s: scipy warns, rightly
+        warnings.simplefilter("ignore", RuntimeWarning)
+        r = stats.ttest_ind(_cell(s, a, age).looking_score, _cell(s, b, age).looking_score,
+                            equal_var=False)
     return bool(r.statistic > 0 and r.pvalue < 0.05)
 
 
@@ -66,9 +70,8 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args(argv)
     a, b = args.seeds
-    print("| setting | " + " | ".join(FINE) + " | all three | main contrasts (p < .05) "
-          "| mean fall 8 to 18 months | eyes closed 12–18 months |")
-    print("|---" * (len(FINE) + 5) + "|")
+    header = ("| setting | " + " | ".join(FINE) + " | all three | main contrasts (p < .05) "
+              "| mean fall 8 to 18 months | eyes closed 12–18 months |\n" + "|---" * (len(FINE) + 5) + "|")
     for setting in args.setting or [""]:
         if any("=" not in kv for kv in setting.split()):
             ap.error(f"--setting {setting!r}: expected space-separated KEY=VALUE pairs")
@@ -84,6 +87,9 @@ def main(argv=None) -> int:
                                                        f"{np.mean([r['fall'] for r in runs]):.2f}",
                                                        f"{np.mean([r['closed 12-18'] for r in runs]):.2f}"]
         label = ", ".join(f"`{kv}`" for kv in setting.split()) or "as set"
+        if header:                  # printed once the first setting has run without error
+            print(header)
+            header = ""
         print(f"| {label} | " + " | ".join(cells) + " |", flush=True)
     return 0
 
