@@ -42,7 +42,7 @@ def test_eyes_open_beat_eyes_closed_at_10_and_11_months(eyes):
         assert r.statistic > 0 and r.pvalue < 0.05, age
 
 
-def test_following_closed_eyes_fades_with_watched_closed_eye_turns(eyes):
+def test_following_closed_eyes_fades_with_closed_eyes_seen_and_felt(eyes):
     m = eyes[eyes.condition == "eyes_closed"].groupby("age_months")
     assert m.prop_correct.mean()[24.0] < m.prop_correct.mean()[8.0] - 0.1
     assert m.p_follow.mean()[24.0] < m.p_follow.mean()[8.0] - 0.1
@@ -52,12 +52,13 @@ def test_following_closed_eyes_fades_with_watched_closed_eye_turns(eyes):
     assert never.prop_correct.mean() >= 0.9
 
 
-def test_own_closed_eyes_deepen_the_fall_like_me(eyes):
-    """The Like-Me route by default: an infant whose own eyes are never shut during object
-    play learns only from the closed-eye turns it watches, and follows them more at 11 and
-    24 months than the same infants (same seeds) who also felt their own."""
+def test_without_own_closed_eyes_a_closed_eye_turn_promises_more_like_me():
+    """The Like-Me route by default: infants whose own eyes are never shut in object play
+    learn only from the closed-eye turns they watch, so at 11 and 24 months they expect
+    more of a closed-eye turn than infants of the same design and seeds who also felt
+    their own (their lives differ after the first own-play draw)."""
+    both = gaze_batch(32, ["eyes_closed"], [11.0, 24.0])
     watched = gaze_batch(32, ["eyes_closed"], [11.0, 24.0], self_closed_share=0)
-    both = eyes[eyes.condition == "eyes_closed"]
     for age in (11.0, 24.0):
         assert (watched[watched.age_months == age].p_follow.mean()
                 > both[both.age_months == age].p_follow.mean() + 0.1), age
@@ -129,7 +130,7 @@ def test_p_follow_weighs_whether_the_eyes_matter():
     p = {k: s.default for k, s in G.SETTINGS.items()}
     L = G.new_learner(p, None)
     G.watch_turns(L, np.full(200, G.ANY), np.zeros(200, int))      # every turn was followed
-    w = G.p_follow(L, G.ANY, 2.0)
+    w = G.p_follow(L, G.ANY, 2.0, 0.01)
     assert G.p_follow(L, G.CLOSED, 2.0, 0.01) == w                   # none seen yet
     G.watch_turns(L, np.full(2, G.CLOSED), np.array([G.ON_TURNED, G.ELSEWHERE]))
     pooled = (1 + 2 * w) / (2 + 2)
@@ -141,3 +142,17 @@ def test_p_follow_weighs_whether_the_eyes_matter():
     many = G.p_follow(L, G.CLOSED, 2.0, 0.01)
     assert many == pytest.approx((10 + 2 * w) / 22, abs=1e-3)       # the eyes count apart
     assert many < few - 0.2
+    # pooling 0: the Beta prior would be improper, so H1 takes a uniform one
+    assert G.p_follow(L, G.CLOSED, 0.0, 0.01) == pytest.approx(11 / 22, abs=1e-3)
+
+
+@pytest.mark.parametrize("argv", [["--seeds", "x"], ["--seeds", "3:1"], ["--setting", "seed=3"],
+                                  ["--setting", "pooling"], ["--setting", "pooling=1 pooling=2"],
+                                  ["--seeds", "0:1", "--setting", "pooling=-1"]])
+def test_gaze_seeds_refuses_bad_input_with_exit_2(argv, capsys):
+    from infantsim.lab import gaze_seeds
+    with pytest.raises(SystemExit) as e:
+        gaze_seeds.main(argv)
+    assert e.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err and "Traceback" not in "\n".join(err)

@@ -1,6 +1,7 @@
 """How often gaze following's age contrasts hold over seeds (issue 11): the default battery
-(4 conditions, 8 ages, 32 per cell) at seeds A..B-1, for each setting given. Prints a
-markdown table, one row per setting.
+(4 conditions, 8 ages, 32 per cell) at seeds A..B-1, for each setting given; the
+contrasts use 8 to 18 months (24 months is run but not in them). Prints a markdown
+table, one row per setting.
 
     python -m infantsim.lab.gaze_seeds --seeds 0:10 \\
         --setting "" --setting "eyes_prior=1 self_closed_share=0 self_covered_share=0"
@@ -15,6 +16,7 @@ import numpy as np
 from scipy import stats
 
 from ..errors import InfantsimError
+from . import registry
 from .runner import batch
 
 AGES = (8.0, 9.0, 10.0, 11.0, 12.0, 14.0, 18.0)
@@ -70,12 +72,21 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args(argv)
     a, b = args.seeds
+    known = registry.get("gaze_following").settings
     header = ("| setting | " + " | ".join(FINE) + " | all three | main contrasts (p < .05) "
               "| mean fall 8 to 18 months | eyes closed 12–18 months |\n" + "|---" * (len(FINE) + 5) + "|")
     for setting in args.setting or [""]:
-        if any("=" not in kv for kv in setting.split()):
+        pairs = [kv.split("=", 1) for kv in setting.split()]
+        keys = [kv[0] for kv in pairs]
+        if any(len(kv) != 2 for kv in pairs):
             ap.error(f"--setting {setting!r}: expected space-separated KEY=VALUE pairs")
-        sets = dict(kv.split("=", 1) for kv in setting.split())
+        if len(set(keys)) != len(keys):
+            ap.error(f"--setting {setting!r}: a key is given twice; give each once")
+        unknown = [k for k in keys if k not in known]
+        if unknown:
+            ap.error(f"--setting {setting!r}: {unknown[0]} is not a gaze_following setting "
+                     "(see infantsim list gaze_following)")
+        sets = dict(pairs)
         try:
             runs = [contrasts(batch("gaze_following", 32, seed, workers=args.workers, **sets)[0])
                     for seed in range(a, b)]

@@ -236,7 +236,7 @@ def self_experience(p: dict, learner: Learner, rng) -> None:
         watch_turns(learner, np.full(k, looks), outcome)
 
 
-def p_follow(learner: Learner, cue: int, pooling: float, eyes_prior: float = 1.0) -> float:
+def p_follow(learner: Learner, cue: int, pooling: float, eyes_prior: float) -> float:
     """P(she acts on what she turned to | the eyes seen), averaged over two hypotheses
     about these eyes (a spike-and-slab prior, ours), with w = w_any, k of n turns of this
     kind seen ending on the turned-to thing, a = pooling w, b = pooling (1 - w):
@@ -247,7 +247,11 @@ def p_follow(learner: Learner, cue: int, pooling: float, eyes_prior: float = 1.0
         P(H1 | data) ∝ eyes_prior P(data | H1);  P(H0 | data) ∝ (1 - eyes_prior) P(data | H0)
 
     With no turn of this kind seen it is w. `eyes_prior=1` leaves H1 alone: the partially
-    pooled estimate (k + pooling w) / (n + pooling). The paper's Fig. 6 notes that from
+    pooled estimate (k + pooling w) / (n + pooling). With `pooling=0` the Beta prior would
+    be improper, so H1 then takes a uniform one, Beta(1, 1), and P = (k + 1) / (n + 2).
+    Every everyday turn with open eyes is followed, so w is near 1 (at 12 months 0.997
+    or more) and Beta(a, b) puts most of its mass near 1 too: turns that were not followed
+    are what tell the hypotheses apart. The paper's Fig. 6 notes that from
     10 months infants use open eyes as a cue, but its gaze model (section 4.2, Fig. 7)
     reads only the head pose: how the eyes come to matter is ours."""
     w = float(learner.policy(ANY, 0)[ON_TURNED])
@@ -262,17 +266,17 @@ def p_follow(learner: Learner, cue: int, pooling: float, eyes_prior: float = 1.0
         return pooled
     if eyes_prior <= 0.0:
         return w
-    # w is a posterior mean of Beta counts, so 0 < w < 1; with pooling 0 the Beta prior
-    # would be improper, so the evidence for H1 is then taken under a uniform one
+    # w is a posterior mean of Beta counts (pseudocount > 0), so 0 < w < 1
     a, b = (pooling * w, pooling * (1.0 - w)) if pooling > 0 else (1.0, 1.0)
+    own = (k + a) / (n + a + b)
     log_h1 = betaln(k + a, n - k + b) - betaln(a, b)
     log_h0 = k * math.log(w) + (n - k) * math.log1p(-w)
     h1 = float(expit(math.log(eyes_prior) - math.log1p(-eyes_prior) + log_h1 - log_h0))
-    return (1.0 - h1) * w + h1 * pooled
+    return (1.0 - h1) * w + h1 * own
 
 
 def perceive_and_look(img, learner: Learner, colour_prior: SparseHistogram, sigma: float, rng,
-                      pooling: float = 2.0, look: str = "sample", eyes_prior: float = 1.0):
+                      pooling: float, look: str, eyes_prior: float):
     """One first look from one image; returns (look, eyes seen, w, pose estimate, objects)."""
     if sigma > 1.0:                                  # the image as the infant's acuity renders it
         img = cv2.GaussianBlur(img, (0, 0), sigma)
