@@ -268,7 +268,7 @@ def p_follow(learner: Learner, cue: int, pooling: float, eyes_prior: float) -> f
         return w
     # w is a posterior mean of Beta counts (pseudocount > 0), so 0 < w < 1
     a, b = (pooling * w, pooling * (1.0 - w)) if pooling > 0 else (1.0, 1.0)
-    own = (k + a) / (n + a + b)
+    own = pooled if pooling > 0 else (k + 1.0) / (n + 2.0)
     log_h1 = betaln(k + a, n - k + b) - betaln(a, b)
     log_h0 = k * math.log(w) + (n - k) * math.log1p(-w)
     h1 = float(expit(math.log(eyes_prior) - math.log1p(-eyes_prior) + log_h1 - log_h0))
