@@ -3,10 +3,9 @@
 import numpy as np
 import pandas as pd
 import pytest
-from scipy import stats
 
 from infantsim.lab.runner import batch
-from infantsim.lab.gaze_seeds import contrasts
+from infantsim.lab.gaze_seeds import contrasts, greater
 
 from helpers import infants
 
@@ -30,16 +29,9 @@ def occluders():
     return gaze_batch(32, ["headband", "blindfold"], [12.0, 14.0, 18.0])
 
 
-def _welch(s, age, a, b):
-    g = s[s.age_months == age]
-    return stats.ttest_ind(g[g.condition == a].looking_score, g[g.condition == b].looking_score,
-                           equal_var=False)
-
-
 def test_eyes_open_beat_eyes_closed_at_10_and_11_months(eyes):
     for age in (10.0, 11.0):
-        r = _welch(eyes, age, "eyes_open", "eyes_closed")
-        assert r.statistic > 0 and r.pvalue < 0.05, age
+        assert greater(eyes, "eyes_open", "eyes_closed", age), age
 
 
 def test_following_closed_eyes_fades_with_closed_eyes_seen_and_felt(eyes):
@@ -91,8 +83,7 @@ def test_gaze_battery_fine_age_contrasts_at_32_per_cell(battery):
 
 def test_headband_beats_blindfold_from_14_months(occluders):
     for age in (14.0, 18.0):
-        r = _welch(occluders, age, "headband", "blindfold")
-        assert r.statistic > 0 and r.pvalue < 0.05, age
+        assert greater(occluders, "headband", "blindfold", age), age
     # the blindfold's expectation falls as covered-eye turns are watched
     pf = occluders[occluders.condition == "blindfold"].groupby("age_months").p_follow.mean()
     assert pf[18.0] < pf[12.0]

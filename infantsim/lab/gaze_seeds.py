@@ -26,7 +26,7 @@ def _cell(s, condition, age):
     return s[(s.condition == condition) & (s.age_months == age)]
 
 
-def _greater(s, a, b, age) -> bool:
+def greater(s, a, b, age) -> bool:
     """a > b at this age on the looking score (Welch's t, p < .05)."""
     with warnings.catch_warnings():     # eyes-open cells are often all 4s: scipy warns, rightly
         warnings.simplefilter("ignore", RuntimeWarning)
@@ -42,8 +42,8 @@ def contrasts(s) -> dict:
     fall = m[0] - m[-1]
     d = lambda a, b, age: pc[a, age] - pc[b, age]  # noqa: E731
     return {
-        "open > closed at 10, 11": all(_greater(s, "eyes_open", "eyes_closed", a) for a in (10.0, 11.0)),
-        "headband > blindfold at 14, 18": all(_greater(s, "headband", "blindfold", a) for a in (14.0, 18.0)),
+        "open > closed at 10, 11": all(greater(s, "eyes_open", "eyes_closed", a) for a in (10.0, 11.0)),
+        "headband > blindfold at 14, 18": all(greater(s, "headband", "blindfold", a) for a in (14.0, 18.0)),
         "graded fall": bool(fall > 0.1 and (-np.diff(m)).max() <= 0.6 * fall),
         "9 < 11 months": bool(d("eyes_open", "eyes_closed", 9.0) < d("eyes_open", "eyes_closed", 11.0)),
         "headband 12 < 14, 18": bool(all(d("headband", "blindfold", 12.0) < d("headband", "blindfold", a)
