@@ -18,8 +18,8 @@ import pymunk
 
 try:                                    # pymunk's cffi binding; absent, use the public API
     from pymunk._chipmunk import lib as _lib
-    _raw_step, _get_position, _to_world = (_lib.cpSpaceStep, _lib.cpBodyGetPosition,
-                                           _lib.cpBodyLocalToWorld)
+    _raw_step, _get_position, _to_world, _set_velocity = (
+        _lib.cpSpaceStep, _lib.cpBodyGetPosition, _lib.cpBodyLocalToWorld, _lib.cpBodySetVelocity)
 except (ImportError, AttributeError):   # pragma: no cover - another pymunk layout
     _raw_step = None
 
@@ -38,6 +38,34 @@ def world_point(body: pymunk.Body, local: tuple[float, float]) -> tuple[float, f
         return tuple(body.local_to_world(local))
     v = _to_world(body._body, local)
     return v.x, v.y
+
+
+def set_velocity(body: pymunk.Body, v: tuple[float, float]) -> None:
+    """`body.velocity = v`."""
+    if _raw_step is None:               # pragma: no cover
+        body.velocity = v
+    else:
+        _set_velocity(body._body, v)
+
+
+def stretch(a: pymunk.Body, anchor_a: tuple[float, float] | None,
+            b: pymunk.Body, anchor_b: tuple[float, float]) -> Callable[[], float]:
+    """A function returning the distance between a point fixed on `a` (its position when
+    `anchor_a` is None) and one fixed on `b`, now: `distance(world_point(a, anchor_a),
+    world_point(b, anchor_b))` without its calls, for checks run after every step."""
+    if _raw_step is None:               # pragma: no cover
+        pa = (lambda: position(a)) if anchor_a is None else (lambda: world_point(a, anchor_a))
+        return lambda: distance(pa(), world_point(b, anchor_b))
+    ra, rb, sqrt = a._body, b._body, math.sqrt
+    if anchor_a is None:
+        def f() -> float:
+            p, q = _get_position(ra), _to_world(rb, anchor_b)
+            return sqrt((p.x - q.x) ** 2 + (p.y - q.y) ** 2)
+    else:
+        def f() -> float:
+            p, q = _to_world(ra, anchor_a), _to_world(rb, anchor_b)
+            return sqrt((p.x - q.x) ** 2 + (p.y - q.y) ** 2)
+    return f
 
 
 def distance(p: tuple[float, float], q: tuple[float, float]) -> float:

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 import pymunk
 
-from infantsim.physics import advance, distance, position, world_point
+from infantsim.physics import advance, position, set_velocity, stretch
 
 G = 9.81
 FPS, SUBSTEPS = 40, 6
@@ -116,7 +116,8 @@ class Scene:
         join = pymunk.DampedSpring(left, right, (0.025, 0.0), (-0.025, 0.0), 0.0, 2000.0, 5.0)
         self.space.add(join)
         self.joints.update(join=join)
-        self._join = (join, left, tuple(join.anchor_a), right, tuple(join.anchor_b), join.stiffness)
+        self._join = (join, stretch(left, tuple(join.anchor_a), right, tuple(join.anchor_b)),
+                      join.stiffness)
         self.break_force = 6.0
         self.goal_site = (0.2, 0.02)
 
@@ -225,7 +226,7 @@ class Scene:
         anchor = body.world_to_local(self.hand.position)
         spring = pymunk.DampedSpring(self.hand, body, (0, 0), anchor, 0.0, k, 0.5)
         self.space.add(spring)
-        self.grip = (spring, force, body, tuple(spring.anchor_b), k)
+        self.grip = (spring, force, stretch(self.hand, None, body, tuple(spring.anchor_b)), k)
 
     def _release(self) -> None:
         if self.grip is not None:
@@ -236,12 +237,12 @@ class Scene:
         """After every physics step: a grip too weak slips, the dumbbell's halves come
         apart above their break force, the box's button records its depth."""
         if self.grip is not None:
-            spring, force, body, anchor, k = self.grip
-            if k * distance(position(self.hand), world_point(body, anchor)) > force:
+            _, force, length, k = self.grip
+            if k * length() > force:
                 self._release()                            # the hand slips off
         if self._join is not None:
-            j, a, anchor_a, b, anchor_b, k = self._join
-            if k * distance(world_point(a, anchor_a), world_point(b, anchor_b)) > self.break_force:
+            j, length, k = self._join
+            if k * length() > self.break_force:
                 self.space.remove(j)
                 del self.joints["join"]
                 self._join = None
@@ -261,7 +262,7 @@ class Scene:
         else:
             self._release()
         x, y = position(self.hand)
-        self.hand.velocity = ((target[0] - x) * FPS, (target[1] - y) * FPS)
+        set_velocity(self.hand, ((target[0] - x) * FPS, (target[1] - y) * FPS))
         advance(self.space, DT, SUBSTEPS, self._checks())
         self.frames += 1
 

@@ -10,6 +10,8 @@ which the body babbles (see the protocol).
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from infantsim.models import GridBody
@@ -29,6 +31,23 @@ def true_kernel(p_success) -> np.ndarray:
     return k
 
 
+@functools.lru_cache(maxsize=4)
+def _next_cells(w: int, h: int, free: bytes, wrap: bool) -> tuple[int, ...]:
+    """The cell each effect leads to from each cell (cached: a batch builds one maze's
+    dynamics for every subject and stage)."""
+    nxt = []
+    for s in range(w * h):
+        x, y = s % w, s // w
+        for dx, dy in GridBody.EFFECTS:
+            nx, ny = x + dx, y + dy
+            if wrap:
+                nx, ny = nx % w, ny % h
+            t = ny * w + nx
+            ok = 0 <= nx < w and 0 <= ny < h and free[t] and free[s]
+            nxt.append(t if ok else s)
+    return tuple(nxt)
+
+
 class MazeDynamics:
     """Transition sampler: `step(cell, action, rng)` -> next cell (one uniform draw)."""
 
@@ -36,19 +55,8 @@ class MazeDynamics:
         self.layout = layout
         self.p_success = tuple(float(p) for p in p_success)
         self.wrap = wrap
-        w, h = layout.width, layout.height
-        free = layout.free.ravel()
-        nxt = []
-        for s in range(w * h):
-            x, y = s % w, s // w
-            for dx, dy in GridBody.EFFECTS:
-                nx, ny = x + dx, y + dy
-                if wrap:
-                    nx, ny = nx % w, ny % h
-                t = ny * w + nx
-                ok = 0 <= nx < w and 0 <= ny < h and free[t] and free[s]
-                nxt.append(t if ok else s)
-        self._next = nxt
+        self._next = _next_cells(layout.width, layout.height,
+                                 np.ascontiguousarray(layout.free, dtype=bool).tobytes(), wrap)
         # the four "other" effects of each action, in order
         self._others = [[e for e in range(N_ACTIONS) if e != a] for a in range(N_ACTIONS)]
 
