@@ -100,9 +100,10 @@ class DyadEnv(ParallelEnv):
         """Refuse an action outside the agent's space, naming what is allowed."""
         if action is None:
             return
-        space, hint = self.action_spaces[agent], ""
+        space = self.action_spaces[agent]
         if isinstance(space, spaces.Discrete):
-            ok = isinstance(action, (int, np.integer)) and 0 <= action < space.n
+            if isinstance(action, (int, np.integer)) and 0 <= action < space.n:
+                return
             hint = f"use 0..{space.n - 1}"
         elif (type(action) is tuple and space.shape == (len(action),)
               and all(type(v) is float and math.isfinite(v) for v in action)):
@@ -110,30 +111,31 @@ class DyadEnv(ParallelEnv):
         else:
             try:
                 a = np.asarray(action, dtype=float)
-                ok = a.shape == space.shape and bool(np.all(np.isfinite(a)))
+                if a.shape == space.shape and bool(np.all(np.isfinite(a))):
+                    return
             except (TypeError, ValueError):
-                ok = False
+                pass
             hint = f"expected {space.shape[0]} finite numbers"
-        if not ok:
-            more = self.action_help.get(agent)
-            raise InfantsimError(f"invalid action {action!r} for {agent}; {hint}"
-                                 + (f" ({more})" if more else ""))
+        more = self.action_help.get(agent)
+        raise InfantsimError(f"invalid action {action!r} for {agent}; {hint}"
+                             + (f" ({more})" if more else ""))
 
     def step(self, actions):
-        if not self.agents:
+        live = self.agents
+        if not live:
             raise InfantsimError("step() after the episode has ended; call reset() first")
-        live = list(self.agents)
         actions = {a: actions.get(a) for a in live}
-        for a in live:
-            self.check_action(a, actions[a])
+        for a, act in actions.items():
+            if act is not None:
+                self.check_action(a, act)
         self.cycles += 1
         rewards, terms = self.step_world(actions)
         obs = self.observe()
         trunc = self.cycles >= self.max_cycles
-        self.agents = [a for a in live if not (terms.get(a, False) or trunc)]
+        done = {a: bool(terms.get(a, False)) for a in live}
+        self.agents = [a for a in live if not (done[a] or trunc)]
         return ({a: obs[a] for a in live}, {a: float(rewards.get(a, 0.0)) for a in live},
-                {a: bool(terms.get(a, False)) for a in live}, {a: trunc for a in live},
-                {a: {} for a in live})
+                done, dict.fromkeys(live, trunc), {a: {} for a in live})
 
     # ---- rendering -----------------------------------------------------------------
     def render(self):
