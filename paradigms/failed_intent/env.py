@@ -146,10 +146,13 @@ def perform(env: FailedIntentEnv, agent: str, toy, keyframes, grip_force: float,
         seen.append(tuple(obs[other][5:10]))
         if film is not None and len(seen) % 2 == 1:
             film.append(draw_scene(env.scenes[agent]))
-    x = env.scenes[agent].hand.position.x
+    scene = env.scenes[agent]
+    x = scene.hand.position.x
     for k in range(int(SETTLE * FPS)):
+        if k >= 2 and scene.at_rest():      # the hand is away and the toy still: it stays so
+            break
         env.step({agent: (x, REST[1], 0.0) if k == 0 else (*REST, 0.0), other: None})
-    return env.scenes[agent].target_act(), seen
+    return scene.target_act(), seen
 
 
 parallel_env, raw_env, env = env_functions(FailedIntentEnv)

@@ -288,7 +288,10 @@ class Scene:
         self._release()
         self.hand.velocity = (0, 0)
         self.hand.position = (-0.3, 0.35)
-        advance(self.space, DT, int(settle * FPS * SUBSTEPS), self._checks())
+        for _ in range(int(settle * FPS)):       # until still (it then stays so), at most `settle`
+            if self.at_rest():
+                break
+            advance(self.space, DT, SUBSTEPS, self._checks())
         return seen
 
     def at_rest(self, speed: float = 1e-4) -> bool:
