@@ -65,6 +65,56 @@ def test_missing_dask_is_a_clear_error(cli, tmp_path, monkeypatch):
     assert status == 2 and "--scheduler needs --backend dask" in err
 
 
+# ---- several paradigms in one run ----------------------------------------------------
+TWO = ["run", "gaze_following", "maze_world", "--age", "12", "--seed", "3", "--no-progress",
+       "--set", "maze_world.development=maturation"]
+
+
+def test_paradigms_sharing_the_pool_write_what_they_write_one_by_one(cli, tmp_path):
+    # 2 workers: one pool for both, the first merged and summarised while the second runs
+    got = {}
+    for workers in ("1", "2"):
+        status, out, err = cli(*TWO, "--subjects", "3", "--workers", workers,
+                               "--out", tmp_path / workers)
+        assert status == 0, err
+        got[workers] = out, err.replace(str(tmp_path / workers), "OUT")
+    assert got["1"] == got["2"]                             # the same summaries, in order
+    assert got["2"][0].index("gaze_following") < got["2"][0].index("maze_world")
+    for name in ("gaze_following", "maze_world"):
+        for fname in ("subjects.csv", "trials.csv"):
+            assert ((tmp_path / "1" / name / fname).read_bytes()
+                    == (tmp_path / "2" / name / fname).read_bytes())
+    assert (tmp_path / "1/report.md").read_bytes() == (tmp_path / "2/report.md").read_bytes()
+
+
+def test_a_run_of_two_paradigms_stopped_in_the_second_resumes(cli, tmp_path):
+    ref = tmp_path / "ref"
+    assert cli(*TWO, "--subjects", "30", "--workers", "2", "--out", ref)[0] == 0
+    out = tmp_path / "stopped"
+    proc = subprocess.Popen([EXE, *TWO, "--subjects", "30", "--workers", "2", "--out", str(out)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    parts, deadline = out / "maze_world.parts", time.time() + 120
+    while time.time() < deadline and proc.poll() is None:
+        if parts.is_dir() and len(list(parts.glob("subject-*.part"))) >= 20:
+            break
+        time.sleep(0.05)
+    assert proc.poll() is None, "the run finished before it could be stopped"
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "Traceback" not in err, err
+    line = [x for x in err.splitlines() if x].pop()
+    assert line.startswith("infantsim: stopped; ") and "maze_world subjects are saved" in line
+    assert "gaze_following subjects" not in line            # merged before the stop
+    assert (out / "gaze_following" / "subjects.csv").exists()
+    assert not (out / "gaze_following.parts").exists() and not (out / "maze_world").exists()
+    status, _, err = cli(*TWO, "--subjects", "30", "--workers", "2", "--out", out)
+    assert status == 0, err
+    assert "gaze_following: all 120 subjects are already in" in err
+    for name in ("gaze_following", "maze_world"):
+        for fname in ("subjects.csv", "trials.csv"):
+            assert (out / name / fname).read_bytes() == (ref / name / fname).read_bytes()
+
+
 # ---- resuming ----------------------------------------------------------------------
 # the paper's protocol (maturation) keeps subjects quick: these tests are about stopping
 N = 120

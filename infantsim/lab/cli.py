@@ -412,8 +412,8 @@ def _run_jobs(args, out: Path, jobs) -> int:
         if diff is not None:
             raise InfantsimError(f"{where} holds a run with {diff}; use another --out, or add "
                                  "--overwrite to replace it")
-    items = [_run_paradigm(args, out, p, subjects, manifest) for p, subjects, manifest in jobs]
-    _write_report(out, args.format, items)
+    runs = [_Run.start(args, out, p, subjects, manifest) for p, subjects, manifest in jobs]
+    _write_report(out, args.format, _run_all(args, runs))
     return 0
 
 
@@ -440,46 +440,105 @@ def _stopped_by_signals():
             signal.signal(sig, handler)
 
 
-def _run_paradigm(args, out: Path, p, subjects, manifest) -> tuple:
-    import contextlib
-    from ..records import write_paradigm
-    from .parts import PartStore, run_key
-    from .runner import execute, progress_bar
+class _Run:
+    """One paradigm of a run: its part store, the subjects still to run, and whether its
+    folder is written."""
 
-    store, final = PartStore(out, p.name), out / p.name
-    if args.overwrite:
-        store.remove()
-    elif store.key() is None and (final / "manifest.json").exists():
-        print(f"{p.name}: all {len(subjects)} subjects are already in {final}; nothing to run",
-              file=sys.stderr)
-        return _print_summary(final)
-    store.prepare(run_key(manifest))
-    done, damaged = store.finished(subjects)
-    if damaged:
-        print(f"{p.name}: {damaged} part file(s) were truncated or corrupt; re-running those "
-              "subjects", file=sys.stderr)
-    if done:
-        print(f"{p.name}: resuming; {len(done)} of {len(subjects)} subjects are already done",
-              file=sys.stderr)
-    todo = [s for s in subjects if s.subject not in done]
-    by_number = {s.subject: s for s in todo}
-    bar = progress_bar(len(subjects), p.name, not args.no_progress, initial=len(done))
+    def __init__(self, p, out: Path, subjects, manifest, todo, store):
+        self.p, self.out, self.subjects, self.manifest = p, out, subjects, manifest
+        self.todo, self.store, self.missing = todo, store, len(todo)
+        self.by_number = {s.subject: s for s in todo}
+        self.final = out / p.name
 
+    @classmethod
+    def start(cls, args, out: Path, p, subjects, manifest) -> _Run:
+        from .parts import PartStore, run_key
+        store, final = PartStore(out, p.name), out / p.name
+        if args.overwrite:
+            store.remove()
+        elif store.key() is None and (final / "manifest.json").exists():
+            print(f"{p.name}: all {len(subjects)} subjects are already in {final}; nothing to run",
+                  file=sys.stderr)
+            return cls(p, out, subjects, manifest, [], None)
+        store.prepare(run_key(manifest))
+        done, damaged = store.finished(subjects)
+        if damaged:
+            print(f"{p.name}: {damaged} part file(s) were truncated or corrupt; re-running those "
+                  "subjects", file=sys.stderr)
+        if done:
+            print(f"{p.name}: resuming; {len(done)} of {len(subjects)} subjects are already done",
+                  file=sys.stderr)
+        return cls(p, out, subjects, manifest, [s for s in subjects if s.subject not in done], store)
+
+    def save(self, k: int, result) -> None:
+        self.store.write(self.by_number[k], result.measures, result.trials)
+        self.missing -= 1
+
+    def finish(self) -> tuple:
+        """Merge the parts into the paradigm's folder; print its summary, draw its figures."""
+        from ..records import write_paradigm
+        if self.store is not None:
+            folder = write_paradigm(self.out, self.p.name,
+                                    self.store.tables(self.subjects, self.p.measures), self.manifest)
+            self.store.remove()
+            self.store = None
+            print(f"wrote {folder}/subjects.csv, trials.csv, manifest.json", file=sys.stderr)
+        return _print_summary(self.final)
+
+    def stopped(self) -> str:
+        return f"{self.store.count()} of {len(self.subjects)} {self.p.name} subjects are saved in {self.store.folder}"
+
+
+def _run_all(args, runs: list[_Run]) -> list:
+    """Run every paradigm's missing subjects, then merge and summarise each in turn. On a
+    shared pool a finished paradigm is merged and summarised in a thread while the pool
+    runs the next ones (the output is the same, in the same order)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from .runner import execute_many, progress_bar, shares_pool
+    batches = [r.todo for r in runs]
+    overlap = shares_pool(batches, args.workers, args.backend)
+    finisher = ThreadPoolExecutor(max_workers=1) if overlap else None
+    finished: list = []                 # futures (overlap) or results, in paradigm order
+
+    def finish_ready() -> None:
+        while len(finished) < len(runs) and runs[len(finished)].missing == 0:
+            run = runs[len(finished)]
+            finished.append(finisher.submit(run.finish) if finisher else run.finish())
+        for f in finished if finisher else ():
+            if f.done() and f.exception() is not None:
+                raise f.exception()     # an OS error while merging: reported now
+
+    total = sum(len(r.subjects) for r in runs)
+    bar = progress_bar(total, runs[0].p.name if len(runs) == 1 else f"{len(runs)} paradigms",
+                       not args.no_progress, initial=total - sum(r.missing for r in runs))
     try:
-        with _stopped_by_signals(), contextlib.closing(
-                execute(todo, args.workers, args.backend, args.scheduler)) as results:
-            for k, r in results:
-                store.write(by_number[k], r.measures, r.trials)
-                bar.update(1)
-    except KeyboardInterrupt:
-        raise Interrupted(f"stopped; {store.count()} of {len(subjects)} {p.name} subjects are "
-                          f"saved in {store.folder}; run the same command again to finish") from None
+        with _stopped_by_signals():
+            try:
+                finish_ready()
+                with contextlib.closing(execute_many(batches, args.workers, args.backend,
+                                                     args.scheduler)) as results:
+                    for i, k, r in results:
+                        runs[i].save(k, r)
+                        bar.update(1)
+                        finish_ready()
+                if finisher is not None:
+                    items = [f.result() for f in finished]
+                    finisher.shutdown()
+                    return items
+                return finished
+            except KeyboardInterrupt:
+                if finisher is not None:        # let a merge under way end; start no other
+                    for sig in (signal.SIGINT, signal.SIGTERM):
+                        signal.signal(sig, signal.SIG_IGN)
+                    finisher.shutdown(wait=True, cancel_futures=True)
+                left = [r.stopped() for r in runs if r.store is not None]
+                raise Interrupted(f"stopped; {'; '.join(left) or 'every subject is saved'}; run "
+                                  "the same command again to finish") from None
     finally:
         bar.close()
-    folder = write_paradigm(out, p.name, store.tables(subjects, p.measures), manifest)
-    store.remove()
-    print(f"wrote {folder}/subjects.csv, trials.csv, manifest.json", file=sys.stderr)
-    return _print_summary(folder)
+        if finisher is not None:
+            finisher.shutdown(wait=False, cancel_futures=True)
 
 
 def _print_summary(folder: Path) -> tuple:

@@ -151,23 +151,51 @@ def execute(subjects: Sequence[Subject], workers: int | None = None, backend: st
         for s in subjects:
             yield s.subject, run_one(s)
     else:
-        yield from _execute_pool(subjects, min(workers, len(subjects)))
+        for _, k, r in _execute_pool([subjects], min(workers, len(subjects))):
+            yield k, r
 
 
-def _execute_pool(subjects, workers):
-    jobs = iter(chunks(subjects, workers))
+def shares_pool(batches: Sequence[Sequence[Subject]], workers: int | None, backend: str) -> bool:
+    """Whether `execute_many` runs these batches on one local pool of several workers."""
+    workers = default_workers() if workers is None else int(workers)
+    return backend == "local" and workers > 1 and sum(map(len, batches)) > 1
+
+
+def execute_many(batches: Sequence[Sequence[Subject]], workers: int | None = None,
+                 backend: str = "local", scheduler: str | None = None
+                 ) -> Iterator[tuple[int, int, SubjectResult]]:
+    """(batch index, subject number, result) for every subject of several batches (each
+    one paradigm's subjects), in the order they finish. On a local pool of several
+    workers the batches share the pool, so that one batch's last jobs run beside the
+    next one's first (and the caller can tabulate a finished batch meanwhile); otherwise
+    they run batch by batch through `execute`. Results do not depend on which."""
+    check_backend(workers, backend, scheduler)
+    if not shares_pool(batches, workers, backend):
+        for i, subjects in enumerate(batches):
+            for k, r in execute(subjects, workers, backend, scheduler):
+                yield i, k, r
+        return
+    workers = default_workers() if workers is None else int(workers)
+    yield from _execute_pool(batches, min(workers, sum(map(len, batches))))
+
+
+def _execute_pool(batches, workers):
+    jobs = iter([(i, job) for i, subjects in enumerate(batches) for job in chunks(subjects, workers)])
     pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_init)
-    pending = set()
+    pending = {}
     try:
-        for job in itertools.islice(jobs, 2 * workers):
-            pending.add(pool.submit(run_chunk, job))
+        def submit(item):
+            if item is not None:
+                pending[pool.submit(run_chunk, item[1])] = item[0]
+        for item in itertools.islice(jobs, 2 * workers):
+            submit(item)
         while pending:
-            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
             for f in done:
-                yield from f.result()
-                nxt = next(jobs, None)
-                if nxt is not None:
-                    pending.add(pool.submit(run_chunk, nxt))
+                i = pending.pop(f)
+                for k, r in f.result():
+                    yield i, k, r
+                submit(next(jobs, None))
     except BrokenProcessPool:
         raise InfantsimError("a worker process died (out of memory?); finished subjects are "
                              "kept: run the same command again to finish") from None
