@@ -18,8 +18,9 @@ import pymunk
 
 try:                                    # pymunk's cffi binding; absent, use the public API
     from pymunk._chipmunk import lib as _lib
-    _raw_step, _get_position, _to_world, _set_velocity = (
-        _lib.cpSpaceStep, _lib.cpBodyGetPosition, _lib.cpBodyLocalToWorld, _lib.cpBodySetVelocity)
+    _raw_step, _get_position, _to_world, _set_velocity, _get_angle = (
+        _lib.cpSpaceStep, _lib.cpBodyGetPosition, _lib.cpBodyLocalToWorld, _lib.cpBodySetVelocity,
+        _lib.cpBodyGetAngle)
 except (ImportError, AttributeError):   # pragma: no cover - another pymunk layout
     _raw_step = None
 
@@ -38,6 +39,11 @@ def world_point(body: pymunk.Body, local: tuple[float, float]) -> tuple[float, f
         return tuple(body.local_to_world(local))
     v = _to_world(body._body, local)
     return v.x, v.y
+
+
+def angle(body: pymunk.Body) -> float:
+    """`body.angle`."""
+    return body.angle if _raw_step is None else _get_angle(body._body)
 
 
 def set_velocity(body: pymunk.Body, v: tuple[float, float]) -> None:

@@ -28,7 +28,7 @@ import numpy as np
 import pymunk
 
 from infantsim.frames import Frame
-from infantsim.physics import advance, distance, position, world_point
+from infantsim.physics import advance, angle, distance, position, set_velocity, stretch
 
 from .motions import BOX_H, BOX_W, FPS, SHOULDERS, fk
 
@@ -89,7 +89,7 @@ class LiftScene:
             else:
                 x, y = position(hb)
                 v = ((target[0] - x) * FPS, (target[1] - y) * FPS)
-                hb.velocity = v
+                set_velocity(hb, v)
                 self.speed[k] = distance(v, (0.0, 0.0)) / self.scale
 
     def set_pose(self, angles) -> None:
@@ -109,7 +109,7 @@ class LiftScene:
         advance(self.space, 1.0 / (FPS * SUBSTEPS), SUBSTEPS,
                 self._check_grips if self.grips != [None, None] else None)
         for hb in self.hands:
-            hb.velocity = (0, 0)
+            set_velocity(hb, (0, 0))
         self._try_grasp()
 
     def _try_grasp(self) -> None:
@@ -126,17 +126,17 @@ class LiftScene:
                 rot = pymunk.DampedRotarySpring(hb, self.box, self.box.angle, k_rot,
                                                 0.1 * k_rot)
                 self.space.add(spring, rot)
-                self.grips[k] = (spring, rot, tuple(spring.anchor_a), tuple(spring.anchor_b),
+                self.grips[k] = (spring, rot, stretch(hb, tuple(spring.anchor_a), self.box,
+                                                      tuple(spring.anchor_b)),
                                  spring.stiffness, rot.stiffness, rot.rest_angle)
 
     def _check_grips(self) -> None:
         for k, g in enumerate(self.grips):
             if g is None:
                 continue
-            spring, rot, anchor_a, anchor_b, k_lin, k_rot, rest = g
-            force = k_lin * distance(world_point(self.hands[k], anchor_a),
-                                     world_point(self.box, anchor_b))
-            torque = abs(k_rot * (self.box.angle - rest))
+            spring, rot, length, k_lin, k_rot, rest = g
+            force = k_lin * length()
+            torque = abs(k_rot * (angle(self.box) - rest))
             if force > self.grip_force or torque > self.grip_torque:
                 self.space.remove(spring, rot)
                 self.grips[k] = None
@@ -183,10 +183,9 @@ class PushScene:
         self.hand.position = tuple(hand_positions[0])
         dt = 1.0 / (FPS * SUBSTEPS)
         for p in hand_positions[1:]:
-            self.hand.velocity = ((p[0] - self.hand.position.x) * FPS, (p[1] - self.hand.position.y) * FPS)
-            for _ in range(SUBSTEPS):
-                self.space.step(dt)
+            x, y = position(self.hand)
+            set_velocity(self.hand, ((p[0] - x) * FPS, (p[1] - y) * FPS))
+            advance(self.space, dt, SUBSTEPS)
         self.hand.velocity = (0, 0)
-        for _ in range(40):
-            self.space.step(dt)
+        advance(self.space, dt, 40)
         return np.array([self.box.position.x, self.box.position.y])
