@@ -26,9 +26,9 @@ NORMALISATIONS = ("frame", "frame_dim")
 
 
 def _hmm(n_states: int, min_covar: float, n_iter: int, seed: int):
-    from hmmlearn.hmm import GaussianHMM
-    return GaussianHMM(n_components=n_states, covariance_type="diag", min_covar=min_covar,
-                       n_iter=n_iter, random_state=seed, algorithm="viterbi")
+    from .action_hmm import ActionHMM      # lazily: hmmlearn's import takes ~1.5 s
+    return ActionHMM(n_components=n_states, covariance_type="diag", min_covar=min_covar,
+                     n_iter=n_iter, random_state=seed, algorithm="viterbi")
 
 
 def fit_hmm(sequences: list[np.ndarray], n_states: int = 5, min_covar: float = 1e-3,
@@ -75,7 +75,7 @@ class ActionLibrary:
     def scores(self, seq: np.ndarray) -> np.ndarray:
         """Length-normalised Viterbi log likelihood of seq under every model."""
         seq = np.asarray(seq, dtype=float)
-        return np.array([self._norm(m.decode(seq)[0], seq) for m in self.models])
+        return np.array([self._norm(m.viterbi_loglik(seq), seq) for m in self.models])
 
     def classify(self, seq: np.ndarray) -> int:
         return int(np.argmax(self.scores(seq)))

@@ -6,7 +6,8 @@ our few-body scenes. Our scenes register no collision handlers or post-step call
 so after one full `step` has flushed that bookkeeping, calling Chipmunk's `cpSpaceStep`
 directly does exactly the same computation: the same bytes, about 3 times faster. The
 same holds for reading a point: `position` and `world_point` return the floats that
-`Body.position` and `Body.local_to_world` would, without building a Vec2d.
+`Body.position` and `Body.local_to_world` would, without building a Vec2d; `set_velocity`
+sets what `Body.velocity = v` would.
 """
 
 from __future__ import annotations
@@ -33,6 +34,14 @@ def position(body: pymunk.Body) -> tuple[float, float]:
     return v.x, v.y
 
 
+def set_velocity(body: pymunk.Body, v: tuple[float, float]) -> None:
+    """`body.velocity = v` (pymunk's setter is this call behind two Python layers)."""
+    if _raw_step is None:               # pragma: no cover
+        body.velocity = v
+    else:
+        _set_velocity(body._body, v)
+
+
 def world_point(body: pymunk.Body, local: tuple[float, float]) -> tuple[float, float]:
     """`body.local_to_world(local)` as a tuple."""
     if _raw_step is None:               # pragma: no cover
@@ -44,14 +53,6 @@ def world_point(body: pymunk.Body, local: tuple[float, float]) -> tuple[float, f
 def angle(body: pymunk.Body) -> float:
     """`body.angle`."""
     return body.angle if _raw_step is None else _get_angle(body._body)
-
-
-def set_velocity(body: pymunk.Body, v: tuple[float, float]) -> None:
-    """`body.velocity = v`."""
-    if _raw_step is None:               # pragma: no cover
-        body.velocity = v
-    else:
-        _set_velocity(body._body, v)
 
 
 def stretch(a: pymunk.Body, anchor_a: tuple[float, float] | None,

@@ -4,7 +4,7 @@ import pymunk
 
 from infantsim.paradigms.failed_intent.env import FailedIntentEnv
 from infantsim.paradigms.failed_intent.toys import Scene
-from infantsim.physics import advance, distance, position, world_point
+from infantsim.physics import advance, distance, position, set_velocity, world_point
 
 
 def _falling_box():
@@ -37,6 +37,10 @@ def test_points_and_distances_are_pymunks_own():
     assert world_point(box, (0.01, -0.02)) == tuple(box.local_to_world((0.01, -0.02)))
     p, q = (0.3, -0.1), (-0.2, 0.45)
     assert distance(p, q) == (pymunk.Vec2d(*p) - q).length
+    box_a, box_b = _falling_box()[1], _falling_box()[1]
+    box_a.velocity = (0.1 / 3, -0.7)
+    set_velocity(box_b, (0.1 / 3, -0.7))
+    assert box_a.velocity == box_b.velocity
 
 
 def test_an_idle_copy_of_the_toy_sleeps_only_once_still():
@@ -53,3 +57,27 @@ def test_an_idle_copy_of_the_toy_sleeps_only_once_still():
     env.step({"instructor": None, "learner": None})
     assert scene.frames == frames[-1] + 1
     assert not Scene("dumbbell").at_rest()      # never simulated: not known to be still
+
+
+def test_an_idle_lift_workspace_sleeps_only_once_still():
+    from infantsim.paradigms.object_lift.env import ObjectLiftEnv
+    from infantsim.paradigms.object_lift.motions import GRASP_FRAMES, APPROACH_FRAMES, lift_program
+    env = ObjectLiftEnv()
+    prog = lift_program("both_down_high")
+    env.reset(seed=0, options={"instructor_start": prog[0], "learner_start": prog[0]})
+    robot, human = env.scenes["learner"], env.scenes["instructor"]
+    for row in prog[:10]:
+        env.step({"instructor": row})               # the robot's arms hold their pose
+    assert robot.frames == 1                        # simulated once, then still: asleep
+    assert human.frames == 10                       # the acting one is always simulated
+    robot.box.velocity = (0.0, 0.2)                 # a push wakes it
+    env.step({"instructor": prog[10]})
+    assert robot.frames == 2
+    # a box the hands hold is simulated even while the arms hold still
+    for row in prog[:APPROACH_FRAMES + GRASP_FRAMES]:
+        env.step({"learner": row})
+    assert robot.grips != [None, None]
+    n = robot.frames
+    for _ in range(3):
+        env.step({"instructor": prog[-1]})
+    assert robot.frames == n + 3

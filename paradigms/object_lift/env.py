@@ -15,7 +15,9 @@ The two workspaces differ: each is placed in the world by its `Frame` (offset an
 Each step is one control frame of 1/40 s (4 physics steps). A hand grips the box when it
 comes to rest at a side of the box (see physics.py); an episode is one attempt and ends
 by truncation after `max_cycles` frames, when each agent's reward is 1 if its box is in
-the goal state (lifted to chest height, level), else 0.
+the goal state (lifted to chest height, level), else 0. A workspace that no one acts on
+(action `None`: the arms hold their pose), with no grip and its box still, is not simulated
+for that step, as a physics engine lets resting bodies sleep.
 
 ### Arguments
 | argument | default | meaning |
@@ -108,7 +110,10 @@ class ObjectLiftEnv(DyadEnv):
     def step_world(self, actions: dict) -> tuple[dict, dict]:
         for a in AGENTS:
             act, sc = actions.get(a), self.scenes[a]
-            sc.step(sc.angles if act is None else np.asarray(act, dtype=float))   # None: hold the pose
+            if act is not None:
+                sc.step(np.asarray(act, dtype=float))
+            elif not sc.at_rest():      # None: hold the pose (left alone and still: nothing to simulate)
+                sc.step(sc.angles)
         done = self.cycles >= self.max_cycles
         return {a: float(done and in_goal(self.local_box_pose(a))) for a in actions}, {}
 

@@ -28,7 +28,7 @@ import numpy as np
 import pymunk
 
 from infantsim.frames import Frame
-from infantsim.physics import advance, angle, distance, position, set_velocity, stretch
+from infantsim.physics import advance, angle, distance, position, set_velocity, stretch, world_point
 
 from .motions import BOX_H, BOX_W, FPS, SHOULDERS, fk
 
@@ -73,6 +73,7 @@ class LiftScene:
         self.spent = [False, False]
         self.speed = [0.0, 0.0]
         self.angles = np.zeros(4)
+        self.frames = 0
         self._place([0.0] * 4, first=True)
 
     def hand_world(self, k: int, angles) -> tuple[float, float]:
@@ -99,11 +100,18 @@ class LiftScene:
 
     def grasp_point(self, k: int) -> tuple[float, float]:
         side = -1 if k == 0 else 1
-        p = self.box.local_to_world((side * BOX_W * self.scale / 2, 0.0))
-        return p.x, p.y
+        return world_point(self.box, (side * BOX_W * self.scale / 2, 0.0))
+
+    def at_rest(self, speed: float = 1e-4) -> bool:
+        """No grip holds the box, the hands have stopped and the box is still (below `speed`
+        m/s and rad/s): with the hands held where they are, the scene stays as it is."""
+        if not self.frames or self.grips != [None, None] or max(self.speed) >= speed:
+            return False                # (a new scene must first settle under gravity)
+        return self.box.velocity.length < speed and abs(self.box.angular_velocity) < speed
 
     def step(self, angles) -> None:
         """One control frame (1/FPS s): move the hands towards the joint angles."""
+        self.frames += 1
         self.angles = np.asarray(angles, dtype=float)
         self._place(self.angles)
         advance(self.space, 1.0 / (FPS * SUBSTEPS), SUBSTEPS,
@@ -117,7 +125,7 @@ class LiftScene:
             if self.grips[k] is not None or self.spent[k]:
                 continue
             gp = self.grasp_point(k)
-            if (math.dist(gp, hb.position) < GRASP_DISTANCE * self.scale
+            if (math.dist(gp, position(hb)) < GRASP_DISTANCE * self.scale
                     and self.speed[k] < GRASP_SPEED):
                 k_lin = self.weight / (STRETCH_PER_WEIGHT * self.scale)
                 spring = pymunk.DampedSpring(hb, self.box, (0, 0), self.box.world_to_local(hb.position),
@@ -144,8 +152,8 @@ class LiftScene:
 
     def box_pose(self) -> np.ndarray:
         """(x, y, theta) of the box in world coordinates."""
-        p = self.box.position
-        return np.array([p.x, p.y, self.box.angle])
+        x, y = position(self.box)
+        return np.array([x, y, self.box.angle])
 
     def run(self, program: np.ndarray) -> np.ndarray:
         """Execute a whole program; returns the final box pose (world)."""
