@@ -252,8 +252,17 @@ class Scene:
 
     def _checks(self):
         """`_check`, or None when it has nothing to do (no grip, no joint, no button)."""
-        return self._check if (self.grip is not None or self._join is not None
-                               or self.toy == "box") else None
+        if self._join is None and self.toy != "box":
+            if self.grip is None:
+                return None
+            grip = self.grip                # a grip alone, the common case: its test only
+            _, force, length, k = grip
+
+            def slip() -> None:
+                if self.grip is grip and k * length() > force:
+                    self._release()
+            return slip
+        return self._check
 
     def step_frame(self, target, grip: bool, grip_force: float) -> None:
         """One control frame (1/FPS s): move the hand towards target, grip or let go."""
