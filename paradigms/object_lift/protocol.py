@@ -60,6 +60,8 @@ SETTINGS = {
     "styles": Setting(list(STYLES), parse_styles, "lift styles the human uses (comma list)"),
     "epsilon": Setting(0.0, parse_float(), "Viterbi threshold: normalised log likelihood for joining a model"),
     "hmm_states": Setting(5, parse_int(1, 50), "hidden states per action HMM"),
+    "hmm_warm_start": Setting(False, parse_bool, "retrain a joined action HMM from its current "
+                              "state means and variances (ours; false: from k-means)"),
     "normalise": Setting("frame", parse_choice(*NORMALISATIONS), "log-likelihood normalisation"),
     "sensor_noise": Setting(0.02, parse_float(0.0, 1.0), "joint-angle sensor noise SD (rad)"),
     "human_timing_noise": Setting(0.01, parse_float(0.0, 1.0), "SD of each human arm's lag (s)"),
@@ -230,7 +232,8 @@ def run_subject(subject: Subject) -> SubjectResult:
     env = make_env(p)
     frame_h, frame_r = frames_for(env, p)
     learner = new_learner(p, subject.stage)
-    library = ActionLibrary(p["epsilon"], p["hmm_states"], p["normalise"], seed=_seed(rng))
+    library = ActionLibrary(p["epsilon"], p["hmm_states"], p["normalise"], seed=_seed(rng),
+                            warm_start=p["hmm_warm_start"])
     trials = watch(env, learner, library, p, frame_h, rng)
     if len(library) == 0:
         measures = dict.fromkeys(m.name for m in MEASURES)

@@ -163,7 +163,8 @@ def demo(out: Path, seed: int = 0) -> None:
     env = make_env(p)
     fh, fr = frames_for(env, p)
     learner = new_learner(p, 4)
-    lib = ActionLibrary(p["epsilon"], p["hmm_states"], p["normalise"], seed=1)
+    lib = ActionLibrary(p["epsilon"], p["hmm_states"], p["normalise"], seed=1,
+                        warm_start=p["hmm_warm_start"])
     watch(env, learner, lib, p, fh, rng)
     rows, chosen, success, hands2 = try_lifts(env, learner, lib, p, fr, rng)
     frames = []
