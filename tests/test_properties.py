@@ -211,12 +211,19 @@ def test_any_command_line_succeeds_or_exits_2_with_one_line(monkeypatch_session,
             assert len(lines) == 1 and lines[0].startswith("infantsim: error: "), (args, err)
 
 
+def _fake_execute_many(batches, *args, **kwargs):
+    for i, subjects in enumerate(batches):
+        for k, r in _fake_execute(subjects):
+            yield i, k, r
+
+
 @pytest.fixture(scope="module")
 def monkeypatch_session():
     import infantsim.lab.runner as runner
     from infantsim.protocol import Paradigm
     mp = pytest.MonkeyPatch()
     mp.setattr(runner, "execute", _fake_execute)
+    mp.setattr(runner, "execute_many", _fake_execute_many)
     mp.setattr(Paradigm, "hook", _fake_hook)
     yield mp
     mp.undo()

@@ -115,6 +115,22 @@ def test_a_run_of_two_paradigms_stopped_in_the_second_resumes(cli, tmp_path):
             assert (out / name / fname).read_bytes() == (ref / name / fname).read_bytes()
 
 
+def test_a_paradigm_that_cannot_start_leaves_no_parts_of_the_others(cli, tmp_path, monkeypatch):
+    import errno
+
+    from infantsim.lab import parts
+    real = parts.PartStore.prepare
+
+    def prepare(self, key):
+        if self.folder.name == "maze_world.parts":
+            raise OSError(errno.ENOSPC, "No space left on device", str(self.folder))
+        real(self, key)
+    monkeypatch.setattr(parts.PartStore, "prepare", prepare)
+    status, _, err = cli(*TWO, "--subjects", "2", "--workers", "2", "--out", tmp_path)
+    assert status == 2 and err.count("\n") == 1 and "no space left" in err
+    assert not (tmp_path / "gaze_following.parts").exists()
+
+
 # ---- resuming ----------------------------------------------------------------------
 # the paper's protocol (maturation) keeps subjects quick: these tests are about stopping
 N = 120

@@ -412,7 +412,15 @@ def _run_jobs(args, out: Path, jobs) -> int:
         if diff is not None:
             raise InfantsimError(f"{where} holds a run with {diff}; use another --out, or add "
                                  "--overwrite to replace it")
-    runs = [_Run.start(args, out, p, subjects, manifest) for p, subjects, manifest in jobs]
+    runs = []
+    try:
+        for p, subjects, manifest in jobs:
+            runs.append(_Run.start(args, out, p, subjects, manifest))
+    except BaseException:
+        for run in runs:            # a later paradigm failed before any work: leave no parts
+            if run.fresh:
+                run.store.remove()
+        raise
     _write_report(out, args.format, _run_all(args, runs))
     return 0
 
@@ -447,6 +455,7 @@ class _Run:
     def __init__(self, p, out: Path, subjects, manifest, todo, store):
         self.p, self.out, self.subjects, self.manifest = p, out, subjects, manifest
         self.todo, self.store, self.missing = todo, store, len(todo)
+        self.fresh = False                  # whether this run made its part store
         self.by_number = {s.subject: s for s in todo}
         self.final = out / p.name
 
@@ -460,6 +469,7 @@ class _Run:
             print(f"{p.name}: all {len(subjects)} subjects are already in {final}; nothing to run",
                   file=sys.stderr)
             return cls(p, out, subjects, manifest, [], None)
+        fresh = not store.folder.exists()
         store.prepare(run_key(manifest))
         done, damaged = store.finished(subjects)
         if damaged:
@@ -468,7 +478,9 @@ class _Run:
         if done:
             print(f"{p.name}: resuming; {len(done)} of {len(subjects)} subjects are already done",
                   file=sys.stderr)
-        return cls(p, out, subjects, manifest, [s for s in subjects if s.subject not in done], store)
+        run = cls(p, out, subjects, manifest, [s for s in subjects if s.subject not in done], store)
+        run.fresh = fresh
+        return run
 
     def save(self, k: int, result) -> None:
         self.store.write(self.by_number[k], result.measures, result.trials)
