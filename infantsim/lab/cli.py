@@ -498,7 +498,8 @@ class _Run:
         return _print_summary(self.final)
 
     def stopped(self) -> str:
-        return f"{self.store.count()} of {len(self.subjects)} {self.p.name} subjects are saved in {self.store.folder}"
+        return (f"{self.store.count()} of {len(self.subjects)} {self.p.name} subjects are saved "
+                f"in {self.store.folder}")
 
 
 def _run_all(args, runs: list[_Run]) -> list:
