@@ -452,10 +452,10 @@ class _Run:
     """One paradigm of a run: its part store, the subjects still to run, and whether its
     folder is written."""
 
-    def __init__(self, p, out: Path, subjects, manifest, todo, store):
+    def __init__(self, p, out: Path, subjects, manifest, todo, store, fresh: bool = False):
         self.p, self.out, self.subjects, self.manifest = p, out, subjects, manifest
         self.todo, self.store, self.missing = todo, store, len(todo)
-        self.fresh = False                  # whether this run made its part store
+        self.fresh = fresh                  # whether this run made its part store
         self.by_number = {s.subject: s for s in todo}
         self.final = out / p.name
 
@@ -478,9 +478,8 @@ class _Run:
         if done:
             print(f"{p.name}: resuming; {len(done)} of {len(subjects)} subjects are already done",
                   file=sys.stderr)
-        run = cls(p, out, subjects, manifest, [s for s in subjects if s.subject not in done], store)
-        run.fresh = fresh
-        return run
+        return cls(p, out, subjects, manifest, [s for s in subjects if s.subject not in done],
+                   store, fresh)
 
     def save(self, k: int, result) -> None:
         self.store.write(self.by_number[k], result.measures, result.trials)

@@ -170,13 +170,13 @@ def execute_many(batches: Sequence[Sequence[Subject]], workers: int | None = Non
     next one's first (and the caller can tabulate a finished batch meanwhile); otherwise
     they run batch by batch through `execute`. Results do not depend on which."""
     check_backend(workers, backend, scheduler)
-    if not shares_pool(batches, workers, backend):
-        for i, subjects in enumerate(batches):
-            for k, r in execute(subjects, workers, backend, scheduler):
-                yield i, k, r
+    if shares_pool(batches, workers, backend):
+        workers = default_workers() if workers is None else int(workers)
+        yield from _execute_pool(batches, min(workers, sum(map(len, batches))))
         return
-    workers = default_workers() if workers is None else int(workers)
-    yield from _execute_pool(batches, min(workers, sum(map(len, batches))))
+    for i, subjects in enumerate(batches):
+        for k, r in execute(subjects, workers, backend, scheduler):
+            yield i, k, r
 
 
 def _execute_pool(batches, workers):
