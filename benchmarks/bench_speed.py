@@ -4,7 +4,8 @@
 
 The base commit is checked out into a temporary git worktree with its own virtual
 environment (pip, from the package index); then, alternately, the base and this tree:
-- the default battery, `infantsim run` on 2 workers (target < 60 s);
+- the default battery, `infantsim run` on 2 workers (target < 60 s), and how many
+  subjects it ran (the base's defaults were larger);
 - one decision (Eq. 5) plus one intent update (Eq. 8, per-step and accumulated) in the
   paper maze, `bench_maze.decision_and_intent` (target <= 20 µs per step);
 - `pettingzoo.test.parallel_api_test` on gaze following, 1,000 cycles (target <= 10 s).
@@ -26,6 +27,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import pandas as pd
+
 ROOT = Path(__file__).resolve().parent.parent
 
 DECISION = """
@@ -34,6 +37,17 @@ sys.path.insert(0, "benchmarks")
 import bench_maze
 decision, intent = bench_maze.decision_and_intent(0)
 print(json.dumps({"decision_us": decision * 1e6, "intent_us": intent * 1e6}))
+"""
+# 38249e8's default N per cell where this tree's differs (it now takes the published
+# studies' N): the battery at these sizes measures the code alone, like for like
+BASE_SIZES = {"failed_intent": 40, "gaze_following": 32}
+AT_SIZES = """
+import dataclasses, sys
+from infantsim.lab import cli, registry
+ps = registry.paradigms()
+for name, n in %r.items():
+    ps[name] = dataclasses.replace(ps[name], default_n=n)
+sys.exit(cli.main(sys.argv[1:]))
 """
 GAZE = """
 import time, pettingzoo
@@ -68,12 +82,21 @@ def timed(cmd, cwd) -> tuple[float, str]:
     return time.perf_counter() - t, r.stdout
 
 
-def measure(py: Path, tree: Path, out: Path, battery: bool) -> dict:
+def subjects_in(out: Path) -> int:
+    return sum(len(pd.read_csv(f)) for f in out.glob("*/subjects.csv"))
+
+
+def measure(py: Path, tree: Path, out: Path, battery: bool, sizes: dict | None = None) -> dict:
     res = {}
     if battery:
         cli = [str(py.parent / "infantsim"), "run", "--workers", "2", "--no-progress",
                "--out", str(out)]
         res["battery_seconds"], _ = timed(cli, tree)
+        res["battery_subjects"] = subjects_in(out)
+        if sizes:
+            res["battery_at_base_sizes_seconds"], _ = timed(
+                [str(py), "-c", AT_SIZES % sizes] + cli[1:-1] + [str(out) + "-sized"], tree)
+            res["battery_at_base_sizes_subjects"] = subjects_in(Path(str(out) + "-sized"))
     _, text = timed([str(py), "-c", DECISION], tree)
     res.update(json.loads(text.strip().splitlines()[-1]))
     res["decision_plus_intent_us"] = res["decision_us"] + res["intent_us"]
@@ -127,7 +150,8 @@ def main(argv=None) -> None:
         tree, base_py = base_tree(args.base, work)
         try:
             base = measure(base_py, tree, work / "out-base", not args.skip_battery)
-            here = measure(Path(sys.executable), ROOT, work / "out-here", not args.skip_battery)
+            here = measure(Path(sys.executable), ROOT, work / "out-here", not args.skip_battery,
+                           BASE_SIZES)
         finally:
             subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)],
                            capture_output=True)
@@ -145,6 +169,13 @@ def readme_tables(res: dict) -> list[str]:
         if k in here:
             out += (f"| {what} | {base[k]:.3g} {unit} | {here[k]:.3g} {unit} | "
                     f"{base[k] / here[k]:.2f}× | {target} | {'yes' if ok(here[k]) else 'no'} |\n")
+        if k == "battery_seconds" and "battery_subjects" in here:     # the workload beside it
+            out += (f"| its subjects | {base['battery_subjects']:,} | {here['battery_subjects']:,} "
+                    f"| | | |\n")
+            if "battery_at_base_sizes_seconds" in here:
+                v = here["battery_at_base_sizes_seconds"]
+                out += (f"| the battery at {res['base']}'s N ({here['battery_at_base_sizes_subjects']:,} "
+                        f"subjects), 2 workers | {base[k]:.3g} s | {v:.3g} s | {base[k] / v:.2f}× | | |\n")
     return [out]
 
 

@@ -345,7 +345,7 @@ class Paradigm:
     conditions: Mapping[str, Mapping[str, Any]]   # condition -> parameter overrides
     default_conditions: tuple[str, ...]
     default_ages: tuple[float, ...]
-    default_n: int
+    default_n: int                                # per cell; the published study's, if any
     settings: Mapping[str, Setting]
     design: Design
     run_subject: Callable[[Subject], SubjectResult]

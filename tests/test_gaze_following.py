@@ -58,7 +58,8 @@ def test_without_own_closed_eyes_a_closed_eye_turn_promises_more_like_me():
 
 @pytest.fixture(scope="module")
 def battery():
-    """The gaze battery: the default design and seed of `infantsim run`, 32 per cell."""
+    """The gaze battery of issue 11: the default design and seed, 32 per cell (twice the
+    default N)."""
     return batch("gaze_following", 32, 0, workers=2)[0]
 
 
@@ -70,7 +71,7 @@ def test_gaze_battery_eyes_open_over_closed_at_10_11_and_headband_over_blindfold
 
 @pytest.mark.slow
 def test_gaze_battery_fine_age_contrasts_at_32_per_cell(battery):
-    """Issue 11's bar at the battery's size and seed: the eyes-closed fall from 8 to 18
+    """Issue 11's bar at 32 per cell and seed 0: the eyes-closed fall from 8 to 18
     months is over 0.1 and no step between adjacent ages holds over 60% of it; eyes open
     minus closed is smaller at 9 months than at 11; headband minus blindfold is smaller
     at 12 months than at 14 and 18. Differences between adjacent ages are near the

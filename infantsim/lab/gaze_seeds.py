@@ -1,5 +1,5 @@
-"""How often gaze following's age contrasts hold over seeds (issue 11): the default battery
-(4 conditions, 8 ages, 32 per cell) at seeds A..B-1, for each setting given; the
+"""How often gaze following's age contrasts hold over seeds (issue 11): the default design
+(4 conditions, 8 ages) at 32 per cell, at seeds A..B-1, for each setting given; the
 contrasts use 8 to 18 months (24 months is run but not in them). Prints a markdown
 table, one row per setting.
 
