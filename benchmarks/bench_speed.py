@@ -39,7 +39,7 @@ decision, intent = bench_maze.decision_and_intent(0)
 print(json.dumps({"decision_us": decision * 1e6, "intent_us": intent * 1e6}))
 """
 # 38249e8's default N per cell where this tree's differs (it now takes the published
-# studies' N): the battery at these sizes measures the code alone, like for like
+# studies' N): this tree's battery at these sizes is the one before that change
 BASE_SIZES = {"failed_intent": 40, "gaze_following": 32}
 AT_SIZES = """
 import dataclasses, sys
@@ -174,7 +174,7 @@ def readme_tables(res: dict) -> list[str]:
                     f"| | | |\n")
             if "battery_at_base_sizes_seconds" in here:
                 v = here["battery_at_base_sizes_seconds"]
-                out += (f"| the battery at {res['base']}'s N ({here['battery_at_base_sizes_subjects']:,} "
+                out += (f"| the battery at {res['base']}'s N per cell ({here['battery_at_base_sizes_subjects']:,} "
                         f"subjects), 2 workers | {base[k]:.3g} s | {v:.3g} s | {base[k] / v:.2f}× | | |\n")
     return [out]
 
