@@ -3,9 +3,11 @@
     python benchmarks/bench_speed.py [--base 38249e8] [--json FILE] [--skip-battery]
 
 The base commit is checked out into a temporary git worktree with its own virtual
-environment (pip, from the package index); then, alternately, the base and this tree:
+environment (pip, from the package index); then the base, then this tree:
 - the default battery, `infantsim run` on 2 workers (target < 60 s), and how many
-  subjects it ran (the base's defaults were larger);
+  subjects it ran; for this tree also the same battery with every paradigm whose
+  default N per cell differs from the base's at the base's N (like for like per cell;
+  failed intent and gaze following now take the published studies' N);
 - one decision (Eq. 5) plus one intent update (Eq. 8, per-step and accumulated) in the
   paper maze, `bench_maze.decision_and_intent` (target <= 20 µs per step);
 - `pettingzoo.test.parallel_api_test` on gaze following, 1,000 cycles (target <= 10 s).
@@ -38,9 +40,15 @@ import bench_maze
 decision, intent = bench_maze.decision_and_intent(0)
 print(json.dumps({"decision_us": decision * 1e6, "intent_us": intent * 1e6}))
 """
-# 38249e8's default N per cell where this tree's differs (it now takes the published
-# studies' N): this tree's battery at these sizes is the one before that change
-BASE_SIZES = {"failed_intent": 40, "gaze_following": 32}
+DEFAULT_N = """
+import json
+try:
+    from infantsim.lab import registry
+except ImportError:                     # an older layout
+    from infantsim import registry
+print(json.dumps({name: p.default_n for name, p in registry.paradigms().items()}))
+"""
+# this tree's battery with some paradigms at another default N per cell (the base's)
 AT_SIZES = """
 import dataclasses, sys
 from infantsim.lab import cli, registry
@@ -84,6 +92,11 @@ def timed(cmd, cwd) -> tuple[float, str]:
 
 def subjects_in(out: Path) -> int:
     return sum(len(pd.read_csv(f)) for f in out.glob("*/subjects.csv"))
+
+
+def default_sizes(py: Path, tree: Path) -> dict[str, int]:
+    """Each paradigm's default N per cell in the tree installed in `py`."""
+    return json.loads(timed([str(py), "-c", DEFAULT_N], tree)[1].strip().splitlines()[-1])
 
 
 def measure(py: Path, tree: Path, out: Path, battery: bool, sizes: dict | None = None) -> dict:
@@ -150,8 +163,10 @@ def main(argv=None) -> None:
         tree, base_py = base_tree(args.base, work)
         try:
             base = measure(base_py, tree, work / "out-base", not args.skip_battery)
+            ours, theirs = default_sizes(Path(sys.executable), ROOT), default_sizes(base_py, tree)
+            sizes = {k: n for k, n in theirs.items() if k in ours and ours[k] != n}
             here = measure(Path(sys.executable), ROOT, work / "out-here", not args.skip_battery,
-                           BASE_SIZES)
+                           sizes)
         finally:
             subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)],
                            capture_output=True)
@@ -169,13 +184,15 @@ def readme_tables(res: dict) -> list[str]:
         if k in here:
             out += (f"| {what} | {base[k]:.3g} {unit} | {here[k]:.3g} {unit} | "
                     f"{base[k] / here[k]:.2f}× | {target} | {'yes' if ok(here[k]) else 'no'} |\n")
-        if k == "battery_seconds" and "battery_subjects" in here:     # the workload beside it
+        if k == "battery_seconds" and "battery_subjects" in here and "battery_subjects" in base:
             out += (f"| its subjects | {base['battery_subjects']:,} | {here['battery_subjects']:,} "
-                    f"| | | |\n")
+                    f"| | | |\n")           # the workloads beside the times
             if "battery_at_base_sizes_seconds" in here:
                 v = here["battery_at_base_sizes_seconds"]
-                out += (f"| the battery at {res['base']}'s N per cell ({here['battery_at_base_sizes_subjects']:,} "
-                        f"subjects), 2 workers | {base[k]:.3g} s | {v:.3g} s | {base[k] / v:.2f}× | | |\n")
+                out += (f"| this tree's battery at {res['base']}'s N per cell "
+                        f"({here['battery_at_base_sizes_subjects']:,} subjects), 2 workers | "
+                        f"{base[k]:.3g} s | {v:.3g} s | {base[k] / v:.2f}× | {target} | "
+                        f"{'yes' if ok(v) else 'no'} |\n")
     return [out]
 
 

@@ -89,15 +89,15 @@ def _normalise_logs(logs: list[float]) -> np.ndarray:
     m = max(logs)
     if m == -math.inf:
         return np.full(len(logs), 1.0 / len(logs))
+    return _exp_normalised([x - m for x in logs])
+
+
+def _exp_normalised(logs: list[float]) -> np.ndarray:
+    """exp(logs) / sum exp(logs), for logs whose maximum is already 0. Fewer than 8 terms
+    numpy sums in order, as Python's `sum` does: the same bits, without a ufunc call."""
     p = np.array(logs)
-    p -= m
-    return _exp_normalised(p)
-
-
-def _exp_normalised(p: np.ndarray) -> np.ndarray:
-    """exp(p) / sum exp(p), in place, for logs whose maximum is already 0."""
     np.exp(p, out=p)
-    p /= _sum(p)
+    p /= sum(p.tolist()) if len(logs) < 8 else _sum(p)
     return p
 
 
@@ -490,4 +490,4 @@ class IntentTracker:
         self.log_post = [x - m for x in post]   # keep it bounded; its maximum is now 0
         if m == -math.inf:
             return _normalise_logs(self.log_post)
-        return _exp_normalised(np.array(self.log_post))
+        return _exp_normalised(self.log_post)

@@ -17,7 +17,8 @@ def gaze_batch(n, conditions, ages, **sets):
 
 @pytest.fixture(scope="module")
 def eyes():
-    """Brooks & Meltzoff (2005)'s design, 32 per cell, and eyes closed at 8 and 24 months."""
+    """Brooks & Meltzoff (2005)'s design at 32 per cell (twice their N per condition), and
+    eyes closed at 8 and 24 months."""
     a = gaze_batch(32, ["eyes_open", "eyes_closed"], [9.0, 10.0, 11.0])
     b = gaze_batch(32, ["eyes_closed"], [8.0, 24.0])
     return pd.concat([a, b], ignore_index=True)
@@ -25,7 +26,8 @@ def eyes():
 
 @pytest.fixture(scope="module")
 def occluders():
-    """Brooks & Meltzoff (2002), Exp. 2: headband against blindfold, 32 per cell."""
+    """Brooks & Meltzoff (2002), Exp. 2: headband against blindfold, at 32 per cell (twice
+    their N per condition)."""
     return gaze_batch(32, ["headband", "blindfold"], [12.0, 14.0, 18.0])
 
 

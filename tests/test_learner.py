@@ -113,3 +113,17 @@ def test_map_and_probability_matching():
     lrn.action_selection = "sample"
     acts = [lrn.act(1, 0, rng) for _ in range(200)]
     assert len(set(acts)) > 1
+
+
+def test_normalising_logs_gives_numpys_bits_for_any_number_of_goals():
+    """`_normalise_logs` sums fewer than 8 terms in Python, relying on numpy summing them
+    in order; it must give exactly what numpy's own exp, sum and divide give."""
+    from infantsim.learner import _normalise_logs
+    rng = np.random.default_rng(3)
+    for n in (1, 2, 3, 5, 7, 8, 9, 20):
+        for _ in range(300):
+            logs = (rng.standard_normal(n) * rng.uniform(0, 30)).tolist()
+            p = np.array(logs) - max(logs)
+            np.exp(p, out=p)
+            want = p / np.add.reduce(p)
+            assert _normalise_logs(logs).tobytes() == want.tobytes(), (n, logs)

@@ -356,7 +356,7 @@ PARADIGM = Paradigm(
                 "headband": {"eyes_open": True, "occluder": "headband"}},
     default_conditions=("eyes_open", "eyes_closed", "blindfold", "headband"),
     default_ages=(8.0, 9.0, 10.0, 11.0, 12.0, 14.0, 18.0, 24.0),
-    default_n=16,             # Brooks & Meltzoff's 32 per age, half per condition
+    default_n=16,             # Brooks & Meltzoff's 32 per age, read as half per condition
     settings=SETTINGS,
     design=DESIGN,
     run_subject=run_subject,
