@@ -163,8 +163,10 @@ def main(argv=None) -> None:
         tree, base_py = base_tree(args.base, work)
         try:
             base = measure(base_py, tree, work / "out-base", not args.skip_battery)
-            ours, theirs = default_sizes(Path(sys.executable), ROOT), default_sizes(base_py, tree)
-            sizes = {k: n for k, n in theirs.items() if k in ours and ours[k] != n}
+            sizes = None
+            if not args.skip_battery:       # the like-for-like battery needs the base's N
+                ours, theirs = default_sizes(Path(sys.executable), ROOT), default_sizes(base_py, tree)
+                sizes = {k: n for k, n in theirs.items() if k in ours and ours[k] != n}
             here = measure(Path(sys.executable), ROOT, work / "out-here", not args.skip_battery,
                            sizes)
         finally:
