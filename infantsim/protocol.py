@@ -13,6 +13,7 @@ import math
 import zlib
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -111,6 +112,22 @@ def parse_text(key: str, text: str) -> str:
 
 
 parse_text.accepts = "text"
+
+
+def takes_file(parse, files: Callable[[str], list]):
+    """Declare that a setting's values may name input files, whatever their names:
+    `files(value)` lists the files a value reads (none for a built-in name). A run keeps
+    each one's SHA-256, so that a resume refuses a file edited in between."""
+    parse.takes_file = True
+    parse.files = files
+    return parse
+
+
+def input_files(parse, value) -> list[Path]:
+    """The input files a setting's value reads ([] if its parser takes no file)."""
+    if not getattr(parse, "takes_file", False) or not isinstance(value, str):
+        return []
+    return [Path(f) for f in parse.files(value)]
 
 
 @dataclass(frozen=True)

@@ -141,10 +141,19 @@ def shipped_layouts() -> list[str]:
                   if p.name.endswith(".txt"))
 
 
+def layout_file(name_or_path: str) -> Path | None:
+    """The file a layout setting names (a path, an existing file or a `.txt` name in any
+    case), or None for a shipped layout's name."""
+    p = Path(name_or_path)
+    if p.suffix.lower() == ".txt" or p.exists() or "/" in name_or_path:
+        return p
+    return None
+
+
 def load_layout(name_or_path: str) -> Layout:
     """A shipped layout by name (see `shipped_layouts()`), or a path to a layout file."""
-    p = Path(name_or_path)
-    if p.suffix == ".txt" or p.exists() or "/" in name_or_path:
+    p = layout_file(name_or_path)
+    if p is not None:
         return parse_layout(read_input(p, "layout file"), str(p))
     res = resources.files("infantsim.stimuli").joinpath(LAYOUT_DIR, name_or_path + ".txt")
     if not res.is_file():

@@ -334,18 +334,18 @@ def _check_run_args(args) -> None:
         args.workers = default_workers()
 
 
-def _input_files(subjects) -> dict[str, str]:
-    """The SHA-256 of every input file the run's settings name (a path: a layout and its
-    sidecar), so that a resume refuses a file that changed in between."""
+def _input_files(p, subjects) -> dict[str, str]:
+    """The SHA-256 of every input file the run's settings read (those whose parser takes a
+    file, whatever its name: a layout and its sidecar), so that a resume refuses a file
+    that changed in between."""
+    from ..protocol import input_files
     from ..records import sha256
     files = {}
     for params in {s.condition: s.params for s in subjects}.values():
-        for v in params.values():
-            if (isinstance(v, str) and ("/" in v or Path(v).suffix in (".txt", ".json", ".csv"))
-                    and Path(v).is_file()):
-                for f in (Path(v), Path(v).with_suffix(".json")):
-                    if f.is_file():
-                        files[str(f)] = sha256(f)
+        for key, v in params.items():
+            setting = p.settings.get(key)
+            for f in input_files(setting.parse, v) if setting is not None else ():
+                files[str(f)] = sha256(f)
     return dict(sorted(files.items()))
 
 
@@ -382,7 +382,7 @@ def cmd_run(args) -> int:
             "paradigm": p.name, "command": ["infantsim"] + sys.argv[1:], "seed": args.seed,
             "subjects_per_group": n,
             **({"caps": {f"{a:g}": c for a, c in sorted(caps.items())}} if caps else {}),
-            **({"inputs": inputs} if (inputs := _input_files(subjects)) else {}),
+            **({"inputs": inputs} if (inputs := _input_files(p, subjects)) else {}),
             "conditions": list(dict.fromkeys(s.condition for s in subjects)),
             "ages": list(dict.fromkeys(s.age_months for s in subjects)),
             "timeline": timeline.to_text(), "workers": args.workers, "backend": args.backend,
@@ -406,6 +406,10 @@ def _run_jobs(args, out: Path, jobs) -> int:
         store, key = PartStore(out, p.name), run_key(manifest)
         old = store.key()
         where = store.folder
+        if old is None and store.count():
+            raise InfantsimError(f"{where} holds part files but no run.json, so the design "
+                                 "they were run with is unknown; use another --out, or add "
+                                 "--overwrite to replace them")
         if old is None and (out / p.name / "manifest.json").exists():
             old, where = _stored_run(out / p.name), out / p.name
         diff = None if old is None else key_difference(old, key)
@@ -471,10 +475,14 @@ class _Run:
             return cls(p, out, subjects, manifest, [], None)
         fresh = not store.folder.exists()
         store.prepare(run_key(manifest))
-        done, damaged = store.finished(subjects)
+        done, damaged, foreign = store.finished(subjects)
         if damaged:
             print(f"{p.name}: {damaged} part file(s) were truncated or corrupt; re-running those "
                   "subjects", file=sys.stderr)
+        if foreign:
+            print(f"{p.name}: ignored {foreign} part file(s) of another design (their run-key "
+                  "hash is not this run's: other conditions, ages, settings, input files or "
+                  "version); re-running those subjects", file=sys.stderr)
         if done:
             print(f"{p.name}: resuming; {len(done)} of {len(subjects)} subjects are already done",
                   file=sys.stderr)

@@ -50,6 +50,13 @@ def run_key(manifest: dict) -> dict:
     return {k: manifest.get(k) for k in RUN_KEY}
 
 
+def key_hash(key: dict) -> str:
+    """The SHA-256 of a run key (the same for keys equal as JSON), which every part
+    records: a part of another design is never taken into this run."""
+    text = json.dumps(key, default=_jsonable, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
 def _show(v) -> str:
     if isinstance(v, list):
         return ",".join(_show(x) for x in v)
@@ -59,12 +66,19 @@ def _show(v) -> str:
 def key_difference(old: dict, new: dict) -> str | None:
     """What differs between two runs, in the user's terms (None if they are the same run)."""
     old, new = json.loads(json.dumps(old)), json.loads(json.dumps(new))   # same types
-    for k in RUN_KEY:
+    # an edited file first: a sidecar's goal_prior also changes the params, but the file
+    # is what the user changed
+    for k in sorted(RUN_KEY, key=lambda k: k != "inputs"):
         a, b = old.get(k), new.get(k)
         if a == b:
             continue
-        if k == "inputs" and isinstance(a, dict) and isinstance(b, dict):
+        if k == "inputs" and isinstance(a or {}, dict) and isinstance(b or {}, dict):
+            a, b = a or {}, b or {}
             changed = [f for f in dict.fromkeys([*a, *b]) if a.get(f) != b.get(f)]
+            if changed[0] not in b:
+                return f"input file {changed[0]}, which this command does not read"
+            if changed[0] not in a:
+                return f"no input file {changed[0]} (this command reads it)"
             return (f"another content of {changed[0]} (the file changed since that run; restore "
                     "it)")
         if k != "params" or not isinstance(a, dict) or not isinstance(b, dict):
@@ -123,6 +137,7 @@ class PartStore:
 
     def __init__(self, out: Path, name: str):
         self.folder = Path(out) / f"{name}.parts"
+        self.key_hash: str | None = None     # this run's key, set by `prepare`
 
     def path(self, subject: int) -> Path:
         return self.folder / f"subject-{subject:07d}.part"
@@ -141,6 +156,7 @@ class PartStore:
         return key if isinstance(key, dict) else {}
 
     def prepare(self, key: dict) -> None:
+        self.key_hash = key_hash(key)
         self.folder.mkdir(parents=True, exist_ok=True)
         for tmp in self.folder.glob(".*.tmp"):      # left by a killed run
             tmp.unlink(missing_ok=True)
@@ -149,44 +165,55 @@ class PartStore:
 
     def write(self, subject: Subject, measures: dict, trials: list[dict]) -> None:
         payload = json.dumps({"subject": subject.subject, "seed": subject.seed,
-                              "measures": measures, "trials": trials},
+                              "key": self.key_hash, "measures": measures, "trials": trials},
                              default=_jsonable, separators=(",", ":")).encode()
         digest = hashlib.sha256(payload).hexdigest().encode()
         atomic_write(self.path(subject.subject), payload + b"\n" + digest + b"\n")
 
     def read(self, subject: Subject) -> dict | None:
         """The subject's records, or None if its part is missing, damaged or not its own."""
+        return self._examine(subject)[0]
+
+    def _examine(self, subject: Subject) -> tuple[dict | None, str]:
+        """(records, "") for a sound part of this run; otherwise (None, why): "damaged", or
+        "foreign" for a sound part of another design (run key, subject or seed)."""
         data = _regular_bytes(self.path(subject.subject))
         if data is None:
-            return None
+            return None, "damaged"
         parts = data.split(b"\n")
         if len(parts) != 3 or parts[2] != b"":
-            return None
+            return None, "damaged"
         if hashlib.sha256(parts[0]).hexdigest().encode() != parts[1]:
-            return None
+            return None, "damaged"
         try:
             rec = json.loads(parts[0])
         except ValueError:
-            return None
-        if rec.get("subject") != subject.subject or rec.get("seed") != subject.seed:
-            return None
-        return rec
+            return None, "damaged"
+        if not isinstance(rec, dict):
+            return None, "damaged"
+        if (rec.get("subject") != subject.subject or rec.get("seed") != subject.seed
+                or self.key_hash is None or rec.get("key") != self.key_hash):
+            return None, "foreign"
+        return rec, ""
 
-    def finished(self, subjects: Sequence[Subject]) -> tuple[set[int], int]:
-        """Subjects whose parts are sound, and how many parts were damaged (and removed)."""
+    def finished(self, subjects: Sequence[Subject]) -> tuple[set[int], int, int]:
+        """Subjects whose parts are sound, how many parts were damaged, and how many were
+        of another design (both removed, so those subjects run again)."""
         if not self.folder.is_dir():
-            return set(), 0
-        done, damaged = set(), 0
+            return set(), 0, 0
+        done, damaged, foreign = set(), 0, 0
         for s in subjects:
             p = self.path(s.subject)
             if not p.exists():
                 continue
-            if self.read(s) is None:
-                damaged += 1
+            rec, why = self._examine(s)
+            if rec is None:
+                damaged += why == "damaged"
+                foreign += why == "foreign"
                 _remove(p)
             else:
                 done.add(s.subject)
-        return done, damaged
+        return done, damaged, foreign
 
     def count(self) -> int:
         return sum(1 for _ in self.folder.glob("subject-*.part")) if self.folder.is_dir() else 0

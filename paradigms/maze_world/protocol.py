@@ -37,8 +37,8 @@ from infantsim.learner import Learner, Trajectory
 from infantsim.models import EgocentricForwardModel, GridBody
 from infantsim.protocol import (Design, Measure, Paradigm, Published, Setting, Subject,
                                 SubjectResult, parse_bool, parse_choice, parse_float,
-                                parse_int, parse_list, parse_text)
-from infantsim.stimuli.mazes import Layout, distances_from, load_layout, open_field
+                                parse_int, parse_list, parse_text, takes_file)
+from infantsim.stimuli.mazes import Layout, distances_from, layout_file, load_layout, open_field
 
 from .dynamics import (DEFAULT_P_SUCCESS, N_ACTIONS, STAY, ShortestPathInstructor,
                        inverse_planner, true_kernel)
@@ -46,8 +46,17 @@ from .env import MazeWorldEnv
 
 NAME = __package__.rpartition(".")[2]     # a paradigm is named by its folder
 
+
+def _parse_layout(key: str, text: str) -> str:
+    return parse_text(key, text)
+
+
+_parse_layout.accepts = parse_text.accepts
+
 SETTINGS = {
-    "layout": Setting("paper", parse_text, "a layout file path or a shipped layout name"),
+    # a file whatever its name (`mymaze`, `M.TXT`): its bytes and its sidecar's are hashed
+    "layout": Setting("paper", takes_file(_parse_layout, lambda spec: _layout_files(spec)),
+                      "a layout file path or a shipped layout name"),
     "goal_prior": Setting(None, parse_list(parse_float(0.0, 1.0)),
                           "P(g) of the instructor, one per goal (default: the layout's, else uniform)"),
     "demos": Setting(None, parse_list(parse_int(0, 1000)),
@@ -116,12 +125,25 @@ def _layout(spec: str) -> Layout:
     return load_layout(spec)
 
 
+def _sidecar(spec: str) -> Path | None:
+    """The sidecar `<layout>.json` of a `.txt` layout file (any case), if there is one."""
+    p = Path(spec)
+    side = p.with_suffix(".json") if p.suffix.lower() == ".txt" else None
+    return side if side is not None and (side.exists() or side.is_symlink()) else None
+
+
+def _layout_files(spec: str) -> list[Path]:
+    """The files `--set layout=SPEC` reads: the layout file and its sidecar (none for a
+    shipped layout)."""
+    f = layout_file(spec)
+    return [] if f is None else [f] + [s for s in [_sidecar(spec)] if s is not None]
+
+
 def _layout_defaults(spec: str) -> tuple[dict, str]:
     """Optional sidecar `<layout>.json` with default goal_prior and demos, and where it
     is (checked in `_check_sidecar` once the layout's goals are known)."""
-    p = Path(spec)
-    side = p.with_suffix(".json") if p.suffix == ".txt" else None
-    if side is None or not (side.exists() or side.is_symlink()):
+    side = _sidecar(spec)
+    if side is None:
         res = resources.files("infantsim.stimuli").joinpath("layouts", spec + ".json")
         if not res.is_file():
             return {}, "(none)"
