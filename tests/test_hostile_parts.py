@@ -116,3 +116,10 @@ def test_a_sidecar_edited_between_kill_and_resume_is_refused_by_its_name(cli, tm
     side.write_text('{"goal_prior": [0.25, 0.25, 0.25, 0.25]}')
     err = refused(cli, *ours, "--out", "o")
     assert f"another content of {side.name}" in err and "--set goal_prior" not in err, err
+    side.unlink()                                   # removed: named too
+    err = refused(cli, *ours, "--out", "o")
+    assert f"input file {side.name}, which this command does not read" in err, err
+    # another layout is named as the setting that changed
+    (tmp_path / "other.txt").write_text(MAZE.read_text())
+    err = refused(cli, *BASE, "--age", "18", "--set", "layout=other.txt", "--out", "o")
+    assert f"--set layout={name} in condition standard" in err, err

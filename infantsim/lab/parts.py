@@ -67,30 +67,37 @@ def key_difference(old: dict, new: dict) -> str | None:
     """What differs between two runs, in the user's terms (None if they are the same run)."""
     old, new = json.loads(json.dumps(old)), json.loads(json.dumps(new))   # same types
     # an edited file first: a sidecar's goal_prior also changes the params, but the file
-    # is what the user changed
+    # is what the user changed; a file only one run reads, unless a setting names it
+    # (another --set layout)
+    other_files, one_run_reads = None, set()
     for k in sorted(RUN_KEY, key=lambda k: k != "inputs"):
         a, b = old.get(k), new.get(k)
         if a == b:
             continue
         if k == "inputs" and isinstance(a or {}, dict) and isinstance(b or {}, dict):
             a, b = a or {}, b or {}
-            changed = [f for f in dict.fromkeys([*a, *b]) if a.get(f) != b.get(f)]
-            if changed[0] not in b:
-                return f"input file {changed[0]}, which this command does not read"
-            if changed[0] not in a:
-                return f"no input file {changed[0]} (this command reads it)"
-            return (f"another content of {changed[0]} (the file changed since that run; restore "
-                    "it)")
+            edited = [f for f in a if f in b and a[f] != b[f]]
+            if edited:
+                return (f"another content of {edited[0]} (the file changed since that run; "
+                        "restore it)")
+            one_run_reads = {f for f in {*a, *b} if (f in a) != (f in b)}
+            f = next(f for f in dict.fromkeys([*a, *b]) if f in one_run_reads)
+            other_files = (f"input file {f}, which this command does not read" if f in a
+                           else f"no input file {f} (this command reads it)")
+            continue
         if k != "params" or not isinstance(a, dict) or not isinstance(b, dict):
             return f"{FLAGS[k]} {_show(a)} (this command: {FLAGS[k]} {_show(b)})"
         for cond in list(dict.fromkeys([*a, *b])):
             pa, pb = a.get(cond, {}), b.get(cond, {})
             for key in list(dict.fromkeys([*pa, *pb])):
                 if pa.get(key) != pb.get(key):
+                    if other_files and not any(isinstance(v, str) and v in one_run_reads
+                                               for v in (pa.get(key), pb.get(key))):
+                        return other_files
                     return (f"--set {key}={_show(pa.get(key))} in condition {cond} "
                             f"(this command: {key}={_show(pb.get(key))})")
         return "its parameters"
-    return None
+    return other_files
 
 
 def _jsonable(v):
