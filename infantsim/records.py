@@ -10,6 +10,7 @@ The lab's part store (`infantsim.lab.parts`) writes its tables through `record_t
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import hashlib
 import io
@@ -150,9 +151,14 @@ def write_paradigm(out: Path, name: str, tables: dict[str, tuple[list[str], Iter
     """Write one paradigm's folder atomically; returns its path.
 
     `tables` maps a file name to (header, rows); rows are streamed, never held at once.
-    The folder is written beside the old one and renamed into place."""
+    The folder is written beside the old one and renamed into place. An old folder that
+    holds anything infantsim did not write (`foreign_entries`) is not moved: the new files
+    are renamed into it one by one, the manifest last, and only infantsim's old files go."""
     out = Path(out)
     final = out / name
+    if final.is_symlink() or (final.exists() and not final.is_dir()):
+        raise InfantsimError(f"{final} is not a results folder of infantsim (a file or a link); "
+                             "move it, or choose another --out")
     tmp = Path(tempfile.mkdtemp(dir=out, prefix=f".{name}.tmp-"))
     try:
         os.chmod(tmp, 0o777 & ~current_umask())
@@ -162,15 +168,118 @@ def write_paradigm(out: Path, name: str, tables: dict[str, tuple[list[str], Iter
         (tmp / "manifest.json").write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
         old = None
         if final.exists():
+            owned = owned_names(final, manifest.get("design"))
+            if foreign_entries(final, owned):
+                _write_beside(tmp, final, owned)
+                return final
             old = Path(tempfile.mkdtemp(dir=out, prefix=f".{name}.old-"))
             os.replace(final, old / name)
         os.replace(tmp, final)
         if old is not None:
             shutil.rmtree(old, ignore_errors=True)
-    except BaseException:
+    finally:
         shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return final
+
+
+# What infantsim writes into a paradigm folder besides the files its manifest lists: the
+# figures of analysis/tables.py:write_figures and the default folder of `compare`.
+FIGURES = ("forest_plot.png", "forest_by_age.png", "development.png")
+COMPARE = "compare"
+COMPARE_FILES = frozenset({"cells.csv", "effects.csv", "fit.csv",
+                           "simulated_against_observed.png", ".infantsim.lock"})
+RECORD_FILES = ("subjects.csv", "trials.csv", "manifest.json")
+
+
+def figure_names(design) -> set[str]:
+    """The figures write_figures may draw for a design (a Design's dict)."""
+    names = set(FIGURES)
+    for m in (design.get("plot_by_age") if isinstance(design, dict) else None) or ():
+        if isinstance(m, str):
+            names.add(f"{m}_by_age.png")
+    return names
+
+
+def owned_names(folder: Path, design=None) -> set[str] | None:
+    """The names in a paradigm folder that infantsim wrote: its records, the files its
+    manifest lists, its figures and compare/. None if the folder has no manifest.json
+    (then nothing in it is infantsim's). A manifest that cannot be read still marks the
+    folder as infantsim's, with the record format's own names."""
+    folder = Path(folder)
+    path = folder / "manifest.json"
+    if path.is_symlink() or not path.is_file():
+        return None
+    names = {*RECORD_FILES, COMPARE}
+    try:
+        m = json.loads(read_input(path, "manifest"))
+    except (InfantsimError, ValueError, RecursionError):
+        m = None
+    if isinstance(m, dict):
+        if isinstance(m.get("files"), dict):
+            names |= {f for f in m["files"] if isinstance(f, str) and f == Path(f).name
+                      and f not in (".", "..")}
+        design = m.get("design", design)
+    return names | figure_names(design)
+
+
+def _ours(name: str, owned) -> bool:
+    """`name` is one of `owned`, or an atomic_write temp file of one (left by a kill)."""
+    return name in owned or (name.startswith(".") and name.endswith(".tmp")
+                             and any(name.startswith(f".{o}.") for o in owned))
+
+
+def foreign_entries(folder: Path, owned: set[str] | None) -> list[str]:
+    """The entries of a paradigm folder that infantsim did not write (in compare/ too);
+    a folder or link under one of infantsim's file names is not infantsim's either."""
+    folder, owned = Path(folder), owned or set()
+    out = []
+    for e in sorted(os.listdir(folder)):
+        p = folder / e
+        if e == COMPARE and e in owned and p.is_dir() and not p.is_symlink():
+            out += [f"{e}/{x}" for x in sorted(os.listdir(p))
+                    if not (_ours(x, COMPARE_FILES) and (p / x).is_file())]
+        elif not (_ours(e, owned) and e != COMPARE and p.is_file() and not p.is_symlink()):
+            out.append(e)
+    return out
+
+
+def _write_beside(tmp: Path, final: Path, owned: set[str] | None) -> None:
+    """Rename the new records into a folder that also holds others' files, and remove
+    only infantsim's old files (listed in `owned`); the manifest goes in last."""
+    owned = owned or set()
+    new = sorted(os.listdir(tmp), key=lambda n: n == "manifest.json")
+    clash = [n for n in new if os.path.lexists(final / n) and not _ours(n, owned)]
+    if clash:
+        raise InfantsimError(f"{final / clash[0]} was not written by infantsim; move it, or "
+                             "choose another --out")
+    for n in new[:-1]:
+        os.replace(tmp / n, final / n)
+    for e in os.listdir(final):
+        p = final / e
+        if e in new or p.is_symlink():
+            continue
+        if e == COMPARE and e in owned and p.is_dir():
+            for x in os.listdir(p):
+                if _ours(x, COMPARE_FILES) and (p / x).is_file():
+                    (p / x).unlink()
+            with contextlib.suppress(OSError):
+                p.rmdir()                   # only if nothing else is in it
+        elif _ours(e, owned) and p.is_file():
+            p.unlink()
+    os.replace(tmp / new[-1], final / new[-1])
+
+
+def holds_run(out: Path) -> bool:
+    """Whether `out` holds an infantsim run: a paradigm folder with its manifest, or a
+    part store (so OUT/report.* and OUT/tables/ there are infantsim's)."""
+    out = Path(out)
+    try:
+        entries = list(out.iterdir())
+    except OSError:
+        return False
+    return any(p.is_dir() and not p.is_symlink() and (
+        (p / "manifest.json").is_file() if not p.name.endswith(".parts")
+        else (p / "run.json").is_file()) for p in entries)
 
 
 def record_tables(subjects: Sequence[Subject], record, measures: Sequence[str]) -> dict:

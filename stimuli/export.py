@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import glob
 import io
 import os
+import re
 import shutil
 import tempfile
 from pathlib import Path
@@ -45,14 +47,38 @@ def parse_sets(items: list[str]) -> dict:
     return out
 
 
+LOCK = ".infantsim.lock"        # infantsim.lab.lock.NAME: the folder's lock, taken by the CLI
+IMAGE = re.compile(r"(face|scene)_\d{5}\.png")
+
+
 def _earlier_set(folder: Path) -> bool:
     """Whether `folder` holds only an earlier export: its stimuli.csv and the images it lists."""
     try:
         with open(folder / "stimuli.csv", newline="") as f:
-            listed = {row["file"] for row in csv.DictReader(f)} | {"stimuli.csv"}
+            listed = {row["file"] for row in csv.DictReader(f)} | {"stimuli.csv", LOCK}
     except (OSError, KeyError, csv.Error, UnicodeDecodeError):
         return False
     return {p.name for p in folder.iterdir()} <= listed
+
+
+def remove_stale(folder: Path) -> int:
+    """Remove the temporary folders (`.NAME.tmp-*` beside `folder`) that a stopped export
+    into `folder` left, when they hold nothing but its images and stimuli.csv; returns how
+    many. Call it holding the folder's lock (no other export into it is then under way)."""
+    folder = Path(folder)
+    n = 0
+    for tmp in folder.parent.glob(f".{glob.escape(folder.name)}.tmp-*"):
+        try:
+            if tmp.is_symlink() or not tmp.is_dir():
+                continue
+            entries = list(tmp.iterdir())
+            if all((IMAGE.fullmatch(e.name) or e.name == "stimuli.csv") and e.is_file()
+                   and not e.is_symlink() for e in entries):
+                shutil.rmtree(tmp)
+                n += 1
+        except OSError:
+            continue
+    return n
 
 
 def check_target(folder: Path, overwrite: bool) -> None:
@@ -61,7 +87,7 @@ def check_target(folder: Path, overwrite: bool) -> None:
     folder = Path(folder)
     if folder.exists() and not folder.is_dir():
         raise InfantsimError(f"{folder} is a file; give a folder for the stimulus set")
-    if folder.is_dir() and any(folder.iterdir()):
+    if folder.is_dir() and any(p.name != LOCK for p in folder.iterdir()):
         if not overwrite:
             raise InfantsimError(f"{folder} already holds files; choose an empty folder, or add "
                                  "--overwrite to replace an earlier stimulus set there")

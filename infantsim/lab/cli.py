@@ -53,7 +53,8 @@ def _add_run(sub) -> None:
                    "file (study.toml, see `infantsim init`)")
     r.add_argument("--subjects", type=int, help="subjects per condition x age (default: the paradigm's)")
     r.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
-    r.add_argument("--out", default="results", help="output folder (default: results)")
+    r.add_argument("--out", default=None,      # None: not given (a study file's out applies)
+                   help="output folder (default: results)")
     r.add_argument("--workers", type=int, default=None,
                    help="worker processes (default: all cores; with --backend dask, the "
                    "LocalCluster's workers)")
@@ -300,6 +301,7 @@ def _study_args(args):
     options given beside the file (workers, backend, format, progress, overwrite) kept."""
     from . import study
     s = study.load(Path(args.paradigms[0]))
+    s["out"] = args.out if args.out is not None else _study_out(Path(args.paradigms[0]), s["out"])
     new = _build().parse_args(study.to_argv(s))
     for k in ("backend", "scheduler", "format", "no_progress", "overwrite"):
         setattr(new, k, getattr(args, k))
@@ -307,6 +309,18 @@ def _study_args(args):
         new.workers = args.workers
     new.study_text = s["text"]
     return new
+
+
+def _study_out(file: Path, out: str) -> str:
+    """A study file's `out`, relative to the study file's folder, which it may not leave
+    (a study file from elsewhere must not choose where to write: --out may)."""
+    import os
+    home = Path(os.path.realpath(file.parent if str(file.parent) else "."))
+    path = file.parent / out
+    if not Path(os.path.realpath(path)).is_relative_to(home):
+        raise InfantsimError(f"{file}: out = {out!r} is outside the study file's folder {home}; "
+                             "give a folder inside it, or choose the folder with --out")
+    return str(path)
 
 
 MAX_SUBJECTS = 100_000          # per cell: "hundreds per condition and age" with room to spare
@@ -354,6 +368,8 @@ def cmd_run(args) -> int:
     part store, and merge the parts into the paradigm folder."""
     if len(args.paradigms) == 1 and args.paradigms[0].endswith(".toml"):
         args = _study_args(args)
+    if args.out is None:
+        args.out = "results"
     from ..records import package_versions
     from .parts import check_writable
     from .runner import check_backend, plan
@@ -400,6 +416,7 @@ def cmd_run(args) -> int:
 
 def _run_jobs(args, out: Path, jobs) -> int:
     from .parts import PartStore, key_difference, run_key
+    _check_owned(args, out, jobs)
     for p, _, manifest in jobs:             # refuse a folder holding another run, up front
         if args.overwrite:
             continue
@@ -425,6 +442,50 @@ def _run_jobs(args, out: Path, jobs) -> int:
     return 0
 
 
+def _check_owned(args, out: Path, jobs) -> None:
+    """Refuse, before any work, to write where files are not infantsim's: a paradigm's
+    folder without a manifest (unless --overwrite, which then writes beside them), a file
+    of the user's under a name the run writes, a part store holding other files, and
+    OUT/report.* or OUT/tables/ in a folder that holds no infantsim run."""
+    import os
+    import re
+
+    from ..records import RECORD_FILES, figure_names, foreign_entries, holds_run, owned_names
+    if (out / "manifest.json").is_file():
+        raise InfantsimError(f"--out {out} is one paradigm's results folder; give the folder "
+                             f"that holds it, e.g. --out {out.parent}")
+    for p, _, _ in jobs:
+        final, parts = out / p.name, out / f"{p.name}.parts"
+        if final.is_symlink() or (final.exists() and not final.is_dir()):
+            raise InfantsimError(f"{final} is not a results folder of infantsim (a file or a "
+                                 "link); move it, or choose another --out")
+        if final.is_dir():
+            owned = owned_names(final, p.design.to_dict())
+            foreign = foreign_entries(final, owned)
+            ours = {*RECORD_FILES, *figure_names(p.design.to_dict())}
+            clash = [f for f in foreign if f in ours]
+            if clash:
+                raise InfantsimError(f"{final / clash[0]} was not written by infantsim; move "
+                                     "it, or choose another --out")
+            if owned is None and foreign and not args.overwrite:
+                shown = ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
+                raise InfantsimError(
+                    f"{final} holds files that infantsim did not write (it has no manifest.json: "
+                    f"{shown}); move them, choose another --out, or add --overwrite to write "
+                    "the results beside them (only infantsim's own files are ever replaced)")
+        if parts.is_dir() and not parts.is_symlink():
+            other = sorted(e for e in os.listdir(parts)
+                           if not re.fullmatch(r"subject-\d+\.part|run\.json|\..+\.tmp", e))
+            if other:
+                raise InfantsimError(f"{parts} holds files that are not infantsim's parts "
+                                     f"({other[0]}); move them, or choose another --out")
+    ext = _REPORT_EXT.get(args.format, args.format)
+    report = out / ("tables" if args.format == "csv" else f"report.{ext}")
+    if os.path.lexists(report) and not holds_run(out):
+        raise InfantsimError(f"{report} exists, but {out} holds no infantsim results, so it is "
+                             "not infantsim's; move it, or choose another --out")
+
+
 def _stored_run(folder: Path) -> dict:
     import json
     from .parts import run_key
@@ -435,12 +496,16 @@ def _stored_run(folder: Path) -> dict:
 
 
 @contextlib.contextmanager
-def _stopped_by_signals():
+def _stopped_by_signals(hangup: bool = False):
     """Ctrl-C and SIGTERM raise KeyboardInterrupt here, so that the work stops cleanly
-    (also when started in the background, where a shell leaves SIGINT ignored)."""
+    (also when started in the background, where a shell leaves SIGINT ignored); with
+    `hangup`, SIGHUP too, unless it is ignored (nohup: the work goes on)."""
     def stop(signum, frame):
         raise KeyboardInterrupt
-    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    sigs = [signal.SIGINT, signal.SIGTERM]
+    if hangup and signal.getsignal(signal.SIGHUP) is not signal.SIG_IGN:
+        sigs.append(signal.SIGHUP)
+    previous = {sig: signal.signal(sig, stop) for sig in sigs}
     try:
         yield
     finally:
@@ -564,6 +629,9 @@ def _print_summary(folder: Path) -> tuple:
     return t, subj, folder
 
 
+_REPORT_EXT = {"latex": "tex", "apa": "txt"}
+
+
 def _write_report(out: Path, fmt: str, items: list) -> None:
     """The full report of the run's paradigms: OUT/report.EXT, or OUT/tables/*.csv."""
     from infantsim.analysis.tables import render_report
@@ -572,7 +640,7 @@ def _write_report(out: Path, fmt: str, items: list) -> None:
     if fmt == "csv":
         print(f"full tables: {out / 'tables'}", file=sys.stderr)
         return
-    path = out / f"report.{ {'latex': 'tex', 'apa': 'txt'}.get(fmt, fmt) }"
+    path = out / f"report.{_REPORT_EXT.get(fmt, fmt)}"
     atomic_write(path, text.encode())
     print(f"full report: {path}", file=sys.stderr)
 
@@ -610,12 +678,30 @@ def cmd_demo(args) -> int:
 
 
 def cmd_stimuli(args) -> int:
-    from infantsim.stimuli.export import export, parse_sets
+    from infantsim.stimuli.export import check_target, export, parse_sets, remove_stale
     parse_sets(args.set)                         # bad input fails before anything is written
+    from .lock import NAME, FolderLock
     from .parts import check_writable
-    check_writable(Path(args.dir).parent if str(Path(args.dir).parent) else Path("."))
-    with _stopped_by_signals():                # its temporary folder goes on any stop
-        folder = export(Path(args.dir), args.set, overwrite=args.overwrite)
+    folder = Path(args.dir)
+    check_writable(folder.parent if str(folder.parent) else Path("."))
+    check_target(folder, args.overwrite)
+    made = not folder.exists()
+    # the set's folder holds a lock, as a run's does: no run writes into it while it is replaced
+    folder.mkdir(exist_ok=True)
+    try:
+        # its temporary folder goes on any stop, a hangup too
+        with _stopped_by_signals(hangup=True), \
+                FolderLock(folder, "infantsim " + " ".join(sys.argv[1:])):
+            stale = remove_stale(folder)
+            if stale:
+                print(f"infantsim: note: removed {stale} unfinished stimulus folder(s) left "
+                      f"beside {folder} by a stopped export", file=sys.stderr)
+            folder = export(folder, args.set, overwrite=args.overwrite)
+    except BaseException:
+        if made and {p.name for p in folder.iterdir()} <= {NAME}:   # the folder this made
+            (folder / NAME).unlink(missing_ok=True)
+            folder.rmdir()
+        raise
     print(f"wrote {folder}/stimuli.csv and its images", file=sys.stderr)
     return 0
 

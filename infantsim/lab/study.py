@@ -290,7 +290,8 @@ def from_manifest(manifest: dict) -> str:
             sets[k] = tomllib.loads(f"x = {v}")["x"]
         except tomllib.TOMLDecodeError:
             sets[k] = v
-    return template(p, seed=int(manifest.get("seed") or 0), out=getattr(args, "out", "results"),
+    out = getattr(args, "out", None) or "results"
+    return template(p, seed=int(manifest.get("seed") or 0), out=out,
                     conditions=manifest.get("conditions"), ages=manifest.get("ages"),
                     n=manifest.get("subjects_per_group"), settings=sets) \
         + f"# made from the manifest of: infantsim {shlex.join(command)}\n"
