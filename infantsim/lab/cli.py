@@ -408,6 +408,9 @@ def cmd_run(args) -> int:
             "infantsim": package_versions()["infantsim"], "python": sys.version.split()[0],
         }
         jobs.append((p, subjects, manifest))
+    if (out / "manifest.json").is_file():       # checked before its lock file is made there
+        raise InfantsimError(f"--out {out} is one paradigm's results folder; give the folder "
+                             f"that holds it, e.g. --out {out.parent}")
     check_writable(out)
     from .lock import FolderLock
     with FolderLock(out, "infantsim " + " ".join(sys.argv[1:])):
@@ -451,9 +454,6 @@ def _check_owned(args, out: Path, jobs) -> None:
     import re
 
     from ..records import RECORD_FILES, figure_names, foreign_entries, holds_run, owned_names
-    if (out / "manifest.json").is_file():
-        raise InfantsimError(f"--out {out} is one paradigm's results folder; give the folder "
-                             f"that holds it, e.g. --out {out.parent}")
     for p, _, _ in jobs:
         final, parts = out / p.name, out / f"{p.name}.parts"
         if final.is_symlink() or (final.exists() and not final.is_dir()):
