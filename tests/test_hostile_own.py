@@ -227,12 +227,10 @@ def test_stimuli_export_stops_on_sighup_and_leaves_nothing(tmp_path):
     assert proc.returncode == 130 and "Traceback" not in err, (proc.returncode, err[-500:])
     assert [x for x in err.splitlines() if x] == ["infantsim: interrupted"]
     assert not list(tmp_path.glob(".faces.*")) and not out.exists()
-
-
-def test_stimuli_export_under_nohup_ignores_a_hangup(tmp_path):
-    out = tmp_path / "faces"
+    # under nohup (SIGHUP ignored) a hangup does not stop it
+    out = tmp_path / "nohup"
     proc = _export(out, n=200, shell="trap '' HUP; ")
-    _wait_for_tmp(tmp_path, "faces")
+    _wait_for_tmp(tmp_path, "nohup")
     proc.send_signal(signal.SIGHUP)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 0, err[-500:]
