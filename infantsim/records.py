@@ -209,7 +209,7 @@ def owned_names(folder: Path, design=None) -> set[str] | None:
     path = folder / "manifest.json"
     if path.is_symlink() or not path.is_file():
         return None
-    names = {*RECORD_FILES, COMPARE}
+    names = {*RECORD_FILES, COMPARE, ".infantsim.lock"}      # lab/lock.py's NAME: `report` holds it
     try:
         m = json.loads(read_input(path, "manifest"))
     except (InfantsimError, ValueError, RecursionError):

@@ -256,12 +256,35 @@ def test_a_studys_out_is_relative_to_the_study_file(cli, tmp_path, monkeypatch):
 
 def test_a_studys_out_may_not_leave_its_folder(cli, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    for bad in ("../../x", "../x", str(tmp_path / "elsewhere")):
+    for bad in ("../../x", "../x", str(tmp_path / "elsewhere"), "results/../../x"):
         study = _study(tmp_path / "a" / "b", bad)
         err = refused(cli, "run", study, "--workers", "1", "--no-progress")
         assert "is outside the study file's folder" in err and "--out" in err
+    assert "out is empty" in refused(cli, "run", _study(tmp_path / "a" / "b", " "))
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a"]
     assert sorted(p.name for p in (tmp_path / "a").iterdir()) == ["b"]
     # --out on the command line chooses the folder (and wins over the study's out)
     ok(cli, "run", study, "--workers", "1", "--no-progress", "--out", tmp_path / "chosen")
     assert (tmp_path / "chosen" / "maze_world" / "subjects.csv").exists()
+
+
+# ---- every writer ---------------------------------------------------------------------
+def test_every_writer_takes_the_folders_lock(cli, tmp_path):
+    out = tmp_path / "o"
+    ok(cli, *run(out))
+    data = tmp_path / "infants.csv"
+    data.write_text("subject,condition,age_months,imitation_success\n1,standard,18,1\n"
+                    "2,standard,18,0\n")
+    study = _study(tmp_path / "s", "results")
+    writers = (["report", out], ["report", out, "--format", "csv"],
+               ["compare", out / "maze_world", "--data", data],
+               ["replicate", "maze_world", "--quick", "--out", out / "figures"],
+               ["power", study, "--n", "2:2:1", "--replications", "1", "--population", "20",
+                "--out", out / "power"])
+    with FolderLock(out, "infantsim run (this test)"):
+        for argv in writers:
+            assert "another run" in refused(cli, *argv), argv
+    assert not (out / "tables").exists() and not (out / "maze_world" / "compare" / "cells.csv").exists()
+    assert not list((out / "figures").glob("*.png")) and not (out / "power" / "power.csv").exists()
+    ok(cli, "report", out)                  # its lock is released when it ends
+    ok(cli, "report", out)

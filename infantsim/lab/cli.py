@@ -315,6 +315,8 @@ def _study_out(file: Path, out: str) -> str:
     """A study file's `out`, relative to the study file's folder, which it may not leave
     (a study file from elsewhere must not choose where to write: --out may)."""
     import os
+    if not out.strip():
+        raise InfantsimError(f'{file}: out is empty; give a folder, e.g. out = "results"')
     home = Path(os.path.realpath(file.parent if str(file.parent) else "."))
     path = file.parent / out
     if not Path(os.path.realpath(path)).is_relative_to(home):
@@ -645,20 +647,55 @@ def _write_report(out: Path, fmt: str, items: list) -> None:
     print(f"full report: {path}", file=sys.stderr)
 
 
+_held: list = []                    # the folder locks the running command holds
+
+
+def _writer(cmd):
+    """A command that writes folders: the locks its body takes (`_hold`) go when it ends."""
+    import functools
+
+    @functools.wraps(cmd)
+    def run(args):
+        try:
+            return cmd(args)
+        finally:
+            while _held:
+                _held.pop().__exit__(None, None, None)
+    return run
+
+
+def _hold(folder: Path, required: bool = True) -> None:
+    """Take `folder`'s lock (as a run does) until the command ends; a folder this cannot
+    write (a read-only results folder to report on) is read without it unless `required`."""
+    import errno
+
+    from .lock import FolderLock
+    try:
+        _held.append(FolderLock(folder, "infantsim " + " ".join(sys.argv[1:])).__enter__())
+    except OSError as e:
+        if required or e.errno not in (errno.EACCES, errno.EPERM, errno.EROFS):
+            raise
+
+
+@_writer
 def cmd_report(args) -> int:
     from infantsim.analysis.tables import report
+    if Path(args.dir).is_dir():          # its figures (and tables/) are written there
+        _hold(Path(args.dir), required=False)
     print(report(Path(args.dir), args.format, Path(args.out) if args.out else None,
                  equal_var=args.test == "student", correction=args.correction,
                  power_dir=Path(args.power) if args.power else None), end="")
     return 0
 
 
+@_writer
 def cmd_replicate(args) -> int:
     p = registry.get(args.paradigm)
     if p.replicate is None:
         raise InfantsimError(f"{p.name} has no replication of published figures")
     from .parts import check_writable
     check_writable(Path(args.out))
+    _hold(Path(args.out))
     p.hook("replicate")(Path(args.out), seed=args.seed, quick=args.quick)
     return 0
 
@@ -716,6 +753,7 @@ def _grid(text: str) -> list[int]:
     return list(range(lo, hi + 1, step))
 
 
+@_writer
 def cmd_power(args) -> int:
     from infantsim.analysis import power
     from . import study
@@ -731,6 +769,7 @@ def cmd_power(args) -> int:
     s = study.load(Path(args.file))
     out = Path(args.out)
     check_writable(out)
+    _hold(out)
     df = power.run_power(s, study_simulator(s, args.workers), ns, args.replications,
                          fresh=args.fresh, population=args.population)
     out.mkdir(parents=True, exist_ok=True)
@@ -750,6 +789,7 @@ def cmd_power(args) -> int:
     return 0
 
 
+@_writer
 def cmd_compare(args) -> int:
     from infantsim.analysis import compare as cmp
     from infantsim.analysis.tables import paradigm_tables
@@ -769,6 +809,7 @@ def cmd_compare(args) -> int:
                              "run the simulation at the infants' ages and conditions")
     out = Path(args.out) if args.out else folder / "compare"
     check_writable(out)
+    _hold(out)
     out.mkdir(parents=True, exist_ok=True)
     for name, df in result.items():
         atomic_write(out / f"{name}.csv", table_bytes(df))
