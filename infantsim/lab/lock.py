@@ -56,7 +56,7 @@ class FolderLock:
             how = (f"{here} is inside {where}" if where in Path(os.path.realpath(here)).parents
                    else f"{here} holds {where}")
             raise InfantsimError(f"{how}, which another run is writing ({holder}); wait for "
-                                 "it to finish, or choose a folder outside it with --out")
+                                 "it to finish, or choose a folder outside it")
         os.ftruncate(fd, 0)
         os.write(fd, (json.dumps({"pid": os.getpid(), "host": socket.gethostname(),
                                   "since": time.strftime("%Y-%m-%d %H:%M:%S"),
