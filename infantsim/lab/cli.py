@@ -53,7 +53,8 @@ def _add_run(sub) -> None:
                    "file (study.toml, see `infantsim init`)")
     r.add_argument("--subjects", type=int, help="subjects per condition x age (default: the paradigm's)")
     r.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
-    r.add_argument("--out", default="results", help="output folder (default: results)")
+    r.add_argument("--out", default=None,      # None: not given (a study file's out applies)
+                   help="output folder (default: results)")
     r.add_argument("--workers", type=int, default=None,
                    help="worker processes (default: all cores; with --backend dask, the "
                    "LocalCluster's workers)")
@@ -300,6 +301,7 @@ def _study_args(args):
     options given beside the file (workers, backend, format, progress, overwrite) kept."""
     from . import study
     s = study.load(Path(args.paradigms[0]))
+    s["out"] = args.out if args.out is not None else _study_out(Path(args.paradigms[0]), s["out"])
     new = _build().parse_args(study.to_argv(s))
     for k in ("backend", "scheduler", "format", "no_progress", "overwrite"):
         setattr(new, k, getattr(args, k))
@@ -307,6 +309,20 @@ def _study_args(args):
         new.workers = args.workers
     new.study_text = s["text"]
     return new
+
+
+def _study_out(file: Path, out: str) -> str:
+    """A study file's `out`, relative to the study file's folder, which it may not leave
+    (a study file from elsewhere must not choose where to write: --out may)."""
+    import os
+    if not out.strip():
+        raise InfantsimError(f'{file}: out is empty; give a folder, e.g. out = "results"')
+    home = Path(os.path.realpath(file.parent if str(file.parent) else "."))
+    path = file.parent / out
+    if not Path(os.path.realpath(path)).is_relative_to(home):
+        raise InfantsimError(f"{file}: out = {out!r} is outside the study file's folder {home}; "
+                             "give a folder inside it, or choose the folder with --out")
+    return str(path)
 
 
 MAX_SUBJECTS = 100_000          # per cell: "hundreds per condition and age" with room to spare
@@ -354,6 +370,8 @@ def cmd_run(args) -> int:
     part store, and merge the parts into the paradigm folder."""
     if len(args.paradigms) == 1 and args.paradigms[0].endswith(".toml"):
         args = _study_args(args)
+    if args.out is None:
+        args.out = "results"
     from ..records import package_versions
     from .parts import check_writable
     from .runner import check_backend, plan
@@ -392,6 +410,9 @@ def cmd_run(args) -> int:
             "infantsim": package_versions()["infantsim"], "python": sys.version.split()[0],
         }
         jobs.append((p, subjects, manifest))
+    if (out / "manifest.json").is_file():       # checked before its lock file is made there
+        raise InfantsimError(f"--out {out} is one paradigm's results folder; give the folder "
+                             f"that holds it, e.g. --out {out.parent}")
     check_writable(out)
     from .lock import FolderLock
     with FolderLock(out, "infantsim " + " ".join(sys.argv[1:])):
@@ -400,6 +421,7 @@ def cmd_run(args) -> int:
 
 def _run_jobs(args, out: Path, jobs) -> int:
     from .parts import PartStore, key_difference, run_key
+    _check_owned(args, out, jobs)
     for p, _, manifest in jobs:             # refuse a folder holding another run, up front
         if args.overwrite:
             continue
@@ -429,6 +451,47 @@ def _run_jobs(args, out: Path, jobs) -> int:
     return 0
 
 
+def _check_owned(args, out: Path, jobs) -> None:
+    """Refuse, before any work, to write where files are not infantsim's: a paradigm's
+    folder without a manifest (unless --overwrite, which then writes beside them), a file
+    of the user's under a name the run writes, a part store holding other files, and
+    OUT/report.* or OUT/tables/ in a folder that holds no infantsim run."""
+    import os
+    import re
+
+    from ..records import RECORD_FILES, figure_names, foreign_entries, holds_run, owned_names
+    for p, _, _ in jobs:
+        final, parts = out / p.name, out / f"{p.name}.parts"
+        if final.is_symlink() or (final.exists() and not final.is_dir()):
+            raise InfantsimError(f"{final} is not a results folder of infantsim (a file or a "
+                                 "link); move it, or choose another --out")
+        if final.is_dir():
+            owned = owned_names(final, p.design.to_dict())
+            foreign = foreign_entries(final, owned)
+            ours = {*RECORD_FILES, *figure_names(p.design.to_dict())}
+            clash = [f for f in foreign if f in ours]
+            if clash:
+                raise InfantsimError(f"{final / clash[0]} was not written by infantsim; move "
+                                     "it, or choose another --out")
+            if owned is None and foreign and not args.overwrite:
+                shown = ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
+                raise InfantsimError(
+                    f"{final} holds files that infantsim did not write (it has no manifest.json: "
+                    f"{shown}); move them, choose another --out, or add --overwrite to write "
+                    "the results beside them (only infantsim's own files are ever replaced)")
+        if parts.is_dir() and not parts.is_symlink():
+            other = sorted(e for e in os.listdir(parts)
+                           if not re.fullmatch(r"subject-\d+\.part|run\.json|\..+\.tmp", e))
+            if other:
+                raise InfantsimError(f"{parts} holds files that are not infantsim's parts "
+                                     f"({other[0]}); move them, or choose another --out")
+    ext = _REPORT_EXT.get(args.format, args.format)
+    report = out / ("tables" if args.format == "csv" else f"report.{ext}")
+    if os.path.lexists(report) and not holds_run(out):
+        raise InfantsimError(f"{report} exists, but {out} holds no infantsim results, so it is "
+                             "not infantsim's; move it, or choose another --out")
+
+
 def _stored_run(folder: Path) -> dict:
     import json
     from .parts import run_key
@@ -439,12 +502,16 @@ def _stored_run(folder: Path) -> dict:
 
 
 @contextlib.contextmanager
-def _stopped_by_signals():
+def _stopped_by_signals(hangup: bool = False):
     """Ctrl-C and SIGTERM raise KeyboardInterrupt here, so that the work stops cleanly
-    (also when started in the background, where a shell leaves SIGINT ignored)."""
+    (also when started in the background, where a shell leaves SIGINT ignored); with
+    `hangup`, SIGHUP too, unless it is ignored (nohup: the work goes on)."""
     def stop(signum, frame):
         raise KeyboardInterrupt
-    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    sigs = [signal.SIGINT, signal.SIGTERM]
+    if hangup and signal.getsignal(signal.SIGHUP) is not signal.SIG_IGN:
+        sigs.append(signal.SIGHUP)
+    previous = {sig: signal.signal(sig, stop) for sig in sigs}
     try:
         yield
     finally:
@@ -572,6 +639,9 @@ def _print_summary(folder: Path) -> tuple:
     return t, subj, folder
 
 
+_REPORT_EXT = {"latex": "tex", "apa": "txt"}
+
+
 def _write_report(out: Path, fmt: str, items: list) -> None:
     """The full report of the run's paradigms: OUT/report.EXT, or OUT/tables/*.csv."""
     from infantsim.analysis.tables import render_report
@@ -580,25 +650,60 @@ def _write_report(out: Path, fmt: str, items: list) -> None:
     if fmt == "csv":
         print(f"full tables: {out / 'tables'}", file=sys.stderr)
         return
-    path = out / f"report.{ {'latex': 'tex', 'apa': 'txt'}.get(fmt, fmt) }"
+    path = out / f"report.{_REPORT_EXT.get(fmt, fmt)}"
     atomic_write(path, text.encode())
     print(f"full report: {path}", file=sys.stderr)
 
 
+_held: list = []                    # the folder locks the running command holds
+
+
+def _writer(cmd):
+    """A command that writes folders: the locks its body takes (`_hold`) go when it ends."""
+    import functools
+
+    @functools.wraps(cmd)
+    def run(args):
+        try:
+            return cmd(args)
+        finally:
+            while _held:
+                _held.pop().__exit__(None, None, None)
+    return run
+
+
+def _hold(folder: Path, required: bool = True) -> None:
+    """Take `folder`'s lock (as a run does) until the command ends; a folder this cannot
+    write (a read-only results folder to report on) is read without it unless `required`."""
+    import errno
+
+    from .lock import FolderLock
+    try:
+        _held.append(FolderLock(folder, "infantsim " + " ".join(sys.argv[1:])).__enter__())
+    except OSError as e:
+        if required or e.errno not in (errno.EACCES, errno.EPERM, errno.EROFS):
+            raise
+
+
+@_writer
 def cmd_report(args) -> int:
     from infantsim.analysis.tables import report
+    if Path(args.dir).is_dir():          # its figures (and tables/) are written there
+        _hold(Path(args.dir), required=False)
     print(report(Path(args.dir), args.format, Path(args.out) if args.out else None,
                  equal_var=args.test == "student", correction=args.correction,
                  power_dir=Path(args.power) if args.power else None), end="")
     return 0
 
 
+@_writer
 def cmd_replicate(args) -> int:
     p = registry.get(args.paradigm)
     if p.replicate is None:
         raise InfantsimError(f"{p.name} has no replication of published figures")
     from .parts import check_writable
     check_writable(Path(args.out))
+    _hold(Path(args.out))
     p.hook("replicate")(Path(args.out), seed=args.seed, quick=args.quick)
     return 0
 
@@ -618,12 +723,30 @@ def cmd_demo(args) -> int:
 
 
 def cmd_stimuli(args) -> int:
-    from infantsim.stimuli.export import export, parse_sets
+    from infantsim.stimuli.export import check_target, export, parse_sets, remove_stale
     parse_sets(args.set)                         # bad input fails before anything is written
+    from .lock import NAME, FolderLock
     from .parts import check_writable
-    check_writable(Path(args.dir).parent if str(Path(args.dir).parent) else Path("."))
-    with _stopped_by_signals():                # its temporary folder goes on any stop
-        folder = export(Path(args.dir), args.set, overwrite=args.overwrite)
+    folder = Path(args.dir)
+    check_writable(folder.parent if str(folder.parent) else Path("."))
+    check_target(folder, args.overwrite)
+    made = not folder.exists()
+    # the set's folder holds a lock, as a run's does: no run writes into it while it is replaced
+    folder.mkdir(exist_ok=True)
+    try:
+        # its temporary folder goes on any stop, a hangup too
+        with _stopped_by_signals(hangup=True), \
+                FolderLock(folder, "infantsim " + " ".join(sys.argv[1:])):
+            stale = remove_stale(folder)
+            if stale:
+                print(f"infantsim: note: removed {stale} unfinished stimulus folder(s) left "
+                      f"beside {folder} by a stopped export", file=sys.stderr)
+            folder = export(folder, args.set, overwrite=args.overwrite)
+    except BaseException:
+        if made and {p.name for p in folder.iterdir()} <= {NAME}:   # the folder this made
+            (folder / NAME).unlink(missing_ok=True)
+            folder.rmdir()
+        raise
     print(f"wrote {folder}/stimuli.csv and its images", file=sys.stderr)
     return 0
 
@@ -638,6 +761,7 @@ def _grid(text: str) -> list[int]:
     return list(range(lo, hi + 1, step))
 
 
+@_writer
 def cmd_power(args) -> int:
     from infantsim.analysis import power
     from . import study
@@ -653,6 +777,7 @@ def cmd_power(args) -> int:
     s = study.load(Path(args.file))
     out = Path(args.out)
     check_writable(out)
+    _hold(out)
     df = power.run_power(s, study_simulator(s, args.workers), ns, args.replications,
                          fresh=args.fresh, population=args.population)
     out.mkdir(parents=True, exist_ok=True)
@@ -672,6 +797,7 @@ def cmd_power(args) -> int:
     return 0
 
 
+@_writer
 def cmd_compare(args) -> int:
     from infantsim.analysis import compare as cmp
     from infantsim.analysis.tables import paradigm_tables
@@ -691,6 +817,7 @@ def cmd_compare(args) -> int:
                              "run the simulation at the infants' ages and conditions")
     out = Path(args.out) if args.out else folder / "compare"
     check_writable(out)
+    _hold(out)
     out.mkdir(parents=True, exist_ok=True)
     for name, df in result.items():
         atomic_write(out / f"{name}.csv", table_bytes(df))
