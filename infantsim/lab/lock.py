@@ -7,8 +7,9 @@ kept apart.)
 Locks cover nested folders: a run into G/x and a run into G would write over each other
 (G/x may be G's paradigm folder), so whoever takes a lock then looks for a held lock in
 every folder above its own (up to the root) and every folder below it (not in hidden
-folders or through links), and gives its lock up if it finds one. Each looks only after
-taking its own lock, so of two runs starting at once at least one sees the other."""
+folders or through links, at most WALK_LIMIT folders), and gives its lock up if it finds
+one. Each looks only after taking its own lock, so of two runs starting at once at least
+one sees the other."""
 
 from __future__ import annotations
 
@@ -22,6 +23,9 @@ from pathlib import Path
 from ..errors import InfantsimError
 
 NAME = ".infantsim.lock"
+# folders looked at below a lock (ours, set before any result): results folders hold a
+# few dozen; a run into a large tree (--out ~) must not walk it all before starting
+WALK_LIMIT = 10_000
 
 
 class FolderLock:
@@ -99,7 +103,9 @@ def _nested_holder(folder: Path) -> tuple[Path, str] | None:
         holder = _probe(up / NAME)
         if holder is not None:
             return up, holder
-    for root, dirs, files in os.walk(here):        # links are not followed
+    for seen, (root, dirs, files) in enumerate(os.walk(here)):   # links are not followed
+        if seen >= WALK_LIMIT:
+            break
         dirs[:] = [d for d in dirs if not d.startswith(".")]   # temp folders, .git, caches
         if NAME in files and root != str(here):
             holder = _probe(Path(root) / NAME)
