@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import html
 import math
+import re
 import warnings
 from dataclasses import replace
 from pathlib import Path
@@ -222,6 +223,17 @@ def _grid(t: dict) -> tuple[list[str], list[list[str]]]:
     return head, body
 
 
+# In Markdown (and the APA text, which uses its headings) HTML passes through raw: a "<"
+# that could open a tag and a "&" that could start an entity are escaped, wherever the text
+# came from (a manifest, a study's hypothesis, a layout's sidecar); "p < .001" and
+# "Meltzoff & Rao" keep their bytes.
+_HTML_START = re.compile(r"<(?=[A-Za-z/!?])|&(?=#?\w+;)")
+
+
+def _md_escape(text: str) -> str:
+    return _HTML_START.sub(lambda m: "&lt;" if m.group() == "<" else "&amp;", text)
+
+
 def _md_table(head, body) -> str:
     lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
     lines += ["| " + " | ".join(c.replace("|", "\\|") for c in row) + " |" for row in body]
@@ -347,7 +359,7 @@ def render(t: dict, fmt: str = "md") -> str:
         parts = [f"## {secs[0][1]}", "", _md_table(secs[0][2], secs[0][3])]
         for _, title, h, b in secs[1:]:
             parts += ["", title, "", _md_table(h, b)]
-        return "\n".join(parts) + "\n"
+        return _md_escape("\n".join(parts) + "\n")
     if fmt == "latex":
         return "\n\n".join([f"\\section*{{{_latex_escape(secs[0][1])}}}"]
                            + [_latex_table(h, b, title) for _, title, h, b in secs]) + "\n"
@@ -704,7 +716,7 @@ def render_report(items, fmt: str, csv_dir: Path, power_dir: Path | None = None)
         elif fmt == "apa":
             paras = ([method_paragraph(t, subjects)] + hypothesis_paragraphs(t, subjects, power_dir)
                      + apa_paragraphs(t, subjects))
-            parts.append(f"## {t['paradigm']}: {t['design'].study}\n\n" + "\n\n".join(paras))
+            parts.append(_md_escape(f"## {t['paradigm']}: {t['design'].study}\n\n" + "\n\n".join(paras)))
         elif fmt == "html":
             parts.append(render(t, "html") + _embed(folder))
         else:

@@ -14,12 +14,27 @@ _checkout = _Path(__file__).resolve().parent.parent
 if (_checkout / "pyproject.toml").is_file() and (_checkout / "paradigms" / "__init__.py").is_file():
     __path__.append(str(_checkout))        # noqa: F821 (a package's own __path__)
 
-from .development import Schedule
-from .errors import InfantsimError, LayoutError
-from .histogram import SparseHistogram, encode
-from .learner import IntentTracker, Learner, Trajectory
-from .models import EgocentricForwardModel, GridBody, TabularForwardModel
-from .stages import DEFAULT_TIMELINE, Stage, Timeline
+# The public names load on first use (PEP 562), so that `import infantsim.lab.cli` (the
+# console script) is light and installs its signal handlers before numpy is imported.
+_EXPORTS = {"Schedule": "development", "InfantsimError": "errors", "LayoutError": "errors",
+            "SparseHistogram": "histogram", "encode": "histogram", "IntentTracker": "learner",
+            "Learner": "learner", "Trajectory": "learner", "EgocentricForwardModel": "models",
+            "GridBody": "models", "TabularForwardModel": "models", "DEFAULT_TIMELINE": "stages",
+            "Stage": "stages", "Timeline": "stages"}
+
+
+def __getattr__(name):
+    if name in _EXPORTS:
+        import importlib
+        value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_EXPORTS))
+
 
 __version__ = "0.1.0"
 __all__ = ["InfantsimError", "LayoutError", "SparseHistogram", "encode", "Learner",

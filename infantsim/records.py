@@ -80,9 +80,40 @@ def sha256(path: Path) -> str:
     return h.hexdigest()
 
 
+def safe_cell(text: str) -> str:
+    """A CSV cell a spreadsheet will not run as a formula (the OWASP CSV injection rule):
+    text that starts with =, +, -, @, tab or CR and is not a number gets a leading '.
+    Every CSV the toolkit writes passes its text cells and headers through here."""
+    if text[:1] in ("=", "+", "-", "@", "\t", "\r"):
+        try:
+            if text == text.strip():
+                float(text)             # -1.5, -inf: a number stays as it is
+                return text
+        except ValueError:
+            pass
+        return "'" + text
+    return text
+
+
+def safe_frame(df: pd.DataFrame) -> pd.DataFrame:
+    """`df` with `safe_cell` applied to its column names and text values (numbers and
+    their formatting untouched)."""
+    def fix(v):
+        return safe_cell(v) if isinstance(v, str) else v
+    out = df.rename(columns=fix) if any(isinstance(c, str) and fix(c) != c for c in df.columns) else df
+    for i, (name, col) in enumerate(out.items()):
+        if pd.api.types.is_numeric_dtype(col.dtype) or pd.api.types.is_bool_dtype(col.dtype):
+            continue
+        fixed = col.map(fix)
+        if not fixed.equals(col):
+            out = out.copy() if out is df else out
+            out.isetitem(i, fixed)
+    return out
+
+
 def table_bytes(df: pd.DataFrame) -> bytes:
     """CSV bytes with a fixed float format, so the same run gives the same bytes."""
-    return df.to_csv(index=False, lineterminator="\n", float_format="%.10g").encode()
+    return safe_frame(df).to_csv(index=False, lineterminator="\n", float_format="%.10g").encode()
 
 
 def current_umask() -> int:
@@ -117,7 +148,7 @@ def cell(v) -> str:
         return str(int(v))
     if isinstance(v, (float, np.floating)):
         return "" if v != v else f"{float(v):.10g}"
-    return str(v)
+    return safe_cell(str(v))
 
 
 def _write_rows(f, header: list[str], rows: Iterable[Iterable]) -> str:
@@ -131,7 +162,7 @@ def _write_rows(f, header: list[str], rows: Iterable[Iterable]) -> str:
         f.write(data)
         buf.seek(0)
         buf.truncate()
-    w.writerow(header)
+    w.writerow([safe_cell(str(h)) for h in header])
     for i, row in enumerate(rows):
         w.writerow([cell(v) for v in row])
         if i % 2048 == 2047:
@@ -362,6 +393,6 @@ def write_csv(path: Path, header: list[str], rows) -> None:
     import csv
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(header)
-    w.writerows(rows)
+    w.writerow([safe_cell(str(h)) for h in header])
+    w.writerows([safe_cell(v) if isinstance(v, str) else v for v in row] for row in rows)
     atomic_write(Path(path), buf.getvalue().encode())

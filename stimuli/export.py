@@ -20,7 +20,7 @@ import cv2
 import numpy as np
 
 from infantsim.errors import InfantsimError
-from infantsim.records import current_umask
+from infantsim.records import current_umask, safe_cell
 from infantsim.protocol import parse_bool, parse_choice, parse_float, parse_int
 
 from .faces import (GESTURES, SCENE_FACE_XY, gaze_angles, render_face, render_scene, sample_face,
@@ -104,7 +104,8 @@ def export(folder: Path, items: list[str], overwrite: bool = False) -> Path:
         buf = io.StringIO()
         w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
         w.writeheader()
-        w.writerows(rows)
+        w.writerows({k: safe_cell(v) if isinstance(v, str) else v for k, v in r.items()}
+                    for r in rows)
         (tmp / "stimuli.csv").write_text(buf.getvalue())
         os.chmod(tmp, 0o777 & ~current_umask())
         old = None

@@ -5,16 +5,72 @@ Bad input prints one line on stderr and exits with status 2; nothing is half-wri
 
 from __future__ import annotations
 
-import argparse
 import contextlib
+import os
 import signal
 import sys
-import warnings as _warnings
-from pathlib import Path
 
-from . import registry
-from ..errors import InfantsimError, InfantsimWarning, Interrupted, os_error_message
-from ..stages import DEFAULT_TIMELINE, Timeline
+# What a stop (Ctrl-C, SIGTERM) keeps: the text after "infantsim: stopped; ", or a function
+# that gives it. Until a command writes, the console script exits at once ("quick").
+_STOP = {"note": "nothing was written", "quick": False}
+
+
+def _writing(note) -> None:
+    """From here on the command writes: a stop raises KeyboardInterrupt, so that the
+    command ends cleanly, and says `note`."""
+    _STOP.update(note=note, quick=False)
+
+
+def _stop_note() -> str:
+    note = _STOP["note"]
+    return note() if callable(note) else note
+
+
+def _on_signal(signum, frame):
+    if _STOP["quick"]:          # nothing to clean up: no exception through half-done imports
+        for stream in (sys.stdout, sys.stderr):
+            with contextlib.suppress(Exception):
+                stream.flush()
+        os.write(2, f"infantsim: stopped; {_stop_note()}\n".encode())
+        os._exit(130)
+    raise KeyboardInterrupt
+
+
+def _script(module: str) -> bool:
+    return os.path.basename(getattr(sys.modules.get(module), "__file__", None) or "") == "infantsim"
+
+
+if _script("__main__"):
+    # the console script: from the first moment a stop is one line (main() installs the
+    # same handlers when the CLI is run in-process)
+    _STOP["quick"] = True
+    for _sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(_sig, _on_signal)
+elif _script("__mp_main__"):
+    # a worker process spawned by the console script (Dask's) re-imports it first: Ctrl-C
+    # and SIGTERM to the process group are the main process's to handle
+    for _sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(_sig, signal.SIG_IGN)
+
+import argparse  # noqa: E402 (after the handlers)
+import re  # noqa: E402
+import warnings as _warnings  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+from ..errors import InfantsimError, InfantsimWarning, Interrupted, os_error_message  # noqa: E402
+from ..stages import DEFAULT_TIMELINE, Timeline  # noqa: E402
+
+
+class _Registry:
+    """`registry`, imported on first use: it imports every paradigm (and numpy), which the
+    console script does only after main() has installed its signal handlers."""
+
+    def __getattr__(self, name):
+        from . import registry
+        return getattr(registry, name)
+
+
+registry = _Registry()
 
 
 class _Parser(argparse.ArgumentParser):
@@ -392,6 +448,7 @@ def cmd_run(args) -> int:
             "infantsim": package_versions()["infantsim"], "python": sys.version.split()[0],
         }
         jobs.append((p, subjects, manifest))
+    _writing("no subject was run; run the same command again")
     check_writable(out)
     from .lock import FolderLock
     with FolderLock(out, "infantsim " + " ".join(sys.argv[1:])):
@@ -421,7 +478,9 @@ def _run_jobs(args, out: Path, jobs) -> int:
             if run.fresh:
                 run.store.remove()
         raise
-    _write_report(out, args.format, _run_all(args, runs))
+    items = _run_all(args, runs)
+    _writing("every subject is saved; run the same command again to write the report")
+    _write_report(out, args.format, items)
     return 0
 
 
@@ -521,6 +580,11 @@ def _run_all(args, runs: list[_Run]) -> list:
             if f.done() and f.exception() is not None:
                 raise f.exception()     # an OS error while merging: reported now
 
+    def kept() -> str:
+        left = [r.stopped() for r in runs if r.store is not None]
+        return f"{'; '.join(left) or 'every subject is saved'}; run the same command again to finish"
+    _writing(kept)          # also for a stop outside the loop below
+
     total = sum(len(r.subjects) for r in runs)
     bar = progress_bar(total, runs[0].p.name if len(runs) == 1 else f"{len(runs)} paradigms",
                        not args.no_progress, initial=total - sum(r.missing for r in runs))
@@ -544,9 +608,7 @@ def _run_all(args, runs: list[_Run]) -> list:
                     for sig in (signal.SIGINT, signal.SIGTERM):
                         signal.signal(sig, signal.SIG_IGN)
                     finisher.shutdown(wait=True, cancel_futures=True)
-                left = [r.stopped() for r in runs if r.store is not None]
-                raise Interrupted(f"stopped; {'; '.join(left) or 'every subject is saved'}; run "
-                                  "the same command again to finish") from None
+                raise Interrupted(f"stopped; {kept()}") from None
     finally:
         bar.close()
         if finisher is not None:
@@ -579,6 +641,7 @@ def _write_report(out: Path, fmt: str, items: list) -> None:
 
 def cmd_report(args) -> int:
     from infantsim.analysis.tables import report
+    _writing("no file is half-written; run the same command again")
     print(report(Path(args.dir), args.format, Path(args.out) if args.out else None,
                  equal_var=args.test == "student", correction=args.correction,
                  power_dir=Path(args.power) if args.power else None), end="")
@@ -590,6 +653,7 @@ def cmd_replicate(args) -> int:
     if p.replicate is None:
         raise InfantsimError(f"{p.name} has no replication of published figures")
     from .parts import check_writable
+    _writing("no file is half-written; run the same command again")
     check_writable(Path(args.out))
     p.hook("replicate")(Path(args.out), seed=args.seed, quick=args.quick)
     return 0
@@ -603,6 +667,7 @@ def cmd_demo(args) -> int:
     if out.suffix.lower() != ".gif":
         raise InfantsimError(f"--out must name a .gif file, got {out}")
     from .parts import check_writable
+    _writing("no file is half-written; run the same command again")
     check_writable(out.parent if str(out.parent) else Path("."))
     p.hook("demo")(out, seed=args.seed)
     print(f"wrote {out}", file=sys.stderr)
@@ -613,6 +678,7 @@ def cmd_stimuli(args) -> int:
     from infantsim.stimuli.export import export, parse_sets
     parse_sets(args.set)                         # bad input fails before anything is written
     from .parts import check_writable
+    _writing("nothing was written")             # the export removes its temporary folder
     check_writable(Path(args.dir).parent if str(Path(args.dir).parent) else Path("."))
     with _stopped_by_signals():                # its temporary folder goes on any stop
         folder = export(Path(args.dir), args.set, overwrite=args.overwrite)
@@ -647,6 +713,7 @@ def cmd_power(args) -> int:
     check_writable(out)
     df = power.run_power(s, study_simulator(s, args.workers), ns, args.replications,
                          fresh=args.fresh, population=args.population)
+    _writing("no file is half-written; run the same command again")
     out.mkdir(parents=True, exist_ok=True)
     summary = power.summary_rows(df)
     import pandas as pd
@@ -682,6 +749,7 @@ def cmd_compare(args) -> int:
         raise InfantsimError(f"{args.data}: no condition x age cell of the infants is in the run; "
                              "run the simulation at the infants' ages and conditions")
     out = Path(args.out) if args.out else folder / "compare"
+    _writing("no file is half-written; run the same command again")
     check_writable(out)
     out.mkdir(parents=True, exist_ok=True)
     for name, df in result.items():
@@ -753,6 +821,7 @@ def cmd_init(args) -> int:
             raise InfantsimError(f"no readable manifest.json in {args.source}; give a paradigm's "
                                  "results folder, e.g. results/gaze_following") from None
         text = study.from_manifest(manifest)
+    _writing("no file is half-written; run the same command again")
     check_writable(path.parent if str(path.parent) else Path("."))
     atomic_write(path, text.encode())
     print(f"wrote {path}; edit it, then: infantsim run {path}", file=sys.stderr)
@@ -770,6 +839,26 @@ def _printable(text: str) -> str:
     return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
+# Control and format characters (ESC sequences, bidi overrides, lone surrogates of a
+# file name's undecodable bytes), escaped on every line the CLI prints; not newline or tab.
+_UNPRINTABLE = re.compile("[\x00-\x08\x0b-\x1f\x7f-\x9f\u061c\u200b-\u200f"
+                          "\u2028-\u202e\u2060-\u206f\ufeff\ufff9-\ufffb\ud800-\udfff]")
+
+
+class _Terminal:
+    """sys.stdout or sys.stderr with control characters escaped (a study file's `out`, a
+    condition or a hypothesis name may hold ESC sequences); the stream is `terminal`."""
+
+    def __init__(self, stream):
+        self.terminal = stream
+
+    def write(self, text):
+        return self.terminal.write(_UNPRINTABLE.sub(lambda m: repr(m.group())[1:-1], text))
+
+    def __getattr__(self, name):
+        return getattr(self.terminal, name)
+
+
 _show_warning = _warnings.showwarning
 
 
@@ -780,9 +869,24 @@ def _warn(message, category, filename, lineno, file=None, line=None):
         _show_warning(message, category, filename, lineno, file, line)
 
 
+def _stopped(text: str) -> int:
+    for sig in (signal.SIGINT, signal.SIGTERM):     # the line is printed once, whole
+        signal.signal(sig, signal.SIG_IGN)
+    print(f"infantsim: stopped; {text}", file=sys.stderr)
+    return 130
+
+
 def main(argv: list[str] | None = None) -> int:
+    # Ctrl-C and SIGTERM stop any command cleanly, from the first moment (the console
+    # script imports nothing heavy before this) and also in the background, where a shell
+    # leaves SIGINT ignored. Run in-process (argv given), the caller's handlers come back.
+    console = argv is None
+    handlers = {sig: signal.signal(sig, _on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+    _STOP.update(note="nothing was written", quick=console)
     previous = _warnings.showwarning
     _warnings.showwarning = _warn
+    streams = sys.stdout, sys.stderr
+    sys.stdout, sys.stderr = _Terminal(sys.stdout), _Terminal(sys.stderr)
     try:
         args = _build().parse_args(argv)
         return COMMANDS[args.command](args)
@@ -797,13 +901,17 @@ def main(argv: list[str] | None = None) -> int:
               "smaller settings", file=sys.stderr)
         return 2
     except Interrupted as e:
-        print(f"infantsim: {e}", file=sys.stderr)
-        return 130
+        return _stopped(str(e).removeprefix("stopped; "))
     except KeyboardInterrupt:
-        print("infantsim: interrupted", file=sys.stderr)
-        return 130
+        return _stopped(_stop_note())
     finally:
         _warnings.showwarning = previous
+        sys.stdout, sys.stderr = streams
+        if console:         # a signal while Python exits: still one line, not a traceback
+            _STOP.update(note="the command had ended", quick=True)
+        else:
+            for sig, handler in handlers.items():
+                signal.signal(sig, handler)
 
 
 if __name__ == "__main__":

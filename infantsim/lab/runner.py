@@ -8,6 +8,7 @@ the tables are byte-identical for any `--workers` or `--backend`.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import os
 import signal
@@ -187,8 +188,11 @@ def _execute_pool(batches, workers):
         def submit(item):
             if item is not None:
                 pending[pool.submit(run_chunk, item[1])] = item[0]
-        for item in itertools.islice(jobs, 2 * workers):
-            submit(item)
+        # the first submits fork the workers: with the signals blocked meanwhile they are
+        # born blocking them (until _worker_init ignores them), and a signal waits for us
+        with _signals_blocked((signal.SIGINT, signal.SIGTERM)):
+            for item in itertools.islice(jobs, 2 * workers):
+                submit(item)
         while pending:
             done, _ = wait(pending, return_when=FIRST_COMPLETED)
             for f in done:
@@ -211,42 +215,86 @@ def _execute_pool(batches, workers):
         pool.shutdown(wait=True, cancel_futures=True)
 
 
+@contextlib.contextmanager
+def _signals_blocked(signals):
+    """`signals` blocked in this (the main) thread for a while; the processes forked
+    meanwhile start with them blocked."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, signals)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
 def _execute_dask(subjects, workers, scheduler):
     import logging
 
     from dask.distributed import Client, LocalCluster, as_completed   # checked in execute
-    cluster = None
+    # Ctrl-C and SIGTERM are noted while Dask runs and acted on between its calls (an
+    # exception raised inside distributed's own calls can leave its threads and workers
+    # printing tracebacks, or be swallowed); the cluster then stops through its client.
+    signals, stop = (signal.SIGINT, signal.SIGTERM), []
+    main = threading.current_thread() is threading.main_thread()
+    previous = {sig: signal.signal(sig, lambda signum, frame: stop.append(signum))
+                for sig in signals} if main else {}
+    cluster = client = None
     try:
-        if scheduler is None:
-            with warnings.catch_warnings():         # "port 8787 in use": harmless here
-                warnings.simplefilter("ignore")
-                cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
-                                       processes=True, dashboard_address=None,
-                                       silence_logs=logging.ERROR)
-            client = Client(cluster)
-        else:
-            client = Client(scheduler, timeout="5s")
-    except (OSError, TimeoutError, ValueError, RuntimeError) as e:
-        if cluster is not None:
-            cluster.close()
-        where = f"the Dask scheduler at {scheduler}" if scheduler else "a Dask LocalCluster"
-        raise InfantsimError(f"cannot start or reach {where} ({e}); check --scheduler") from None
-    n_workers = max(1, len(client.scheduler_info().get("workers", {})) or workers)
-    jobs = iter(chunks(subjects, n_workers))
-    running = as_completed()
-    try:
+        try:
+            if scheduler is None:   # its workers ignore the signals (cli, at their import)
+                with warnings.catch_warnings():   # "port 8787 in use": harmless here
+                    warnings.simplefilter("ignore")
+                    cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
+                                           processes=True, dashboard_address=None,
+                                           silence_logs=logging.CRITICAL)
+                client = Client(cluster)
+            else:
+                client = Client(scheduler, timeout="5s")
+        except (OSError, TimeoutError, ValueError, RuntimeError) as e:
+            if stop:
+                raise KeyboardInterrupt from None
+            where = f"the Dask scheduler at {scheduler}" if scheduler else "a Dask LocalCluster"
+            raise InfantsimError(f"cannot start or reach {where} ({e}); check --scheduler") from None
+        if stop:
+            raise KeyboardInterrupt
+        n_workers = max(1, len(client.scheduler_info().get("workers", {})) or workers)
+        jobs = iter(chunks(subjects, n_workers))
+        running = as_completed()
         for job in itertools.islice(jobs, 2 * n_workers):
             running.add(client.submit(run_chunk, job, pure=False))
-        for f in running:
-            yield from f.result()
+        while not running.is_empty():
+            if stop:
+                raise KeyboardInterrupt
+            if not running.has_ready():
+                time.sleep(0.02)
+                continue
+            f = next(running)
+            results = f.result()
             f.release()
             nxt = next(jobs, None)
             if nxt is not None:
                 running.add(client.submit(run_chunk, nxt, pure=False))
+            for item in results:
+                yield item
+                if stop:
+                    raise KeyboardInterrupt
     finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        log = logging.getLogger("distributed")
+        level = log.level
+        log.setLevel(logging.CRITICAL + 1)        # a quiet shutdown, also when stopped
+        with contextlib.suppress(Exception):
+            if client is not None:
+                client.close()
+        with contextlib.suppress(Exception):
+            if cluster is not None:
+                cluster.close()
+        log.setLevel(level)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    if stop:                    # a signal while the cluster closed: not swallowed
+        raise KeyboardInterrupt
 
 
 def run_subjects(subjects: Sequence[Subject], workers: int | None = None,
@@ -288,8 +336,9 @@ def simulate(subjects: Sequence[Subject], measures: Sequence[str], workers: int 
 
 def progress_bar(total: int, desc: str, enabled: bool, initial: int = 0):
     from tqdm import tqdm
+    # the terminal itself: the CLI's sys.stderr escapes the carriage returns tqdm draws with
     return tqdm(total=total, desc=desc, unit="subject", disable=None if enabled else True,
-                file=sys.stderr, leave=False, initial=initial)
+                file=getattr(sys.stderr, "terminal", sys.stderr), leave=False, initial=initial)
 
 
 def study_simulator(study: dict, workers: int | None = None):
