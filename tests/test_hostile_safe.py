@@ -57,8 +57,12 @@ def _stopped_cleanly(proc, sig) -> str:
     with exit 130 and exactly one line on stderr, `infantsim: stopped; ...`."""
     os.killpg(proc.pid, sig)
     _, err = proc.communicate(timeout=120)
+    return _one_stop_line(proc.returncode, err)
+
+
+def _one_stop_line(status, err) -> str:
     lines = [x for x in err.splitlines() if x.strip()]
-    assert "Traceback" not in err and proc.returncode == 130, (proc.returncode, err[-2000:])
+    assert "Traceback" not in err and status == 130, (status, err[-2000:])
     assert len(lines) == 1 and lines[0].startswith("infantsim: stopped; "), err[-2000:]
     return lines[0]
 
@@ -74,12 +78,24 @@ def _resumes_whole(out: Path, uninterrupted) -> None:
 def _signal_at(tmp_path, uninterrupted, sig, after, backend, tries):
     if backend == "dask" and not _has_dask():
         pytest.skip("dask.distributed is not installed")
+    retries = 0
     for i in range(tries):
         out = tmp_path / f"try{i}"
-        proc = _start(out, backend)
-        time.sleep(after)
-        assert proc.poll() is None, "the run ended before the signal; make it longer"
-        _stopped_cleanly(proc, sig)
+        while True:
+            proc = _start(out, backend)
+            time.sleep(after)
+            assert proc.poll() is None, "the run ended before the signal; make it longer"
+            os.killpg(proc.pid, sig)
+            _, err = proc.communicate(timeout=120)
+            # Python itself takes 60-120 ms to start on a loaded 2-core machine; a signal
+            # before it runs the CLI's first line (which installs the handlers) kills it
+            # silently, as any program, before anything of infantsim ran: tried again,
+            # but only now and then
+            if after < 0.2 and proc.returncode == -sig and not err and retries < 1 + tries // 5:
+                retries += 1
+                continue
+            break
+        _one_stop_line(proc.returncode, err)
         _resumes_whole(out, uninterrupted)
 
 
@@ -100,9 +116,8 @@ def test_a_signal_at_any_moment_ten_times(tmp_path, uninterrupted, sig, after, b
     _signal_at(tmp_path, uninterrupted, sig, after, backend, tries=10)
 
 
-@pytest.mark.parametrize("sig", [signal.SIGTERM, pytest.param(signal.SIGINT, marks=pytest.mark.slow)],
-                         ids=["SIGTERM", "SIGINT"])
-def test_dask_is_stopped_through_its_client_while_it_works(tmp_path, uninterrupted, sig):
+def test_dask_is_stopped_through_its_client_while_it_works(tmp_path, uninterrupted):
+    # Ctrl-C reached the workers too, which printed their KeyboardInterrupt tracebacks
     if not _has_dask():
         pytest.skip("dask.distributed is not installed")
     out = tmp_path / "o"
@@ -111,8 +126,35 @@ def test_dask_is_stopped_through_its_client_while_it_works(tmp_path, uninterrupt
     while not list((out / "maze_world.parts").glob("subject-*.part")):
         assert proc.poll() is None and time.time() - t0 < 120, "no part appeared"
         time.sleep(0.02)
-    line = _stopped_cleanly(proc, sig)
+    line = _stopped_cleanly(proc, signal.SIGINT)
     assert "maze_world subjects are saved in" in line
+    _resumes_whole(out, uninterrupted)
+
+
+def test_dask_stopped_while_its_workers_start(tmp_path, uninterrupted):
+    # a worker process that is still importing when Ctrl-C reaches the process group
+    # printed a KeyboardInterrupt traceback, and the cluster failed to start ("Nanny
+    # failed to start", exit 2)
+    psutil = pytest.importorskip("psutil")
+    if not _has_dask():
+        pytest.skip("dask.distributed is not installed")
+    out = tmp_path / "o"
+    proc = _start(out, "dask", "--workers", "1")
+    t0 = time.time()
+
+    def spawning():
+        for kid in psutil.Process(proc.pid).children(recursive=True):
+            try:
+                if "spawn_main" in " ".join(kid.cmdline()):
+                    return True
+            except psutil.Error:            # it ended meanwhile
+                pass
+        return False
+    while not spawning():
+        assert proc.poll() is None and time.time() - t0 < 120, "no Dask worker started"
+        time.sleep(0.005)
+    line = _stopped_cleanly(proc, signal.SIGINT)
+    assert "maze_world subjects are saved in" in line or "nothing was written" in line
     _resumes_whole(out, uninterrupted)
 
 
