@@ -229,10 +229,51 @@ def _signals_blocked(signals):
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
-def _execute_dask(subjects, workers, scheduler):
+def _dask_client(workers, scheduler, stop: list):
+    """(LocalCluster or None, Client): a LocalCluster of `workers` processes, or the
+    cluster at `scheduler`."""
     import logging
 
-    from dask.distributed import Client, LocalCluster, as_completed   # checked in execute
+    from dask.distributed import Client, LocalCluster   # checked in execute
+    cluster = None
+    try:
+        if scheduler is None:
+            # The cluster's threads, and the worker processes they spawn, are born with the
+            # signals blocked: a Ctrl-C to the process group reaches this process alone
+            # (the workers also ignore it once they import the CLI). The resource tracker
+            # is started first, as it unblocks the signals of the thread that starts it.
+            from multiprocessing import resource_tracker
+            resource_tracker.ensure_running()
+            with _signals_blocked((signal.SIGINT, signal.SIGTERM)), warnings.catch_warnings():
+                warnings.simplefilter("ignore")       # "port 8787 in use": harmless here
+                cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
+                                       processes=True, dashboard_address=None,
+                                       silence_logs=logging.CRITICAL)
+                return cluster, Client(cluster)
+        return None, Client(scheduler, timeout="5s")
+    except (OSError, TimeoutError, ValueError, RuntimeError) as e:
+        if cluster is not None:
+            _quietly_closed(None, cluster)
+        if stop:                                # the stop failed the start: a stop
+            raise KeyboardInterrupt from None
+        where = f"the Dask scheduler at {scheduler}" if scheduler else "a Dask LocalCluster"
+        raise InfantsimError(f"cannot start or reach {where} ({e}); check --scheduler") from None
+
+
+def _quietly_closed(client, cluster) -> None:
+    import logging
+    log = logging.getLogger("distributed")
+    level = log.level
+    log.setLevel(logging.CRITICAL + 1)          # a quiet shutdown, also when stopped
+    for x in (client, cluster):
+        if x is not None:
+            with contextlib.suppress(Exception):
+                x.close()
+    log.setLevel(level)
+
+
+def _execute_dask(subjects, workers, scheduler):
+    from dask.distributed import as_completed
     # Ctrl-C and SIGTERM are noted while Dask runs and acted on between its calls (an
     # exception raised inside distributed's own calls can leave its threads and workers
     # printing tracebacks, or be swallowed); the cluster then stops through its client.
@@ -242,21 +283,7 @@ def _execute_dask(subjects, workers, scheduler):
                 for sig in signals} if main else {}
     cluster = client = None
     try:
-        try:
-            if scheduler is None:   # its workers ignore the signals (cli, at their import)
-                with warnings.catch_warnings():   # "port 8787 in use": harmless here
-                    warnings.simplefilter("ignore")
-                    cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
-                                           processes=True, dashboard_address=None,
-                                           silence_logs=logging.CRITICAL)
-                client = Client(cluster)
-            else:
-                client = Client(scheduler, timeout="5s")
-        except (OSError, TimeoutError, ValueError, RuntimeError) as e:
-            if stop:
-                raise KeyboardInterrupt from None
-            where = f"the Dask scheduler at {scheduler}" if scheduler else "a Dask LocalCluster"
-            raise InfantsimError(f"cannot start or reach {where} ({e}); check --scheduler") from None
+        cluster, client = _dask_client(workers, scheduler, stop)
         if stop:
             raise KeyboardInterrupt
         n_workers = max(1, len(client.scheduler_info().get("workers", {})) or workers)
@@ -281,16 +308,7 @@ def _execute_dask(subjects, workers, scheduler):
                 if stop:
                     raise KeyboardInterrupt
     finally:
-        log = logging.getLogger("distributed")
-        level = log.level
-        log.setLevel(logging.CRITICAL + 1)        # a quiet shutdown, also when stopped
-        with contextlib.suppress(Exception):
-            if client is not None:
-                client.close()
-        with contextlib.suppress(Exception):
-            if cluster is not None:
-                cluster.close()
-        log.setLevel(level)
+        _quietly_closed(client, cluster)
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     if stop:                    # a signal while the cluster closed: not swallowed
