@@ -8,7 +8,21 @@ package's subpackages (pyproject's package-dir). Run from a source checkout with
 install, the checkout's root joins this package's path, so that the same names resolve.
 """
 
-from pathlib import Path as _Path
+import os as _os
+import sys as _sys
+
+if _os.path.basename(getattr(_sys.modules.get("__main__"), "__file__", None) or "") == "infantsim":
+    # The console script is starting: a Ctrl-C or SIGTERM now, before anything is written,
+    # is one line (infantsim.lab.cli, imported next, installs the full handlers).
+    import signal as _signal
+
+    def _stop(signum, frame):
+        _os.write(2, b"infantsim: stopped; nothing was written\n")
+        _os._exit(130)
+    for _s in (_signal.SIGINT, _signal.SIGTERM):
+        _signal.signal(_s, _stop)
+
+from pathlib import Path as _Path  # noqa: E402
 
 _checkout = _Path(__file__).resolve().parent.parent
 if (_checkout / "pyproject.toml").is_file() and (_checkout / "paradigms" / "__init__.py").is_file():

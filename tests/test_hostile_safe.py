@@ -7,6 +7,7 @@ import csv
 import hashlib
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -87,16 +88,28 @@ def _signal_at(tmp_path, uninterrupted, sig, after, backend, tries):
             assert proc.poll() is None, "the run ended before the signal; make it longer"
             os.killpg(proc.pid, sig)
             _, err = proc.communicate(timeout=120)
-            # Python itself takes 60-120 ms to start on a loaded 2-core machine; a signal
-            # before it runs the CLI's first line (which installs the handlers) kills it
-            # silently, as any program, before anything of infantsim ran: tried again,
-            # but only now and then
-            if after < 0.2 and proc.returncode == -sig and not err and retries < 1 + tries // 5:
+            # Python itself takes 60-120 ms to start on a loaded 2-core machine (its site
+            # module, the venv's path hooks); a signal before it runs the package's first
+            # line (which installs the handlers) ends it as any Python program, before
+            # anything of infantsim ran: tried again, but only now and then
+            if after < 0.2 and _before_the_package(proc.returncode, err, sig) \
+                    and retries < 1 + tries // 5:
                 retries += 1
                 continue
             break
         _one_stop_line(proc.returncode, err)
         _resumes_whole(out, uninterrupted)
+
+
+def _before_the_package(status, err, sig) -> bool:
+    """Whether the signal ended Python before any file of the infantsim package ran:
+    killed by SIGTERM with no output, or a KeyboardInterrupt traceback with no frame in
+    the package (only Python's startup and the console script's import line)."""
+    if status == -sig and not err:
+        return True
+    frames = re.findall(r'File "([^"]+)"', err)
+    return sig == signal.SIGINT and "KeyboardInterrupt" in err and bool(frames) \
+        and not any(f"{os.sep}infantsim{os.sep}" in f for f in frames)
 
 
 MATRIX = [(sig, after, backend) for backend in ("local", "dask")
