@@ -290,6 +290,14 @@ def test_control_characters_never_reach_the_terminal(cli, tmp_path):
     assert "o\\x1b]0;pwned\\x07\\x1b[2J/maze_world" in err        # shown, escaped
     status, stdout, err = cli("report", tmp_path / "nothing\x1b[31m")
     assert one_line(status, err) and "\x1b" not in err
+    # a study file's `out`, as TOML escapes
+    study = tmp_path / "s.toml"
+    study.write_text('[study]\nparadigm = "maze_world"\nout = "'
+                     + str(tmp_path / "s").replace("\\", "\\\\") + '\\u001b]0;pwned\\u0007"\n'
+                     '[design]\nages_months = [18.0]\nn_per_cell = 1\n')
+    status, stdout, err = cli("run", study, "--workers", "1", "--no-progress")
+    assert status == 0, err
+    assert "\x1b" not in stdout + err and "\x07" not in stdout + err and "\\x1b]0;pwned" in err
 
 
 def test_markdown_escapes_html_from_the_data(cli, tmp_path):
