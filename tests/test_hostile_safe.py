@@ -117,7 +117,10 @@ MATRIX = [(sig, after, backend) for backend in ("local", "dask")
 IDS = [f"{b}-{s.name}-{a}s" for s, a, b in MATRIX]
 
 
-@pytest.mark.parametrize("sig,after,backend", MATRIX, ids=IDS)
+# one try each in the default run; 0.3 and 0.5 s (the same phases as 0.1 and 1 s on this
+# machine: the imports) only with -m slow, to keep the default run short
+@pytest.mark.parametrize("sig,after,backend", [
+    pytest.param(*m, marks=[pytest.mark.slow] if m[1] in (0.3, 0.5) else []) for m in MATRIX], ids=IDS)
 def test_a_signal_at_any_moment_is_one_line_and_the_resume_is_whole(tmp_path, uninterrupted,
                                                                     sig, after, backend):
     _signal_at(tmp_path, uninterrupted, sig, after, backend, tries=1)
