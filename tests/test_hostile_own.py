@@ -225,7 +225,7 @@ def test_stimuli_export_stops_on_sighup_and_leaves_nothing(tmp_path):
     proc.send_signal(signal.SIGHUP)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130 and "Traceback" not in err, (proc.returncode, err[-500:])
-    assert [x for x in err.splitlines() if x] == ["infantsim: interrupted"]
+    assert [x for x in err.splitlines() if x] == ["infantsim: stopped; nothing was written"]
     assert not list(tmp_path.glob(".faces.*")) and not out.exists()
     # under nohup (SIGHUP ignored) a hangup does not stop it
     out = tmp_path / "nohup"
