@@ -15,6 +15,7 @@ import hashlib
 import io
 import json
 import os
+import re
 import shutil
 import tempfile
 from collections.abc import Iterable, Sequence
@@ -44,32 +45,88 @@ def package_versions() -> dict[str, str]:
 
 
 MAX_INPUT_BYTES = 20 * 2**20     # an input file (layout, sidecar, study, data) may hold 20 MiB
+MAX_MANIFEST_BYTES = 16 * 2**20  # a manifest.json (or run.json) of ours is a few kB
+MAX_NESTING = 64                 # brackets a JSON or TOML input may nest (ours: 5 or fewer)
+
+
+def regular_file(path, what: str, limit: int):
+    """Open `path` for reading, only if it is a regular file (not a folder, a device or a
+    pipe, also behind a link) of at most `limit` bytes; returns the open binary file.
+    It is opened without blocking and checked through its descriptor, so a FIFO put in
+    its place never hangs the reader."""
+    import stat
+    p = Path(path)
+    try:
+        fd = os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except FileNotFoundError:
+        raise InfantsimError(f"cannot read {what} {p}: there is no such file; check the path") from None
+    except IsADirectoryError:
+        raise InfantsimError(f"{what} {p} is not a regular file; give a text file") from None
+    except OSError as e:
+        raise InfantsimError(f"cannot read {what} {p}: {e.strerror or e}") from None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise InfantsimError(f"{what} {p} is not a regular file; give a text file")
+        if st.st_size > limit:
+            raise InfantsimError(f"{what} {p} has {st.st_size:,} bytes, more than the "
+                                 f"{limit:,} it may have")
+        if hasattr(os, "O_NONBLOCK"):
+            os.set_blocking(fd, True)
+        return os.fdopen(fd, "rb")
+    except BaseException:
+        os.close(fd)
+        raise
 
 
 def read_input(path, what: str, limit: int = MAX_INPUT_BYTES) -> str:
     """The text of an input file, which must be a regular file (not a folder, a device or
     a pipe, also behind a link) of at most `limit` bytes, in UTF-8."""
-    import stat
     p = Path(path)
     try:
-        st = p.stat()
-    except FileNotFoundError:
-        raise InfantsimError(f"cannot read {what} {p}: there is no such file; check the path") from None
+        with regular_file(p, what, limit) as f:
+            data = f.read(limit + 1)
     except OSError as e:
         raise InfantsimError(f"cannot read {what} {p}: {e.strerror or e}") from None
-    if not stat.S_ISREG(st.st_mode):
-        raise InfantsimError(f"{what} {p} is not a regular file; give a text file")
-    if st.st_size > limit:
-        raise InfantsimError(f"{what} {p} has {st.st_size:,} bytes, more than the "
-                             f"{limit:,} an input file may have")
+    if len(data) > limit:                     # it grew since it was checked
+        raise InfantsimError(f"{what} {p} has more than the {limit:,} bytes it may have")
     try:
-        with open(p, "rb") as f:
-            data = f.read(limit + 1)
-        return data[:limit].decode("utf-8")
+        return data.decode("utf-8")
     except UnicodeDecodeError:
         raise InfantsimError(f"{what} {p} is not UTF-8 text") from None
-    except OSError as e:
-        raise InfantsimError(f"cannot read {what} {p}: {e.strerror or e}") from None
+
+
+# strings (and TOML's comments), whose brackets do not nest
+_JSON_STRINGS = re.compile(r'"(?:[^"\\]|\\.)*"')
+_TOML_STRINGS = re.compile(r'"""[\s\S]*?"""|\'\'\'[\s\S]*?\'\'\'|"(?:[^"\\\n]|\\.)*"|\'[^\'\n]*\'|#[^\n]*')
+
+
+def nesting(text: str, toml: bool = False) -> int:
+    """How deep the brackets ([ and {) of a JSON (or TOML) text nest, strings (and TOML
+    comments) left out: checked before parsing, whose recursion a deep file exhausts."""
+    bare = (_TOML_STRINGS if toml else _JSON_STRINGS).sub("", text)
+    b = np.frombuffer(bare.encode("utf-8", "replace"), dtype=np.uint8)
+    step = np.isin(b, (91, 123)).astype(np.int64) - np.isin(b, (93, 125))
+    return int(np.cumsum(step).max(initial=0))
+
+
+def check_nesting(text: str, what: str, toml: bool = False) -> None:
+    depth = nesting(text, toml)
+    if depth > MAX_NESTING:
+        raise InfantsimError(f"{what} nests {depth} levels deep, more than the {MAX_NESTING} "
+                             "an input may; it is not a file infantsim wrote or reads")
+
+
+def load_json(text: str, what: str):
+    """JSON read from a user's folder, at most MAX_NESTING deep; InfantsimError (one
+    line) when it is not valid JSON."""
+    check_nesting(text, what)
+    try:
+        return json.loads(text)
+    except RecursionError:                    # a safety net: the scan above bounds it
+        raise InfantsimError(f"{what} nests too deeply") from None
+    except ValueError as e:
+        raise InfantsimError(f"{what} is not valid JSON: {str(e).splitlines()[0]}") from None
 
 
 def sha256(path: Path) -> str:
@@ -252,44 +309,141 @@ def load_paradigm(folder: Path, trials: bool | None = None) -> tuple[dict, pd.Da
     tables = {}
     for fname in ("subjects.csv", "trials.csv"):
         path = folder / fname
-        if not path.exists():
+        if not (path.exists() or path.is_symlink()):
             raise InfantsimError(f"corrupt results in {folder}: {fname} is missing; rerun "
                                  "`infantsim run`")
-        if files.get(fname) != sha256(path):
-            raise InfantsimError(f"corrupt results in {folder}: {fname} does not match "
-                                 "manifest.json; rerun `infantsim run`")
-        if fname == "trials.csv" and not (trials or (trials is None and
-                                                     manifest["design"].get("curves"))):
-            tables[fname] = None
-            continue
-        try:
-            tables[fname] = pd.read_csv(path)
-        except (ValueError, pd.errors.ParserError) as e:
-            raise InfantsimError(f"corrupt results in {folder}: cannot parse {fname} ({e})") from None
-    subjects = tables["subjects.csv"]
-    missing = [c for c in SUBJECT_COLUMNS if c not in subjects.columns]
+        # one open regular file, hashed then parsed: no FIFO or device, no swap in between
+        with regular_file(path, f"results table", MAX_TABLE_BYTES) as f:
+            h = hashlib.sha256()
+            for block in iter(lambda: f.read(1 << 20), b""):
+                h.update(block)
+            if files.get(fname) != h.hexdigest():
+                raise InfantsimError(f"corrupt results in {folder}: {fname} does not match "
+                                     "manifest.json; rerun `infantsim run`")
+            if fname == "trials.csv" and not (trials or (trials is None and
+                                                         manifest["design"].get("curves"))):
+                tables[fname] = None
+                continue
+            f.seek(0)
+            try:
+                tables[fname] = pd.read_csv(f)
+            except (ValueError, pd.errors.ParserError) as e:
+                raise InfantsimError(f"corrupt results in {folder}: cannot parse {fname} "
+                                     f"({str(e).splitlines()[0] if str(e) else 'empty'})") from None
+    _check_subjects(folder, manifest, tables["subjects.csv"])
+    return manifest, tables["subjects.csv"], tables["trials.csv"]
+
+
+MAX_TABLE_BYTES = 8 * 2**30      # a results table larger than this is not one a run wrote
+
+
+def _check_subjects(folder: Path, manifest: dict, subjects: pd.DataFrame) -> None:
+    """The columns and types of subjects.csv, against its manifest (a table edited with
+    its hash recomputed passes the hash check, not this one)."""
+    def bad(row: int, text: str):
+        raise InfantsimError(f"corrupt results in {folder}: subjects.csv, row {row + 2}: {text}; "
+                             "rerun `infantsim run`")
+    measures = [m["name"] for m in manifest["design"]["measures"]]
+    missing = [c for c in SUBJECT_COLUMNS + measures if c not in subjects.columns]
     if missing:
         raise InfantsimError(f"corrupt results in {folder}: subjects.csv lacks {', '.join(missing)}")
-    for m in manifest["design"]["measures"]:           # a measure's column holds numbers
-        name = m.get("name") if isinstance(m, dict) else None
-        if name in subjects.columns and not pd.api.types.is_numeric_dtype(subjects[name]):
-            bad = pd.to_numeric(subjects[name], errors="coerce").isna() & subjects[name].notna()
-            if bad.any():
-                row = int(bad.to_numpy().nonzero()[0][0]) + 2
-                raise InfantsimError(f"corrupt results in {folder}: subjects.csv, row {row}: "
-                                     f"{name} = {subjects[name].iloc[row - 2]!r} is not a number")
-    return manifest, subjects, tables["trials.csv"]
+    if subjects.empty:
+        raise InfantsimError(f"corrupt results in {folder}: subjects.csv has no rows; rerun "
+                             "`infantsim run`")
+    if not pd.api.types.is_integer_dtype(subjects["subject"]):
+        num = pd.to_numeric(subjects["subject"], errors="coerce").to_numpy(dtype=float)
+        with np.errstate(invalid="ignore"):
+            row = (~(np.isfinite(num) & (num == np.floor(num)))).nonzero()[0]
+        bad(int(row[0]) if len(row) else 0, "subject is not a whole number")
+    if subjects["subject"].duplicated().any():
+        bad(int(subjects["subject"].duplicated().to_numpy().nonzero()[0][0]),
+            f"subject {subjects['subject'][subjects['subject'].duplicated()].iloc[0]} appears twice")
+    for name in ["age_months"] + measures:             # numbers where numbers belong
+        col = subjects[name]
+        if not pd.api.types.is_numeric_dtype(col):
+            num = pd.to_numeric(col, errors="coerce")
+            wrong = (num.isna() & col.notna()).to_numpy().nonzero()[0]
+            if len(wrong):
+                bad(int(wrong[0]), f"{name} = {col.iloc[int(wrong[0])]!r} is not a number")
+            subjects[name] = num
+    ages = subjects["age_months"].to_numpy(dtype=float)
+    known = np.sort(np.asarray(manifest.get("ages") or ages, dtype=float))
+    # the nearest age of the run, to the 10 digits a table holds
+    near = known[np.clip(np.searchsorted(known, ages), 1, len(known)) - 1]
+    near2 = known[np.clip(np.searchsorted(known, ages), 0, len(known) - 1)]
+    with np.errstate(invalid="ignore"):
+        off = (~(np.isclose(ages, near, rtol=1e-9, atol=1e-12)
+                 | np.isclose(ages, near2, rtol=1e-9, atol=1e-12))).nonzero()[0]
+    if len(off):
+        bad(int(off[0]), f"age_months {ages[off[0]]:g} is not one of the run's ages")
+    conds = manifest.get("conditions")
+    if conds:
+        off = (~subjects["condition"].astype(str).isin(conds)).to_numpy().nonzero()[0]
+        if len(off):
+            bad(int(off[0]), f"condition {str(subjects['condition'].iloc[off[0]])!r} is not one "
+                "of the run's conditions")
+
+
+def manifest_fault(manifest) -> str | None:
+    """What is wrong with the fields of a manifest that the toolkit reads (None when
+    nothing is): a manifest edited by hand is checked before any of it is used."""
+    import math
+
+    def whole(v):
+        return isinstance(v, int) and not isinstance(v, bool)
+
+    def texts(v):
+        return isinstance(v, list) and all(isinstance(x, str) for x in v)
+    if not isinstance(manifest, dict):
+        kind = {list: "a list", str: "a text", bool: "true or false", type(None): "null"}.get(
+            type(manifest), "a number")
+        return f"it holds {kind}, not a JSON object"
+    checks = (
+        ("paradigm", True, lambda v: isinstance(v, str), "a paradigm's name"),
+        ("seed", False, whole, "a whole number"),
+        ("subjects_per_group", False, lambda v: v is None or (whole(v) and v >= 1),
+         "a whole number >= 1"),
+        ("conditions", False, lambda v: texts(v) and v, "a non-empty list of condition names"),
+        ("ages", False, lambda v: isinstance(v, list) and v and all(
+            isinstance(a, (int, float)) and not isinstance(a, bool) and math.isfinite(a)
+            for a in v), "a non-empty list of ages in months"),
+        ("params", False, lambda v: isinstance(v, dict) and all(
+            isinstance(x, dict) for x in v.values()), "an object of settings per condition"),
+        ("command", False, texts, "a list of words"),
+        ("study", False, lambda v: isinstance(v, str), "a study file's text"),
+        ("timeline", False, lambda v: isinstance(v, str), "a timeline's text"),
+        ("files", False, lambda v: isinstance(v, dict) and all(
+            isinstance(x, str) for x in v.values()), "an object of SHA-256 per file"),
+    )
+    for key, required, ok, expected in checks:
+        if key not in manifest:
+            if required:
+                return f"it has no {key!r}"
+            continue
+        if not ok(manifest[key]):
+            return f"its {key!r} is not {expected}"
+    return None
+
+
+def read_manifest(path: Path, what: str = "manifest"):
+    """A manifest.json (or run.json) from a user's folder: a regular file of at most
+    MAX_MANIFEST_BYTES, at most MAX_NESTING deep; its fields unchecked."""
+    return load_json(read_input(path, what, MAX_MANIFEST_BYTES), f"{what} {path}")
 
 
 def _manifest(folder: Path) -> dict:
     """manifest.json, with the fields the analysis reads checked."""
     try:
-        manifest = json.loads(read_input(folder / "manifest.json", "manifest"))
-    except (InfantsimError, ValueError) as e:
+        manifest = read_manifest(folder / "manifest.json")
+    except InfantsimError as e:
         raise InfantsimError(f"corrupt results in {folder}: manifest.json unreadable "
                              f"({str(e).splitlines()[0]}); rerun `infantsim run`") from None
-    design = manifest.get("design") if isinstance(manifest, dict) else None
-    ok = (isinstance(manifest, dict) and isinstance(manifest.get("files"), dict)
+    fault = manifest_fault(manifest)
+    if fault is not None:
+        raise InfantsimError(f"corrupt results in {folder}: manifest.json: {fault}; rerun "
+                             "`infantsim run`")
+    design = manifest.get("design")
+    ok = (isinstance(manifest.get("files"), dict)
           and isinstance(design, dict) and isinstance(design.get("measures"), list)
           and isinstance(design.get("between"), list) and design["measures"]
           and all(isinstance(m, dict) and isinstance(m.get("name"), str) for m in design["measures"]))

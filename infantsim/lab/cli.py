@@ -734,7 +734,6 @@ def cmd_fit(args) -> int:
 
 
 def cmd_init(args) -> int:
-    import json
     from . import study
     from ..records import atomic_write
     from .parts import check_writable
@@ -746,12 +745,15 @@ def cmd_init(args) -> int:
     if args.paradigm:
         text = study.template(registry.get(args.paradigm))
     else:
+        from ..records import manifest_fault, read_manifest
         man = Path(args.source) / "manifest.json"
-        try:
-            manifest = json.loads(man.read_text())
-        except (OSError, ValueError):
-            raise InfantsimError(f"no readable manifest.json in {args.source}; give a paradigm's "
-                                 "results folder, e.g. results/gaze_following") from None
+        if not (man.exists() or man.is_symlink()):
+            raise InfantsimError(f"no manifest.json in {args.source}; give a paradigm's "
+                                 "results folder, e.g. results/gaze_following")
+        manifest = read_manifest(man)
+        fault = manifest_fault(manifest)
+        if fault is not None:
+            raise InfantsimError(f"{man}: {fault}; give the manifest.json a run wrote")
         text = study.from_manifest(manifest)
     check_writable(path.parent if str(path.parent) else Path("."))
     atomic_write(path, text.encode())

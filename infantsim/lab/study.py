@@ -277,6 +277,10 @@ def from_manifest(manifest: dict) -> str:
     from . import registry
     from .cli import _build
     p = registry.get(manifest["paradigm"])
+    for c in manifest.get("conditions") or []:
+        if c not in p.conditions:
+            raise InfantsimError(f"the manifest's condition {c!r} is not one of {p.name}'s "
+                                 f"({', '.join(p.conditions)}); give the manifest.json a run wrote")
     command = list(manifest.get("command") or [])[1:]
     try:
         args = _build().parse_args(command)

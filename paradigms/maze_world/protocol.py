@@ -32,7 +32,7 @@ import numpy as np
 
 from infantsim import development
 from infantsim.errors import InfantsimError, InfantsimWarning
-from infantsim.records import read_input
+from infantsim.records import load_json, read_input
 from infantsim.learner import Learner, Trajectory
 from infantsim.models import EgocentricForwardModel, GridBody
 from infantsim.protocol import (Design, Measure, Paradigm, Published, Setting, Subject,
@@ -126,10 +126,7 @@ def _layout_defaults(spec: str) -> tuple[dict, str]:
         if not res.is_file():
             return {}, "(none)"
         return json.loads(res.read_text()), f"(shipped) {spec}.json"
-    try:
-        data = json.loads(read_input(side, "layout sidecar"))
-    except ValueError as e:
-        raise InfantsimError(f"layout sidecar {side} is not valid JSON: {e}") from None
+    data = load_json(read_input(side, "layout sidecar"), f"layout sidecar {side}")
     if not isinstance(data, dict):
         raise InfantsimError(f"layout sidecar {side}: expected an object such as "
                              '{"goal_prior": [0.5, 0.5], "demos": [5, 5]}')
