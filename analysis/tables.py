@@ -7,6 +7,7 @@ declared design), so a new paradigm gets its table without code here.
 from __future__ import annotations
 
 import html
+import io
 import math
 import warnings
 from dataclasses import replace
@@ -14,6 +15,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from infantsim.errors import InfantsimError
 from infantsim.learner import TERMS
 from infantsim.protocol import Design
 from infantsim.records import find_results, load_paradigm
@@ -545,13 +547,11 @@ def hypothesis_paragraphs(t: dict, subjects: pd.DataFrame, power_dir: Path | Non
     text = t["manifest"].get("study")
     if not text:
         return []
-    import tomllib
+    from infantsim.lab import study
     from .stats import compare, tost
-    hyps = tomllib.loads(text).get("hypothesis", [])
+    hyps = study.parse(text, f"{t['manifest'].get('paradigm')}'s manifest.json (its study)")["hypotheses"]
     out = []
-    powers = None
-    if power_dir is not None and (Path(power_dir) / "power_summary.csv").exists():
-        powers = pd.read_csv(Path(power_dir) / "power_summary.csv")
+    powers = None if power_dir is None else read_power_summary(Path(power_dir))
     for h in hyps:
         block = subjects
         for k, v in (h.get("at") or {}).items():
@@ -588,6 +588,26 @@ def hypothesis_paragraphs(t: dict, subjects: pd.DataFrame, power_dir: Path | Non
                          f"{r['N for 95%']}.")
         out.append(line)
     return out
+
+
+POWER_COLUMNS = ("hypothesis", "method", "N for 80%", "N for 90%", "N for 95%")
+
+
+def read_power_summary(folder: Path) -> pd.DataFrame:
+    """`power_summary.csv` of a power run's folder (`infantsim power --out DIR`), checked."""
+    from infantsim.records import read_input
+    path = folder / "power_summary.csv"
+    if not (path.exists() or path.is_symlink()):
+        raise InfantsimError(f"no power results in {folder}: expected {path}; run `infantsim "
+                             f"power STUDY.toml --out {folder}` first")
+    try:
+        df = pd.read_csv(io.StringIO(read_input(path, "power summary")))
+    except (ValueError, pd.errors.ParserError) as e:
+        raise InfantsimError(f"{path} is not a readable CSV: {str(e).splitlines()[0]}") from None
+    missing = [c for c in POWER_COLUMNS if c not in df.columns]
+    if missing:
+        raise InfantsimError(f"{path} lacks {', '.join(missing)}; rerun `infantsim power`")
+    return df
 
 
 def apa_paragraphs(t: dict, subjects: pd.DataFrame) -> list[str]:

@@ -23,7 +23,7 @@ from pathlib import Path
 
 from ..development import DAYS_PER_MONTH
 from ..errors import InfantsimError
-from ..records import read_input
+from ..records import check_nesting, read_input
 from ..protocol import accepts
 
 SECTIONS = ("study", "design", "settings", "hypothesis")
@@ -33,6 +33,8 @@ DESIGN_KEYS = {"conditions": list, "ages_months": list, "ages_days": list, "n_pe
 HYPOTHESIS_KEYS = {"name": str, "measure": str, "factor": str, "levels": list, "at": dict,
                    "direction": str, "alpha": float, "sesoi": float}
 DIRECTIONS = ("greater", "less", "none")
+MAX_AGES = 64                   # ages of one study ([design] ages_months or ages_days)
+FACTORS = ("condition", "age_months")     # what a hypothesis may compare
 
 
 def _toml(v) -> str:
@@ -122,16 +124,23 @@ def _line(text: str, section: str, key: str | None) -> int:
 def load(path: Path) -> dict:
     """Read and check a study file; InfantsimError (one line) when it is malformed."""
     path = Path(path)
-    text = read_input(path, "study file")
+    return parse(read_input(path, "study file"), path)
+
+
+def parse(text: str, path) -> dict:
+    """A study file's text, checked as `load` checks it; `path` names it in messages."""
+    check_nesting(text, f"study file {path}", toml=True)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise InfantsimError(f"{path}: not valid TOML: {e}") from None
+    except RecursionError:                    # a safety net: check_nesting bounds it
+        raise InfantsimError(f"{path}: nests too deeply") from None
 
     def bad(section, key, expected):
         line = _line(text, section, key)
         where = f"[{section}] {key}" if key else f"[{section}]"
-        raise InfantsimError(f"{path}, line {line}: {where}: expected {expected}")
+        raise InfantsimError(f"{path}{f', line {line}' if line else ''}: {where}: expected {expected}")
 
     study, design = _check_tables(data, bad)
     from . import registry
@@ -178,7 +187,7 @@ def _check_design(design: dict, paradigm, bad) -> tuple[list | None, list | None
     """Conditions, ages (in months) and per-age caps of [design]."""
     conds = design.get("conditions")
     for c in conds or []:
-        if c not in paradigm.conditions:
+        if not isinstance(c, str) or c not in paradigm.conditions:
             bad("design", "conditions", f"conditions of {paradigm.name}: "
                 f"{', '.join(paradigm.conditions)}; got {c!r}")
     if "ages_months" in design and "ages_days" in design:
@@ -187,6 +196,8 @@ def _check_design(design: dict, paradigm, bad) -> tuple[list | None, list | None
     for k, scale in (("ages_months", 1.0), ("ages_days", 1.0 / DAYS_PER_MONTH)):
         if k in design:
             vals = design[k]
+            if len(vals) > MAX_AGES:
+                bad("design", k, f"at most {MAX_AGES} ages; got {len(vals):,}")
             if not all(isinstance(a, (int, float)) and not isinstance(a, bool)
                        and math.isfinite(a) for a in vals):
                 bad("design", k, "a list of numbers")
@@ -225,18 +236,38 @@ def _check_hypotheses(hyps, paradigm, bad) -> list:
         bad("hypothesis", None, "[[hypothesis]] tables")
     measures = set(paradigm.measures)
     for h in hyps:
+        if not isinstance(h, dict):
+            bad("hypothesis", None, "[[hypothesis]] tables, each with a measure, factor, "
+                "levels and direction")
         for k in h:
             if k not in HYPOTHESIS_KEYS:
                 bad("hypothesis", k, f"one of the keys {', '.join(HYPOTHESIS_KEYS)}")
         for k in ("measure", "factor", "levels", "direction"):
             if k not in h:
                 bad("hypothesis", None, f"a {k} in every [[hypothesis]]")
+        for k, want in HYPOTHESIS_KEYS.items():     # each field of its type
+            if k in h and want in (str, list, dict) and not isinstance(h[k], want):
+                bad("hypothesis", k, {str: "a quoted text", list: "a list",
+                                      dict: 'a table, e.g. { age_months = 9 }'}[want])
         if h["measure"] not in measures:
             bad("hypothesis", "measure", f"a measure of {paradigm.name}: {', '.join(sorted(measures))}")
+        if h["factor"] not in FACTORS:
+            bad("hypothesis", "factor", f"{' or '.join(FACTORS)}; got {h['factor']!r}")
         if h["direction"] not in DIRECTIONS:
             bad("hypothesis", "direction", " | ".join(DIRECTIONS))
-        if not isinstance(h["levels"], list) or len(h["levels"]) != 2:
+        if len(h["levels"]) != 2:
             bad("hypothesis", "levels", "two levels of the factor")
+        for k, v in [*(("levels", lev) for lev in h["levels"]),
+                     *((f, v) for f, v in (h.get("at") or {}).items())]:
+            factor = h["factor"] if k == "levels" else k
+            if factor not in FACTORS:
+                bad("hypothesis", "at", f"a table of {' and/or '.join(FACTORS)}; got {factor!r}")
+            if factor == "condition" and (not isinstance(v, str) or v not in paradigm.conditions):
+                bad("hypothesis", k, f"conditions of {paradigm.name}: "
+                    f"{', '.join(paradigm.conditions)}; got {v!r}")
+            if factor == "age_months" and not (isinstance(v, (int, float)) and not isinstance(v, bool)
+                                               and math.isfinite(v)):
+                bad("hypothesis", k, f"ages in months (numbers); got {v!r}")
         for k in ("alpha", "sesoi"):
             if k in h and not (isinstance(h[k], (int, float)) and 0 < h[k] < (1 if k == "alpha" else 100)):
                 bad("hypothesis", k, "a number between 0 and 1" if k == "alpha" else "a d > 0")
