@@ -21,31 +21,85 @@ from infantsim.development import DAYS_PER_MONTH
 from infantsim.errors import InfantsimError
 
 
+MAX_DATA_BYTES = 16 * 2**20     # an infants' CSV: 16 MiB
+MAX_DATA_ROWS = 10_000          # and 10,000 infants (a cell's bootstrap holds 2,000 x n draws)
+MISSING = ("", "NA")            # the cells that mean "no value"
+
+
 def parse_map(items) -> dict[str, str]:
     out = {}
     for item in items or []:
         src, sep, dst = item.partition("=")
         if not sep or not src or not dst:
             raise InfantsimError(f"--map {item!r}: expected INFANT_COLUMN=MEASURE")
+        if src in out:
+            raise InfantsimError(f"--map {src}=...: given twice; map each column once")
+        if dst in out.values():
+            raise InfantsimError(f"--map ...={dst}: two columns are mapped to {dst!r}; map one")
         out[src] = dst
     return out
+
+
+def read_csv_strictly(path: Path, what: str = "data file") -> pd.DataFrame:
+    """A user's CSV, read strictly: a regular UTF-8 file of at most MAX_DATA_BYTES and
+    MAX_DATA_ROWS rows, every row as long as the header (a ragged row is refused naming
+    its line), no column named twice. Lines starting with # are comments; the cells of
+    MISSING are missing values, every other cell stays text (numbers are checked by
+    column, so that `nan` or `inf` is refused rather than taken)."""
+    import csv
+    from infantsim.records import read_input
+    path = Path(path)
+    text = read_input(path, what, MAX_DATA_BYTES)
+    header, rows, lines = None, [], []
+    reader = csv.reader(io.StringIO(text, newline=""))
+    try:
+        for row in reader:
+            line = reader.line_num
+            if not row or row[0].lstrip().startswith("#"):
+                continue                        # a blank or a comment line
+            if header is None:
+                header = [c.strip() for c in row]
+                continue
+            if len(row) != len(header):
+                raise InfantsimError(f"{path}, line {line}: {len(row)} cells, but the header has "
+                                     f"{len(header)}; give every row one cell per column")
+            rows.append(row)
+            lines.append(line)
+            if len(rows) > MAX_DATA_ROWS:
+                raise InfantsimError(f"{path} has more than {MAX_DATA_ROWS:,} rows; give one row "
+                                     "per infant (at most that many)")
+    except csv.Error as e:
+        raise InfantsimError(f"{path} is not a readable CSV (line {reader.line_num}: {e})") from None
+    if header is None:
+        raise InfantsimError(f"{path} has no header and no rows; give one row per infant")
+    seen = set()
+    for c in header:
+        if c in seen:
+            raise InfantsimError(f"{path}: the column {c!r} appears twice in the header; name "
+                                 "each column once")
+        seen.add(c)
+    df = pd.DataFrame(rows, columns=header, dtype=object)
+    df = df.where(~df.isin(MISSING), None)
+    df.index = pd.RangeIndex(len(df))
+    df.attrs["lines"] = lines
+    return df
 
 
 def read_infants(path: Path, manifest: dict, mapping: dict[str, str]) -> pd.DataFrame:
     """The infants' data, checked against the run's design; one line on any fault."""
     from infantsim.protocol import Design
     path = Path(path)
-    if not path.is_file():
+    if not (path.exists() or path.is_symlink()):
         raise InfantsimError(f"no data file {path}; give a CSV with one row per infant")
-    try:
-        df = pd.read_csv(path, comment="#")
-    except (pd.errors.ParserError, UnicodeDecodeError, pd.errors.EmptyDataError) as e:
-        raise InfantsimError(f"{path} is not a readable CSV: {str(e).splitlines()[0]}") from None
+    df = read_csv_strictly(path)
     if df.empty:
         raise InfantsimError(f"{path} has no rows; give one row per infant")
-    for src in mapping:
+    for src, dst in mapping.items():
         if src not in df.columns:
             raise InfantsimError(f"--map {src}=...: {path} has no column {src!r}")
+        if dst in df.columns and dst not in mapping:
+            raise InfantsimError(f"--map {src}={dst}: {path} already has a column {dst!r}; "
+                                 f"rename or drop one of the two")
     df = df.rename(columns=mapping)
     design = Design.from_dict(manifest["design"])
     measures = [m.name for m in design.measures]
@@ -61,15 +115,16 @@ def read_infants(path: Path, manifest: dict, mapping: dict[str, str]) -> pd.Data
     if not present:
         raise InfantsimError(f"{path} has none of the measures of {manifest['paradigm']} "
                              f"({', '.join(measures)}); name or --map a column to one")
+    lines = df.attrs["lines"]
     if df["subject"].duplicated().any():
-        row = int(df.index[df["subject"].duplicated()][0]) + 2
-        raise InfantsimError(f"{path}, row {row}: subject {df['subject'].iloc[row - 2]!r} "
+        row = int(df.index[df["subject"].duplicated()][0])
+        raise InfantsimError(f"{path}, line {lines[row]}: subject {df['subject'].iloc[row]!r} "
                              "appears twice; one row per infant")
     known = set(manifest.get("conditions") or [])
     bad = df.index[~df["condition"].astype(str).isin(known)]
     if len(bad):
         r = int(bad[0])
-        raise InfantsimError(f"{path}, row {r + 2}: unknown condition {df['condition'].iloc[r]!r}; "
+        raise InfantsimError(f"{path}, line {lines[r]}: unknown condition {df['condition'].iloc[r]!r}; "
                              f"the run has {', '.join(sorted(known))}")
     _check_values(df, path, manifest, design, present)
     df["stage"] = np.nan
@@ -79,18 +134,20 @@ def read_infants(path: Path, manifest: dict, mapping: dict[str, str]) -> pd.Data
 def _check_values(df: pd.DataFrame, path: Path, manifest: dict, design, present: list) -> None:
     """Numbers where numbers belong, ages in the paradigm's range, measures in theirs;
     converts the columns to numbers in place."""
+    lines = df.attrs.get("lines") or [i + 2 for i in range(len(df))]
     for col in ["age_months"] + present:
-        num = pd.to_numeric(df[col], errors="coerce")
-        bad = df.index[num.isna() & df[col].notna()]
+        num = pd.to_numeric(df[col], errors="coerce")     # int64 or float64, as read_csv
+        bad = df.index[(num.isna() & df[col].notna()) | np.isinf(num.astype(float))]
         if len(bad):
             r = int(bad[0])
-            raise InfantsimError(f"{path}, row {r + 2}: {col} = {df[col].iloc[r]!r} is not a number")
+            raise InfantsimError(f"{path}, line {lines[r]}: {col} = {df[col].iloc[r]!r} is not a "
+                                 "finite number; leave the cell empty (or NA) for a missing value")
         df[col] = num
     lo, hi = manifest.get("age_range") or (-6.0, 36.0)
     bad = df.index[(df["age_months"] < lo) | (df["age_months"] > hi) | df["age_months"].isna()]
     if len(bad):
         r = int(bad[0])
-        raise InfantsimError(f"{path}, row {r + 2}: age {df['age_months'].iloc[r]:g} months is "
+        raise InfantsimError(f"{path}, line {lines[r]}: age {df['age_months'].iloc[r]:g} months is "
                              f"outside {lo:g} to {hi:g} months")
     bounds = {m.name: m for m in design.measures}
     for col in present:
@@ -99,7 +156,7 @@ def _check_values(df: pd.DataFrame, path: Path, manifest: dict, design, present:
                        | ((df[col] > hi_m) if hi_m is not None else False)]
         if len(out):
             r = int(out[0])
-            raise InfantsimError(f"{path}, row {r + 2}: {col} = {df[col].iloc[r]:g} is outside "
+            raise InfantsimError(f"{path}, line {lines[r]}: {col} = {df[col].iloc[r]:g} is outside "
                                  f"its range ({lo_m if lo_m is not None else ''} to "
                                  f"{hi_m if hi_m is not None else ''})")
 

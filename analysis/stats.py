@@ -248,18 +248,30 @@ def factorial_anova(df: pd.DataFrame, measure: str, factors) -> list[TestResult]
     cells = d.groupby([a, b]).size()
     levels = [d[a].nunique(), d[b].nunique()]
     n = len(d)
+    def none(note):
+        return [TestResult(measure, f"{a} x {b}", "", "none", (), math.nan, math.nan, "", math.nan,
+                           n, note)]
     if len(cells) < levels[0] * levels[1] or cells.min() < 2:
-        return [TestResult(measure, f"{a} x {b}", "", "none", (), math.nan, math.nan, "", math.nan,
-                           n, "not every cell has two or more subjects")]
+        return none("not every cell has two or more subjects")
     if np.ptp(d[measure].to_numpy(dtype=float)) == 0:
-        return [TestResult(measure, f"{a} x {b}", "", "none", (), math.nan, math.nan, "", math.nan,
-                           n, "no variance")]
+        return none("no variance")
+    # degenerate cells (a factor left with one level once missing values are dropped, or
+    # no variance within any cell): no F exists; a row says so instead of a crash or an
+    # endless search for the CI of an infinite F
+    one = [f for f, k in zip(factors, levels) if k < 2]
+    if one:
+        return none(f"not computable: {one[0]} has one level with data")
+    if float(d.groupby([a, b])[measure].var(ddof=1).max()) == 0:
+        return none("not computable: no variance within any cell")
     data = d.rename(columns={measure: "y", a: "A", b: "B"}).assign(
         A=lambda x: x["A"].astype(str), B=lambda x: x["B"].astype(str))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        fit = smf.ols("y ~ C(A, Sum) * C(B, Sum)", data=data).fit()
-        table = anova_lm(fit, typ=3)
+        try:
+            fit = smf.ols("y ~ C(A, Sum) * C(B, Sum)", data=data).fit()
+            table = anova_lm(fit, typ=3)
+        except (ValueError, np.linalg.LinAlgError) as e:
+            return none(f"not computable: {str(e).splitlines()[0] if str(e) else type(e).__name__}")
     ss_err, df_err = float(table.loc["Residual", "sum_sq"]), float(table.loc["Residual", "df"])
     out = []
     for term, name in (("C(A, Sum)", a), ("C(B, Sum)", b), ("C(A, Sum):C(B, Sum)", f"{a} x {b}")):

@@ -96,13 +96,18 @@ def _add_power(sub) -> None:
                         "infants per cell, with Wilson CIs and the N for 80/90/95%. Example: "
                         "infantsim power study.toml --n 8:64:8 --replications 1000")
     pw.add_argument("file", metavar="STUDY.toml")
-    pw.add_argument("--n", default="8:64:8", metavar="LO:HI:STEP", help="N per cell (default 8:64:8)")
-    pw.add_argument("--replications", type=int, default=1000, help="simulated studies per N")
+    pw.add_argument("--n", default="8:64:8", metavar="LO:HI:STEP",
+                    help=f"N per cell (default 8:64:8; at most {MAX_GRID} points, HI at most "
+                    f"{MAX_POPULATION // 10:,})")
+    pw.add_argument("--replications", type=int, default=1000,
+                    help="simulated studies per N (default 1000; replications x population at "
+                    f"most {MAX_DRAWS:,}, with --fresh replications x HI at most {MAX_POPULATION:,})")
     pw.add_argument("--out", default="power", metavar="DIR", help="output folder (default power)")
     pw.add_argument("--fresh", action="store_true",
                     help="new infants for every replication (slow), not draws from one population")
     pw.add_argument("--population", type=int, default=500,
-                    help="infants per cell in the pooled population (at least 10 x the largest N)")
+                    help="infants per cell in the pooled population (default 500, raised to 10 x "
+                    f"the largest N; at most {MAX_POPULATION:,})")
     pw.add_argument("--workers", type=int, default=None, help="worker processes")
 
 
@@ -624,14 +629,24 @@ def cmd_stimuli(args) -> int:
     return 0
 
 
+MAX_GRID = 100                   # N values of one power curve
+MAX_POPULATION = 100_000         # simulated infants per cell of a power run
+MAX_DRAWS = 20_000_000           # replications x population: the draws held at once (~320 MB)
+
+
 def _grid(text: str) -> list[int]:
     try:
         lo, hi, step = (int(x) for x in text.split(":"))
     except ValueError:
         raise InfantsimError(f"--n: expected LO:HI:STEP whole numbers, e.g. 8:64:8; got {text!r}") from None
-    if not 2 <= lo <= hi <= 100000 or step < 1:
-        raise InfantsimError(f"--n: need 2 <= LO <= HI <= 100000 and STEP >= 1; got {text!r}")
-    return list(range(lo, hi + 1, step))
+    top = MAX_POPULATION // 10           # the pooled population is 10 x the largest N
+    if not 2 <= lo <= hi <= top or step < 1:
+        raise InfantsimError(f"--n: need 2 <= LO <= HI <= {top:,} and STEP >= 1; got {text!r}")
+    ns = range(lo, hi + 1, step)
+    if len(ns) > MAX_GRID:
+        raise InfantsimError(f"--n {text} gives {len(ns):,} values of N, more than {MAX_GRID}; "
+                             "take a larger STEP")
+    return list(ns)
 
 
 def cmd_power(args) -> int:
@@ -643,8 +658,19 @@ def cmd_power(args) -> int:
     ns = _grid(args.n)
     if not 1 <= args.replications <= 1_000_000:
         raise InfantsimError("--replications must be between 1 and 1000000")
-    if args.population < 1:
-        raise InfantsimError("--population must be a whole number >= 1")
+    if not 1 <= args.population <= MAX_POPULATION:
+        raise InfantsimError(f"--population must be between 1 and {MAX_POPULATION:,} infants per "
+                             f"cell, got {args.population}")
+    from infantsim.analysis.power import population_size
+    if args.fresh and args.replications * max(ns) > MAX_POPULATION:
+        raise InfantsimError(f"--fresh simulates replications x HI = {args.replications * max(ns):,} "
+                             f"infants per cell, more than {MAX_POPULATION:,}; give fewer "
+                             "--replications or a smaller --n")
+    draws = args.replications * population_size(ns, args.population)
+    if not args.fresh and draws > MAX_DRAWS:
+        raise InfantsimError(f"--replications x population = {draws:,} draws, more than "
+                             f"{MAX_DRAWS:,}; give fewer --replications, a smaller --population "
+                             "or a smaller --n")
     check_backend(args.workers, "local", None)
     s = study.load(Path(args.file))
     out = Path(args.out)
