@@ -39,6 +39,8 @@ def parse_free(items) -> dict[str, tuple[float, float]]:
                                  "experience.watched_actions=0.25:4") from None
         if not sep or not sep2 or not (math.isfinite(lo) and math.isfinite(hi)) or lo >= hi:
             raise InfantsimError(f"--free {item!r}: expected KEY=LOW:HIGH with LOW < HIGH")
+        if key in out:
+            raise InfantsimError(f"--free {key}: given twice; give each setting once")
         out[key] = (lo, hi)
     if not 1 <= len(out) <= 2:
         raise InfantsimError("give one or two --free KEY=LOW:HIGH settings to fit")

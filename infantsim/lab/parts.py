@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import InfantsimError
 from ..protocol import Subject
-from ..records import atomic_write, record_tables
+from ..records import atomic_write, load_json, record_tables
 
 
 def check_writable(out: Path) -> None:
@@ -135,8 +135,8 @@ class PartStore:
         if data is None:
             return None if not (self.folder / "run.json").exists() else {}
         try:
-            key = json.loads(data)
-        except ValueError:
+            key = load_json(data.decode("utf-8"), "run.json")       # depth-limited
+        except (InfantsimError, UnicodeDecodeError):
             return {}            # unreadable: treated as a different run
         return key if isinstance(key, dict) else {}
 
@@ -166,9 +166,10 @@ class PartStore:
             return None
         try:
             rec = json.loads(parts[0])
-        except ValueError:
+        except (ValueError, RecursionError):     # too deep: not a part of ours
             return None
-        if rec.get("subject") != subject.subject or rec.get("seed") != subject.seed:
+        if not isinstance(rec, dict) or rec.get("subject") != subject.subject \
+                or rec.get("seed") != subject.seed:
             return None
         return rec
 
