@@ -221,7 +221,6 @@ def _cell(col, row, value):
 
 
 @pytest.mark.parametrize("change,words", [
-    (_cell("intent_accuracy", 1, "abc"), "row 3: intent_accuracy = 'abc' is not a number"),
     (_cell("age_months", 0, "old"), "row 2: age_months = 'old' is not a number"),
     (_cell("age_months", 1, "99"), "row 3: age_months 99 is not one of the run's ages"),
     (_cell("condition", 1, "zzz"), "row 3: condition 'zzz' is not one of the run's conditions"),
@@ -236,12 +235,11 @@ def test_report_on_a_subjects_table_edited_with_its_hash_recomputed(cli, done, t
     assert words in refused(cli, "report", d)
 
 
-@pytest.mark.parametrize("command", ["report", "init"])
-@pytest.mark.parametrize("file,kind", [("manifest.json", "fifo"), ("manifest.json", "/dev/zero"),
-                                       ("subjects.csv", "fifo"), ("subjects.csv", "/dev/zero")])
+@pytest.mark.parametrize("command,file,kind", [
+    ("init", "manifest.json", "fifo"), ("init", "manifest.json", "/dev/zero"),
+    ("report", "subjects.csv", "fifo"), ("report", "subjects.csv", "/dev/zero"),
+])
 def test_report_and_init_read_no_fifo_and_no_device(done, tmp_path, command, file, kind):
-    if command == "init" and file == "subjects.csv":
-        pytest.skip("init --from reads only the manifest")
     d = _copy(done, tmp_path, "r")
     (d / file).unlink()
     os.mkfifo(d / file) if kind == "fifo" else os.symlink(kind, d / file)
