@@ -412,8 +412,6 @@ def manifest_fault(manifest) -> str | None:
         ("command", False, texts, "a list of words"),
         ("study", False, lambda v: isinstance(v, str), "a study file's text"),
         ("timeline", False, lambda v: isinstance(v, str), "a timeline's text"),
-        ("files", False, lambda v: isinstance(v, dict) and all(
-            isinstance(x, str) for x in v.values()), "an object of SHA-256 per file"),
     )
     for key, required, ok, expected in checks:
         if key not in manifest:
