@@ -703,6 +703,10 @@ def report(folder: Path, fmt: str = "md", out: Path | None = None, equal_var: bo
     """The report of every paradigm under `folder`: Markdown, a LaTeX document, a
     standalone HTML page (figures embedded), APA text, or (csv) tidy tables written to
     `out` (default `folder/tables`), one CSV per table kind; returns the text to print."""
+    if power_dir is not None:               # checked before any work
+        if fmt != "apa":
+            raise InfantsimError("--power is read only with --format apa; add --format apa")
+        read_power_summary(Path(power_dir))
     items = []
     for p in find_results(Path(folder)):
         manifest, subjects, trials = load_paradigm(p)

@@ -583,11 +583,7 @@ def _write_report(out: Path, fmt: str, items: list) -> None:
 
 
 def cmd_report(args) -> int:
-    from infantsim.analysis.tables import read_power_summary, report
-    if args.power is not None:              # checked before any work
-        if args.format != "apa":
-            raise InfantsimError("--power is read only with --format apa; add --format apa")
-        read_power_summary(Path(args.power))
+    from infantsim.analysis.tables import report
     print(report(Path(args.dir), args.format, Path(args.out) if args.out else None,
                  equal_var=args.test == "student", correction=args.correction,
                  power_dir=Path(args.power) if args.power else None), end="")

@@ -166,10 +166,9 @@ class PartStore:
             return None
         try:
             rec = json.loads(parts[0])
-        except (ValueError, RecursionError):     # too deep: not a part of ours
+        except ValueError:
             return None
-        if not isinstance(rec, dict) or rec.get("subject") != subject.subject \
-                or rec.get("seed") != subject.seed:
+        if rec.get("subject") != subject.subject or rec.get("seed") != subject.seed:
             return None
         return rec
 
