@@ -153,13 +153,18 @@ def _add_power(sub) -> None:
                         "infants per cell, with Wilson CIs and the N for 80/90/95%. Example: "
                         "infantsim power study.toml --n 8:64:8 --replications 1000")
     pw.add_argument("file", metavar="STUDY.toml")
-    pw.add_argument("--n", default="8:64:8", metavar="LO:HI:STEP", help="N per cell (default 8:64:8)")
-    pw.add_argument("--replications", type=int, default=1000, help="simulated studies per N")
+    pw.add_argument("--n", default="8:64:8", metavar="LO:HI:STEP",
+                    help=f"N per cell (default 8:64:8; at most {MAX_GRID} points, HI at most "
+                    f"{MAX_POPULATION // 10:,})")
+    pw.add_argument("--replications", type=int, default=1000,
+                    help="simulated studies per N (default 1000; replications x population at "
+                    f"most {MAX_DRAWS:,}, with --fresh replications x HI at most {MAX_POPULATION:,})")
     pw.add_argument("--out", default="power", metavar="DIR", help="output folder (default power)")
     pw.add_argument("--fresh", action="store_true",
                     help="new infants for every replication (slow), not draws from one population")
     pw.add_argument("--population", type=int, default=500,
-                    help="infants per cell in the pooled population (at least 10 x the largest N)")
+                    help="infants per cell in the pooled population (default 500, raised to 10 x "
+                    f"the largest N; at most {MAX_POPULATION:,})")
     pw.add_argument("--workers", type=int, default=None, help="worker processes")
 
 
@@ -817,14 +822,24 @@ def cmd_stimuli(args) -> int:
     return 0
 
 
+MAX_GRID = 100                   # N values of one power curve
+MAX_POPULATION = 100_000         # simulated infants per cell of a power run
+MAX_DRAWS = 20_000_000           # replications x population: the draws held at once (~320 MB)
+
+
 def _grid(text: str) -> list[int]:
     try:
         lo, hi, step = (int(x) for x in text.split(":"))
     except ValueError:
         raise InfantsimError(f"--n: expected LO:HI:STEP whole numbers, e.g. 8:64:8; got {text!r}") from None
-    if not 2 <= lo <= hi <= 100000 or step < 1:
-        raise InfantsimError(f"--n: need 2 <= LO <= HI <= 100000 and STEP >= 1; got {text!r}")
-    return list(range(lo, hi + 1, step))
+    top = MAX_POPULATION // 10           # the pooled population is 10 x the largest N
+    if not 2 <= lo <= hi <= top or step < 1:
+        raise InfantsimError(f"--n: need 2 <= LO <= HI <= {top:,} and STEP >= 1; got {text!r}")
+    ns = range(lo, hi + 1, step)
+    if len(ns) > MAX_GRID:
+        raise InfantsimError(f"--n {text} gives {len(ns):,} values of N, more than {MAX_GRID}; "
+                             "take a larger STEP")
+    return list(ns)
 
 
 @_writer
@@ -837,8 +852,19 @@ def cmd_power(args) -> int:
     ns = _grid(args.n)
     if not 1 <= args.replications <= 1_000_000:
         raise InfantsimError("--replications must be between 1 and 1000000")
-    if args.population < 1:
-        raise InfantsimError("--population must be a whole number >= 1")
+    if not 1 <= args.population <= MAX_POPULATION:
+        raise InfantsimError(f"--population must be between 1 and {MAX_POPULATION:,} infants per "
+                             f"cell, got {args.population}")
+    from infantsim.analysis.power import population_size
+    if args.fresh and args.replications * max(ns) > MAX_POPULATION:
+        raise InfantsimError(f"--fresh simulates replications x HI = {args.replications * max(ns):,} "
+                             f"infants per cell, more than {MAX_POPULATION:,}; give fewer "
+                             "--replications or a smaller --n")
+    draws = args.replications * population_size(ns, args.population)
+    if not args.fresh and draws > MAX_DRAWS:
+        raise InfantsimError(f"--replications x population = {draws:,} draws, more than "
+                             f"{MAX_DRAWS:,}; give fewer --replications, a smaller --population "
+                             "or a smaller --n")
     check_backend(args.workers, "local", None)
     s = study.load(Path(args.file))
     out = Path(args.out)
@@ -937,7 +963,6 @@ def cmd_fit(args) -> int:
 
 
 def cmd_init(args) -> int:
-    import json
     from . import study
     from ..records import atomic_write
     from .parts import check_writable
@@ -949,12 +974,15 @@ def cmd_init(args) -> int:
     if args.paradigm:
         text = study.template(registry.get(args.paradigm))
     else:
+        from ..records import manifest_fault, read_manifest
         man = Path(args.source) / "manifest.json"
-        try:
-            manifest = json.loads(man.read_text())
-        except (OSError, ValueError):
-            raise InfantsimError(f"no readable manifest.json in {args.source}; give a paradigm's "
-                                 "results folder, e.g. results/gaze_following") from None
+        if not (man.exists() or man.is_symlink()):
+            raise InfantsimError(f"no manifest.json in {args.source}; give a paradigm's "
+                                 "results folder, e.g. results/gaze_following")
+        manifest = read_manifest(man)
+        fault = manifest_fault(manifest)
+        if fault is not None:
+            raise InfantsimError(f"{man}: {fault}; give the manifest.json a run wrote")
         text = study.from_manifest(manifest)
     _writing("no file is half-written; run the same command again")
     check_writable(path.parent if str(path.parent) else Path("."))

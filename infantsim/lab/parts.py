@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import InfantsimError
 from ..protocol import Subject
-from ..records import atomic_write, record_tables
+from ..records import atomic_write, load_json, record_tables
 
 
 def check_writable(out: Path) -> None:
@@ -157,8 +157,8 @@ class PartStore:
         if data is None:
             return None if not (self.folder / "run.json").exists() else {}
         try:
-            key = json.loads(data)
-        except ValueError:
+            key = load_json(data.decode("utf-8"), "run.json")       # depth-limited
+        except (InfantsimError, UnicodeDecodeError):
             return {}            # unreadable: treated as a different run
         return key if isinstance(key, dict) else {}
 
