@@ -304,3 +304,11 @@ def test_a_degenerate_factorial_cell_gives_a_not_computable_row(values, reason):
     assert row.test == "none" and row.note == f"not computable: {reason}"
     tests = design_tests(df, [Measure("y", "a latency", "latency")], ["condition", "age_months"])
     assert any(t.note == f"not computable: {reason}" for t in tests)
+
+
+def test_a_deep_manifest_in_the_out_folder_is_another_run(cli, tmp_path):
+    (tmp_path / "o" / "maze_world").mkdir(parents=True)
+    (tmp_path / "o" / "maze_world" / "manifest.json").write_text("[" * 100000 + "]" * 100000)
+    err = refused(cli, "run", "maze_world", "--subjects", "1", "--age", "18", "--workers", "1",
+                  "--no-progress", "--out", tmp_path / "o")
+    assert "holds a run" in err

@@ -557,11 +557,11 @@ def _check_owned(args, out: Path, jobs) -> None:
 
 
 def _stored_run(folder: Path) -> dict:
-    import json
+    from ..records import read_manifest
     from .parts import run_key
-    try:
-        return run_key(json.loads((folder / "manifest.json").read_text()))
-    except (OSError, ValueError, AttributeError):
+    try:                    # unreadable, too large or too deep: another run's
+        return run_key(read_manifest(folder / "manifest.json"))
+    except (OSError, InfantsimError, AttributeError):
         return {}
 
 

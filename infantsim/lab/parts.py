@@ -194,7 +194,7 @@ class PartStore:
             return None, "damaged"
         try:
             rec = json.loads(parts[0])
-        except ValueError:
+        except (ValueError, RecursionError):     # a crafted part nesting too deeply
             return None, "damaged"
         if not isinstance(rec, dict):
             return None, "damaged"
