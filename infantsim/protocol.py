@@ -297,6 +297,19 @@ class Subject:
     position: int = 0         # its place in its cell (0, 1, ...), for counterbalancing
 
 
+# the largest seed: numpy takes any whole number >= 0, but a seed must also survive the
+# manifest, CSV readers and other tools as a 64-bit integer
+MAX_SEED = 2**63 - 1
+
+
+def check_seed(seed, what: str = "--seed") -> int:
+    """A run, demo, replication or stimulus seed: a whole number 0 to MAX_SEED."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed <= MAX_SEED:
+        raise InfantsimError(f"{what} must be a whole number between 0 and {MAX_SEED} (2**63 - 1), "
+                             f"got {seed!r}")
+    return int(seed)
+
+
 def subject_seed(seed: int, paradigm: str, subject: int) -> int:
     """A 63-bit seed for one subject, derived from (seed, paradigm, subject)."""
     ss = np.random.SeedSequence(seed, spawn_key=(zlib.crc32(paradigm.encode()), subject))

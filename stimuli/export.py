@@ -21,13 +21,13 @@ import numpy as np
 
 from infantsim.errors import InfantsimError
 from infantsim.records import current_umask
-from infantsim.protocol import parse_bool, parse_choice, parse_float, parse_int
+from infantsim.protocol import MAX_SEED, parse_bool, parse_choice, parse_float, parse_int
 
 from .faces import (GESTURES, SCENE_FACE_XY, gaze_angles, render_face, render_scene, sample_face,
                     sample_objects)
 
 KEYS = {
-    "kind": parse_choice("faces", "scenes"), "n": parse_int(1, 100_000), "seed": parse_int(0),
+    "kind": parse_choice("faces", "scenes"), "n": parse_int(1, 100_000), "seed": parse_int(0, MAX_SEED),
     "pan": parse_float(), "tilt": parse_float(), "eyes_open": parse_bool,
     "gesture": parse_choice(*GESTURES), "radius": parse_int(), "n_objects": parse_int(2, 5),
 }

@@ -324,6 +324,11 @@ def _check_run_args(args) -> None:
                 shown = f"{v:g}" if isinstance(v, float) else v
                 raise InfantsimError(f"{flag} {shown} is given twice; give each once")
             seen.add(v)
+    from ..protocol import check_seed
+    check_seed(args.seed)
+    if args.timeline is not None and not args.timeline.strip():     # not the default, silently
+        raise InfantsimError("--timeline is empty; give the stage onsets and end in months, "
+                             "e.g. --timeline=-3,0,9,18,36, or leave it out for the default")
     if args.subjects is not None and not 1 <= args.subjects <= MAX_SUBJECTS:
         raise InfantsimError(f"--subjects must be between 1 and {MAX_SUBJECTS:,} per cell, "
                              f"got {args.subjects}")
@@ -589,6 +594,10 @@ def cmd_replicate(args) -> int:
     p = registry.get(args.paradigm)
     if p.replicate is None:
         raise InfantsimError(f"{p.name} has no replication of published figures")
+    from ..protocol import check_seed
+    check_seed(args.seed)
+    if not str(args.out).strip():
+        raise InfantsimError("--out is empty; give a folder, e.g. --out figures")
     from .parts import check_writable
     check_writable(Path(args.out))
     p.hook("replicate")(Path(args.out), seed=args.seed, quick=args.quick)
@@ -599,6 +608,8 @@ def cmd_demo(args) -> int:
     p = registry.get(args.paradigm)
     if p.demo is None:
         raise InfantsimError(f"{p.name} has no demo")
+    from ..protocol import check_seed
+    check_seed(args.seed)
     out = Path(args.out)
     if out.suffix.lower() != ".gif":
         raise InfantsimError(f"--out must name a .gif file, got {out}")

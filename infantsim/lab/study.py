@@ -134,6 +134,9 @@ def load(path: Path) -> dict:
         raise InfantsimError(f"{path}, line {line}: {where}: expected {expected}")
 
     study, design = _check_tables(data, bad)
+    from ..protocol import MAX_SEED
+    if study.get("seed", 0) > MAX_SEED:
+        bad("study", "seed", f"a whole number 0 to {MAX_SEED} (2**63 - 1)")
     from . import registry
     try:
         paradigm = registry.get(study["paradigm"])

@@ -217,6 +217,10 @@ def resolve(params: dict) -> dict:
     if len(p["demos"]) != k:
         raise InfantsimError(f"--set demos: the layout has {k} goals but {len(p['demos'])} "
                              "counts were given; give one per goal")
+    # numpy's rng.choice wants the sum within ~1.5e-8 of 1, we accept 1e-6 (seven digits
+    # typed, 0.3333333 x 3): renormalise, except a sum exact to rounding, which keeps its bytes
+    if abs(sum(gp) - 1.0) > 1e-12:
+        gp = [x / sum(gp) for x in gp]
     p["goal_prior"] = gp
     p["p_success"] = [float(x) for x in p["p_success"]]
     return p
