@@ -3,7 +3,8 @@
 Format: one character per cell, rows from top to bottom. ``#`` wall, ``.`` free,
 ``S`` the start, ``1``-``9`` goals (numbered 1..k, each once). Coordinates are the
 paper's: x left to right, y bottom to top, both 1-based, so the first character of the
-last line is (1, 1). A cell's state index is (y-1)*width + (x-1).
+last line is (1, 1). A cell's state index is (y-1)*width + (x-1). A layout has at most
+MAX_CELLS cells (width x height) and must fit the memory budget (`infantsim.budget`).
 """
 
 from __future__ import annotations
@@ -19,6 +20,32 @@ from infantsim.errors import InfantsimError, LayoutError
 from infantsim.records import read_input
 
 LAYOUT_DIR = "layouts"
+
+# What one subject costs per cell, measured on a 1000x1000 field with 2 goals (a peak of
+# 744 MB, 108 MB of it the interpreter; about 30 s a subject): the two cell-to-cell
+# tables of the dynamics (the maze's and the open field's, Python tuples) ~470 bytes a
+# cell, the instructor's shortest moves ~85 bytes a cell per goal.
+BYTES_BASE, BYTES_PER_CELL, BYTES_PER_CELL_PER_GOAL = 110 * 2**20, 470, 85
+# Beyond a million cells a subject takes minutes and the parser's and the instructor's
+# searches (pure Python) as long again: 4000x4000 ran 140 s before it failed.
+MAX_CELLS = 1_000_000
+
+
+def layout_memory(width: int, height: int, n_goals: int) -> int:
+    """The estimated peak memory (bytes) of one maze subject in one process."""
+    return BYTES_BASE + width * height * (BYTES_PER_CELL + BYTES_PER_CELL_PER_GOAL * n_goals)
+
+
+def check_size(source: str, width: int, height: int, n_goals: int) -> None:
+    """Refuse, before the cells are parsed, a layout too large for memory or for time."""
+    from infantsim.budget import check_memory
+    cells = width * height
+    what = f"layout {source} ({width}x{height}, {cells:,} cells)"
+    check_memory(layout_memory(width, height, n_goals), what, "draw a smaller maze")
+    if cells > MAX_CELLS:
+        raise InfantsimError(f"{what} has more than the {MAX_CELLS:,} cells a layout may have "
+                             "(one subject of a million cells takes about 30 s); draw a "
+                             "smaller maze")
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,6 +117,7 @@ def parse_layout(text: str, source: str = "<layout>") -> Layout:
         raise LayoutError(source, 1, 1, "the layout is empty; draw the maze with # . S 1-9")
     width = len(lines[0])
     height = len(lines)
+    check_size(source, width, height, max(1, sum(text.count(d) for d in "123456789")))
     start = None
     goals: dict[int, tuple[int, int, int, int]] = {}
     free = np.zeros((height, width), dtype=bool)
@@ -113,8 +141,9 @@ def parse_layout(text: str, source: str = "<layout>") -> Layout:
                     raise LayoutError(source, i, j, f"goal {k} appears twice; number goals once each")
                 goals[k] = (j, y, i, j)
             elif ch != ".":
+                # the character is not quoted: an error never shows a file's content
                 raise LayoutError(source, i, j,
-                                  f"unknown character {ch!r}; use # (wall), . (free), S (start) "
+                                  "not a layout character; use # (wall), . (free), S (start) "
                                   "or 1-9 (goals)")
             free[y - 1, j - 1] = True
     if start is None:

@@ -200,7 +200,7 @@ def _bad(tmp_path, name, text):
 BAD_LAYOUTS = {
     "no_start.txt": ("...\n.1.\n", "no start"),
     "two_starts.txt": ("S.S\n.1.\n", "second start"),
-    "unknown.txt": ("S.?\n.1.\n", "unknown character"),
+    "unknown.txt": ("S.?\n.1.\n", "1:3: not a layout character"),
     "ragged.txt": ("S..\n.1\n", "ragged"),
     "unreachable.txt": ("S#.\n##1\n", "cannot be reached"),
 }

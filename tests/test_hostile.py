@@ -114,7 +114,7 @@ def maze(tmp_path):
     ("[1,2]", "expected an object"),
     ('{"demos":["a"]}', "demos must be a list of 4 whole numbers"),
     ('{"demos":[-5, 1, 1, 1]}', "demos must be a list of 4 whole numbers"),
-    ('{"colour": 1}', "unknown field 'colour'"),
+    ('{"colour": 1}', "an unknown field (not quoted"),
     ("{not json", "is not valid JSON"),
 ])
 def test_sidecar_is_checked_field_by_field(cli, tmp_path, maze, sidecar, words):

@@ -46,6 +46,10 @@ from .env import MazeWorldEnv
 
 NAME = __package__.rpartition(".")[2]     # a paradigm is named by its folder
 
+# Inverse planning's value iteration costs ~cells^2 (sweeps x cells): 1.4 s for a 100x100
+# field, 100 s for 300x300 and 15 s a goal for a 100x100 corridor; 1000x1000 would take hours
+MAX_BIP_CELLS = 10_000
+
 SETTINGS = {
     "layout": Setting("paper", parse_text, "a layout file path or a shipped layout name"),
     "goal_prior": Setting(None, parse_list(parse_float(0.0, 1.0)),
@@ -57,7 +61,9 @@ SETTINGS = {
                               "before watching (default 500)"),
     "p_success": Setting(list(DEFAULT_P_SUCCESS), parse_list(parse_float(0.0, 1.0), 5),
                          "P(intended effect) for N, S, E, W, X"),
-    "max_steps": Setting(200, parse_int(1, 1_000_000), "step limit of every trajectory"),
+    # 100,000: a trajectory that never arrives (p_success=0) costs ~3 ms per 1,000 steps,
+    # so a subject at 18 months whose every trajectory runs to the limit takes ~5 minutes
+    "max_steps": Setting(200, parse_int(1, 100_000), "step limit of every trajectory"),
     "actions_observed": Setting(True, parse_bool,
                                 "whether the learner sees the instructor's actions"),
     "goal_observations": Setting(None, parse_int(0, 1_000_000), "the paper's protocol: watched goal "
@@ -74,7 +80,7 @@ SETTINGS = {
                              "pseudocount per effect of the forward model"),
     "observer": Setting("greedy", parse_choice("greedy", "bip"),
                         "bip adds Bayesian inverse planning (Baker, Saxe & Tenenbaum 2009) "
-                        "on the same watched trajectories"),
+                        f"on the same watched trajectories (layouts of at most {MAX_BIP_CELLS:,} cells)"),
     "bip_beta": Setting(2.0, parse_float(0.0, 100.0), "inverse planning: Boltzmann rationality"),
     "bip_gamma": Setting(0.25, parse_float(0.0, 1.0),
                          "inverse planning M2: probability that the goal switches per step"),
@@ -155,12 +161,16 @@ def _check_sidecar(side: dict, path: str, k: int) -> dict:
             if not ok:
                 want = ("probabilities that sum to 1" if key == "goal_prior"
                         else "whole numbers from 0 to 1000")
+                # what it got in kind, not its value: an error never quotes a file
+                got = (f"a list of {len(value)}" if isinstance(value, list)
+                       else f"a {type(value).__name__}")
                 raise InfantsimError(f"{where}: {key} must be a list of {k} {want} (one per "
-                                     f"goal), got {value!r}")
+                                     f"goal), got {got}")
             out[key] = value
         else:
-            raise InfantsimError(f"{where}: unknown field {key!r}; the fields are goal_prior, "
-                                 "demos and description")
+            raise InfantsimError(f"{where}: an unknown field (not quoted: an error never shows "
+                                 "a file's content); the fields are goal_prior, demos and "
+                                 "description")
     return out
 
 
@@ -203,6 +213,11 @@ def resolve(params: dict) -> dict:
     k = len(layout.goals)
     side = _check_sidecar(*_layout_defaults(p["layout"]), k)
     _warn_far_goals(layout, p["layout"], p["max_steps"])
+    if p["observer"] == "bip" and layout.n_states > MAX_BIP_CELLS:
+        raise InfantsimError(f"observer=bip plans on layouts of at most {MAX_BIP_CELLS:,} cells "
+                             f"(e.g. 100x100); layout {layout.name} has {layout.n_states:,} "
+                             f"({layout.width}x{layout.height}); draw a smaller maze or use "
+                             "observer=greedy")
     if p["goal_prior"] is None:
         p["goal_prior"] = list(side.get("goal_prior", [1.0 / k] * k))
     if p["demos"] is None:

@@ -58,7 +58,10 @@ SETTINGS = {
     "demos": Setting(25, parse_int(0, 1000), "human lift demonstrations"),
     "iterations": Setting(40, parse_int(1, 10_000), "robot tries"),
     "styles": Setting(list(STYLES), parse_styles, "lift styles the human uses (comma list)"),
-    "epsilon": Setting(0.0, parse_float(), "Viterbi threshold: normalised log likelihood for joining a model"),
+    # a frame's log likelihood is at most ~2.5 per dimension (the HMMs' variance floor
+    # 1e-3), so +-1000 already means never join / always join: beyond is a typing slip
+    "epsilon": Setting(0.0, parse_float(-1000.0, 1000.0),
+                       "Viterbi threshold: normalised log likelihood for joining a model"),
     "hmm_states": Setting(5, parse_int(1, 50), "hidden states per action HMM"),
     "hmm_warm_start": Setting(False, parse_bool, "retrain a joined action HMM from its current "
                               "state means and variances (ours; false: from k-means)"),
@@ -73,7 +76,9 @@ SETTINGS = {
     "human_torque": Setting(3.0, parse_float(0.0, 100.0), "human grip torque (box weight x half width)"),
     "robot_torque": Setting(0.5, parse_float(0.0, 100.0), "robot grip torque (box weight x half width)"),
     "smoothing": Setting(2.0, parse_float(0.0, 20.0), "Gaussian smoothing of motor programs (frames)"),
-    "robot_offset": Setting([2.0, 0.3], parse_list(parse_float(), 2), "robot workspace origin in the world"),
+    # the table is a few units wide: +-100 keeps every placement, refuses an overflow
+    "robot_offset": Setting([2.0, 0.3], parse_list(parse_float(-100.0, 100.0), 2),
+                            "robot workspace origin in the world"),
     "robot_scale": Setting(0.6, parse_float(0.05, 20.0), "robot workspace scale"),
     "map_frames": Setting(True, parse_bool, "map observed states through O_h and O_r"),
     "max_actions": Setting(32, parse_int(2, 1000), "capacity of the action library"),
