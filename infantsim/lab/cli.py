@@ -333,7 +333,9 @@ def _check_run_args(args) -> None:
         raise InfantsimError(f"--subjects must be between 1 and {MAX_SUBJECTS:,} per cell, "
                              f"got {args.subjects}")
     from .runner import default_workers
-    if args.backend == "local" and args.workers is not None and args.workers > default_workers():
+    # a Dask LocalCluster (no --scheduler) runs on this machine too: the same cap
+    on_this_machine = args.backend == "local" or args.scheduler is None
+    if on_this_machine and args.workers is not None and args.workers > default_workers():
         print(f"infantsim: note: --workers {args.workers} is more than this machine's "
               f"{default_workers()} cores; using {default_workers()}", file=sys.stderr)
         args.workers = default_workers()

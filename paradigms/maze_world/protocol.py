@@ -38,7 +38,7 @@ from infantsim.models import EgocentricForwardModel, GridBody
 from infantsim.protocol import (Design, Measure, Paradigm, Published, Setting, Subject,
                                 SubjectResult, parse_bool, parse_choice, parse_float,
                                 parse_int, parse_list, parse_text)
-from infantsim.stimuli.mazes import Layout, distances_from, load_layout, open_field
+from infantsim.stimuli.mazes import Layout, check_size, distances_from, load_layout, open_field
 
 from .dynamics import (DEFAULT_P_SUCCESS, N_ACTIONS, STAY, ShortestPathInstructor,
                        inverse_planner, true_kernel)
@@ -211,6 +211,7 @@ def resolve(params: dict) -> dict:
             p[key] = default
     layout = _layout(p["layout"])
     k = len(layout.goals)
+    check_size(layout.name, layout.width, layout.height, k)    # again: the parse is cached
     side = _check_sidecar(*_layout_defaults(p["layout"]), k)
     _warn_far_goals(layout, p["layout"], p["max_steps"])
     if p["observer"] == "bip" and layout.n_states > MAX_BIP_CELLS:
