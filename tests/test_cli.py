@@ -236,7 +236,7 @@ def _cases(tmp_path):
         (["replicate", "nope", "--out", out], "unknown paradigm"),
         (["demo", "maze_world", "--out", tmp_path / "x.mp4"], ".gif"),
         (["frobnicate"], "invalid choice"),
-        (["run", "object_lift", "--set", "demos=-3", "--out", out], "demos: must be between 0 and 1000"),
+        (["run", "object_lift", "--set", "demos=-3", "--out", out], "demos: must be between 0 and 100,"),
         (["run", "object_lift", "--set", "styles=right_down_high,flying", "--out", out], "unknown action style"),
         (["run", "object_lift", "--set", "epsilon=abc", "--out", out], "epsilon: expected a number"),
         (["run", "object_lift", "--set", "epsilon=nan", "--out", out], "epsilon: expected a finite number"),

@@ -188,6 +188,26 @@ def test_settings_that_were_unbounded(cli, tmp_path, paradigm, key, value):
     assert nothing_in(tmp_path / "o")
 
 
+# the old maxima, which ran for hours: each bound now keeps a subject within minutes
+@pytest.mark.parametrize("paradigm,key,value", [
+    ("body_babbling", "reference_steps", 10_000_000), ("body_babbling", "babbling_steps", 1_000_000),
+    ("body_babbling", "held_out", 1_000_000), ("object_lift", "demos", 1000),
+    ("object_lift", "iterations", 10_000), ("object_lift", "push_train", 1000),
+    ("object_lift", "push_demos", 10_000),
+])
+def test_count_settings_are_bounded_by_time(cli, tmp_path, paradigm, key, value):
+    err = refused(cli, *run(tmp_path / "o", "--set", f"{key}={value}", paradigm=paradigm))
+    assert f"--set {key}: must be between" in err
+    assert nothing_in(tmp_path / "o")
+
+
+def test_a_learning_curve_of_too_many_points_is_refused(cli, tmp_path):
+    err = refused(cli, *run(tmp_path / "o", "--set", "babbling_steps=100000", "--set",
+                            "checkpoint=1", paradigm="body_babbling"))
+    assert "100,000 learning-curve points, more than the 2,000" in err
+    assert nothing_in(tmp_path / "o")
+
+
 def test_every_float_setting_has_finite_bounds():
     from infantsim.lab import registry
     from infantsim.protocol import accepts

@@ -22,6 +22,7 @@ import functools
 import numpy as np
 
 from infantsim import development
+from infantsim.errors import InfantsimError
 from infantsim.learner import Learner
 from infantsim.models import TabularForwardModel
 from infantsim.protocol import (Curve, Design, Measure, Paradigm, Setting, Subject,
@@ -33,11 +34,18 @@ IDLE = 0          # the caregiver is present and idle: her one action
 
 NAME = __package__.rpartition(".")[2]     # a paradigm is named by its folder
 
+# Bounds for one subject in reasonable time (measured at the defaults: a step of the arm
+# ~90 us, a learning-curve point ~13 ms per 1,000 held-out transitions): 100,000 babbling
+# steps ~10 s plus their curve points; a 1,000,000-step reference ~90 s (once a process);
+# at most MAX_CURVE_POINTS points per subject (babbling_steps / checkpoint), ~30 s.
+MAX_CURVE_POINTS = 2000
+
 SETTINGS = {
-    "babbling_steps": Setting(1000, parse_int(1, 1_000_000), "motor commands to babble"),
-    "checkpoint": Setting(50, parse_int(1, 1_000_000), "learning-curve spacing in steps"),
-    "held_out": Setting(1000, parse_int(10, 1_000_000), "held-out test transitions"),
-    "reference_steps": Setting(40000, parse_int(100, 10_000_000), "transitions that estimate the true P(s'|s,a)"),
+    "babbling_steps": Setting(1000, parse_int(1, 100_000), "motor commands to babble"),
+    "checkpoint": Setting(50, parse_int(1, 100_000), "learning-curve spacing in steps (at most "
+                          f"{MAX_CURVE_POINTS:,} points: babbling_steps / checkpoint)"),
+    "held_out": Setting(1000, parse_int(10, 100_000), "held-out test transitions"),
+    "reference_steps": Setting(40000, parse_int(100, 1_000_000), "transitions that estimate the true P(s'|s,a)"),
     "bins": Setting(8, parse_int(2, 64), "bins per joint angle"),
     "motor_noise": Setting(0.3, parse_float(0.0, 10.0), "motor noise (SD, fraction of speed)"),
     "alpha": Setting(0.01, parse_float(0.0, 1e6), "pseudocount per next state"),
@@ -115,6 +123,17 @@ def goal_directed(learner: Learner):
     return choose
 
 
+def resolve(params: dict) -> dict:
+    """Refuse a learning curve of more points than a subject may compute."""
+    points = -(-params["babbling_steps"] // params["checkpoint"])
+    if points > MAX_CURVE_POINTS:
+        raise InfantsimError(f"--set checkpoint: babbling_steps {params['babbling_steps']} every "
+                             f"{params['checkpoint']} steps gives {points:,} learning-curve points, "
+                             f"more than the {MAX_CURVE_POINTS:,} a subject may have; raise "
+                             "checkpoint or lower babbling_steps")
+    return params
+
+
 def run_subject(subject: Subject) -> SubjectResult:
     p = subject.params
     rng = np.random.default_rng(subject.seed)
@@ -180,5 +199,6 @@ PARADIGM = Paradigm(
                   curves=(Curve("curve", "babbling_steps", "forward_model_error"),
                           Curve("curve", "babbling_steps", "prediction_accuracy"))),
     run_subject=run_subject,
+    resolve=resolve,
     demo=_demo,
 )

@@ -54,9 +54,13 @@ def parse_styles(key: str, text: str) -> list[str]:
 
 parse_styles.accepts = "comma-separated: " + " | ".join(STYLES)
 
+# Count bounds keep one subject within a few minutes (measured at the defaults, 13 s a
+# subject): a joined demonstration retrains its HMM on all its sequences, so demos cost
+# ~n^2 (100 demos ~200 s); a robot try ~0.1 s (1,000 ~2 min); a training push ~0.6 s (100
+# ~1 min); a classified push ~0.08 s (1,000 ~80 s).
 SETTINGS = {
-    "demos": Setting(25, parse_int(0, 1000), "human lift demonstrations"),
-    "iterations": Setting(40, parse_int(1, 10_000), "robot tries"),
+    "demos": Setting(25, parse_int(0, 100), "human lift demonstrations"),
+    "iterations": Setting(40, parse_int(1, 1000), "robot tries"),
     "styles": Setting(list(STYLES), parse_styles, "lift styles the human uses (comma list)"),
     # a frame's log likelihood is at most ~2.5 per dimension (the HMMs' variance floor
     # 1e-3), so +-1000 already means never join / always join: beyond is a typing slip
@@ -82,8 +86,8 @@ SETTINGS = {
     "robot_scale": Setting(0.6, parse_float(0.05, 20.0), "robot workspace scale"),
     "map_frames": Setting(True, parse_bool, "map observed states through O_h and O_r"),
     "max_actions": Setting(32, parse_int(2, 1000), "capacity of the action library"),
-    "push_train": Setting(5, parse_int(1, 1000), "training pushes per direction"),
-    "push_demos": Setting(20, parse_int(1, 10_000), "classified pushes per direction"),
+    "push_train": Setting(5, parse_int(1, 100), "training pushes per direction"),
+    "push_demos": Setting(20, parse_int(1, 1000), "classified pushes per direction"),
     # no schedule here: the protocol is the experience. Every term is always used (Eq. 5
     # and Eq. 9 as written); the stage is measured from what was learned
     **{k: development.MODE_SETTINGS[k] for k in ("development", "usable_evidence")},
