@@ -208,6 +208,13 @@ def test_a_learning_curve_of_too_many_points_is_refused(cli, tmp_path):
     assert nothing_in(tmp_path / "o")
 
 
+def test_trajectories_that_may_run_to_the_step_limit_are_bounded(cli, tmp_path):
+    err = refused(cli, *run(tmp_path / "o", "--set", "max_steps=100000", "--set",
+                            "imitation_trials=1000"))
+    assert "3,010 trajectories" in err and "5,000,000 steps" in err
+    assert nothing_in(tmp_path / "o")
+
+
 def test_every_float_setting_has_finite_bounds():
     from infantsim.lab import registry
     from infantsim.protocol import accepts

@@ -49,6 +49,9 @@ NAME = __package__.rpartition(".")[2]     # a paradigm is named by its folder
 # Inverse planning's value iteration costs ~cells^2 (sweeps x cells): 1.4 s for a 100x100
 # field, 100 s for 300x300 and 15 s a goal for a 100x100 corridor; 1000x1000 would take hours
 MAX_BIP_CELLS = 10_000
+# Trajectories that never arrive run to max_steps: an imitation step costs ~100 us, a
+# watched one ~30 us, so 5,000,000 steps bound a subject's worst case to ~8 minutes
+MAX_TRAJECTORY_STEPS = 5_000_000
 
 SETTINGS = {
     "layout": Setting("paper", parse_text, "a layout file path or a shipped layout name"),
@@ -238,6 +241,13 @@ def resolve(params: dict) -> dict:
     if abs(sum(gp) - 1.0) > 1e-12:
         gp = [x / sum(gp) for x in gp]
     p["goal_prior"] = gp
+    runs = p["imitation_trials"] * k + p["intent_trials"] + (
+        0 if development.is_experience(p) else sum(p["demos"]))
+    if runs * p["max_steps"] > MAX_TRAJECTORY_STEPS:
+        raise InfantsimError(f"--set max_steps: {runs:,} trajectories (imitation_trials x goals + "
+                             f"intent_trials + demos) of up to {p['max_steps']:,} steps are more "
+                             f"than the {MAX_TRAJECTORY_STEPS:,} steps a subject may take; lower "
+                             "max_steps or the trials")
     p["p_success"] = [float(x) for x in p["p_success"]]
     return p
 
