@@ -152,11 +152,16 @@ def check_age(age: float) -> None:
                              f"({PRENATAL_START:g} to {SCHEDULE_END:g}); choose an age in that range")
 
 
+# a subject's work grows with its experience: at 36 months every kind x10 takes a maze or
+# failed-intent subject ~16 s, x100 3 to 5 minutes; x20 keeps it within about a minute
+MAX_FACTOR = 20.0
+
+
 def parse_factor(key: str, text: str) -> float:
-    return parse_float(0.0, 100.0)(key, text)
+    return parse_float(0.0, MAX_FACTOR)(key, text)
 
 
-parse_factor.accepts = "number 0 to 100 (a factor: 0 removes the kind, 2 doubles it)"
+parse_factor.accepts = f"number 0 to {MAX_FACTOR:g} (a factor: 0 removes the kind, 2 doubles it)"
 
 
 # settings of the two accounts, for every paradigm whose learner has the four terms

@@ -143,6 +143,7 @@ def test_inverse_planning_is_bounded(cli, tmp_path):
 def test_list_states_the_layout_bounds(cli):
     status, out, _ = cli("list", "maze_world")
     assert status == 0 and "at most 10,000 cells" in out and "1 to 100000" in out
+    assert "(at most 1,000,000 cells)" in out
 
 
 # ---- layout errors quote no file content ---------------------------------------------
@@ -193,7 +194,8 @@ def test_settings_that_were_unbounded(cli, tmp_path, paradigm, key, value):
     ("body_babbling", "reference_steps", 10_000_000), ("body_babbling", "babbling_steps", 1_000_000),
     ("body_babbling", "held_out", 1_000_000), ("object_lift", "demos", 1000),
     ("object_lift", "iterations", 10_000), ("object_lift", "push_train", 1000),
-    ("object_lift", "push_demos", 10_000),
+    ("object_lift", "push_demos", 10_000), ("maze_world", "experience.watched_actions", 100),
+    ("failed_intent", "experience.babbling", 100),
 ])
 def test_count_settings_are_bounded_by_time(cli, tmp_path, paradigm, key, value):
     err = refused(cli, *run(tmp_path / "o", "--set", f"{key}={value}", paradigm=paradigm))

@@ -38,7 +38,8 @@ from infantsim.models import EgocentricForwardModel, GridBody
 from infantsim.protocol import (Design, Measure, Paradigm, Published, Setting, Subject,
                                 SubjectResult, parse_bool, parse_choice, parse_float,
                                 parse_int, parse_list, parse_text)
-from infantsim.stimuli.mazes import Layout, check_size, distances_from, load_layout, open_field
+from infantsim.stimuli.mazes import (MAX_CELLS, Layout, check_size, distances_from, load_layout,
+                                     open_field)
 
 from .dynamics import (DEFAULT_P_SUCCESS, N_ACTIONS, STAY, ShortestPathInstructor,
                        inverse_planner, true_kernel)
@@ -54,7 +55,8 @@ MAX_BIP_CELLS = 10_000
 MAX_TRAJECTORY_STEPS = 5_000_000
 
 SETTINGS = {
-    "layout": Setting("paper", parse_text, "a layout file path or a shipped layout name"),
+    "layout": Setting("paper", parse_text, "a layout file path or a shipped layout name "
+                      f"(at most {MAX_CELLS:,} cells)"),
     "goal_prior": Setting(None, parse_list(parse_float(0.0, 1.0)),
                           "P(g) of the instructor, one per goal (default: the layout's, else uniform)"),
     "demos": Setting(None, parse_list(parse_int(0, 1000)),
