@@ -66,8 +66,8 @@ SETTINGS = {
                               "before watching (default 500)"),
     "p_success": Setting(list(DEFAULT_P_SUCCESS), parse_list(parse_float(0.0, 1.0), 5),
                          "P(intended effect) for N, S, E, W, X"),
-    # 100,000: a trajectory that never arrives (p_success=0) costs ~3 ms per 1,000 steps,
-    # so a subject at 18 months whose every trajectory runs to the limit takes ~5 minutes
+    # 100,000: a trajectory that never arrives runs 3 to 10 s at this limit (30-100 us a
+    # step); how many of a subject's may run to it is bounded by MAX_TRAJECTORY_STEPS
     "max_steps": Setting(200, parse_int(1, 100_000), "step limit of every trajectory"),
     "actions_observed": Setting(True, parse_bool,
                                 "whether the learner sees the instructor's actions"),
