@@ -117,7 +117,7 @@ def parse_layout(text: str, source: str = "<layout>") -> Layout:
         raise LayoutError(source, 1, 1, "the layout is empty; draw the maze with # . S 1-9")
     width = len(lines[0])
     height = len(lines)
-    check_size(source, width, height, max(1, sum(text.count(d) for d in "123456789")))
+    check_size(source, width, height, sum(d in text for d in "123456789"))    # goals at most
     start = None
     goals: dict[int, tuple[int, int, int, int]] = {}
     free = np.zeros((height, width), dtype=bool)
