@@ -165,7 +165,7 @@ def test_the_readme_example_is_the_real_message(cli, tmp_path):
     maze = tmp_path / "my_maze.txt"
     maze.write_text("\n".join(lines) + "\n")
     err = refused(cli, *run(tmp_path / "o", "--set", f"layout={maze}"))
-    assert err.strip().endswith(shown), (err, shown)
+    assert err.strip().endswith(shown) and "'x'" not in err, (err, shown)
 
 
 @pytest.mark.parametrize("sidecar", ['{"goal_prior": "topsecret"}', '{"topsecret": 1}',
