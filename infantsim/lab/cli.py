@@ -401,11 +401,18 @@ def _check_run_args(args) -> None:
                 shown = f"{v:g}" if isinstance(v, float) else v
                 raise InfantsimError(f"{flag} {shown} is given twice; give each once")
             seen.add(v)
+    from ..protocol import check_seed
+    check_seed(args.seed)
+    if args.timeline is not None and not args.timeline.strip():     # not the default, silently
+        raise InfantsimError("--timeline is empty; give the stage onsets and end in months, "
+                             "e.g. --timeline=-3,0,9,18,36, or leave it out for the default")
     if args.subjects is not None and not 1 <= args.subjects <= MAX_SUBJECTS:
         raise InfantsimError(f"--subjects must be between 1 and {MAX_SUBJECTS:,} per cell, "
                              f"got {args.subjects}")
     from .runner import default_workers
-    if args.backend == "local" and args.workers is not None and args.workers > default_workers():
+    # a Dask LocalCluster (no --scheduler) runs on this machine too: the same cap
+    on_this_machine = args.backend == "local" or args.scheduler is None
+    if on_this_machine and args.workers is not None and args.workers > default_workers():
         print(f"infantsim: note: --workers {args.workers} is more than this machine's "
               f"{default_workers()} cores; using {default_workers()}", file=sys.stderr)
         args.workers = default_workers()
@@ -769,6 +776,10 @@ def cmd_replicate(args) -> int:
     p = registry.get(args.paradigm)
     if p.replicate is None:
         raise InfantsimError(f"{p.name} has no replication of published figures")
+    from ..protocol import check_seed
+    check_seed(args.seed)
+    if not str(args.out).strip():
+        raise InfantsimError("--out is empty; give a folder, e.g. --out figures")
     from .parts import check_writable
     _writing("no file is half-written; run the same command again")
     check_writable(Path(args.out))
@@ -781,6 +792,8 @@ def cmd_demo(args) -> int:
     p = registry.get(args.paradigm)
     if p.demo is None:
         raise InfantsimError(f"{p.name} has no demo")
+    from ..protocol import check_seed
+    check_seed(args.seed)
     out = Path(args.out)
     if out.suffix.lower() != ".gif":
         raise InfantsimError(f"--out must name a .gif file, got {out}")

@@ -38,13 +38,21 @@ from infantsim.models import EgocentricForwardModel, GridBody
 from infantsim.protocol import (Design, Measure, Paradigm, Published, Setting, Subject,
                                 SubjectResult, parse_bool, parse_choice, parse_float,
                                 parse_int, parse_list, parse_text, takes_file)
-from infantsim.stimuli.mazes import Layout, distances_from, layout_file, load_layout, open_field
+from infantsim.stimuli.mazes import (MAX_CELLS, Layout, check_size, distances_from, layout_file,
+                                     load_layout, open_field)
 
 from .dynamics import (DEFAULT_P_SUCCESS, N_ACTIONS, STAY, ShortestPathInstructor,
                        inverse_planner, true_kernel)
 from .env import MazeWorldEnv
 
 NAME = __package__.rpartition(".")[2]     # a paradigm is named by its folder
+
+# Inverse planning's value iteration costs ~cells^2 (sweeps x cells): 1.4 s for a 100x100
+# field, 100 s for 300x300 and 15 s a goal for a 100x100 corridor; 1000x1000 would take hours
+MAX_BIP_CELLS = 10_000
+# Trajectories that never arrive run to max_steps: an imitation step costs ~100 us, a
+# watched one ~30 us, so 5,000,000 steps bound a subject's worst case to ~8 minutes
+MAX_TRAJECTORY_STEPS = 5_000_000
 
 
 def _parse_layout(key: str, text: str) -> str:
@@ -56,7 +64,8 @@ _parse_layout.accepts = parse_text.accepts
 SETTINGS = {
     # a file whatever its name (`mymaze`, `M.TXT`): its bytes and its sidecar's are hashed
     "layout": Setting("paper", takes_file(_parse_layout, lambda spec: _layout_files(spec)),
-                      "a layout file path or a shipped layout name"),
+                      "a layout file path or a shipped layout name "
+                      f"(at most {MAX_CELLS:,} cells)"),
     "goal_prior": Setting(None, parse_list(parse_float(0.0, 1.0)),
                           "P(g) of the instructor, one per goal (default: the layout's, else uniform)"),
     "demos": Setting(None, parse_list(parse_int(0, 1000)),
@@ -66,7 +75,9 @@ SETTINGS = {
                               "before watching (default 500)"),
     "p_success": Setting(list(DEFAULT_P_SUCCESS), parse_list(parse_float(0.0, 1.0), 5),
                          "P(intended effect) for N, S, E, W, X"),
-    "max_steps": Setting(200, parse_int(1, 1_000_000), "step limit of every trajectory"),
+    # 100,000: a trajectory that never arrives runs 3 to 10 s at this limit (30-100 us a
+    # step); how many of a subject's may run to it is bounded by MAX_TRAJECTORY_STEPS
+    "max_steps": Setting(200, parse_int(1, 100_000), "step limit of every trajectory"),
     "actions_observed": Setting(True, parse_bool,
                                 "whether the learner sees the instructor's actions"),
     "goal_observations": Setting(None, parse_int(0, 1_000_000), "the paper's protocol: watched goal "
@@ -83,7 +94,7 @@ SETTINGS = {
                              "pseudocount per effect of the forward model"),
     "observer": Setting("greedy", parse_choice("greedy", "bip"),
                         "bip adds Bayesian inverse planning (Baker, Saxe & Tenenbaum 2009) "
-                        "on the same watched trajectories"),
+                        f"on the same watched trajectories (layouts of at most {MAX_BIP_CELLS:,} cells)"),
     "bip_beta": Setting(2.0, parse_float(0.0, 100.0), "inverse planning: Boltzmann rationality"),
     "bip_gamma": Setting(0.25, parse_float(0.0, 1.0),
                          "inverse planning M2: probability that the goal switches per step"),
@@ -174,12 +185,16 @@ def _check_sidecar(side: dict, path: str, k: int) -> dict:
             if not ok:
                 want = ("probabilities that sum to 1" if key == "goal_prior"
                         else "whole numbers from 0 to 1000")
+                # what it got in kind, not its value: an error never quotes a file
+                got = (f"a list of {len(value)}" if isinstance(value, list)
+                       else f"a {type(value).__name__}")
                 raise InfantsimError(f"{where}: {key} must be a list of {k} {want} (one per "
-                                     f"goal), got {value!r}")
+                                     f"goal), got {got}")
             out[key] = value
         else:
-            raise InfantsimError(f"{where}: unknown field {key!r}; the fields are goal_prior, "
-                                 "demos and description")
+            raise InfantsimError(f"{where}: an unknown field (not quoted: an error never shows "
+                                 "a file's content); the fields are goal_prior, demos and "
+                                 "description")
     return out
 
 
@@ -220,8 +235,14 @@ def resolve(params: dict) -> dict:
             p[key] = default
     layout = _layout(p["layout"])
     k = len(layout.goals)
+    check_size(layout.name, layout.width, layout.height, k)    # again: the parse is cached
     side = _check_sidecar(*_layout_defaults(p["layout"]), k)
     _warn_far_goals(layout, p["layout"], p["max_steps"])
+    if p["observer"] == "bip" and layout.n_states > MAX_BIP_CELLS:
+        raise InfantsimError(f"observer=bip plans on layouts of at most {MAX_BIP_CELLS:,} cells "
+                             f"(e.g. 100x100); layout {layout.name} has {layout.n_states:,} "
+                             f"({layout.width}x{layout.height}); draw a smaller maze or use "
+                             "observer=greedy")
     if p["goal_prior"] is None:
         p["goal_prior"] = list(side.get("goal_prior", [1.0 / k] * k))
     if p["demos"] is None:
@@ -236,7 +257,18 @@ def resolve(params: dict) -> dict:
     if len(p["demos"]) != k:
         raise InfantsimError(f"--set demos: the layout has {k} goals but {len(p['demos'])} "
                              "counts were given; give one per goal")
+    # numpy's rng.choice wants the sum within ~1.5e-8 of 1, we accept 1e-6 (seven digits
+    # typed, 0.3333333 x 3): renormalise, except a sum exact to rounding, which keeps its bytes
+    if abs(sum(gp) - 1.0) > 1e-12:
+        gp = [x / sum(gp) for x in gp]
     p["goal_prior"] = gp
+    runs = p["imitation_trials"] * k + p["intent_trials"] + (
+        0 if development.is_experience(p) else sum(p["demos"]))
+    if runs * p["max_steps"] > MAX_TRAJECTORY_STEPS:
+        raise InfantsimError(f"--set max_steps: {runs:,} trajectories (imitation_trials x goals + "
+                             f"intent_trials + demos) of up to {p['max_steps']:,} steps are more "
+                             f"than the {MAX_TRAJECTORY_STEPS:,} steps a subject may take; lower "
+                             "max_steps or the trials")
     p["p_success"] = [float(x) for x in p["p_success"]]
     return p
 
