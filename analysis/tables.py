@@ -553,15 +553,40 @@ def method_paragraph(t: dict, subjects: pd.DataFrame) -> str:
             "of workers.")
 
 
+def _manifest_hypotheses(text, t: dict, subjects: pd.DataFrame) -> list[dict]:
+    """The [[hypothesis]] tables of the study file a run came from (its manifest's copy,
+    checked when the run was made; checked again here, as a manifest may be edited)."""
+    import tomllib
+
+    from infantsim.records import check_nesting
+    what = f"{t['manifest'].get('paradigm')}'s manifest.json (its study)"
+    try:
+        check_nesting(str(text), what, toml=True)
+        hyps = tomllib.loads(str(text)).get("hypothesis", [])
+    except (tomllib.TOMLDecodeError, RecursionError):
+        raise InfantsimError(f"{what} is not valid TOML; rerun `infantsim run`") from None
+    ok = isinstance(hyps, list) and all(
+        isinstance(h, dict) and h.get("measure") in subjects.columns
+        and h.get("factor") in ("condition", "age_months") and h.get("direction") in
+        ("greater", "less", "none") and isinstance(h.get("levels"), list)
+        and len(h["levels"]) == 2 and isinstance(h.get("at") or {}, dict)
+        and all(k in ("condition", "age_months") for k in (h.get("at") or {}))
+        and all(isinstance(v, (str, int, float)) and not isinstance(v, bool)
+                for v in [*h["levels"], *(h.get("at") or {}).values()])
+        for h in hyps)
+    if not ok:
+        raise InfantsimError(f"{what} has a malformed [[hypothesis]]; rerun `infantsim run`")
+    return hyps
+
+
 def hypothesis_paragraphs(t: dict, subjects: pd.DataFrame, power_dir: Path | None = None) -> list[str]:
     """A Results paragraph per hypothesis of the study file the run came from, and the
     power statement when a power run exists."""
     text = t["manifest"].get("study")
     if not text:
         return []
-    from infantsim.lab import study
     from .stats import compare, tost
-    hyps = study.parse(text, f"{t['manifest'].get('paradigm')}'s manifest.json (its study)")["hypotheses"]
+    hyps = _manifest_hypotheses(text, t, subjects)
     out = []
     powers = None if power_dir is None else read_power_summary(Path(power_dir))
     for h in hyps:
