@@ -453,7 +453,7 @@ def load_paradigm(folder: Path, trials: bool | None = None) -> tuple[dict, pd.Da
             raise InfantsimError(f"corrupt results in {folder}: {fname} is missing; rerun "
                                  "`infantsim run`")
         # one open regular file, hashed then parsed: no FIFO or device, no swap in between
-        with regular_file(path, f"results table", MAX_TABLE_BYTES) as f:
+        with regular_file(path, "results table", MAX_TABLE_BYTES) as f:
             h = hashlib.sha256()
             for block in iter(lambda: f.read(1 << 20), b""):
                 h.update(block)

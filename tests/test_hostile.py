@@ -5,28 +5,15 @@ import json
 import os
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
 
 from infantsim.lab.cli import main
+from helpers import BIN, one_line, refused
 
 SMALL = ["--subjects", "2", "--age", "18", "--workers", "1", "--no-progress"]
-BIN = Path(sys.executable).parent / "infantsim"
-
-
-def one_line(status, err):
-    lines = [x for x in err.strip().splitlines() if x]
-    return status == 2 and len(lines) == 1 and lines[0].startswith("infantsim: error: ") \
-        and "Traceback" not in err
-
-
-def refused(cli, *argv):
-    status, out, err = cli(*[str(a) for a in argv])
-    assert one_line(status, err), (argv, status, err)
-    return err
 
 
 def run(out, *extra):

@@ -5,29 +5,16 @@ tolerance are renormalised before numpy sees them."""
 import json
 import resource
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
+from helpers import BIN, one_line, refused
 
 SMALL = ["--subjects", "1", "--age", "18", "--workers", "1", "--no-progress"]
-BIN = Path(sys.executable).parent / "infantsim"
 PARADIGMS = ("maze_world", "body_babbling", "object_lift", "gaze_following",
              "facial_imitation", "failed_intent")
 MAZE = Path(__file__).resolve().parent.parent / "docs" / "tour" / "my_maze.txt"
-
-
-def one_line(status, err):
-    lines = [x for x in err.strip().splitlines() if x]
-    return status == 2 and len(lines) == 1 and lines[0].startswith("infantsim: error: ") \
-        and "Traceback" not in err
-
-
-def refused(cli, *argv):
-    status, out, err = cli(*[str(a) for a in argv])
-    assert one_line(status, err), (argv, status, err)
-    return err
 
 
 def run(out, *extra, paradigm="maze_world"):

@@ -7,21 +7,10 @@ import shutil
 from pathlib import Path
 
 import pytest
+from helpers import refused
 
 MAZE = Path(__file__).resolve().parent.parent / "docs" / "tour" / "my_maze.txt"
 BASE = ["run", "maze_world", "--subjects", "4", "--workers", "1", "--no-progress"]
-
-
-def one_line(status, err):
-    lines = [x for x in err.strip().splitlines() if x]
-    return status == 2 and len(lines) == 1 and lines[0].startswith("infantsim: error: ") \
-        and "Traceback" not in err
-
-
-def refused(cli, *argv):
-    status, out, err = cli(*[str(a) for a in argv])
-    assert one_line(status, err), (argv, status, err)
-    return err
 
 
 def stopped(cli, monkeypatch, argv, after: int) -> Path:

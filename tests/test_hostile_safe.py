@@ -17,18 +17,12 @@ from pathlib import Path
 import pytest
 
 from infantsim.lab.cli import main
+from helpers import BIN, one_line
 
-BIN = Path(sys.executable).parent / "infantsim"
 TINY = ["--subjects", "1", "--age", "18", "--workers", "1", "--no-progress"]
 # long enough (a few seconds) that a signal at 0.1 to 1 s lands before the end
 SIGNALLED = ["run", "maze_world", "--subjects", "8", "--age", "18", "--workers", "2", "--no-progress"]
 TABLES = ("maze_world/subjects.csv", "maze_world/trials.csv", "report.md")
-
-
-def one_line(status, err):
-    lines = [x for x in err.strip().splitlines() if x]
-    return status == 2 and len(lines) == 1 and lines[0].startswith("infantsim: error: ") \
-        and "Traceback" not in err
 
 
 # ---- signals at any moment -----------------------------------------------------------
