@@ -228,3 +228,10 @@ def test_dask_local_workers_are_capped_like_local_ones(cli, tmp_path):
     status, _, err = cli("run", "maze_world", "--subjects", "1", "--age", "18", "--backend",
                          "dask", "--workers", "256", "--no-progress", "--out", tmp_path / "o")
     assert status == 0 and "note: --workers 256 is more than this machine's" in err, err
+
+
+def test_the_number_of_ages_on_the_command_line_is_bounded(cli, tmp_path):
+    ages = [str(a) for a in range(1, 71)]
+    err = refused(cli, "run", "maze_world", "--subjects", "1", "--age", *ages,
+                  "--out", tmp_path / "o")
+    assert "at most 64 ages" in err and not (tmp_path / "o").exists()

@@ -112,3 +112,11 @@ def test_a_sidecar_edited_between_kill_and_resume_is_refused_by_its_name(cli, tm
     (tmp_path / "other.txt").write_text(MAZE.read_text())
     err = refused(cli, *BASE, "--age", "18", "--set", "layout=other.txt", "--out", "o")
     assert f"--set layout={name} in condition standard" in err, err
+
+
+def test_values_alike_when_rounded_are_shown_in_full(cli, tmp_path):
+    base = ["run", "maze_world", "--subjects", "1", "--age", "18", "--workers", "1",
+            "--no-progress", "--out", tmp_path / "o"]
+    assert cli(*base, "--set", "goal_prior=0.3333333,0.3333333,0.3333334")[0] == 0
+    err = refused(cli, *base, "--set", "goal_prior=0.33333331,0.33333331,0.33333338")
+    assert "0.33333331" in err and "0.3333334" in err

@@ -406,6 +406,10 @@ def _check_run_args(args) -> None:
     if args.timeline is not None and not args.timeline.strip():     # not the default, silently
         raise InfantsimError("--timeline is empty; give the stage onsets and end in months, "
                              "e.g. --timeline=-3,0,9,18,36, or leave it out for the default")
+    from .study import MAX_AGES
+    if args.age is not None and len(args.age) > MAX_AGES:
+        raise InfantsimError(f"--age gives {len(args.age):,} ages; at most {MAX_AGES} ages per "
+                             "run (run the others into another --out)")
     if args.subjects is not None and not 1 <= args.subjects <= MAX_SUBJECTS:
         raise InfantsimError(f"--subjects must be between 1 and {MAX_SUBJECTS:,} per cell, "
                              f"got {args.subjects}")

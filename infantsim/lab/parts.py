@@ -91,11 +91,14 @@ def key_difference(old: dict, new: dict) -> str | None:
             pa, pb = a.get(cond, {}), b.get(cond, {})
             for key in list(dict.fromkeys([*pa, *pb])):
                 if pa.get(key) != pb.get(key):
+                    va, vb = _show(pa.get(key)), _show(pb.get(key))
+                    if va == vb:        # alike when rounded (0.3333333 and 0.333333): in full
+                        va, vb = json.dumps(pa.get(key)), json.dumps(pb.get(key))
                     if other_files and not any(isinstance(v, str) and v in one_run_reads
                                                for v in (pa.get(key), pb.get(key))):
                         return other_files
-                    return (f"--set {key}={_show(pa.get(key))} in condition {cond} "
-                            f"(this command: {key}={_show(pb.get(key))})")
+                    return (f"--set {key}={va} in condition {cond} "
+                            f"(this command: {key}={vb})")
         return "its parameters"
     return other_files
 
