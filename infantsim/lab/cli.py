@@ -413,10 +413,15 @@ def _check_run_args(args) -> None:
     if args.subjects is not None and not 1 <= args.subjects <= MAX_SUBJECTS:
         raise InfantsimError(f"--subjects must be between 1 and {MAX_SUBJECTS:,} per cell, "
                              f"got {args.subjects}")
-    from .runner import default_workers
     # a Dask LocalCluster (no --scheduler) runs on this machine too: the same cap
-    on_this_machine = args.backend == "local" or args.scheduler is None
-    if on_this_machine and args.workers is not None and args.workers > default_workers():
+    if args.backend == "local" or args.scheduler is None:
+        _cap_workers(args)
+
+
+def _cap_workers(args) -> None:
+    """More workers than this machine's cores: the cores, with a note."""
+    from .runner import default_workers
+    if args.workers is not None and args.workers > default_workers():
         print(f"infantsim: note: --workers {args.workers} is more than this machine's "
               f"{default_workers()} cores; using {default_workers()}", file=sys.stderr)
         args.workers = default_workers()
@@ -883,6 +888,7 @@ def cmd_power(args) -> int:
                              f"{MAX_DRAWS:,}; give fewer --replications, a smaller --population "
                              "or a smaller --n")
     check_backend(args.workers, "local", None)
+    _cap_workers(args)
     s = study.load(Path(args.file))
     out = Path(args.out)
     check_writable(out)
@@ -956,6 +962,7 @@ def cmd_fit(args) -> int:
     if not 3 <= args.grid <= 101:
         raise InfantsimError("--grid must be between 3 and 101")
     check_backend(args.workers, "local", None)
+    _cap_workers(args)
     conds = s["conditions"] or list(p.default_conditions)
     manifest = {"paradigm": p.name, **p.record(), "conditions": conds,
                 "params": {c: p.parameters({}, c) for c in conds}}
