@@ -311,3 +311,26 @@ def test_markdown_keeps_the_bytes_of_plain_text():
     from infantsim.analysis.tables import _md_escape
     text = "## maze_world: Shon, Storz, Meltzoff & Rao (2007)\n| p | < .001 | 3 > 2 | a<=b |"
     assert _md_escape(text) == text
+
+
+def test_a_stop_in_the_middle_of_the_first_submit_leaves_no_worker(monkeypatch):
+    # a signal reaching another thread stopped a run while its pool forked: the workers,
+    # not yet the pool's, waited for work and the exit waited for them (a hang after the
+    # "stopped; ..." line, 1 in 160 tries)
+    import multiprocessing
+    from concurrent.futures import process
+
+    from infantsim.lab import runner
+    from infantsim.lab.registry import get
+
+    def cut_short(self):
+        self._launch_processes()            # forked, then the stop comes
+        raise KeyboardInterrupt
+    monkeypatch.setattr(process.ProcessPoolExecutor, "_start_executor_manager_thread", cut_short)
+    subjects = runner.plan(get("maze_world"), 4, 0, [18.0])
+    with pytest.raises(KeyboardInterrupt):
+        list(runner.execute_many([subjects], workers=2))
+    deadline = time.time() + 10
+    while multiprocessing.active_children() and time.time() < deadline:
+        time.sleep(0.1)
+    assert not multiprocessing.active_children()

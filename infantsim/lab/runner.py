@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import itertools
+import multiprocessing
 import os
 import signal
 import sys
@@ -183,13 +184,14 @@ def execute_many(batches: Sequence[Sequence[Subject]], workers: int | None = Non
 def _execute_pool(batches, workers):
     jobs = iter([(i, job) for i, subjects in enumerate(batches) for job in chunks(subjects, workers)])
     pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_init)
-    pending = {}
+    pending, completed = {}, False
     try:
         def submit(item):
             if item is not None:
                 pending[pool.submit(run_chunk, item[1])] = item[0]
         # the first submits fork the workers: with the signals blocked meanwhile they are
-        # born blocking them (until _worker_init ignores them), and a signal waits for us
+        # born blocking them (until _worker_init ignores them); a signal may still reach
+        # another thread and so stop us mid-submit (see the finally)
         with _signals_blocked((signal.SIGINT, signal.SIGTERM)):
             for item in itertools.islice(jobs, 2 * workers):
                 submit(item)
@@ -200,14 +202,19 @@ def _execute_pool(batches, workers):
                 for k, r in f.result():
                     yield i, k, r
                 submit(next(jobs, None))
+        completed = True
     except BrokenProcessPool:
         raise InfantsimError("a worker process died (out of memory?); finished subjects are "
                              "kept: run the same command again to finish") from None
     finally:
-        if pending:            # interrupted: stop the workers now, not after their jobs
+        if not completed:      # interrupted: stop the workers now, not after their jobs
             for f in pending:
                 f.cancel()
-            for proc in list(getattr(pool, "_processes", {}).values()):
+            # also those forked by a submit that the stop cut short (a signal can reach
+            # another thread while this one blocks it): not yet the pool's, they would
+            # wait for work, and the interpreter's exit would wait for them
+            for proc in {*getattr(pool, "_processes", {}).values(),
+                         *multiprocessing.active_children()}:
                 proc.kill()                     # they ignore SIGTERM
         # wait even when interrupted: the workers are dead, so this is quick, and it lets
         # the pool's manager thread end before the interpreter does (else its atexit
