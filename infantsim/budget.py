@@ -7,7 +7,9 @@ import os
 
 from .errors import InfantsimError
 
-FALLBACK = 4 * 2**30         # when the system does not say how much memory it has
+# when the system does not say how much memory it has (ours, set before any result: a
+# small laptop's memory; it only decides which layouts are refused, never a result)
+FALLBACK = 4 * 2**30
 
 
 def machine_memory() -> int | None:

@@ -153,7 +153,9 @@ def check_age(age: float) -> None:
 
 
 # a subject's work grows with its experience: at 36 months every kind x10 takes a maze or
-# failed-intent subject ~16 s, x100 3 to 5 minutes; x20 keeps it within about a minute
+# failed-intent subject ~16 s, x100 3 to 5 minutes; x20 keeps it within about a minute.
+# Provenance: ours, an input bound set from those timings (issue 25), not from any result;
+# it shapes no result within it (the previous bound, 100, was lowered for time, not a check)
 MAX_FACTOR = 20.0
 
 

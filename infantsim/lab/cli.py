@@ -844,6 +844,8 @@ def cmd_stimuli(args) -> int:
     return 0
 
 
+# Work bounds of `power` (ours, set in issue 25 before any result, from the machine's size:
+# 2 cores, 24 GiB; a draw is ~16 B); they refuse a command, they shape no power estimate
 MAX_GRID = 100                   # N values of one power curve
 MAX_POPULATION = 100_000         # simulated infants per cell of a power run
 MAX_DRAWS = 20_000_000           # replications x population: the draws held at once (~320 MB)

@@ -23,7 +23,8 @@ from pathlib import Path
 from ..errors import InfantsimError
 
 NAME = ".infantsim.lock"
-# folders looked at below a lock (ours, set before any result): results folders hold a
+# folders looked at below a lock (ours, a work bound set before any result; it shapes no
+# result, only how far a nested run is looked for): results folders hold a
 # few dozen; a run into a large tree (--out ~) must not walk it all before starting
 WALK_LIMIT = 10_000
 
