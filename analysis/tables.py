@@ -21,6 +21,8 @@ from infantsim.learner import TERMS
 from infantsim.protocol import Design
 from infantsim.records import find_results, load_paradigm
 
+from .accounts import account_table
+
 from .stats import (adjust, apa, describe, design_tests, effect_text, fmt_level,
                     oriented_expect, pattern_check, planned_contrasts, statistic_text, verdict)
 
@@ -333,6 +335,8 @@ def sections(t: dict) -> list[tuple[str, str, list, list]]:
         out.append(("patterns", f"Published patterns (a null needs equivalence, TOST; the "
                     f"results use the p values adjusted by {c} over this table)", PATTERN_HEAD,
                     _pattern_rows(t)))
+    if t.get("accounts") is not None:
+        out += _account_sections(t["accounts"])
     metas = _meta_rows(t)
     if metas:
         out.append(("meta", "Meta-analysis (statsmodels combine_effects; forest_plot.png)",
@@ -350,6 +354,24 @@ def sections(t: dict) -> list[tuple[str, str, list, list]]:
         out.append(("trajectory", "Developmental trajectory: stage reached, evidence per term "
                     "(effective observations per free parameter) and % of infants for whom each "
                     "term is usable (development.png)", trh, trb))
+    return out
+
+
+def _account_sections(res: dict) -> list[tuple[str, str, list, list]]:
+    """The accounts table (`infantsim.analysis.accounts`) and its cells; a paradigm with
+    no published group mean gets a one-row table that says so."""
+    from . import accounts
+    head, body = accounts.table_rows(res)
+    note = "; ".join(accounts.notes(res))
+    if not head:
+        return [("accounts", "Accounts against the infant data (experience graded, experience "
+                 "threshold, maturation)", ["note"], [[note or "not compared"]])]
+    out = [("accounts", accounts.title(res) + (f". {note[0].upper() + note[1:]}" if note else ""),
+            head, body)]
+    ch, cb = accounts.cell_rows(res)
+    if ch:
+        out.append(("accounts_cells", "Accounts by published cell: each account's simulated "
+                    "mean beside the published one", ch, cb))
     return out
 
 
@@ -514,6 +536,9 @@ def tidy(t: dict) -> dict[str, pd.DataFrame]:
                                "group": g, "mean": pd.to_numeric(v, errors="coerce")})
     if curves:
         out["curves"] = pd.DataFrame(curves)
+    if t.get("accounts") is not None:
+        from .accounts import tidy_rows
+        out["accounts"] = tidy_rows(t["accounts"], par)
     return {k: v for k, v in out.items() if len(v)}
 
 
@@ -699,6 +724,9 @@ def summary(t: dict, report_path: Path | None = None) -> str:
         if r["scale"] != "text":
             lines.append(f"  published {r['measure']} {r['published group']}: {r['published']} "
                          f"({r['scale']}), simulated {r['simulated']} [{r['simulated group']}]")
+    if t.get("accounts") is not None and t["accounts"]["rows"]:
+        from .accounts import apa_sentence
+        lines.append("  accounts: " + apa_sentence(t["accounts"], t["paradigm"]))
     if report_path is not None:
         lines.append(f"  full tables: {report_path}")
     return "\n".join(lines)
@@ -748,6 +776,7 @@ def report(folder: Path, fmt: str = "md", out: Path | None = None, equal_var: bo
     for p in find_results(Path(folder)):
         manifest, subjects, trials = load_paradigm(p)
         t = paradigm_tables(manifest, subjects, trials, equal_var, correction)
+        t["accounts"] = account_table(p, manifest, subjects)
         write_figures(t, subjects, p)
         items.append((t, subjects, p))
     return render_report(items, fmt, Path(out) if out is not None else Path(folder) / "tables",
@@ -765,6 +794,9 @@ def render_report(items, fmt: str, csv_dir: Path, power_dir: Path | None = None)
         elif fmt == "apa":
             paras = ([method_paragraph(t, subjects)] + hypothesis_paragraphs(t, subjects, power_dir)
                      + apa_paragraphs(t, subjects))
+            if t.get("accounts") is not None:
+                from .accounts import apa_sentence
+                paras.append(apa_sentence(t["accounts"], t["paradigm"]))
             parts.append(_md_escape(f"## {t['paradigm']}: {t['design'].study}\n\n" + "\n\n".join(paras)))
         elif fmt == "html":
             parts.append(render(t, "html") + _embed(folder))

@@ -205,6 +205,10 @@ class Published:
     # settings the published number assumes, e.g. {"layout": "paper"}: the row appears
     # only for runs with those values
     requires: Mapping[str, Any] = field(default_factory=dict)
+    # the published group's infants and SD, where the source gives them: with N, the
+    # accounts table has a likelihood of the mean (infantsim.analysis.accounts)
+    n: int | None = None
+    sd: float | None = None
 
 
 @dataclass(frozen=True)

@@ -486,7 +486,10 @@ def cmd_run(args) -> int:
             **({"study": args.study_text} if getattr(args, "study_text", None) else {}),
             "infantsim": package_versions()["infantsim"], "python": sys.version.split()[0],
         }
-        jobs.append((p, subjects, manifest))
+        # the other accounts' runs go first, so that their records are written when the
+        # main run's summary and report read them
+        jobs += _account_jobs(args, out, p, n, sets[p.name], timeline, caps, subjects, manifest)
+        jobs.append((p, subjects, manifest, out))
     if (out / "manifest.json").is_file():       # checked before its lock file is made there
         raise InfantsimError(f"--out {out} is one paradigm's results folder; give the folder "
                              f"that holds it, e.g. --out {out.parent}")
@@ -497,35 +500,82 @@ def cmd_run(args) -> int:
         return _run_jobs(args, out, jobs)
 
 
+def _account_jobs(args, out: Path, p, n, overrides, timeline, caps, subjects, manifest) -> list:
+    """The runs of the other accounts of development (`infantsim.analysis.accounts`) beside
+    one paradigm's run: the same plan (so the same subjects and seeds) with the account's
+    settings, in the groups a published cell mean applies to. Each is listed in the main
+    manifest's "accounts"; an account whose parameters are the main run's is its records."""
+    from infantsim.analysis import accounts
+    from .runner import plan
+    if not accounts.defined(p.settings):
+        return []
+    groups = list(dict.fromkeys((s.condition, s.age_months) for s in subjects))
+    need = set(accounts.groups_to_run(p.design, groups, manifest["params"]))
+    entries, jobs = [], []
+    for a in accounts.ACCOUNTS:
+        entry = {"name": a.name, "settings": dict(a.settings)}
+        entries.append(entry)
+        try:
+            mine = plan(p, n, args.seed, args.age, args.condition, {**overrides, **a.settings},
+                        timeline)
+        except InfantsimError as e:          # a setting of this run that the account refuses
+            entry.update(records=None, note=f"not run: {e}")
+            continue
+        mine = _capped(mine, caps) if caps else mine
+        if {s.condition: dict(s.params) for s in mine} == manifest["params"]:
+            entry["records"] = "."
+            continue
+        todo = [s for s in mine if (s.condition, s.age_months) in need]
+        if not todo:
+            entry.update(records=None, note="not run: no published group mean applies to this run")
+            continue
+        base = out / f"{p.name}.accounts" / a.slug
+        entry["records"] = f"../{p.name}.accounts/{a.slug}/{p.name}"
+        job = {k: v for k, v in manifest.items() if k != "accounts"}
+        job.update(account=a.name, conditions=list(dict.fromkeys(s.condition for s in todo)),
+                   ages=list(dict.fromkeys(s.age_months for s in todo)),
+                   params={s.condition: dict(s.params) for s in todo})
+        job.pop("inputs", None)
+        if inputs := _input_files(p, todo):
+            job["inputs"] = inputs
+        jobs.append((p, todo, job, base))
+    manifest["accounts"] = entries
+    return jobs
+
+
 def _run_jobs(args, out: Path, jobs) -> int:
     from .parts import PartStore, key_difference, run_key
     _check_owned(args, out, jobs)
-    for p, _, manifest in jobs:             # refuse a folder holding another run, up front
+    for p, _, manifest, base in jobs:       # refuse a folder holding another run, up front
         if args.overwrite:
             continue
-        store, key = PartStore(out, p.name), run_key(manifest)
+        store, key = PartStore(base, p.name), run_key(manifest)
         old = store.key()
         where = store.folder
         if old is None and store.count():
             raise InfantsimError(f"{where} holds part files but no run.json, so the design "
                                  "they were run with is unknown; use another --out, or add "
                                  "--overwrite to replace them")
-        if old is None and (out / p.name / "manifest.json").exists():
-            old, where = _stored_run(out / p.name), out / p.name
+        if old is None and (base / p.name / "manifest.json").exists():
+            old, where = _stored_run(base / p.name), base / p.name
         diff = None if old is None else key_difference(old, key)
         if diff is not None:
             raise InfantsimError(f"{where} holds a run with {diff}; use another --out, or add "
                                  "--overwrite to replace it")
     runs = []
     try:
-        for p, subjects, manifest in jobs:
-            runs.append(_Run.start(args, out, p, subjects, manifest))
+        for p, subjects, manifest, base in jobs:
+            runs.append(_Run.start(args, base, p, subjects, manifest))
     except BaseException:
         for run in runs:            # a later paradigm failed before any work: leave no parts
             if run.fresh:
                 run.store.remove()
+                if run.out != out:  # and no empty account folders
+                    for d in (run.out, run.out.parent):
+                        with contextlib.suppress(OSError):
+                            d.rmdir()
         raise
-    items = _run_all(args, runs)
+    items = [x for x in _run_all(args, runs) if x is not None]
     _writing("every subject is saved; run the same command again to write the report")
     _write_report(out, args.format, items)
     return 0
@@ -540,8 +590,10 @@ def _check_owned(args, out: Path, jobs) -> None:
     import re
 
     from ..records import RECORD_FILES, figure_names, foreign_entries, holds_run, owned_names
-    for p, _, _ in jobs:
-        final, parts = out / p.name, out / f"{p.name}.parts"
+    for p, _, _, base in jobs:
+        if base != out:
+            _check_account_folder(base, p.name)
+        final, parts = base / p.name, base / f"{p.name}.parts"
         if final.is_symlink() or (final.exists() and not final.is_dir()):
             raise InfantsimError(f"{final} is not a results folder of infantsim (a file or a "
                                  "link); move it, or choose another --out")
@@ -570,6 +622,23 @@ def _check_owned(args, out: Path, jobs) -> None:
     if os.path.lexists(report) and not holds_run(out):
         raise InfantsimError(f"{report} exists, but {out} holds no infantsim results, so it is "
                              "not infantsim's; move it, or choose another --out")
+
+
+def _check_account_folder(base: Path, name: str) -> None:
+    """OUT/<paradigm>.accounts/<account>/ holds the account's run of the paradigm (its
+    folder, its part store and their temporary siblings) and nothing else."""
+    import os
+    import re
+    for d in (base.parent, base):
+        if d.is_symlink() or (d.exists() and not d.is_dir()):
+            raise InfantsimError(f"{d} is not an accounts folder of infantsim (a file or a "
+                                 "link); move it, or choose another --out")
+    if base.is_dir():
+        mine = re.compile(rf"{re.escape(name)}(\.parts)?|\.{re.escape(name)}\.(tmp|old)-.+")
+        other = sorted(e for e in os.listdir(base) if not mine.fullmatch(e))
+        if other:
+            raise InfantsimError(f"{base} holds files that are not infantsim's ({other[0]}); "
+                                 "move them, or choose another --out")
 
 
 def _stored_run(folder: Path) -> dict:
@@ -605,6 +674,9 @@ class _Run:
 
     def __init__(self, p, out: Path, subjects, manifest, todo, store, fresh: bool = False):
         self.p, self.out, self.subjects, self.manifest = p, out, subjects, manifest
+        # another account's run of the paradigm (`_account_jobs`): no summary of its own
+        self.account = manifest.get("account")
+        self.label = f"{p.name} ({self.account})" if self.account else p.name
         self.todo, self.store, self.missing = todo, store, len(todo)
         self.fresh = fresh                  # whether this run made its part store
         self.by_number = {s.subject: s for s in todo}
@@ -614,24 +686,25 @@ class _Run:
     def start(cls, args, out: Path, p, subjects, manifest) -> _Run:
         from .parts import PartStore, run_key
         store, final = PartStore(out, p.name), out / p.name
+        label = f"{p.name} ({manifest['account']})" if manifest.get("account") else p.name
         if args.overwrite:
             store.remove()
         elif store.key() is None and (final / "manifest.json").exists():
-            print(f"{p.name}: all {len(subjects)} subjects are already in {final}; nothing to run",
+            print(f"{label}: all {len(subjects)} subjects are already in {final}; nothing to run",
                   file=sys.stderr)
             return cls(p, out, subjects, manifest, [], None)
         fresh = not store.folder.exists()
         store.prepare(run_key(manifest))
         done, damaged, foreign = store.finished(subjects)
         if damaged:
-            print(f"{p.name}: {damaged} part file(s) were truncated or corrupt; re-running those "
+            print(f"{label}: {damaged} part file(s) were truncated or corrupt; re-running those "
                   "subjects", file=sys.stderr)
         if foreign:
-            print(f"{p.name}: ignored {foreign} part file(s) of another design (their run-key "
+            print(f"{label}: ignored {foreign} part file(s) of another design (their run-key "
                   "hash is not this run's: other conditions, ages, settings, input files or "
                   "version); re-running those subjects", file=sys.stderr)
         if done:
-            print(f"{p.name}: resuming; {len(done)} of {len(subjects)} subjects are already done",
+            print(f"{label}: resuming; {len(done)} of {len(subjects)} subjects are already done",
                   file=sys.stderr)
         return cls(p, out, subjects, manifest, [s for s in subjects if s.subject not in done],
                    store, fresh)
@@ -649,10 +722,10 @@ class _Run:
             self.store.remove()
             self.store = None
             print(f"wrote {folder}/subjects.csv, trials.csv, manifest.json", file=sys.stderr)
-        return _print_summary(self.final)
+        return None if self.account else _print_summary(self.final)
 
     def stopped(self) -> str:
-        return (f"{self.store.count()} of {len(self.subjects)} {self.p.name} subjects are saved "
+        return (f"{self.store.count()} of {len(self.subjects)} {self.label} subjects are saved "
                 f"in {self.store.folder}")
 
 
@@ -715,8 +788,10 @@ def _print_summary(folder: Path) -> tuple:
     """Print a paradigm's summary and draw its figures; returns its tables for the report."""
     from infantsim.analysis.tables import paradigm_tables, summary, write_figures
     from ..records import load_paradigm
+    from infantsim.analysis.accounts import account_table
     manifest, subj, trials = load_paradigm(folder)
     t = paradigm_tables(manifest, subj, trials)
+    t["accounts"] = account_table(folder, manifest, subj)
     write_figures(t, subj, folder)
     print(summary(t) + "\n")
     return t, subj, folder

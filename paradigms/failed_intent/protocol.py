@@ -75,11 +75,13 @@ M95 = "Meltzoff (1995), Exp. 1"
 DESIGN = Design(
     measures=MEASURES,
     study="Meltzoff (1995): re-enactment of intended acts by 18-month-olds",
+    # n: about 10 infants per group (A, ../shared/reference/infant-studies.md), for the
+    # accounts table's likelihood; no SD is given
     published=(
-        Published("target_acts", 3.8, "A", condition="demonstration_target", age_months=18.0, source=M95),
-        Published("target_acts", 3.5, "A", condition="demonstration_intention", age_months=18.0, source=M95),
-        Published("target_acts", 1.2, "A", condition="adult_manipulation", age_months=18.0, source=M95),
-        Published("target_acts", 0.9, "A", condition="baseline", age_months=18.0, source=M95),
+        Published("target_acts", 3.8, "A", condition="demonstration_target", age_months=18.0, source=M95, n=10),
+        Published("target_acts", 3.5, "A", condition="demonstration_intention", age_months=18.0, source=M95, n=10),
+        Published("target_acts", 1.2, "A", condition="adult_manipulation", age_months=18.0, source=M95, n=10),
+        Published("target_acts", 0.9, "A", condition="baseline", age_months=18.0, source=M95, n=10),
     ),
     # the planned comparisons of Exp. 1, and Exp. 2's human against device
     contrasts=(
