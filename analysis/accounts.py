@@ -71,7 +71,7 @@ ACCOUNTS = (
 
 def defined(settings: Mapping) -> bool:
     """Whether a paradigm takes every account's settings (its settings or their defaults)."""
-    return all(k in settings for a in ACCOUNTS for k in a.settings)
+    return bool(ACCOUNTS) and all(k in settings for a in ACCOUNTS for k in a.settings)
 
 
 def _text(v) -> str:
@@ -411,18 +411,17 @@ def cell_rows(res: Mapping) -> tuple[list, list]:
 
 
 def title(res: Mapping) -> str:
-    lik = ("log-likelihood of the published cell means (normal, SD²/N + s²/n; no fitted "
-           "parameter, so ΔAIC = -2 ΔlogL and BF = exp(ΔlogL))" if res.get("likelihood")
-           else "no likelihood")
-    return (f"Accounts against the infant data: RMSE of the simulated cell means, 95% "
-            f"bootstrap CI over the simulated infants (paired: the same infants under every "
-            f"account); {lik}")
+    lik = ("; log-likelihood of the published cell means (normal, SD²/N + s²/n; no fitted "
+           "parameter, so ΔAIC = -2 ΔlogL and BF = exp(ΔlogL))" if res.get("likelihood") else "")
+    return ("Accounts against the infant data: RMSE of the simulated cell means, 95% "
+            "bootstrap CI over the simulated infants (paired: the same infants under every "
+            f"account){lik}")
 
 
 def notes(res: Mapping) -> list[str]:
     out = [res["note"]] if res.get("note") else []
-    out += [f"{n}: not compared ({w})" for n, w in res.get("skipped", [])
-            if res.get("rows") or "no published group mean" not in w]
+    if res.get("rows"):         # with nothing compared, the note says it all
+        out += [f"{n}: not compared ({w})" for n, w in res.get("skipped", [])]
     return out
 
 
