@@ -146,17 +146,69 @@ def _norm_logpdf(y, m, var):
     return np.where(var > 0, ll, np.where(y != m, -np.inf, np.nan))
 
 
+def _cell_stats(df: pd.DataFrame, cells, numbers, idx, boot: int) -> list[dict]:
+    """One account's pooled mean and variance in each published cell, and their
+    bootstrap replicates (the resampled subject positions `idx` of each group)."""
+    out = []
+    s = df.set_index("subject")
+    for pub, _, match in cells:
+        xs = [pd.to_numeric(s.reindex(numbers[g])[pub.measure], errors="coerce").to_numpy(dtype=float)
+              for g in match]
+        flat = np.concatenate(xs)
+        flat = flat[~np.isnan(flat)]
+        bs, bss, bn = np.zeros(boot), np.zeros(boot), np.zeros(boot)
+        for g, x in zip(match, xs):
+            r = x[idx[g]]
+            bs += np.nansum(r, axis=1)
+            bss += np.nansum(r * r, axis=1)
+            bn += np.sum(~np.isnan(r), axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            bm = bs / bn
+            bvar = (bss - bn * bm * bm) / (bn - 1)
+        out.append({"n": len(flat), "mean": float(flat.mean()) if len(flat) else math.nan,
+                    "var": float(flat.var(ddof=1)) if len(flat) > 1 else math.nan,
+                    "boot_mean": bm, "boot_var": bvar})
+    return out
+
+
+def _loglik(cells, means, variances, nsim):
+    """log L of the published cell means: each normal around the account's mean with
+    variance SD^2 / N + s^2 / n (module text); arrays of replicates give arrays."""
+    total = 0.0
+    for (pub, _, _), m, v, k in zip(cells, means, variances, nsim):
+        spread = float(pub.sd) ** 2 if pub.sd is not None else v
+        total = total + _norm_logpdf(float(pub.value), m, spread / float(pub.n) + v / k)
+    return total
+
+
+def _score(pc: list[dict], cells, y, has_lik: bool) -> dict:
+    """One account's RMSE (and log-likelihood) with their bootstrap replicates."""
+    means = np.array([c["mean"] for c in pc])
+    row = {"n": int(sum(c["n"] for c in pc)), "cells": len(pc),
+           "rmse": float(np.sqrt(np.mean((means - y) ** 2))),
+           "rmse_boot": np.sqrt(np.mean((np.stack([c["boot_mean"] for c in pc]) - y[:, None]) ** 2, axis=0))}
+    if has_lik:
+        nsim = [c["n"] for c in pc]
+        ll = _loglik(cells, [c["mean"] for c in pc], [c["var"] for c in pc], nsim)
+        row["loglik"] = float(ll)
+        row["loglik_boot"] = _loglik(cells, [c["boot_mean"] for c in pc], [c["boot_var"] for c in pc], nsim)
+        flat = [label for c, (pub, label, _) in zip(pc, cells) if pub.sd is None and not c["var"] > 0]
+        row["undefined"] = ("no spread among the simulated infants and no published SD in "
+                            + "; ".join(flat) + (": the account rules the published mean out"
+                                                 if ll == -np.inf else "")) if flat else ""
+    return row
+
+
 def compare_accounts(design, records: Mapping[str, pd.DataFrame], default: str, seed: int = 0,
                      paradigm: str = "", params: Mapping | None = None,
                      boot: int = BOOTSTRAP) -> dict:
     """Each account's agreement with the published cell means. `records` maps an
-    account's name to its subjects (columns subject, condition, age_months and the
+    account's name to its subjects (columns subject, seed, condition, age_months and the
     measures); the groups are the default account's. Returns {"rows", "cells", "unused",
-    "likelihood", "note"} (see `rows` for the columns)."""
+    "likelihood", "note", "default"}."""
     base = records[default]
     groups = sorted({(str(c), float(a)) for c, a in zip(base["condition"], base["age_months"])})
     cells, unused = published_cells(design, groups, params or {})
-    names = list(records)
     out = {"cells": [], "unused": unused, "rows": [], "likelihood": False, "note": "",
            "default": default}
     if not cells:
@@ -165,91 +217,25 @@ def compare_accounts(design, records: Mapping[str, pd.DataFrame], default: str, 
                           if unused else " (the design cites none)"))
         return out
     # the paired bootstrap: within each group, the same resampled subject numbers for all
-    need = sorted({g for _, _, match in cells for g in match})
-    rng = _rng(seed, paradigm)
-    idx, numbers = {}, {}
-    for g in need:
+    rng, idx, numbers = _rng(seed, paradigm), {}, {}
+    for g in sorted({g for _, _, match in cells for g in match}):
         block = base[(base["condition"].astype(str) == g[0]) & (base["age_months"].astype(float) == g[1])]
         numbers[g] = np.sort(block["subject"].to_numpy())
         idx[g] = rng.integers(0, len(numbers[g]), size=(boot, len(numbers[g])))
-
-    def values(df, g, measure):
-        s = df.set_index("subject")
-        got = s.reindex(numbers[g])
-        return pd.to_numeric(got[measure], errors="coerce").to_numpy(dtype=float)
-
-    stats_by = {}
-    for name in names:
-        df = records[name]
-        per_cell = []
-        for pub, label, match in cells:
-            xs = [values(df, g, pub.measure) for g in match]
-            flat = np.concatenate(xs)
-            flat = flat[~np.isnan(flat)]
-            # the bootstrap: the pooled mean and variance of the resampled groups
-            bs = np.zeros(boot)
-            bss = np.zeros(boot)
-            bn = np.zeros(boot)
-            for g, x in zip(match, xs):
-                r = x[idx[g]]
-                bs += np.nansum(r, axis=1)
-                bss += np.nansum(r * r, axis=1)
-                bn += np.sum(~np.isnan(r), axis=1)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                bm = bs / bn
-                bvar = (bss - bn * bm * bm) / (bn - 1)
-            per_cell.append({"n": len(flat), "mean": float(flat.mean()) if len(flat) else math.nan,
-                             "var": float(flat.var(ddof=1)) if len(flat) > 1 else math.nan,
-                             "boot_mean": bm, "boot_var": bvar})
-        stats_by[name] = per_cell
-
+    stats_by = {name: _cell_stats(df, cells, numbers, idx, boot) for name, df in records.items()}
     y = np.array([float(pub.value) for pub, _, _ in cells])
-    has_lik = all(pub.n for pub, _, _ in cells)
-    out["likelihood"] = has_lik
-
-    def loglik(means, variances, nsim):
-        total = 0.0 if np.ndim(means[0]) == 0 else np.zeros(np.shape(means[0]))
-        for (pub, _, _), m, v, k in zip(cells, means, variances, nsim):
-            spread = float(pub.sd) ** 2 if pub.sd is not None else v
-            var = spread / float(pub.n) + v / k
-            total = total + _norm_logpdf(float(pub.value), m, var)
-        return total
-
-    summary = {}
-    for name in names:
-        pc = stats_by[name]
-        means = np.array([c["mean"] for c in pc])
-        rmse = float(np.sqrt(np.mean((means - y) ** 2)))
-        boot_rmse = np.sqrt(np.mean((np.stack([c["boot_mean"] for c in pc]) - y[:, None]) ** 2, axis=0))
-        row = {"account": name, "n": int(sum(c["n"] for c in pc)), "cells": len(pc),
-               "rmse": rmse, "rmse_boot": boot_rmse}
-        if has_lik:
-            ll = loglik([c["mean"] for c in pc], [c["var"] for c in pc], [c["n"] for c in pc])
-            row["loglik"] = float(ll)
-            row["loglik_boot"] = loglik([c["boot_mean"] for c in pc], [c["boot_var"] for c in pc],
-                                        [c["n"] for c in pc])
-            flat = [label for c, (pub, label, _) in zip(pc, cells)
-                    if pub.sd is None and not c["var"] > 0]
-            row["undefined"] = ("no spread among the simulated infants and no published SD in "
-                                + "; ".join(flat) + (": the account rules the published mean out"
-                                                     if ll == -np.inf else "")) if flat else ""
-        summary[name] = row
-        out["cells"] = [{"cell": label, "published": float(pub.value), "n": pub.n, "sd": pub.sd,
-                         "status": pub.status, "source": pub.source,
-                         "groups": "; ".join(f"{c}, age {fmt_level(a)}" for c, a in match)}
-                        for pub, label, match in cells]
-    for i, (pub, label, match) in enumerate(cells):
-        for name in names:
-            c = stats_by[name][i]
-            out["cells"][i][name] = c["mean"]
-            out["cells"][i][f"{name} n"] = c["n"]
+    out["likelihood"] = has_lik = all(pub.n for pub, _, _ in cells)
+    summary = {name: {"account": name, **_score(pc, cells, y, has_lik)} for name, pc in stats_by.items()}
+    out["cells"] = [{"cell": label, "published": float(pub.value), "n": pub.n, "sd": pub.sd,
+                     "status": pub.status, "source": pub.source,
+                     "groups": "; ".join(f"{c}, age {fmt_level(a)}" for c, a in match),
+                     **{name: stats_by[name][i]["mean"] for name in records}}
+                    for i, (pub, label, match) in enumerate(cells)]
     d = summary[default]
-    for name in names:
-        row = summary[name]
-        diff = row["rmse_boot"] - d["rmse_boot"]
+    for name, row in summary.items():
         row["rmse_ci"] = _ci(row["rmse_boot"])
         row["d_rmse"] = row["rmse"] - d["rmse"]
-        row["d_rmse_ci"] = _ci(diff) if name != default else (0.0, 0.0)
+        row["d_rmse_ci"] = _ci(row["rmse_boot"] - d["rmse_boot"]) if name != default else (0.0, 0.0)
         if has_lik:
             row["loglik_ci"] = _ci(row["loglik_boot"], "inverted_cdf")  # no interpolation to -inf
             with np.errstate(invalid="ignore"):
@@ -258,9 +244,8 @@ def compare_accounts(design, records: Mapping[str, pd.DataFrame], default: str, 
             row["log10_bf"] = dl / math.log(10)
         out["rows"].append({k: v for k, v in row.items() if not k.endswith("_boot")})
     if not has_lik:
-        missing = [label for pub, label, _ in cells if not pub.n]
         out["note"] = ("RMSE only: no likelihood, as the source gives no N for "
-                       + "; ".join(missing))
+                       + "; ".join(label for pub, label, _ in cells if not pub.n))
     return out
 
 

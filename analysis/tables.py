@@ -21,7 +21,7 @@ from infantsim.learner import TERMS
 from infantsim.protocol import Design
 from infantsim.records import find_results, load_paradigm
 
-from .accounts import account_table
+from .accounts import account_table, tidy_rows
 
 from .stats import (adjust, apa, describe, design_tests, effect_text, fmt_level,
                     oriented_expect, pattern_check, planned_contrasts, statistic_text, verdict)
@@ -537,7 +537,6 @@ def tidy(t: dict) -> dict[str, pd.DataFrame]:
     if curves:
         out["curves"] = pd.DataFrame(curves)
     if t.get("accounts") is not None:
-        from .accounts import tidy_rows
         out["accounts"] = tidy_rows(t["accounts"], par)
     return {k: v for k, v in out.items() if len(v)}
 
