@@ -54,7 +54,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import InfantsimError
-from .learner import TERMS
+from .learner import GATES, TERMS
 from .protocol import Setting, parse_choice, parse_float
 
 KINDS = ("babbling", "watched_actions", "object_play", "watched_goals")
@@ -171,13 +171,25 @@ MODE_SETTINGS = {
     "development": Setting("experience", parse_choice("experience", "maturation"),
                            "experience: age is accumulated experience and the stage is "
                            "measured; maturation: the paper's age timeline gates the terms"),
+    "gate": Setting("bayes", parse_choice(*GATES),
+                    "bayes: each term is used as far as Bayesian model comparison says its "
+                    "contexts are informative (graded); evidence: a term is used, whole, once "
+                    "usable_evidence is reached (a threshold); none: every term always used"),
+    # Provenance: ours, set before any result was seen: even prior odds are the
+    # conventional choice when neither model is favoured (Kass & Raftery 1995, JASA 90:773)
+    "prior_odds": Setting(1.0, parse_float(0.0, 1e6),
+                          "gate=bayes: prior odds, for every term, that a context carries a "
+                          "distribution of its own against the pooled one (1: even odds)"),
     "usable_evidence": Setting(1.0, parse_float(0.0, 1e6),
-                               "effective observations per free parameter at which a term "
-                               "counts as usable (the one criterion for all four terms)"),
-    "gate": Setting("evidence", parse_choice("evidence", "none"),
-                    "evidence: a term enters Eq. 5 and Eq. 8 once usable; none: every term "
-                    "is always used (fully Bayesian)"),
+                               "gate=evidence: effective observations per free parameter at "
+                               "which a term counts as usable (one criterion for all four)"),
 }
+
+
+def learner_options(params: Mapping) -> dict:
+    """The Learner's keyword arguments of the two accounts' settings."""
+    return {"gate": params.get("gate", "bayes"), "prior_odds": float(params.get("prior_odds", 1.0)),
+            "usable_evidence": float(params.get("usable_evidence", 1.0))}
 # ... and for paradigms whose subjects live the schedule before the test
 SETTINGS = {
     **MODE_SETTINGS,
@@ -195,7 +207,8 @@ def is_experience(params: Mapping) -> bool:
     return params.get("development") == "experience"
 
 
-RECORD_COLUMNS = tuple([f"evidence_{t}" for t in TERMS] + [f"usable_age_{t}" for t in TERMS])
+RECORD_COLUMNS = tuple(["stage_expected"] + [f"use_{t}" for t in TERMS]
+                       + [f"evidence_{t}" for t in TERMS] + [f"usable_age_{t}" for t in TERMS])
 
 
 class Milestones:
@@ -211,10 +224,12 @@ class Milestones:
                 self.first[t] = float(age)
 
     def record(self, learner) -> dict:
-        """The development columns of subjects.csv: the stage reached, each term's
-        evidence, and the age at which each term first counted as usable."""
+        """The development columns of subjects.csv: the stage reached (discrete and
+        expected), each term's use (`Learner.uses`) and evidence, and the age at which
+        each term first counted as usable."""
         ev = learner.evidence()
-        out = {"stage": int(learner.stage)}
+        out = {"stage": int(learner.stage), "stage_expected": float(learner.stage_expected)}
+        out.update({f"use_{t}": float(u) for t, u in learner.uses().items()})
         out.update({f"evidence_{t}": float(ev[t]) for t in TERMS})
         out.update({f"usable_age_{t}": self.first.get(t, float("nan")) for t in TERMS})
         return out

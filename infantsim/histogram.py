@@ -13,12 +13,20 @@ Evidence counts effective observations: samples of one stream (a watched traject
 run of own movements) that repeat the previous sample unchanged are one observation,
 however many frames they last (`runs`), so the criterion does not depend on how often a
 paradigm samples its stream.
+
+Whether a condition carries information (`informative`) is a Bayesian model comparison
+of what it has seen: its own Dirichlet(alpha) distribution (the histogram's own prior)
+against a null that ignores the condition, the pooled distribution over all conditions
+(or the uniform, for a histogram of one condition). Both marginal likelihoods are read
+with the counts scaled to effective observations (a power likelihood), for the reason
+above.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Iterable
+from math import lgamma
 
 import numpy as np
 
@@ -31,6 +39,14 @@ def encode(parts: Iterable, sizes: Iterable[int]):
     for p, n in zip(parts, sizes):
         code = code * n + p
     return code
+
+
+def _expit(x: float) -> float:
+    """1 / (1 + exp(-x)), without overflow (x may be +-inf)."""
+    if x >= 0.0:
+        return 1.0 / (1.0 + math.exp(-x))
+    e = math.exp(x)
+    return e / (1.0 + e)
 
 
 def runs(*columns) -> int:
@@ -55,7 +71,8 @@ class SparseHistogram:
         condition is treated as uniform, so no probability is ever NaN.
     """
 
-    __slots__ = ("n_outcomes", "alpha", "_rows", "_totals", "_frozen", "_effective", "version")
+    __slots__ = ("n_outcomes", "alpha", "_rows", "_totals", "_frozen", "_effective", "version",
+                 "_pooled", "_raw", "_cache", "_cached_at")
 
     def __init__(self, n_outcomes: int, alpha: float = 1.0):
         if int(n_outcomes) < 1:
@@ -69,6 +86,10 @@ class SparseHistogram:
         self._frozen = None          # sorted arrays for vectorised reads; reset on learning
         self._effective = 0.0        # effective observations, for `evidence`
         self.version = 0             # counts learning events, for readers' caches
+        self._pooled: dict[int, float] = {}   # counts per outcome over all conditions
+        self._raw = 0.0              # all counts (weights), for the effective share
+        self._cache: dict = {}       # model-comparison reads, valid at `_cached_at`
+        self._cached_at = -1
 
     # ---- learning -------------------------------------------------------------------
     def add(self, condition: int, outcome: int, weight: float = 1.0,
@@ -78,6 +99,8 @@ class SparseHistogram:
         self._frozen = None
         self.version += 1
         self._effective += weight if effective is None else effective
+        self._raw += weight
+        self._pooled[outcome] = self._pooled.get(outcome, 0.0) + weight
         row = self._rows.get(condition)
         if row is None:
             row = self._rows[condition] = {}
@@ -104,8 +127,10 @@ class SparseHistogram:
         keys, inverse = np.unique(c * self.n_outcomes + o, return_inverse=True)
         sums = np.bincount(inverse, weights=w)
         conds, outs = np.divmod(keys, self.n_outcomes)
-        rows, totals = self._rows, self._totals
+        rows, totals, pooled = self._rows, self._totals, self._pooled
+        self._raw += float(w.sum())
         for ci, oi, wi in zip(conds.tolist(), outs.tolist(), sums.tolist()):
+            pooled[oi] = pooled.get(oi, 0.0) + wi
             row = rows.get(ci)
             if row is None:
                 row = rows[ci] = {}
@@ -243,6 +268,91 @@ class SparseHistogram:
         if not self._rows:
             return 0.0
         return self._effective / (len(self._rows) * max(self.n_outcomes - 1, 1))
+
+    # ---- is a condition informative? Bayesian model comparison -----------------------
+    def _cached(self) -> dict:
+        if self._cached_at != self.version:
+            self._cache, self._cached_at = {}, self.version
+        return self._cache
+
+    def null_probs(self, null: str = "pooled") -> list[float]:
+        """The null model's P(o), which ignores the condition: "pooled", the posterior mean
+        of one Dirichlet(alpha) over the counts of all conditions, (N_o + alpha) / (N +
+        alpha K); or "uniform", 1/K. Cached until the next learning event."""
+        cache = self._cached()
+        q = cache.get(("null", null))
+        if q is None:
+            k = self.n_outcomes
+            if null == "uniform" or self._raw <= 0.0:
+                q = [1.0 / k] * k
+            elif null == "pooled":
+                denom = self._raw + self.alpha * k
+                q = [(self._pooled.get(o, 0.0) + self.alpha) / denom for o in range(k)]
+            else:
+                raise InfantsimError(f"null must be 'pooled' or 'uniform', got {null!r}")
+            cache["null", null] = q
+        return q
+
+    def informative(self, condition: int, log_odds: float = 0.0, null: str = "pooled") -> float:
+        """P(H1 | what condition c has seen): the posterior probability that c has a
+        distribution of its own, theta_c ~ Dirichlet(alpha) (H1), rather than the null's
+        (H0, `null_probs`), at prior log odds `log_odds` for H1:
+
+            log P(n_c | H1) = lgamma(K alpha) - lgamma(K alpha + N_c)
+                              + sum_o [lgamma(alpha + n_co) - lgamma(alpha)]
+            log P(n_c | H0) = sum_o n_co log q_o
+
+        with the counts scaled to effective observations (`evidence`'s count over all
+        counts). A condition never seen has its prior probability; with alpha = 0 H1 is
+        improper and the condition's own distribution is taken (1.0)."""
+        cache = self._cached()
+        key = (condition, log_odds, null)
+        w = cache.get(key)
+        if w is not None:
+            return w
+        row = self._rows.get(condition)
+        if not row or self._totals[condition] <= 0.0:
+            w = _expit(log_odds)
+        elif self.alpha <= 0.0:
+            w = 1.0
+        else:
+            q = self.null_probs(null)
+            rho = self._effective / self._raw if self._raw > 0.0 else 1.0
+            a, ka = self.alpha, self.alpha * self.n_outcomes
+            la = lgamma(a)
+            l1 = lgamma(ka) - lgamma(ka + rho * self._totals[condition])
+            l0 = 0.0
+            for o, n in row.items():
+                x = rho * n
+                l1 += lgamma(a + x) - la
+                l0 += x * math.log(q[o])
+            w = _expit(log_odds + l1 - l0)
+        cache[key] = w
+        return w
+
+    def pooled_count(self, outcome: int) -> float:
+        """The count of an outcome over all conditions."""
+        return self._pooled.get(outcome, 0.0)
+
+    def informative_at(self, conditions, log_odds: float = 0.0, null: str = "pooled") -> np.ndarray:
+        """`informative` for an array of conditions (each distinct one computed once)."""
+        c = np.asarray(conditions, dtype=np.int64)
+        keys, inverse = np.unique(c, return_inverse=True)
+        w = np.array([self.informative(k, log_odds, null) for k in keys.tolist()])
+        return w[inverse].reshape(c.shape)
+
+    def use(self, log_odds: float = 0.0, null: str = "pooled") -> float:
+        """How far the histogram as a whole is in use: the mean of `informative` over the
+        conditions it has seen; 0 before any data (a term that has seen nothing predicts
+        what its null does, so there is nothing of it to use)."""
+        cache = self._cached()
+        key = ("use", log_odds, null)
+        u = cache.get(key)
+        if u is None:
+            seen = list(self._rows)
+            u = sum(self.informative(c, log_odds, null) for c in seen) / len(seen) if seen else 0.0
+            cache[key] = u
+        return u
 
     def conditions(self) -> list[int]:
         return list(self._rows)

@@ -10,19 +10,34 @@ Its four components (all `SparseHistogram`s) are the four terms of Eq. 8:
 Two accounts of development, one algorithm:
 
 * experience (the default; the paper's thesis, section 2.2). The learner always has and
-  always learns all four components. A term is *usable* once its evidence, effective
-  observations per free parameter over what it has seen (`SparseHistogram.evidence`; a
-  frame of a stream that repeats the one before counts once), reaches
-  `usable_evidence`: one criterion for all four. With `gate="evidence"` a term enters
-  Eq. 5 and Eq. 8 once usable; with `gate="none"` every term is always used (fully
-  Bayesian). The stage is then a measurement: the number of leading terms that are
-  usable (`stage`), 0 to 4.
+  always learns all four components, and how far it uses each is graded by Bayes
+  (`gate="bayes"`, the default). For every condition c of a term (a state and goal of
+  the prior model, a goal of the state model...), `SparseHistogram.informative` gives
+  the posterior probability w_c that c has a distribution of its own, against a null
+  that ignores c (pooled over all conditions; uniform for the goal prior, which has one
+  condition), by the Dirichlet-multinomial marginal likelihoods of what c has seen, at
+  one prior odds `prior_odds` for every term. The terms are nested (Eq. 5 and Eq. 8 add
+  them in order, and the paper's stages unlock them in that order), so term k is in use
+  only if the terms before it are: in condition c it is used with weight
+
+      W_k,c = u_1 ... u_k-1  w_k,c,      u_j = the mean of w over the conditions term j has seen,
+
+  as the mixture  P~(o|c) = W P(o|c) + (1 - W) P_null(o)  (Bayesian model averaging).
+  The forward model enters Eq. 5 as u_1 P(s'|s,a) + (1 - u_1) mean_b P(s'|s,b). The
+  stage is a measurement: the expected number of leading terms in use,
+  u_1 + u_1 u_2 + u_1 u_2 u_3 + u_1 u_2 u_3 u_4 (`stage_expected`), and the discrete stage
+  counts the leading terms whose chained use exceeds 0.5 (`stage`).
+  Two named alternatives sit beside it: `gate="evidence"` (a term is used, whole, once
+  its effective observations per free parameter reach `usable_evidence`; the earlier
+  threshold) and `gate="none"` (every term always used, whole).
 * maturation (the paper's age timeline, `stage=` given). A locked component neither learns
   nor is used; in Eq. 8 a locked term is dropped (treated as uniform over goals).
 
-Either way, a learner that does not use its prior model cannot imitate, so it keeps
-babbling (uniformly random actions), and its goal posterior is flat (the forward-model
-term cancels across goals), so its goal guess is chance.
+Under the two whole-term gates and maturation, a learner that does not use its prior
+model cannot imitate, so it keeps babbling (uniformly random actions), and its goal
+posterior is flat (the forward-model term cancels across goals). Under `bayes` a
+learner whose prior model carries little does what the pooled model says: the
+instructor's actions anywhere, which carry nothing about the goal.
 """
 
 from __future__ import annotations
@@ -32,12 +47,13 @@ import math
 import numpy as np
 
 from .errors import InfantsimError
-from .histogram import SparseHistogram, runs
+from .histogram import SparseHistogram, _expit, runs
 from .stages import Stage
 
 
 LOG_FLOOR = -745.0     # log of a zero probability: below the log of any float > 0
 TERMS = ("forward", "prior", "state", "goal")     # the four terms of Eq. 8, in order
+GATES = ("bayes", "evidence", "none")
 
 
 class Trajectory:
@@ -122,9 +138,17 @@ class Learner:
         goal_space = n_states; the learner scores only its n_goals candidate goals, and the
         posterior over them does not depend on goal_space (the normaliser cancels). It
         sets how much data P(g) needs to count as usable.
-    usable_evidence : the one criterion: effective observations per free parameter at which a term
-        counts as usable (default 1: at least one observation per free parameter).
-    gate : "evidence" (a term is used once usable) or "none" (always used).
+    prior_odds : gate "bayes": the prior odds, the same for every term and condition, that a
+        condition carries a distribution of its own (default 1: even odds, the conventional
+        choice when neither model is favoured, Kass & Raftery 1995; ours, set before any
+        result was seen).
+    usable_evidence : gate "evidence": effective observations per free parameter at which a
+        term counts as usable (default 1).
+    gate : "bayes" (graded by model comparison, the default), "evidence" (a term is used,
+        whole, once usable) or "none" (always used, whole).
+    terms : the terms this learner has, in Eq. 8's order (default all four). A paradigm
+        whose infant has no use for a term leaves it out: it is never used, and it is not
+        a link of the chain of `gate="bayes"`.
     action_selection : "map" (the MAP action of Eq. 5) or "sample" (probability matching).
     """
 
@@ -132,14 +156,19 @@ class Learner:
                  stage: Stage | int | None = None, *, alpha_prior: float = 0.1,
                  alpha_state: float | None = None, alpha_goal: float = 1.0,
                  goal_space: int | None = None, usable_evidence: float = 1.0,
-                 gate: str = "evidence", action_selection: str = "map"):
+                 gate: str = "bayes", prior_odds: float = 1.0, terms=TERMS,
+                 action_selection: str = "map"):
         if action_selection not in ("map", "sample"):
             raise InfantsimError(
                 f"action_selection must be 'map' or 'sample', got {action_selection!r}")
-        if gate not in ("evidence", "none"):
-            raise InfantsimError(f"gate must be 'evidence' or 'none', got {gate!r}")
+        if gate not in GATES:
+            raise InfantsimError(f"gate must be one of {', '.join(GATES)}, got {gate!r}")
         if not (usable_evidence >= 0 and math.isfinite(usable_evidence)):
             raise InfantsimError(f"usable_evidence must be a finite number >= 0, got {usable_evidence}")
+        if not (prior_odds >= 0 and math.isfinite(prior_odds)):
+            raise InfantsimError(f"prior_odds must be a finite number >= 0, got {prior_odds}")
+        if not terms or any(t not in TERMS for t in terms):
+            raise InfantsimError(f"terms must be some of {', '.join(TERMS)}, got {terms!r}")
         self.n_states, self.n_actions, self.n_goals = int(n_states), int(n_actions), int(n_goals)
         self.maturation = stage is not None
         self._stage = Stage(stage) if stage is not None else None
@@ -149,7 +178,16 @@ class Learner:
             self.n_states, 1.0 / self.n_states if alpha_state is None else alpha_state)
         self.goal_prior = SparseHistogram(max(self.n_goals, int(goal_space or 0)), alpha_goal)
         self.usable_evidence, self.gate = float(usable_evidence), gate
+        self.prior_odds = float(prior_odds)
+        self._lo = math.log(prior_odds) if prior_odds > 0 else -math.inf
+        self.terms = tuple(t for t in TERMS if t in terms)
+        self._bayes = gate == "bayes" and stage is None
+        # the stage is measured by the model comparison under gate "none" too (it uses
+        # every term whole, but what it has learned is the same measurement)
+        self._measured = gate in ("bayes", "none") and stage is None
         self.action_selection = action_selection
+        self._chain: dict[str, float] | None = None    # gate bayes: cache, reset on learning
+        self._generation = 0                             # counts learning events
         self._trail: list[int] = []
         self._uses: tuple[bool, bool, bool] | None = None     # cache, reset on learning
         self._goal_logs = None                # (terms used, version, log P(g)), cached
@@ -162,28 +200,114 @@ class Learner:
                 "state": self.state_model.evidence(), "goal": self.goal_prior.evidence()}
 
     def usable(self) -> dict[str, bool]:
-        """Whether each term's evidence meets the criterion (`usable_evidence`)."""
+        """Whether each term counts as usable: gate "bayes", its chained use (`uses`)
+        exceeds 0.5; otherwise its evidence meets the criterion (`usable_evidence`)."""
+        if self._measured:
+            return {t: u > 0.5 for t, u in self.uses().items()}
         return {t: e >= self.usable_evidence and e > 0.0 for t, e in self.evidence().items()}
+
+    def uses(self) -> dict[str, float]:
+        """How far each term is in use, 0 to 1: gate "bayes" (and, as a measurement,
+        "none"), the chained use u_1 ... u_k (the probability that it and the terms before
+        it are informative); otherwise 1 or 0 as the gate (or the stage) says. A term the learner does not
+        have is at 0."""
+        if self._measured:
+            chain, out, run = self._weights(), {}, 1.0
+            for t in TERMS:
+                if t in self.terms:
+                    run *= chain["use_" + t]
+                out[t] = run if t in self.terms else 0.0
+            return out
+        used = (True,) + self._terms_used()
+        return {t: float(u and t in self.terms) for t, u in zip(TERMS, used)}
 
     @property
     def stage(self) -> int:
         """Maturation: the given stage. Experience: the stage reached, the number of
-        leading terms of Eq. 8 that are usable (0-4), a measurement of what was learned."""
+        leading terms in use (gate "bayes": chained use above 0.5; otherwise usable),
+        0 to 4: a measurement of what was learned."""
         if self.maturation:
             return int(self._stage)
-        n = 0
-        for ok in self.usable().values():
-            if not ok:
+        n, usable = 0, self.usable()
+        for t in self.terms:             # the leading terms of those the learner has
+            if not usable[t]:
                 break
             n += 1
         return n
 
+    @property
+    def stage_expected(self) -> float:
+        """The expected number of leading terms in use, the sum of `uses` (maturation and
+        the whole-term gates: the stage itself)."""
+        return float(sum(self.uses().values())) if self._measured else float(self.stage)
+
     def _learned(self) -> None:
         self._uses = None
+        self._chain = None
+        self._generation += 1
+
+    def _forward_use(self) -> float:
+        """u_1: the forward model's use, by the model comparison of its own histogram
+        (an action's outcomes against those of any action)."""
+        h = getattr(self.forward, "hist", None)
+        return h.use(self._lo) if h is not None else 1.0
+
+    def _weights(self) -> dict[str, float]:
+        """Gate "bayes": each term's use u_t, and the chain factor of each term, the
+        product of the uses of the terms before it that the learner has."""
+        if self._chain is None:
+            use = {"forward": self._forward_use(), "prior": self.prior.use(self._lo),
+                   "state": self.state_model.use(self._lo),
+                   "goal": self.goal_prior.use(self._lo, "uniform")}
+            chain, run = {}, 1.0
+            for t in TERMS:
+                chain["use_" + t] = use[t]
+                chain[t] = run if t in self.terms else 0.0
+                if t in self.terms:
+                    run *= use[t]
+            self._chain = chain
+        return self._chain
+
+    def _w_prior(self, c: int) -> float:
+        return self._weights()["prior"] * self.prior.informative(c, self._lo)
+
+    def _w_state(self, g: int) -> float:
+        return self._weights()["state"] * self.state_model.informative(g, self._lo)
+
+    def _prior_row(self, c: int) -> list[float]:
+        """P(a|c) as Eq. 5 and Eq. 8 use it: gate "bayes", the mixture with the pooled
+        prior model; otherwise the learned row."""
+        row = self.prior.prob_row(c)
+        if not self._bayes:
+            return row
+        w = self._w_prior(c)
+        q = self.prior.null_probs()
+        return [w * p + (1.0 - w) * x for p, x in zip(row, q)]
+
+    def state_prob(self, g: int, s: int) -> float:
+        """P(s|g) as Eq. 8 uses it (gate "bayes": the mixture with the pooled P(s))."""
+        p = self.state_model.prob(g, s)
+        if not self._bayes:
+            return p
+        w = self._w_state(g)
+        return w * p + (1.0 - w) * self.state_model.null_probs()[s]
+
+    def action_prior(self, s: int, g: int) -> np.ndarray:
+        """P(a|s,g) as the learner uses it in Eq. 5 and Eq. 8: gate "bayes", the mixture
+        of its own row with the pooled prior model; otherwise the learned row when the
+        prior model is in use, the pooled one when it is not."""
+        c = self._code(s, g)
+        if self._bayes:
+            return np.array(self._prior_row(c))
+        if self.uses_prior_model:
+            return self.prior.probs(c)
+        return np.array(self.prior.null_probs())
 
     def _terms_used(self) -> tuple[bool, bool, bool]:
         if self._uses is None:
-            if self.maturation:
+            if self._bayes:           # used in part (see `uses`), if the learner has it
+                self._uses = tuple(t in self.terms for t in TERMS[1:])
+            elif self.maturation:
                 st = self._stage
                 self._uses = (st >= Stage.BODY_IMITATION, st >= Stage.OBJECT_IMITATION,
                               st >= Stage.INFERRING_INTENT)
@@ -268,12 +392,23 @@ class Learner:
 
     def _action_weights(self, s: int, s_next: int, g: int) -> list[float]:
         """P(s'|s,a) P(a|s,g) for every a, unnormalised (Eq. 5)."""
+        fwd = self._forward_to(s, s_next)
+        if not self.uses_prior_model:
+            return fwd
+        return [f * p for f, p in zip(fwd, self._prior_row(self._code(s, g)))]
+
+    def _forward_to(self, s: int, s_next: int) -> list[float]:
+        """P(s'|s,a) for every a as Eq. 5 uses it (gate "bayes": u_1 P(s'|s,a) + (1 - u_1)
+        mean_b P(s'|s,b), the mixture with a forward model that ignores the action)."""
         probs_to = getattr(self.forward, "probs_to", None)    # a model may only have prob
         fwd = (probs_to(s, s_next) if probs_to is not None
                else [self.forward.prob(s, a, s_next) for a in range(self.n_actions)])
-        if not self.uses_prior_model:
-            return fwd
-        return [f * p for f, p in zip(fwd, self.prior.prob_row(self._code(s, g)))]
+        if self._bayes:
+            u = self._weights()["use_forward"] if "forward" in self.terms else 0.0
+            if u < 1.0:
+                m = (1.0 - u) * sum(fwd) / len(fwd)
+                fwd = [u * f + m for f in fwd]
+        return fwd
 
     def begin_episode(self) -> None:
         """Forget the trail of own states (call before each imitation trial)."""
@@ -299,13 +434,27 @@ class Learner:
         c = self._code(s, g)
         if self.prior.total(c) > 0.0:
             pred: dict[int, float] = {}
-            for a, pa in enumerate(self.prior.prob_row(c)):
+            for a, pa in enumerate(self._prior_row(c)):
                 for s2, p in self.forward.predict(s, a).items():
                     pred[s2] = pred.get(s2, 0.0) + pa * p
             pred.pop(s, None)
             if pred:
                 return max(pred, key=pred.__getitem__)
-        if self.uses_state_model:
+        if self._bayes and self.uses_state_model:
+            # the reachable state that looks most right for g, as P~(s'|g) weighs it
+            # against how often any goal's demonstrations pass it
+            best, best_p = None, 0.0
+            seen_any = self.state_model.pooled_count
+            for a in range(self.n_actions):
+                for s2 in self.forward.predict(s, a):
+                    if s2 == s or seen_any(s2) <= 0.0:      # no demonstration passed it
+                        continue
+                    p = self.state_prob(g, s2)
+                    if p > best_p:
+                        best, best_p = s2, p
+            if best is not None:
+                return best
+        elif self.uses_state_model:
             best, best_n = None, 0.0
             for a in range(self.n_actions):
                 for s2 in self.forward.predict(s, a):
@@ -320,7 +469,7 @@ class Learner:
 
     def act(self, s: int, g: int, rng: np.random.Generator) -> int:
         """Choose an action at s when imitating towards goal g (Eq. 5, MAP or sampled)."""
-        if not self.uses_prior_model:
+        if not self.uses_prior_model:        # a whole-term gate (or the stage) locks it
             return self.babble(rng)
         self._record(s)
         target = self.desired_next_state(s, g)
@@ -345,20 +494,24 @@ class Learner:
         """
         if a is not None:
             return self._loglik_seen(s, a, s_next, state_term)
-        fwd = self.forward.prob
         uses_prior, uses_state, _ = self._terms_used()
         logs = []
-        fa = [fwd(s, b, s_next) for b in range(self.n_actions)]
+        if self._bayes:
+            fa = self._forward_to(s, s_next)
+        else:
+            fwd = self.forward.prob
+            fa = [fwd(s, b, s_next) for b in range(self.n_actions)]
         for g in range(self.n_goals):
             c = self._code(s, g)
             if uses_prior:
-                m = sum(fb * self.prior.prob(c, b) for b, fb in enumerate(fa))
+                row = self._prior_row(c) if self._bayes else None
+                m = sum(fb * (row[b] if row else self.prior.prob(c, b)) for b, fb in enumerate(fa))
                 l = _log(m)
             else:
                 m = sum(fa) / self.n_actions
                 l = _log(m)
             if state_term and uses_state:
-                l += _log(self.state_model.prob(g, s))
+                l += _log(self.state_prob(g, s))
             logs.append(l)
         return logs
 
@@ -369,6 +522,8 @@ class Learner:
         uses_prior, uses_state, _ = self._terms_used()
         state_term = state_term and uses_state
         lf, base = _log(self.forward.prob(s, a, s_next)), s * self.n_goals
+        if self._bayes:
+            return self._loglik_graded(s, a, lf, base, state_term, plus)
         pri, sta, log, floor = self.prior.prob, self.state_model.prob, math.log, LOG_FLOOR
         logs = []
         for g in range(self.n_goals):
@@ -383,6 +538,27 @@ class Learner:
             logs.append(x if plus is None else x + plus[g])
         return logs
 
+    def _loglik_graded(self, s, a, lf, base, state_term, plus):
+        """`_loglik_seen` under gate "bayes": each term as its mixture with the null."""
+        chain = self._weights()
+        fp, fs = chain["prior"], chain["state"]
+        pri, wp, qa = self.prior.prob, self.prior.informative, self.prior.null_probs()[a]
+        sta, ws, qs = self.state_model.prob, self.state_model.informative, self.state_model.null_probs()[s]
+        lo, log, floor = self._lo, math.log, LOG_FLOOR
+        logs = []
+        for g in range(self.n_goals):
+            x = lf + 0.0
+            if fp > 0.0:
+                w = fp * wp(base + g, lo)
+                p = w * pri(base + g, a) + (1.0 - w) * qa
+                x += log(p) if p > 0.0 else floor
+            if state_term and fs > 0.0:
+                w = fs * ws(g, lo)
+                p = w * sta(g, s) + (1.0 - w) * qs
+                x += log(p) if p > 0.0 else floor
+            logs.append(x if plus is None else x + plus[g])
+        return logs
+
     def goal_logprior(self) -> list[float]:
         """log P(g) for every goal (zeros while the goal prior is not in use)."""
         return list(self._goal_logprior())
@@ -391,9 +567,18 @@ class Learner:
         """`goal_logprior`, cached until the goal prior learns (do not modify it)."""
         uses, version = self._terms_used(), self.goal_prior.version
         cached = self._goal_logs
+        if self._bayes:          # the weight depends on every term's learning too
+            version = (version, self._generation)
         if cached is None or cached[0] is not uses or cached[1] != version:
-            logs = ([_log(self.goal_prior.prob(0, g)) for g in range(self.n_goals)]
-                    if uses[2] else [0.0] * self.n_goals)
+            if not uses[2]:
+                logs = [0.0] * self.n_goals
+            elif self._bayes:      # P~(g) = W P(g) + (1 - W) / |goal space|
+                w = self._weights()["goal"] * self.goal_prior.informative(0, self._lo, "uniform")
+                u = 1.0 / self.goal_prior.n_outcomes
+                logs = [_log(w * self.goal_prior.prob(0, g) + (1.0 - w) * u)
+                        for g in range(self.n_goals)]
+            else:
+                logs = [_log(self.goal_prior.prob(0, g)) for g in range(self.n_goals)]
             self._goal_logs = cached = (uses, version, logs)
         return cached[2]
 
@@ -424,9 +609,17 @@ class Learner:
         logs = np.zeros((self.n_goals, s.shape[1]))
         if self.uses_prior_model:
             a = np.asarray(actions, dtype=np.int64)[None, :]
-            logs += _logs(self.prior.probs_at(self._code(s, g), a))
+            p = self.prior.probs_at(self._code(s, g), a)
+            if self._bayes:
+                w = self._weights()["prior"] * self.prior.informative_at(self._code(s, g), self._lo)
+                p = w * p + (1.0 - w) * np.asarray(self.prior.null_probs())[a]
+            logs += _logs(p)
         if self.uses_state_model:
-            logs += _logs(self.state_model.probs_at(g, s))
+            p = self.state_model.probs_at(g, s)
+            if self._bayes:
+                w = self._weights()["state"] * self.state_model.informative_at(g, self._lo)
+                p = w * p + (1.0 - w) * np.asarray(self.state_model.null_probs())[s]
+            logs += _logs(p)
         return logs
 
     def goal_posterior_product(self, trajectories) -> np.ndarray:
@@ -480,7 +673,7 @@ class IntentTracker:
         if self.log_post is None:
             self.log_post = lrn.goal_logprior()
             if lrn.uses_state_model:
-                self.log_post = [x + _log(lrn.state_model.prob(g, s))
+                self.log_post = [x + _log(lrn.state_prob(g, s))
                                  for g, x in enumerate(self.log_post)]
         if a is not None:
             post = lrn._loglik_seen(s, a, s_next, False, self.log_post)

@@ -116,33 +116,32 @@ def test_target_side_is_counterbalanced_within_each_cell():
     assert sorted(trials[trials.trial == 1].target) == [1, 2]  # the two infants start on either side
 
 
-def test_p_follow_weighs_whether_the_eyes_matter():
-    """The spike-and-slab expectation: w_any with no turn of that kind seen, the pooled
-    estimate when `eyes_prior` is 1, w_any when it is 0, and between them it moves to the
-    pooled estimate only as the evidence that these eyes differ builds up."""
+def test_p_follow_is_the_learners_own_rule_for_whether_the_eyes_matter():
+    """No rule of the paradigm's own: p_follow is the Learner's graded prior model. With no
+    closed-eye turn seen it is what every head turn showed (the pooled rate); as closed-eye
+    turns that are half followed accumulate it moves to their own rate."""
     from infantsim.paradigms.gaze_following import protocol as G
     p = {k: s.default for k, s in G.SETTINGS.items()}
     L = G.new_learner(p, None)
-    G.watch_turns(L, np.full(200, G.ANY), np.zeros(200, int))      # every turn was followed
-    w = G.p_follow(L, G.ANY, 2.0, 0.01)
-    assert G.p_follow(L, G.CLOSED, 2.0, 0.01) == w                   # none seen yet
-    G.watch_turns(L, np.full(2, G.CLOSED), np.array([G.ON_TURNED, G.ELSEWHERE]))
-    pooled = (1 + 2 * w) / (2 + 2)
-    assert G.p_follow(L, G.CLOSED, 2.0, 1.0) == pytest.approx(pooled)
-    assert G.p_follow(L, G.CLOSED, 2.0, 0.0) == w
-    few = G.p_follow(L, G.CLOSED, 2.0, 0.01)
-    assert pooled < few < w
-    G.watch_turns(L, np.full(18, G.CLOSED), np.arange(18) % 2)      # 10 of 20 followed
-    many = G.p_follow(L, G.CLOSED, 2.0, 0.01)
-    assert many == pytest.approx((10 + 2 * w) / 22, abs=1e-3)       # the eyes count apart
-    assert many < few - 0.2
-    # pooling 0: the Beta prior would be improper, so H1 takes a uniform one
-    assert G.p_follow(L, G.CLOSED, 0.0, 0.01) == pytest.approx(11 / 22, abs=1e-3)
+    G.watch_turns(L, np.full(200, G.OPEN), np.zeros(200, int))     # every turn was followed
+    pooled = L.prior.null_probs()[G.ON_TURNED]
+    assert G.p_follow(L, G.CLOSED) == pytest.approx(pooled)          # none seen yet
+    seen = []
+    for _ in range(5):
+        G.watch_turns(L, np.full(2, G.CLOSED), np.array([G.ON_TURNED, G.ELSEWHERE]))
+        seen.append(G.p_follow(L, G.CLOSED))
+    assert all(b < a for a, b in zip(seen, seen[1:]))
+    assert seen[-1] == pytest.approx(L.policy(G.CLOSED, 0)[G.ON_TURNED], abs=0.02)
+    # even odds halved: the eyes count apart later
+    half = G.new_learner({**p, "prior_odds": 0.5}, None)
+    G.watch_turns(half, np.full(200, G.OPEN), np.zeros(200, int))
+    G.watch_turns(half, np.full(2, G.CLOSED), np.array([G.ON_TURNED, G.ELSEWHERE]))
+    assert G.p_follow(half, G.CLOSED) > seen[0]
 
 
 @pytest.mark.parametrize("argv", [["--seeds", "x"], ["--seeds", "3:1"], ["--setting", "seed=3"],
-                                  ["--setting", "pooling"], ["--setting", "pooling=1 pooling=2"],
-                                  ["--seeds", "0:1", "--setting", "pooling=-1"]])
+                                  ["--setting", "prior_odds"], ["--setting", "prior_odds=1 prior_odds=2"],
+                                  ["--seeds", "0:1", "--setting", "prior_odds=-1"]])
 def test_gaze_seeds_refuses_bad_input_with_exit_2(argv, capsys):
     from infantsim.lab import gaze_seeds
     with pytest.raises(SystemExit) as e:

@@ -4,7 +4,7 @@ contrasts use 8 to 18 months (24 months is run but not in them). Prints a markdo
 table, one row per setting.
 
     python -m infantsim.lab.gaze_seeds --seeds 0:10 \\
-        --setting "" --setting "eyes_prior=1 self_closed_share=0 self_covered_share=0"
+        --setting "" --setting "prior_odds=0.5 self_closed_share=0 self_covered_share=0"
 """
 
 from __future__ import annotations

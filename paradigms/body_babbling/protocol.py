@@ -51,7 +51,7 @@ SETTINGS = {
     "alpha": Setting(0.01, parse_float(0.0, 1e6), "pseudocount per next state"),
     # no schedule here: the protocol is the experience. Every term is always used (Eq. 5
     # and Eq. 9 as written); the stage is measured from what was learned
-    **{k: development.MODE_SETTINGS[k] for k in ("development", "usable_evidence")},
+    **{k: development.MODE_SETTINGS[k] for k in ("development", "prior_odds")},
 }
 
 MEASURES = (
@@ -140,7 +140,7 @@ def run_subject(subject: Subject) -> SubjectResult:
     env = _env(p)
     n_states = p["bins"] ** 2
     learner = Learner(n_states, N_COMMANDS, 1, TabularForwardModel(n_states, N_COMMANDS, p["alpha"]),
-                      subject.stage, usable_evidence=p.get("usable_evidence", 1.0), gate="none")
+                      subject.stage, prior_odds=p.get("prior_odds", 1.0), gate="none")
     ref = reference(p["bins"], p["motor_noise"], p["reference_steps"])
     held = _rollout(env, p["held_out"], rng)
     choose = goal_directed(learner) if p["babbling"] == "goal_directed" else None

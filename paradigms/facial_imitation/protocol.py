@@ -244,7 +244,7 @@ def run_subject(subject: Subject) -> SubjectResult:
     n = len(GESTURES)
     env = FacialImitationEnv(motor_precision=p["motor_precision"], max_cycles=10**9)
     learner = Learner(n, n, n, TabularForwardModel(n, n, alpha=0.5), subject.stage,
-                      usable_evidence=p["usable_evidence"], gate=p["gate"])
+                      **development.learner_options(p))
     env.reset(seed=int(rng.integers(2**63)))
     corr = correspondence(p)
     lived = live(p, subject.age_months, env, learner, corr, rng)

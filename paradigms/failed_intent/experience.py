@@ -182,7 +182,7 @@ class BodyModel:
 
 
 def new_learners(p: dict) -> tuple[Learner, Learner]:
-    kw = dict(usable_evidence=p["usable_evidence"], gate=p["gate"])
+    kw = development.learner_options(p)
     learner = Learner(N_STATES, N_ACTIONS, N_GOALS, EgocentricForwardModel(HandBody(), N_ACTIONS, 0.1),
                       None, goal_space=N_STATES, **kw)
     motor = Learner(2, 2, N_GOALS, TabularForwardModel(2, 2, 0.1), None, **kw)

@@ -13,16 +13,19 @@ sees acts on what she turned to, one who does not acts on any of them at random.
 Learner holds what the infant has learned of this, as its prior model of others' actions:
 P(she acts on the thing she turned to | what her eyes showed), with the states
 
-    any head turn (every episode), eyes seen open, eyes seen closed, eyes covered.
+    eyes seen open, eyes seen closed, eyes covered
 
-For the eyes it sees, the infant weighs two hypotheses (a spike-and-slab prior, ours):
-these eyes change nothing (she does what any head turn shows, P = w_any), or they have a
-rate of their own, drawn from a Beta prior centred on w_any and worth `pooling`
-observations. Its prior belief in the second is `eyes_prior`; the evidence is the
-beta-binomial against the binomial likelihood of what it has seen. With no turn of that
-kind watched it expects what head turns in general have shown it; the eyes count apart
-once what it has seen of them says they differ. Nothing says when the eyes matter; it
-depends on how many closed-eye (or covered-eye) turns it has seen, and felt.
+(the three looks of the eyes the infant's perception tells apart, `perception.eye_cue`),
+and the actions: she acts on the thing she turned to, or on another. The learner has that
+term only (`terms=("prior",)`). The Learner's one rule decides whether the eyes matter
+(`gate=bayes`): for the eyes it sees, the posterior probability that they have a rate of
+their own, against the pooled rate of every head turn it has watched (Dirichlet-
+multinomial model comparison at the shared `prior_odds`), weighs the two. With no turn of
+that kind watched it expects what head turns in general have shown it; the eyes count
+apart once what it has seen of them says they differ. Nothing says when the eyes matter;
+it depends on how many closed-eye (or covered-eye) turns it has seen, and felt. Under
+`development=maturation` the age timeline gates the term instead: from its onset the
+prior model is used whole (each kind of eyes at its own rate), before it not at all.
 
 Its own vision, the Like-Me route: in a share of its own object-play episodes of the
 schedule (`self_closed_share`, `self_covered_share`) its eyes are shut, or something is
@@ -43,7 +46,8 @@ from published norms: the only function of age here):
    acuity limit as noise on where it sees the nose;
 2. the eyes: open (sclera seen), covered (a cloth over them) or closed;
 3. the objects on the table (saturated blobs) and the pan/tilt that would point at each;
-4. P(target = o) from w = P(acts on the turned-to object | eyes): w for the object the
+4. P(target = o) from w = P(acts on the turned-to object | eyes) (`Learner.action_prior`):
+   w for the object the
    head points at (weighted by the pose likelihood), (1 - w)/(n - 1) for each other;
    times bottom-up salience (blob area) and a prior over object features (colour x size)
    that it learns for this instructor across trials.
@@ -57,7 +61,6 @@ import math
 
 import cv2
 import numpy as np
-from scipy.special import betaln, expit
 
 from infantsim import development
 from infantsim.errors import InfantsimError
@@ -76,8 +79,8 @@ from .env import GazeFollowingEnv
 NAME = __package__.rpartition(".")[2]     # a paradigm is named by its folder
 HUE_BINS, SIZE_BINS = 6, 3
 N_FEATURES = HUE_BINS * SIZE_BINS
-CUES = ("any head turn", "open", "closed", "covered")
-ANY, OPEN, CLOSED, COVERED = range(len(CUES))
+CUES = ("open", "closed", "covered")
+OPEN, CLOSED, COVERED = range(len(CUES))
 ON_TURNED, ELSEWHERE = 0, 1
 # self-experience: the kind worn -> (how others wearing it look, whether it sees through it)
 SELF = {"blindfold_opaque": (COVERED, False), "blindfold_see_through": (COVERED, True),
@@ -101,12 +104,6 @@ SETTINGS = {
     "n_objects": Setting(2, parse_int(2, 5), "objects on the table"),
     "counterbalance": counterbalance_setting("the target objects, cycled over the trials",
                                              "latin_square"),
-    "pooling": Setting(2.0, parse_float(0.0, 1e6),
-                       "observations' worth of the expectation from every head turn in the "
-                       "Beta prior of a kind of eyes with a rate of its own (ours)"),
-    "eyes_prior": Setting(0.01, parse_float(0.0, 1.0),
-                          "prior probability that a kind of seen eyes has a rate of its own "
-                          "(1: always partially pooled; 0: the eyes never matter; ours)"),
     "look": Setting("sample", parse_choice("sample", "map"),
                     "first look: sampled from P(target) (probability matching) or its MAP"),
     "closed_turn_share": Setting(0.005, parse_float(0.0, 1.0),
@@ -187,9 +184,10 @@ def feature(obj) -> int:
 
 
 def new_learner(p: dict, stage) -> Learner:
-    """The one Learner: states are what the adult's eyes showed, actions what she then did."""
+    """The one Learner: states are what the adult's eyes showed, actions what she then did;
+    of the four terms it has the prior model only (it infers no goal and plans no move)."""
     return Learner(len(CUES), 2, 1, TabularForwardModel(len(CUES), 2), stage,
-                   usable_evidence=p["usable_evidence"], gate=p["gate"])
+                   terms=("prior",), **development.learner_options(p))
 
 
 def watch_turns(learner: Learner, cues, outcomes) -> None:
@@ -214,7 +212,6 @@ def live(p: dict, age: float, learner: Learner, rng) -> None:
             eyes = _eyes(rng.random(k), p["closed_turn_share"], p["covered_turn_share"], OPEN)
             # who sees acts on what she turned to; who does not, on any of the n at random
             outcome = np.where((eyes == OPEN) | (rng.random(k) < 1.0 / n), ON_TURNED, ELSEWHERE)
-            watch_turns(learner, np.full(k, ANY), outcome)
             watch_turns(learner, eyes, outcome)
         k = got["object_play"]
         if k and (p["self_closed_share"] or p["self_covered_share"]):
@@ -236,47 +233,16 @@ def self_experience(p: dict, learner: Learner, rng) -> None:
         watch_turns(learner, np.full(k, looks), outcome)
 
 
-def p_follow(learner: Learner, cue: int, pooling: float, eyes_prior: float) -> float:
-    """P(she acts on what she turned to | the eyes seen), averaged over two hypotheses
-    about these eyes (a spike-and-slab prior, ours), with w = w_any, k of n turns of this
-    kind seen ending on the turned-to thing, a = pooling w, b = pooling (1 - w):
-
-        H0 (the eyes change nothing): P = w, P(data | H0) = w^k (1 - w)^(n - k)
-        H1 (a rate of their own, from Beta(a, b)): P = (k + a) / (n + pooling),
-            P(data | H1) = B(k + a, n - k + b) / B(a, b)
-        P(H1 | data) ∝ eyes_prior P(data | H1);  P(H0 | data) ∝ (1 - eyes_prior) P(data | H0)
-
-    With no turn of this kind seen it is w. `eyes_prior=1` leaves H1 alone: the partially
-    pooled estimate (k + pooling w) / (n + pooling). With `pooling=0` the Beta prior would
-    be improper, so H1 then takes a uniform one, Beta(1, 1), and P = (k + 1) / (n + 2).
-    Every everyday turn with open eyes is followed, so w is near 1 (at 12 months 0.997
-    or more) and Beta(a, b) puts most of its mass near 1 too: turns that were not followed
-    are what tell the hypotheses apart. The paper's Fig. 6 notes that from
-    10 months infants use open eyes as a cue, but its gaze model (section 4.2, Fig. 7)
-    reads only the head pose: how the eyes come to matter is ours."""
-    w = float(learner.policy(ANY, 0)[ON_TURNED])
-    if cue == ANY:
-        return w
-    counts, n = learner.prior_counts(cue, 0)
-    k = float(counts[ON_TURNED])
-    if n + pooling <= 0:
-        return w
-    pooled = (k + pooling * w) / (n + pooling)
-    if eyes_prior >= 1.0 or n == 0:
-        return pooled
-    if eyes_prior <= 0.0:
-        return w
-    # w is a posterior mean of Beta counts (pseudocount > 0), so 0 < w < 1
-    a, b = (pooling * w, pooling * (1.0 - w)) if pooling > 0 else (1.0, 1.0)
-    own = pooled if pooling > 0 else (k + 1.0) / (n + 2.0)
-    log_h1 = betaln(k + a, n - k + b) - betaln(a, b)
-    log_h0 = k * math.log(w) + (n - k) * math.log1p(-w)
-    h1 = float(expit(math.log(eyes_prior) - math.log1p(-eyes_prior) + log_h1 - log_h0))
-    return (1.0 - h1) * w + h1 * own
+def p_follow(learner: Learner, cue: int) -> float:
+    """P(she acts on what she turned to | the eyes seen), as the Learner uses its prior
+    model (`Learner.action_prior`). The paper's Fig. 6 notes that from 10 months infants
+    use open eyes as a cue, but its gaze model (section 4.2, Fig. 7) reads only the head
+    pose: how the eyes come to matter is ours."""
+    return float(learner.action_prior(cue, 0)[ON_TURNED])
 
 
 def perceive_and_look(img, learner: Learner, colour_prior: SparseHistogram, sigma: float, rng,
-                      pooling: float, look: str, eyes_prior: float):
+                      look: str):
     """One first look from one image; returns (look, eyes seen, w, pose estimate, objects)."""
     if sigma > 1.0:                                  # the image as the infant's acuity renders it
         img = cv2.GaussianBlur(img, (0, 0), sigma)
@@ -285,7 +251,7 @@ def perceive_and_look(img, learner: Learner, colour_prior: SparseHistogram, sigm
     if face is None or not objects:
         return int(rng.integers(max(1, len(objects)))), "", float("nan"), None, objects
     cue = eye_cue(img, face)
-    w = p_follow(learner, CUES.index(cue), pooling, eyes_prior)
+    w = p_follow(learner, CUES.index(cue))
     nose = find_nose(img, face)
     L = pose_likelihood(img, face, sigma_px=sigma, jitter=tuple(rng.normal(0.0, sigma, 2)), nose=nose)
     exact = pose_likelihood(img, face, nose=nose)
@@ -325,7 +291,7 @@ def run_subject(subject: Subject) -> SubjectResult:
         face = env.base_face                      # the same instructor on every trial
         obs, *_ = env.step({"instructor": target})
         look, cue, w, pose, objects = perceive_and_look(obs["learner"], learner, colour_prior, sigma, rng,
-                                                        p["pooling"], p["look"], p["eyes_prior"])
+                                                        p["look"])
         # map the look (an index into the objects it saw, left to right) onto the scene's
         order = np.argsort([o.x for o in env.objects])
         scene_look = int(order[look]) if look < len(order) else -1

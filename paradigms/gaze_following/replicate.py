@@ -73,8 +73,7 @@ def demo(out: Path, seed: int = 0) -> None:
         target = int(rng.integers(env.n_objects))
         obs, *_ = env.step({"instructor": target})
         look, cue, w, _, objs = perceive_and_look(obs["learner"], learner, prior,
-                                                  acuity_sigma_px(18.0), rng, p["pooling"], p["look"],
-                                                  p["eyes_prior"])
+                                                  acuity_sigma_px(18.0), rng, p["look"])
         order = np.argsort([o.x for o in env.objects])
         env.step({"learner": int(order[look])})
         img = env.render().copy()

@@ -280,8 +280,7 @@ def make_learner(layout: Layout, stage: int | None, p: dict) -> Learner:
     forward = EgocentricForwardModel(body, N_ACTIONS, alpha=p["alpha_forward"])
     return Learner(layout.n_states, N_ACTIONS, len(layout.goals), forward, stage,
                    alpha_prior=p["alpha_prior"], action_selection=p["action_selection"],
-                   goal_space=layout.n_states, usable_evidence=p.get("usable_evidence", 1.0),
-                   gate=p.get("gate", "evidence"))
+                   goal_space=layout.n_states, **development.learner_options(p))
 
 
 def _env_seed(rng: np.random.Generator) -> int:

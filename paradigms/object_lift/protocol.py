@@ -90,7 +90,7 @@ SETTINGS = {
     "push_demos": Setting(20, parse_int(1, 1000), "classified pushes per direction"),
     # no schedule here: the protocol is the experience. Every term is always used (Eq. 5
     # and Eq. 9 as written); the stage is measured from what was learned
-    **{k: development.MODE_SETTINGS[k] for k in ("development", "usable_evidence")},
+    **{k: development.MODE_SETTINGS[k] for k in ("development", "prior_odds")},
 }
 
 MEASURES = (
@@ -232,7 +232,7 @@ def frames_for(env: ObjectLiftEnv, p: dict) -> tuple[Frame, Frame]:
 def new_learner(p: dict, stage: int | None) -> Learner:
     fwd = WatchedAndOwnForwardModel(N_BOX_STATES, p["max_actions"])
     return Learner(N_BOX_STATES, p["max_actions"], 1, fwd, stage,
-                   usable_evidence=p.get("usable_evidence", 1.0), gate="none")
+                   prior_odds=p.get("prior_odds", 1.0), gate="none")
 
 
 def run_subject(subject: Subject) -> SubjectResult:
