@@ -6,6 +6,7 @@ Bad input prints one line on stderr and exits with status 2; nothing is half-wri
 from __future__ import annotations
 
 import contextlib
+import csv
 import os
 import signal
 import sys
@@ -97,6 +98,10 @@ def _add_list(sub) -> None:
                         "with a name, that paradigm's settings with their defaults, ranges "
                         "and meanings. Example: infantsim list gaze_following")
     ls.add_argument("paradigm", nargs="?", metavar="PARADIGM")
+    ls.add_argument("--format", choices=("text", "md", "csv"), default="text",
+                    help="text (default); md or csv: only the table of the constants that "
+                    "shape the age curves, with their provenance (every paradigm's without "
+                    "PARADIGM: the README's table)")
 
 
 def _add_run(sub) -> None:
@@ -304,9 +309,28 @@ def list_paradigm(p) -> None:
     print("  settings (--set KEY=VALUE; default; accepts; meaning):")
     for k, st in p.settings.items():
         print(f"    {k} = {_show(st.default)}; {accepts(st.parse)}; {st.help}")
+    from .. import constants
+    print("\n".join(constants.text(registry.constants(p.name))))
+
+
+def list_constants(names: list[str], fmt: str) -> None:
+    """The constants of the named paradigms as a Markdown table (one, rows shared by
+    several paradigms once) or CSV (a row per paradigm and constant)."""
+    from .. import constants
+    tables = {n: registry.constants(n) for n in names}
+    if fmt == "md":
+        print("\n".join(constants.markdown(constants.grouped(tables))))
+        return
+    w = csv.DictWriter(sys.stdout, fieldnames=constants.COLUMNS, lineterminator="\n")
+    w.writeheader()
+    w.writerows(constants.records((n, c) for n, rows in tables.items() for c in rows))
 
 
 def cmd_list(args) -> int:
+    if args.format != "text":
+        list_constants([registry.get(args.paradigm).name] if args.paradigm
+                       else list(registry.paradigms()), args.format)
+        return 0
     if args.paradigm:
         list_paradigm(registry.get(args.paradigm))
         return 0

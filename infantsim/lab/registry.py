@@ -36,3 +36,21 @@ def get(name: str) -> Paradigm:
         known = ", ".join(table) or "none"
         raise InfantsimError(f"unknown paradigm {name!r}; known paradigms: {known}")
     return table[name]
+
+
+def constants_module(name: str):
+    """A paradigm's `constants` module, beside its protocol (None: it declares none)."""
+    module = _paradigms.modules()[name].rpartition(".")[0] + ".constants"
+    try:
+        return importlib.import_module(module)
+    except ModuleNotFoundError as e:
+        if e.name != module:
+            raise
+        return None
+
+
+def constants(name: str) -> list:
+    """One paradigm's table of constants (`infantsim.constants`)."""
+    from ..constants import paradigm_rows
+    return paradigm_rows(get(name), constants_module(name))
+

@@ -1,0 +1,65 @@
+"""Failed intent's constants and the provenance of its settings (`infantsim list
+failed_intent`). Values are read from the live modules; see `infantsim.constants`."""
+
+from __future__ import annotations
+
+from infantsim.constants import UNDECLARED, Constant
+
+from . import acts, experience, maturation, protocol
+
+SHARED = ("schedule", "learner", "timeline")
+
+# key -> (provenance, source or why[, changed_after_result]); README "Failed intent"
+SETTINGS = {
+    "familiar_acts": ("ours", "maturation: watched target acts and manipulations of each test "
+                      "toy before the test"),
+    "play_attempts": ("ours", "attempts in a response period without a goal"),
+    "play_target_rate": ("ours", "maturation: P(a play attempt is the target act)"),
+    "motor_noise": ("ours", "SD of the infant's keyframe positions (8 mm)"),
+    "threshold": ("ours", "P(target) above which the infant pursues it; the response is also "
+                  "scored over acts.THRESHOLDS"),
+    "own_tries": ("ours", "maturation: tries of each own program per test toy in play"),
+    "intent": ("published", "product: the per-step terms of Eq. 8 multiplied over the watched "
+               "steps, P(g) once (Shon et al. 2007, Eq. 8)"),
+    "adult_goal_rate": ("ours", "share of adults' everyday acts on objects that complete the "
+                        "object's act"),
+    "counterbalance": ("published", "the five toys in counterbalanced order (Meltzoff 1995)"),
+}
+
+
+def constants() -> list[Constant]:
+    e = experience
+    p = protocol.PARADIGM.parameters({}, protocol.PARADIGM.default_conditions[0])
+    learner, _ = e.new_learners(p)
+    world = ("24 states (3 hand x 2 part bins, held) until 5076e8e, changed after a test found "
+             "no age effect ('the generic 24-state world is learned by 6 months', issue 26)")
+    return [
+        Constant("experience.N_STATES", e.N_STATES, "ours", "the world's states: hand bins x "
+                 "part bins x held x quadrant around the site", True, world),
+        Constant("experience.HAND_BINS", e.HAND_BINS, "ours", "m, the hand's distance to the site",
+                 True, world),
+        Constant("experience.PART_BINS", e.PART_BINS, "ours",
+                 "m, the moved part's distance to the site", True, world),
+        Constant("new_learners: goal_space", learner.goal_prior.n_outcomes, "ours",
+                 "goals are object states, so P(g) is over every state; it sets when P(g) "
+                 "is used"),
+        Constant("new_learners: forward pseudocount", learner.forward.hist.alpha, "unknown",
+                 f"{UNDECLARED} (a literal in new_learners)"),
+        Constant("experience.N_ACTIONS", e.N_ACTIONS, "ours",
+                 "the hand moves towards the site, stays or moves away (every 0.1 s)"),
+        Constant("experience.POINT_NOISE", e.POINT_NOISE, "ours",
+                 "m, SD of seeing a body point; sets sigma_own of the Like-Me correspondence"),
+        Constant("experience.OWN_ARM", e.OWN_ARM, "unknown",
+                 f"{UNDECLARED}: the infant's upper arm and forearm (m)"),
+        Constant("experience.ADULT_ARM", e.ADULT_ARM, "unknown",
+                 f"{UNDECLARED}: the adult's upper arm and forearm (m)"),
+        Constant("acts.PERIOD", acts.PERIOD, "published",
+                 "s of response per toy: about 20 s (Meltzoff 1995)"),
+        Constant("acts grips (human, slip, infant)",
+                 (acts.HUMAN_GRIP, acts.SLIP_GRIP, acts.INFANT_GRIP), "unknown",
+                 f"{UNDECLARED} (N; a slip is a 3 N grip)"),
+        Constant("maturation.BINS", maturation.BINS, "ours",
+                 "maturation: bins of the hand's distance to the goal site"),
+        Constant("maturation.LIKE_ME", sorted(maturation.LIKE_ME), "ours",
+                 "maturation: goals are attributed only to a demonstrator labelled so"),
+    ]

@@ -1,0 +1,39 @@
+"""Gaze following's constants and the provenance of its settings (`infantsim list
+gaze_following`). Values are read from the live modules; see `infantsim.constants`."""
+
+from __future__ import annotations
+
+from infantsim.constants import UNDECLARED, Constant
+
+from . import protocol
+
+SHARED = ("schedule", "learner", "acuity", "timeline")
+B02, B05 = "Brooks & Meltzoff 2002", "Brooks & Meltzoff 2005"
+# README "Disagreements that remain (social)": chosen from a grid in a throwaway script
+GRID = ("chosen from a grid for how often the model's own age contrasts hold over seeds "
+        "0-9 (a quick Monte Carlo without images; the script was not kept, so it cannot be "
+        "rerun; no infant data)")
+
+# key -> (provenance, source or why[, changed_after_result]); README "Facial imitation and
+# gaze following"
+SETTINGS = {
+    "trials": ("published", f"4 trials, a looking score over them ({B05})"),
+    "n_objects": ("published", f"the adult turns to one of two toys ({B02})"),
+    "counterbalance": ("ours", "the target objects cycled over the trials"),
+    "pooling": ("calibrated", GRID, True),
+    "eyes_prior": ("calibrated", GRID, True),
+    "look": ("ours", "the first look drawn from P(target): probability matching, Eq. 5's "
+             "alternative to the MAP"),
+    "closed_turn_share": ("ours", "set before any result was seen (README)"),
+    "covered_turn_share": ("ours", "set before any result was seen (README)"),
+    "self_closed_share": ("calibrated", GRID, True),
+    "self_covered_share": ("calibrated", f"half of self_closed_share, {GRID}", True),
+    "self_experience": ("ours", "none: no training study"),
+}
+
+
+def constants() -> list[Constant]:
+    return [
+        Constant("protocol.HUE_BINS x SIZE_BINS", (protocol.HUE_BINS, protocol.SIZE_BINS),
+                 "unknown", f"{UNDECLARED}: bins of the learned prior over object features"),
+    ]
