@@ -156,9 +156,9 @@ def schedule() -> list[Constant]:
                  "share is ours (Karasik, Tamis-LeMonda & Adolph 2011)"),
         Constant("development.share(watched_goals)", "as watched_actions", "ours",
                  "a goal choice is seen at the end of a watched action"),
-        Constant("development._SLEEP", {f"{a:g} mo": h for a, h in d._SLEEP}, "published",
-                 "mean sleep hours (Galland, Taylor, Elder & Herbison 2012, Sleep Med Rev "
-                 "16:213), at the midpoints of their age bands"),
+        Constant("development._SLEEP", d._SLEEP, "published",
+                 "(age in months, mean hours of sleep) at the midpoints of the age bands of "
+                 "Galland, Taylor, Elder & Herbison (2012, Sleep Med Rev 16:213)"),
         Constant("development.PRENATAL_ACTIVE_HOURS", d.PRENATAL_ACTIVE_HOURS, "ours",
                  "active hours a day before birth"),
         Constant("development.EXPERIENCE_CV", d.EXPERIENCE_CV, "ours",
