@@ -212,6 +212,10 @@ def acuity() -> list[Constant]:
                  "the adult sits across a table (Brooks & Meltzoff 2002)"),
         Constant("perception.FACE_RADIUS_CM", p.FACE_RADIUS_CM, "ours",
                  "an adult head's half-width"),
+        Constant("acuity_sigma_px(face_radius_px)",
+                 inspect.signature(p.acuity_sigma_px).parameters["face_radius_px"].default,
+                 "unknown", f"{UNDECLARED}: the face radius in pixels that FACE_RADIUS_CM maps "
+                 "to (the renderer draws 30-44 px)"),
     ]
 
 
