@@ -98,11 +98,19 @@ def shared_setting(key: str) -> tuple | None:
     return SHARED_SETTINGS.get(f"{head}.*") if "." in key else None
 
 
-def settings_rows(settings: Mapping, own: Mapping, resolved: Mapping = {}) -> list[Constant]:
+@dataclass(frozen=True)
+class Derived:
+    """A setting's default that the paradigm derives (from its layout, its account)."""
+
+    value: Any
+
+
+def settings_rows(settings: Mapping, own: Mapping,
+                  resolved: Mapping | None = None) -> list[Constant]:
     """A row per setting at its default (a derived default as the paradigm resolves it):
     its provenance from the paradigm's own declarations (`own`), else the shared one, else
     unknown."""
-    rows = []
+    rows, resolved = [], resolved or {}
     for key, st in settings.items():
         decl = own.get(key) or shared_setting(key) or ("unknown", UNDECLARED, False)
         prov, source, changed = (tuple(decl) + (False,))[:3]
@@ -113,17 +121,7 @@ def settings_rows(settings: Mapping, own: Mapping, resolved: Mapping = {}) -> li
     return rows
 
 
-@dataclass(frozen=True)
-class Derived:
-    """A setting's default that the paradigm derives (from its layout, its account)."""
-
-    value: Any
-
-
 # ---- shared constants ------------------------------------------------------------------
-_D = "infantsim/development.py"
-
-
 def _ramp(kind: str) -> tuple[float, float, float]:
     """(onset, age at full share, full share) of a linear ramp in `development.share`, read
     off the live function at two ages inside the ramp."""

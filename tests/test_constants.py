@@ -130,9 +130,11 @@ def test_list_paradigm_shows_the_section(cli):
 def test_list_csv_is_the_table(cli):
     status, out, _ = cli("list", "failed_intent", "--format", "csv")
     got = list(csv.DictReader(io.StringIO(out)))
-    assert status == 0 and [r["name"] for r in got] == [c.name for c in registry.constants("failed_intent")]
+    names = [c.name for c in registry.constants("failed_intent")]
+    assert status == 0 and [r["name"] for r in got] == names
     assert {r["paradigm"] for r in got} == {"failed_intent"}
-    assert next(r for r in got if r["name"] == "experience.N_STATES")["changed_after_result"] == "yes"
+    states = next(r for r in got if r["name"] == "experience.N_STATES")
+    assert states["changed_after_result"] == "yes"
 
 
 def test_the_readme_table_is_what_the_command_generates(cli):
@@ -143,4 +145,4 @@ def test_the_readme_table_is_what_the_command_generates(cli):
     status, out, _ = cli("list", "--format", "md")
     assert status == 0
     assert block == out, ("the README's table of constants differs from `infantsim list "
-                          "--format md`: paste its output after the marker")
+                          "--format md`: replace the table after the marker with its output")
