@@ -96,7 +96,8 @@ def _add_list(sub) -> None:
     ls = sub.add_parser("list", help="show every paradigm, or one in full",
                         description="Every paradigm with its conditions, ages and measures; "
                         "with a name, that paradigm's settings with their defaults, ranges "
-                        "and meanings. Example: infantsim list gaze_following")
+                        "and meanings, and the constants that shape its results with their "
+                        "provenance. Example: infantsim list gaze_following")
     ls.add_argument("paradigm", nargs="?", metavar="PARADIGM")
     ls.add_argument("--format", choices=("text", "md", "csv"), default="text",
                     help="text (default); md or csv: only the table of the constants that "
@@ -284,8 +285,9 @@ def _show(value) -> str:
 
 
 def list_paradigm(p) -> None:
-    """One paradigm in full: its conditions and what each manipulates, its measures, and
-    every setting with its default, what it accepts and what it means."""
+    """One paradigm in full: its conditions and what each manipulates, its measures,
+    every setting with its default, what it accepts and what it means, and the constants
+    that shape its results with their provenance (`infantsim.constants`)."""
     from ..protocol import accepts
     print(f"{p.name}: {p.title}")
     print(f"  reference:  {p.reference}")
@@ -323,7 +325,9 @@ def list_constants(names: list[str], fmt: str) -> None:
         return
     w = csv.DictWriter(sys.stdout, fieldnames=constants.COLUMNS, lineterminator="\n")
     w.writeheader()
-    w.writerows(constants.records((n, c) for n, rows in tables.items() for c in rows))
+    from ..records import safe_cell
+    w.writerows({k: safe_cell(v) for k, v in r.items()}
+                for r in constants.records((n, c) for n, rows in tables.items() for c in rows))
 
 
 def cmd_list(args) -> int:
