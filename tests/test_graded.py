@@ -119,3 +119,30 @@ def test_whole_term_gates_stay_beside_the_graded_one():
         _learner(gate="threshold")
     with pytest.raises(Exception, match="prior_odds"):
         _learner(prior_odds=-1)
+
+
+@pytest.mark.parametrize("paradigm, condition, age, measure", [
+    ("gaze_following", "eyes_closed", 9.0, "p_follow"),
+    pytest.param("facial_imitation", "associative", 0.69, "matching_contrast", marks=pytest.mark.xfail(
+        strict=True, reason="a disagreement with issue 26, reported: the newborn's Eq. 5 MAP is "
+        "set by its forward model, and the timeline gates only the prior model's weight")),
+])
+def test_maturation_gates_the_terms_in_gaze_and_facial_imitation(paradigm, condition, age, measure):
+    """Maturation does what its name says in every paradigm: the timeline, not what was
+    learned, decides how far a term is used, so the same infants (same seeds) differ."""
+    from infantsim.lab.runner import batch
+    runs = [batch(paradigm, 3, 0, [age], [condition], 1, development=d)[0].sort_values("subject")
+            for d in ("experience", "maturation")]
+    assert not np.allclose(runs[0][measure].to_numpy(), runs[1][measure].to_numpy())
+
+
+def test_no_paradigm_keeps_an_inference_rule_of_its_own():
+    """Whether a term is used is decided in the Learner only: no paradigm computes a
+    marginal likelihood or reads raw counts to decide what to expect."""
+    import re
+    from pathlib import Path
+    root = Path(__file__).resolve().parent.parent / "paradigms"
+    rule = re.compile(r"\b(betaln|gammaln|lgamma|expit|prior_counts|usable_evidence)\b")
+    found = [f"{p.relative_to(root)}:{i}" for p in root.rglob("*.py") if p.name != "constants.py"
+             for i, line in enumerate(p.read_text().splitlines(), 1) if rule.search(line)]
+    assert not found, found

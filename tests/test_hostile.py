@@ -38,7 +38,7 @@ def test_names_too_long_for_the_file_system(cli, tmp_path):
     ("imitation_trials", 10**12), ("demos", f"{10**12},1,1"), ("max_steps", 10**12),
 ])
 def test_maze_counts_are_bounded(cli, tmp_path, key, value):
-    extra = ["--set", "development=maturation"] if key in ("goal_observations", "babbling_steps",
+    extra = ["--set", "protocol=paper"] if key in ("goal_observations", "babbling_steps",
                                                           "demos") else []
     err = refused(cli, *run(tmp_path / "o", "--set", f"{key}={value}", *extra))
     assert "between" in err

@@ -1,7 +1,8 @@
 """The maze-world results the foundation issue asks for, from the simulation itself.
 
-These run the paper's protocol (500 babbling steps, 10 demonstrations) under the paper's
-age timeline, `development=maturation`: its stepped results must still hold. The
+These run the paper's protocol (500 babbling steps, 10 demonstrations, `protocol=paper`)
+under the paper's age timeline, `development=maturation`: its stepped results must still
+hold. The
 development-from-experience results are in test_development.py."""
 
 from pathlib import Path
@@ -20,6 +21,7 @@ DATA = Path(__file__).parent / "data"
 def batch(ages, n=30, seed=1, **sets):
     """The paper's protocol: each age's measures as arrays."""
     sets.setdefault("development", "maturation")
+    sets.setdefault("protocol", "paper")
     df = infants("maze_world", n, ages, seed=seed, **sets)
     return {a: {m: df.loc[df.age_months == a, m].to_numpy(dtype=float)
                 for m in registry.get("maze_world").measures} for a in ages}

@@ -246,13 +246,14 @@ MAZE_SETTINGS = {
     "bip_beta": st.sampled_from(["0", "2"]),
     "bip_gamma": st.sampled_from(["0", "0.25", "1"]),
     "demos": st.sampled_from(["0,0,0", "1,0,2", "3,4,3"]),
-    "development": st.just("maturation"),      # the protocol's amounts are maturation's
+    "development": st.just("maturation"),
+    "protocol": st.just("paper"),              # the paper's amounts need its protocol
 }
 maze_settings = st.fixed_dictionaries(MAZE_SETTINGS)
 experience_settings = st.fixed_dictionaries({
     **{k: v for k, v in MAZE_SETTINGS.items()
-       if k not in ("babbling_steps", "goal_observations", "demos", "development")},
-    "gate": st.sampled_from(["evidence", "none"]),
+       if k not in ("babbling_steps", "goal_observations", "demos", "development", "protocol")},
+    "gate": st.sampled_from(["bayes", "evidence", "none"]),
     "usable_evidence": st.sampled_from(["0", "1", "1000"]),
     **{f"experience.{k}": st.sampled_from(["0", "0.05", "0.3"])
        for k in ("babbling", "watched_actions", "object_play", "watched_goals")},

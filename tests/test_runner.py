@@ -67,7 +67,7 @@ def test_missing_dask_is_a_clear_error(cli, tmp_path, monkeypatch):
 
 # ---- several paradigms in one run ----------------------------------------------------
 TWO = ["run", "gaze_following", "maze_world", "--age", "12", "--seed", "3", "--no-progress",
-       "--set", "maze_world.development=maturation"]
+       "--set", "maze_world.development=maturation", "--set", "maze_world.protocol=paper"]
 
 
 def test_paradigms_sharing_the_pool_write_what_they_write_one_by_one(cli, tmp_path):
@@ -132,10 +132,11 @@ def test_a_paradigm_that_cannot_start_leaves_no_parts_of_the_others(cli, tmp_pat
 
 
 # ---- resuming ----------------------------------------------------------------------
-# the paper's protocol (maturation) keeps subjects quick: these tests are about stopping
+# the paper's protocol keeps subjects quick: these tests are about stopping
 N = 120
 ARGS = ["run", "maze_world", "--subjects", str(N), "--age", "18", "--seed", "4",
-        "--workers", "2", "--no-progress", "--set", "development=maturation"]
+        "--workers", "2", "--no-progress", "--set", "development=maturation",
+        "--set", "protocol=paper"]
 
 
 @pytest.fixture(scope="module")

@@ -85,6 +85,10 @@ SETTINGS = {
     "imitation_trials": Setting(1, parse_int(1, 1000), "imitation trials per goal"),
     "intent_trials": Setting(10, parse_int(1, 10_000), "instructor trajectories for intent inference"),
     "epsilon": Setting(0.1, parse_float(0.0, 1.0), "the instructor's lapse rate"),
+    "protocol": Setting("schedule", parse_choice("schedule", "paper"),
+                        "schedule: the infant lives its age of the shared experience schedule, "
+                        "under either account; paper: the paper's fixed amounts (babbling_steps, "
+                        "demos, goal_observations) at every age"),
     "babbling_arena": Setting("open", parse_choice("open", "maze"),
                               "where the body babbles: an open field or the maze"),
     "action_selection": Setting("map", parse_choice("map", "sample"),
@@ -216,8 +220,8 @@ def _warn_far_goals(layout: Layout, spec: str, max_steps: int) -> None:
             f"max_steps {max_steps}: no trajectory can reach it; raise --set max_steps"), stacklevel=2)
 
 
-# the paper's protocol (maturation and `replicate`): its amounts of experience, which the
-# schedule sets from experience (None: the layout's demonstrations)
+# the paper's protocol (`--set protocol=paper` and `replicate`): its amounts of experience,
+# which the schedule sets otherwise (None: the layout's demonstrations)
 PROTOCOL = {"babbling_steps": 500, "demos": None, "goal_observations": 100}
 
 
@@ -225,10 +229,10 @@ def resolve(params: dict) -> dict:
     """Load the layout, fill derived defaults and check that everything fits together."""
     p = dict(params)
     set_here = [key for key in PROTOCOL if p[key] is not None]
-    if development.is_experience(p) and set_here:
+    if p["protocol"] != "paper" and set_here:
         raise InfantsimError(
             f"--set {set_here[0]} sets the paper's protocol, which runs with "
-            "--set development=maturation; from experience the amounts come from the "
+            "--set protocol=paper; on the schedule the amounts come from the "
             "schedule: scale them with --set experience.KIND=FACTOR")
     for key, default in PROTOCOL.items():
         if p[key] is None and default is not None:
@@ -263,7 +267,7 @@ def resolve(params: dict) -> dict:
         gp = [x / sum(gp) for x in gp]
     p["goal_prior"] = gp
     runs = p["imitation_trials"] * k + p["intent_trials"] + (
-        0 if development.is_experience(p) else sum(p["demos"]))
+        0 if p["protocol"] != "paper" else sum(p["demos"]))
     if runs * p["max_steps"] > MAX_TRAJECTORY_STEPS:
         raise InfantsimError(f"--set max_steps: {runs:,} trajectories (imitation_trials x goals + "
                              f"intent_trials + demos) of up to {p['max_steps']:,} steps are more "
@@ -397,15 +401,15 @@ def train(p: dict, stage: int, rng: np.random.Generator):
     return learner, env, instructor, trials
 
 
-def live(p: dict, age: float, rng: np.random.Generator):
-    """Development from experience: the infant lives `age` months of the schedule, month
-    by month. Babbling is own commands in the open field (or the maze); a watched action
+def live(p: dict, age: float, rng: np.random.Generator, stage: int | None = None):
+    """The infant lives `age` months of the schedule, month by month (under maturation,
+    `stage` gates its terms; the experience is the same). Babbling is own commands in the open field (or the maze); a watched action
     is one instructor trajectory towards a goal the instructor chose by its P(g),
     labelled by the goal cell it was seen to end on; a watched goal choice is one count
     of P(g). The maze has no objects, so object play adds nothing here. Returns
     (learner, env, instructor, trials, development columns)."""
     layout = _layout(p["layout"])
-    learner = make_learner(layout, None, p)
+    learner = make_learner(layout, stage, p)
     env = MazeWorldEnv(layout, p["p_success"], max_cycles=p["max_steps"])
     instructor = ShortestPathInstructor(layout, p["epsilon"])
     marks, trials = development.Milestones(), []
@@ -418,7 +422,7 @@ def live(p: dict, age: float, rng: np.random.Generator):
         trials.append({"phase": "development", "age_months": month_end,
                        **{f"n_{kind}": n for kind, n in got.items()},
                        **{f"evidence_{t}": e for t, e in learner.evidence().items()}})
-    return learner, env, instructor, trials, marks.record(learner)
+    return learner, env, instructor, trials, (marks.record(learner) if stage is None else {})
 
 
 @functools.lru_cache(maxsize=32)
@@ -437,10 +441,12 @@ def run_subject(subject: Subject) -> SubjectResult:
         # its own stream for tie-breaks, so the trajectories are those of the greedy run
         bip_rng = np.random.default_rng(np.random.SeedSequence(subject.seed, spawn_key=(1,)))
     bip_ok = {"M1": 0, "M2": 0}
-    if development.is_experience(p):
-        learner, env, instructor, trials, dev = live(p, subject.age_months, rng)
-    else:
+    if p["protocol"] == "paper":
         (learner, env, instructor, trials), dev = train(p, subject.stage, rng), {}
+        if development.is_experience(p):
+            dev = development.Milestones().record(learner)
+    else:
+        learner, env, instructor, trials, dev = live(p, subject.age_months, rng, subject.stage)
     layout = env.layout
 
     reached, steps = [], []
