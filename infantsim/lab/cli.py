@@ -6,6 +6,7 @@ Bad input prints one line on stderr and exits with status 2; nothing is half-wri
 from __future__ import annotations
 
 import contextlib
+import csv
 import os
 import signal
 import sys
@@ -95,8 +96,13 @@ def _add_list(sub) -> None:
     ls = sub.add_parser("list", help="show every paradigm, or one in full",
                         description="Every paradigm with its conditions, ages and measures; "
                         "with a name, that paradigm's settings with their defaults, ranges "
-                        "and meanings. Example: infantsim list gaze_following")
+                        "and meanings, and the constants that shape its results with their "
+                        "provenance. Example: infantsim list gaze_following")
     ls.add_argument("paradigm", nargs="?", metavar="PARADIGM")
+    ls.add_argument("--format", choices=("text", "md", "csv"), default="text",
+                    help="text (default); md or csv: only the table of the constants that "
+                    "shape the age curves, with their provenance (every paradigm's without "
+                    "PARADIGM: the README's table)")
 
 
 def _add_run(sub) -> None:
@@ -279,8 +285,9 @@ def _show(value) -> str:
 
 
 def list_paradigm(p) -> None:
-    """One paradigm in full: its conditions and what each manipulates, its measures, and
-    every setting with its default, what it accepts and what it means."""
+    """One paradigm in full: its conditions and what each manipulates, its measures,
+    every setting with its default, what it accepts and what it means, and the constants
+    that shape its results with their provenance (`infantsim.constants`)."""
     from ..protocol import accepts
     print(f"{p.name}: {p.title}")
     print(f"  reference:  {p.reference}")
@@ -304,9 +311,30 @@ def list_paradigm(p) -> None:
     print("  settings (--set KEY=VALUE; default; accepts; meaning):")
     for k, st in p.settings.items():
         print(f"    {k} = {_show(st.default)}; {accepts(st.parse)}; {st.help}")
+    from .. import constants
+    print("\n".join(constants.text(registry.constants(p.name))))
+
+
+def list_constants(names: list[str], fmt: str) -> None:
+    """The constants of the named paradigms as a Markdown table (one, rows shared by
+    several paradigms once) or CSV (a row per paradigm and constant)."""
+    from .. import constants
+    tables = {n: registry.constants(n) for n in names}
+    if fmt == "md":
+        print("\n".join(constants.markdown(constants.grouped(tables))))
+        return
+    w = csv.DictWriter(sys.stdout, fieldnames=constants.COLUMNS, lineterminator="\n")
+    w.writeheader()
+    from ..records import safe_cell
+    w.writerows({k: safe_cell(v) for k, v in r.items()}
+                for r in constants.records((n, c) for n, rows in tables.items() for c in rows))
 
 
 def cmd_list(args) -> int:
+    if args.format != "text":
+        list_constants([registry.get(args.paradigm).name] if args.paradigm
+                       else list(registry.paradigms()), args.format)
+        return 0
     if args.paradigm:
         list_paradigm(registry.get(args.paradigm))
         return 0
