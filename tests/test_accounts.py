@@ -91,10 +91,7 @@ def test_a_paradigm_with_no_published_data_says_so():
 
 
 # ---- through the CLI: the accounts run beside the main run --------------------------
-# `gate=bayes` lands with the lead's Learner; until then the graded account runs with
-# `gate=none`, an existing value, so that all three accounts run here
-TODAY = (Account("experience (graded)", "graded", {"development": "experience", "gate": "none"}),
-         accounts.ACCOUNTS[1], accounts.ACCOUNTS[2])
+TODAY = accounts.ACCOUNTS      # graded (the default, gate=bayes), threshold, maturation
 
 
 SMALL = ["--workers", "1", "--no-progress", "--seed", "2"]
@@ -125,7 +122,7 @@ def test_report_shows_the_accounts_table_for_maze_failed_intent_and_gaze(cli, ba
     for p in ("maze_world", "failed_intent", "gaze_following"):
         assert "Accounts against the infant data" in _section(md, p), p
     fi = _section(md, "failed_intent")
-    for name in ("experience (graded)", "experience (threshold) (default)", "maturation"):
+    for name in ("experience (graded) (default)", "experience (threshold)", "maturation"):
         assert f"| {name} |" in fi
     assert "log-likelihood of the published cell means" in fi
     assert "RMSE only" in _section(md, "gaze_following")
@@ -152,10 +149,10 @@ def test_the_table_reads_the_account_records_which_are_paired(battery):
     from infantsim.records import load_paradigm
     man = json.loads((battery / "failed_intent" / "manifest.json").read_text())
     entries = {e["name"]: e for e in man["accounts"]}
-    assert entries["experience (threshold)"]["records"] == "."
+    assert entries["experience (graded)"]["records"] == "."        # the default: the main run
     assert [e["name"] for e in man["accounts"]] == [a.name for a in TODAY]
     main = pd.read_csv(battery / "failed_intent" / "subjects.csv")
-    for name in ("experience (graded)", "maturation"):
+    for name in ("experience (threshold)", "maturation"):
         folder = battery / "failed_intent" / entries[name]["records"]
         other = pd.read_csv(folder / "subjects.csv")
         assert list(other.subject) == list(main.subject) and list(other.seed) == list(main.seed)
@@ -190,19 +187,20 @@ def test_account_runs_resume_and_refuse_like_the_main_run(cli, tmp_path, monkeyp
     args = ["run", "gaze_following", "--age", "12", "--subjects", "1", "--condition", "eyes_open",
             "eyes_closed", "--out", out, *SMALL]
     assert cli(*args)[0] == 0
-    graded = out / "gaze_following.accounts" / "graded" / "gaze_following"
-    man = json.loads((graded / "manifest.json").read_text())
-    assert man["account"] == "experience (graded)" and set(man["files"]) == {"subjects.csv", "trials.csv"}
-    assert all(p["gate"] == "none" for p in man["params"].values())
+    threshold = out / "gaze_following.accounts" / "threshold" / "gaze_following"
+    man = json.loads((threshold / "manifest.json").read_text())
+    assert man["account"] == "experience (threshold)"
+    assert set(man["files"]) == {"subjects.csv", "trials.csv"}
+    assert all(p["gate"] == "evidence" for p in man["params"].values())
     st, _, err = cli(*args)
-    assert st == 0 and "gaze_following (experience (graded)): all 2 subjects are already" in err
+    assert st == 0 and "gaze_following (experience (threshold)): all 2 subjects are already" in err
     # another definition of an account is another run: refused without --overwrite
-    changed = Account("experience (graded)", "graded", {"development": "experience", "gate": "none",
-                                                         "usable_evidence": "2"})
-    monkeypatch.setattr(accounts, "ACCOUNTS", (changed,) + TODAY[1:])
+    changed = Account("experience (threshold)", "threshold", {"development": "experience",
+                                                               "gate": "evidence", "usable_evidence": "2"})
+    monkeypatch.setattr(accounts, "ACCOUNTS", (TODAY[0], changed, TODAY[2]))
     st, _, err = cli(*args)
     assert st == 2 and "usable_evidence=2" in err and "--overwrite" in err
     monkeypatch.setattr(accounts, "ACCOUNTS", TODAY)
-    (out / "gaze_following.accounts" / "graded" / "notes.txt").write_text("mine")
+    (out / "gaze_following.accounts" / "threshold" / "notes.txt").write_text("mine")
     st, _, err = cli(*args)
     assert st == 2 and "notes.txt" in err and "not infantsim's" in err
