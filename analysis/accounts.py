@@ -307,7 +307,8 @@ def account_table(folder: Path, manifest: Mapping, subjects: pd.DataFrame) -> di
                                     manifest.get("params") or {}) | {"accounts": []}
         return {"rows": [], "cells": [], "unused": unused, "likelihood": False, "default": default,
                 "accounts": [], "note": "the accounts were not run with this run (its manifest "
-                "lists none); run `infantsim run` again with this version"}
+                "lists none: --no-accounts, or an earlier version); run the same `infantsim run` "
+                "command without --no-accounts"}
     records, skipped = {}, []
     main = subjects
     for e in entries:

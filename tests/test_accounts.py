@@ -171,11 +171,11 @@ def test_the_table_reads_the_account_records_which_are_paired(battery):
 def test_main_records_are_the_same_bytes_with_or_without_the_accounts(cli, tmp_path, monkeypatch):
     args = ["run", "gaze_following", "--age", "12", "--subjects", "1", "--condition", "eyes_open",
             "eyes_closed", *SMALL]
-    monkeypatch.setattr(accounts, "ACCOUNTS", TODAY)
     assert cli(*args, "--out", tmp_path / "with")[0] == 0
-    monkeypatch.setattr(accounts, "ACCOUNTS", ())
-    assert cli(*args, "--out", tmp_path / "without")[0] == 0
+    assert (tmp_path / "with" / "gaze_following.accounts" / "maturation").is_dir()
+    assert cli(*args, "--out", tmp_path / "without", "--no-accounts")[0] == 0
     assert not (tmp_path / "without" / "gaze_following.accounts").exists()
+    assert "not run with this run" in (tmp_path / "without" / "report.md").read_text()
     for f in ("subjects.csv", "trials.csv"):
         assert ((tmp_path / "with" / "gaze_following" / f).read_bytes()
                 == (tmp_path / "without" / "gaze_following" / f).read_bytes())

@@ -139,6 +139,9 @@ def _add_run(sub) -> None:
                    help="format of the full report written to OUT/report.EXT (csv: OUT/tables/); "
                    "a short summary is printed")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.add_argument("--no-accounts", action="store_true",
+                   help="do not also run the other accounts of development (experience graded, "
+                   "threshold, maturation) for the report's accounts table")
 
 
 def _add_init(sub) -> None:
@@ -392,7 +395,7 @@ def _study_args(args):
     s = study.load(Path(args.paradigms[0]))
     s["out"] = args.out if args.out is not None else _study_out(Path(args.paradigms[0]), s["out"])
     new = _build().parse_args(study.to_argv(s))
-    for k in ("backend", "scheduler", "format", "no_progress", "overwrite"):
+    for k in ("backend", "scheduler", "format", "no_progress", "overwrite", "no_accounts"):
         setattr(new, k, getattr(args, k))
     if args.workers is not None:
         new.workers = args.workers
@@ -516,7 +519,8 @@ def cmd_run(args) -> int:
         }
         # the other accounts' runs go first, so that their records are written when the
         # main run's summary and report read them
-        jobs += _account_jobs(args, out, p, n, sets[p.name], timeline, caps, subjects, manifest)
+        if not args.no_accounts:
+            jobs += _account_jobs(args, out, p, n, sets[p.name], timeline, caps, subjects, manifest)
         jobs.append((p, subjects, manifest, out))
     if (out / "manifest.json").is_file():       # checked before its lock file is made there
         raise InfantsimError(f"--out {out} is one paradigm's results folder; give the folder "
