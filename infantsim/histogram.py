@@ -15,11 +15,14 @@ however many frames they last (`runs`), so the criterion does not depend on how 
 paradigm samples its stream.
 
 Whether a condition carries information (`informative`) is a Bayesian model comparison
-of what it has seen: its own Dirichlet(alpha) distribution (the histogram's own prior)
-against a null that ignores the condition, the pooled distribution over all conditions
-(or the uniform, for a histogram of one condition). Both marginal likelihoods are read
-with the counts scaled to effective observations (a power likelihood), for the reason
-above.
+of what it has seen, the hierarchical Dirichlet-multinomial test of whether a context
+differs from the population (Kemp, Perfors & Tenenbaum 2007, Dev Sci 10:307): H1, the
+condition has a distribution of its own, a Dirichlet draw around the null's with the
+histogram's own total pseudocount K alpha; H0, it is the null's, the pooled distribution
+over all conditions (the uniform, for a histogram of one condition, where H1 is the
+histogram's own Dirichlet(alpha)). Both marginal likelihoods are read with the counts
+scaled to effective observations (a power likelihood), for the reason above. A
+condition never seen predicts the null's distribution under both.
 """
 
 from __future__ import annotations
@@ -72,7 +75,7 @@ class SparseHistogram:
     """
 
     __slots__ = ("n_outcomes", "alpha", "_rows", "_totals", "_frozen", "_effective", "version",
-                 "_pooled", "_raw", "_cache", "_cached_at")
+                 "_pooled", "_pooled_total", "_cache", "_cached_at", "_eff")
 
     def __init__(self, n_outcomes: int, alpha: float = 1.0):
         if int(n_outcomes) < 1:
@@ -87,7 +90,8 @@ class SparseHistogram:
         self._effective = 0.0        # effective observations, for `evidence`
         self.version = 0             # counts learning events, for readers' caches
         self._pooled: dict[int, float] = {}   # counts per outcome over all conditions
-        self._raw = 0.0              # all counts (weights), for the effective share
+        self._pooled_total = 0.0     # effective observations over all conditions
+        self._eff: dict[int, dict[int, float]] = {}   # effective observations per pair
         self._cache: dict = {}       # model-comparison reads, valid at `_cached_at`
         self._cached_at = -1
 
@@ -98,9 +102,12 @@ class SparseHistogram:
         effective observations it is (default: its weight)."""
         self._frozen = None
         self.version += 1
-        self._effective += weight if effective is None else effective
-        self._raw += weight
-        self._pooled[outcome] = self._pooled.get(outcome, 0.0) + weight
+        e = weight if effective is None else effective
+        self._effective += e
+        er = self._eff.setdefault(condition, {})
+        er[outcome] = er.get(outcome, 0.0) + e
+        self._pooled[outcome] = self._pooled.get(outcome, 0.0) + e
+        self._pooled_total += e
         row = self._rows.get(condition)
         if row is None:
             row = self._rows[condition] = {}
@@ -127,16 +134,23 @@ class SparseHistogram:
         keys, inverse = np.unique(c * self.n_outcomes + o, return_inverse=True)
         sums = np.bincount(inverse, weights=w)
         conds, outs = np.divmod(keys, self.n_outcomes)
-        rows, totals, pooled = self._rows, self._totals, self._pooled
-        self._raw += float(w.sum())
+        rows, totals, pooled, eff = self._rows, self._totals, self._pooled, self._eff
+        total = float(w.sum())
+        # a batch's effective observations are shared among its conditions by their counts
+        share = 1.0 if effective is None or total <= 0.0 else float(effective) / total
         for ci, oi, wi in zip(conds.tolist(), outs.tolist(), sums.tolist()):
-            pooled[oi] = pooled.get(oi, 0.0) + wi
             row = rows.get(ci)
             if row is None:
                 row = rows[ci] = {}
                 totals[ci] = 0.0
             row[oi] = row.get(oi, 0.0) + wi
             totals[ci] += wi
+            er = eff.get(ci)
+            if er is None:
+                er = eff[ci] = {}
+            er[oi] = er.get(oi, 0.0) + wi * share
+            pooled[oi] = pooled.get(oi, 0.0) + wi * share
+        self._pooled_total += total * share
 
     # ---- reading --------------------------------------------------------------------
     def count(self, condition: int, outcome: int) -> float:
@@ -277,16 +291,17 @@ class SparseHistogram:
 
     def null_probs(self, null: str = "pooled") -> list[float]:
         """The null model's P(o), which ignores the condition: "pooled", the posterior mean
-        of one Dirichlet(alpha) over the counts of all conditions, (N_o + alpha) / (N +
-        alpha K); or "uniform", 1/K. Cached until the next learning event."""
+        of one Dirichlet(alpha) over the effective observations of all conditions,
+        (N_o + alpha) / (N + alpha K); or "uniform", 1/K. Cached until the next learning
+        event."""
         cache = self._cached()
         q = cache.get(("null", null))
         if q is None:
             k = self.n_outcomes
-            if null == "uniform" or self._raw <= 0.0:
+            if null == "uniform" or self._pooled_total <= 0.0:
                 q = [1.0 / k] * k
             elif null == "pooled":
-                denom = self._raw + self.alpha * k
+                denom = self._pooled_total + self.alpha * k
                 q = [(self._pooled.get(o, 0.0) + self.alpha) / denom for o in range(k)]
             else:
                 raise InfantsimError(f"null must be 'pooled' or 'uniform', got {null!r}")
@@ -295,16 +310,17 @@ class SparseHistogram:
 
     def informative(self, condition: int, log_odds: float = 0.0, null: str = "pooled") -> float:
         """P(H1 | what condition c has seen): the posterior probability that c has a
-        distribution of its own, theta_c ~ Dirichlet(alpha) (H1), rather than the null's
-        (H0, `null_probs`), at prior log odds `log_odds` for H1:
+        distribution of its own, theta_c ~ Dirichlet(K alpha q) (H1), rather than the
+        null's q (H0, `null_probs`), at prior log odds `log_odds` for H1:
 
             log P(n_c | H1) = lgamma(K alpha) - lgamma(K alpha + N_c)
-                              + sum_o [lgamma(alpha + n_co) - lgamma(alpha)]
+                              + sum_o [lgamma(K alpha q_o + n_co) - lgamma(K alpha q_o)]
             log P(n_c | H0) = sum_o n_co log q_o
 
-        with the counts scaled to effective observations (`evidence`'s count over all
-        counts). A condition never seen has its prior probability; with alpha = 0 H1 is
-        improper and the condition's own distribution is taken (1.0)."""
+        with n the condition's effective observations of each outcome (a batch's
+        effective observations are shared among its pairs by their counts). A condition never seen has its prior probability (both models predict q
+        for it); with alpha = 0 H1 is improper and the condition's own distribution is
+        taken (1.0)."""
         cache = self._cached()
         key = (condition, log_odds, null)
         w = cache.get(key)
@@ -317,21 +333,53 @@ class SparseHistogram:
             w = 1.0
         else:
             q = self.null_probs(null)
-            rho = self._effective / self._raw if self._raw > 0.0 else 1.0
-            a, ka = self.alpha, self.alpha * self.n_outcomes
-            la = lgamma(a)
-            l1 = lgamma(ka) - lgamma(ka + rho * self._totals[condition])
+            ka = self.alpha * self.n_outcomes
+            er = self._eff[condition]
+            l1 = lgamma(ka) - lgamma(ka + sum(er.values()))
             l0 = 0.0
-            for o, n in row.items():
-                x = rho * n
-                l1 += lgamma(a + x) - la
+            for o, x in er.items():
+                a = ka * q[o]
+                l1 += lgamma(a + x) - lgamma(a)
                 l0 += x * math.log(q[o])
             w = _expit(log_odds + l1 - l0)
         cache[key] = w
         return w
 
+    def centred(self, condition: int, outcome: int, null: str = "pooled") -> float:
+        """P(o | c) under H1 of `informative`: (n_co + K alpha q_o) / (N_c + K alpha), the
+        condition's counts shrunk towards the null's q (with the uniform null, `prob`)."""
+        q = self.null_probs(null)[outcome]
+        ka, n = self.alpha * self.n_outcomes, self._totals.get(condition, 0.0)
+        return q if n + ka <= 0.0 else (self.count(condition, outcome) + ka * q) / (n + ka)
+
+    def centred_row(self, condition: int, null: str = "pooled") -> list[float]:
+        """`centred` for every outcome, as a list (for small supports)."""
+        q = self.null_probs(null)
+        ka, n = self.alpha * self.n_outcomes, self._totals.get(condition, 0.0)
+        if n + ka <= 0.0:
+            return list(q)
+        row = self._rows.get(condition, {})
+        return [(row.get(o, 0.0) + ka * x) / (n + ka) for o, x in enumerate(q)]
+
+    def centred_at(self, conditions, outcomes, null: str = "pooled") -> np.ndarray:
+        """`centred` for arrays of pairs at once."""
+        c = np.asarray(conditions, dtype=np.int64)
+        o = np.asarray(outcomes, dtype=np.int64)
+        c, o = np.broadcast_arrays(c, o)
+        keys, inverse = np.unique(c, return_inverse=True)
+        n = np.array([self._totals.get(k, 0.0) for k in keys.tolist()])[inverse].reshape(c.shape)
+        q = np.asarray(self.null_probs(null))[o]
+        ka = self.alpha * self.n_outcomes
+        count = (self.probs_at(c, o) * (n + ka) - self.alpha) if ka > 0 else None
+        if count is None:       # alpha = 0: the counts themselves
+            count = np.array([self.count(a, b) for a, b in zip(c.ravel().tolist(), o.ravel().tolist())]
+                             ).reshape(c.shape)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            p = (np.where(n > 0.0, count, 0.0) + ka * q) / (n + ka)
+        return np.where(n + ka > 0.0, p, q)
+
     def pooled_count(self, outcome: int) -> float:
-        """The count of an outcome over all conditions."""
+        """The effective observations of an outcome over all conditions."""
         return self._pooled.get(outcome, 0.0)
 
     def informative_at(self, conditions, log_odds: float = 0.0, null: str = "pooled") -> np.ndarray:

@@ -13,16 +13,19 @@ Two accounts of development, one algorithm:
   always learns all four components, and how far it uses each is graded by Bayes
   (`gate="bayes"`, the default). For every condition c of a term (a state and goal of
   the prior model, a goal of the state model...), `SparseHistogram.informative` gives
-  the posterior probability w_c that c has a distribution of its own, against a null
-  that ignores c (pooled over all conditions; uniform for the goal prior, which has one
+  the posterior probability w_c that c has a distribution of its own (a Dirichlet draw
+  around the null's, with the histogram's own total pseudocount), against a null that
+  ignores c (pooled over all conditions; uniform for the goal prior, which has one
   condition), by the Dirichlet-multinomial marginal likelihoods of what c has seen, at
-  one prior odds `prior_odds` for every term. The terms are nested (Eq. 5 and Eq. 8 add
+  one prior odds `prior_odds` for every term (the hierarchical test of Kemp, Perfors &
+  Tenenbaum 2007). The terms are nested (Eq. 5 and Eq. 8 add
   them in order, and the paper's stages unlock them in that order), so term k is in use
   only if the terms before it are: in condition c it is used with weight
 
       W_k,c = u_1 ... u_k-1  w_k,c,      u_j = the mean of w over the conditions term j has seen,
 
-  as the mixture  P~(o|c) = W P(o|c) + (1 - W) P_null(o)  (Bayesian model averaging).
+  as the mixture  P~(o|c) = W P1(o|c) + (1 - W) P_null(o)  (Bayesian model averaging;
+  P1 is c's counts shrunk towards the null, `SparseHistogram.centred`).
   The forward model enters Eq. 5 as u_1 P(s'|s,a) + (1 - u_1) mean_b P(s'|s,b). The
   stage is a measurement: the expected number of leading terms in use,
   u_1 + u_1 u_2 + u_1 u_2 u_3 + u_1 u_2 u_3 u_4 (`stage_expected`), and the discrete stage
@@ -221,6 +224,12 @@ class Learner:
         used = (True,) + self._terms_used()
         return {t: float(u and t in self.terms) for t, u in zip(TERMS, used)}
 
+    def own_uses(self) -> dict[str, float]:
+        """Each term's own use u_t under gate "bayes" (the mean of `informative` over the
+        contexts it has seen), before the chain of the terms before it."""
+        chain = self._weights()
+        return {t: chain["use_" + t] for t in TERMS}
+
     @property
     def stage(self) -> int:
         """Maturation: the given stage. Experience: the stage reached, the number of
@@ -277,20 +286,18 @@ class Learner:
     def _prior_row(self, c: int) -> list[float]:
         """P(a|c) as Eq. 5 and Eq. 8 use it: gate "bayes", the mixture with the pooled
         prior model; otherwise the learned row."""
-        row = self.prior.prob_row(c)
         if not self._bayes:
-            return row
+            return self.prior.prob_row(c)
         w = self._w_prior(c)
         q = self.prior.null_probs()
-        return [w * p + (1.0 - w) * x for p, x in zip(row, q)]
+        return [w * p + (1.0 - w) * x for p, x in zip(self.prior.centred_row(c), q)]
 
     def state_prob(self, g: int, s: int) -> float:
         """P(s|g) as Eq. 8 uses it (gate "bayes": the mixture with the pooled P(s))."""
-        p = self.state_model.prob(g, s)
         if not self._bayes:
-            return p
+            return self.state_model.prob(g, s)
         w = self._w_state(g)
-        return w * p + (1.0 - w) * self.state_model.null_probs()[s]
+        return w * self.state_model.centred(g, s) + (1.0 - w) * self.state_model.null_probs()[s]
 
     def action_prior(self, s: int, g: int) -> np.ndarray:
         """P(a|s,g) as the learner uses it in Eq. 5 and Eq. 8: gate "bayes", the mixture
@@ -542,8 +549,8 @@ class Learner:
         """`_loglik_seen` under gate "bayes": each term as its mixture with the null."""
         chain = self._weights()
         fp, fs = chain["prior"], chain["state"]
-        pri, wp, qa = self.prior.prob, self.prior.informative, self.prior.null_probs()[a]
-        sta, ws, qs = self.state_model.prob, self.state_model.informative, self.state_model.null_probs()[s]
+        pri, wp, qa = self.prior.centred, self.prior.informative, self.prior.null_probs()[a]
+        sta, ws, qs = self.state_model.centred, self.state_model.informative, self.state_model.null_probs()[s]
         lo, log, floor = self._lo, math.log, LOG_FLOOR
         logs = []
         for g in range(self.n_goals):
@@ -609,16 +616,21 @@ class Learner:
         logs = np.zeros((self.n_goals, s.shape[1]))
         if self.uses_prior_model:
             a = np.asarray(actions, dtype=np.int64)[None, :]
-            p = self.prior.probs_at(self._code(s, g), a)
             if self._bayes:
-                w = self._weights()["prior"] * self.prior.informative_at(self._code(s, g), self._lo)
-                p = w * p + (1.0 - w) * np.asarray(self.prior.null_probs())[a]
+                c = self._code(s, g)
+                w = self._weights()["prior"] * self.prior.informative_at(c, self._lo)
+                p = (w * self.prior.centred_at(c, a)
+                     + (1.0 - w) * np.asarray(self.prior.null_probs())[a])
+            else:
+                p = self.prior.probs_at(self._code(s, g), a)
             logs += _logs(p)
         if self.uses_state_model:
-            p = self.state_model.probs_at(g, s)
             if self._bayes:
                 w = self._weights()["state"] * self.state_model.informative_at(g, self._lo)
-                p = w * p + (1.0 - w) * np.asarray(self.state_model.null_probs())[s]
+                p = (w * self.state_model.centred_at(g, s)
+                     + (1.0 - w) * np.asarray(self.state_model.null_probs())[s])
+            else:
+                p = self.state_model.probs_at(g, s)
             logs += _logs(p)
         return logs
 

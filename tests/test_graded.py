@@ -38,8 +38,8 @@ def test_informative_scales_counts_to_effective_observations():
     raw.update([0, 1], [0, 1])
     raw.update([0] * 50, [2] * 50)
     for c in (0, 1):
-        assert a.informative(c) == pytest.approx(b.informative(c), rel=0.1)
-    assert raw.informative(1) > b.informative(1) + 0.3
+        assert a.informative(c) == pytest.approx(b.informative(c))
+    assert raw.informative(0) < b.informative(0) - 0.1       # every frame counted
 
 
 def _learner(**kw):
