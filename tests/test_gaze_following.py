@@ -50,12 +50,15 @@ def test_without_own_closed_eyes_a_closed_eye_turn_promises_more_like_me():
     """The Like-Me route by default: infants whose own eyes are never shut in object play
     learn only from the closed-eye turns they watch, so at 11 and 24 months they expect
     more of a closed-eye turn than infants of the same design and seeds who also felt
-    their own (their lives differ after the first own-play draw)."""
+    their own (their lives differ after the first own-play draw). Under the graded rule
+    (issue 26) the gap is 0.1 or more at 11 months and narrower by 24 (0.08 at this seed),
+    when the watched turns alone have taught most of it; the earlier test asked 0.1 at
+    both ages."""
     both = gaze_batch(32, ["eyes_closed"], [11.0, 24.0])
     watched = gaze_batch(32, ["eyes_closed"], [11.0, 24.0], self_closed_share=0)
-    for age in (11.0, 24.0):
-        assert (watched[watched.age_months == age].p_follow.mean()
-                > both[both.age_months == age].p_follow.mean() + 0.1), age
+    gap = {age: watched[watched.age_months == age].p_follow.mean()
+           - both[both.age_months == age].p_follow.mean() for age in (11.0, 24.0)}
+    assert gap[11.0] > 0.1 and gap[24.0] > 0.0, gap
 
 
 @pytest.fixture(scope="module")

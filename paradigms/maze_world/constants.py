@@ -15,16 +15,18 @@ SETTINGS = {
     "layout": ("published", f"the paper's 20x20 maze, start and goals as its text gives them "
                f"({P07}); the walls are ours (the paper's figure is not in its text)"),
     "goal_prior": ("published", f"P(g) = 0.67, 0.27, 0.06 ({P07}), the paper layout's sidecar"),
-    "demos": ("published", f"maturation: 3/4/3 demonstrations ({P07}); from experience the "
+    "demos": ("published", f"protocol=paper: 3/4/3 demonstrations ({P07}); otherwise the "
               "schedule sets them"),
-    "babbling_steps": ("published", f"maturation: 500 random moves ({P07}, Fig. 3c); from "
-                       "experience the schedule sets them"),
+    "babbling_steps": ("published", f"protocol=paper: 500 random moves ({P07}, Fig. 3c); "
+                       "otherwise the schedule sets them"),
+    "protocol": ("ours", "schedule: both accounts live the same experience, so maturation "
+                 "changes only the gating (issue 26); paper: the paper's fixed amounts"),
     "p_success": ("ours", "the paper gives none; E and W less reliable (Fig. 3c); "
                   "maze_world/dynamics.py"),
     "max_steps": ("ours", "step limit of every trajectory (README, the model as built)"),
     "actions_observed": ("ours", "the paper's observer sees the instructor's actions; "
                          "states_only drops them"),
-    "goal_observations": ("ours", "maturation: 100 watched goal choices; from experience the "
+    "goal_observations": ("ours", "protocol=paper: 100 watched goal choices; otherwise the "
                           "schedule sets them"),
     "imitation_trials": ("unknown", UNDECLARED),
     "intent_trials": ("unknown", UNDECLARED),
