@@ -73,8 +73,12 @@ def test_deprivation_is_one_setting():
     none = run("maze_world", [18], 10, **{"experience.watched_actions": 0})
     assert none.imitation_success.mean() == 0.0
     assert none.stage.max() <= 1
-    # without watched actions it can only guess the goal it saw chosen most (P(g) = 0.67)
-    assert none.intent_accuracy.mean() < 0.75
+    # without watched actions the prior model has seen nothing, so nothing after it is used
+    assert none.intent_accuracy.mean() < 0.4
+    # without babbling the forward model has seen nothing: the stage drives behaviour
+    blind = run("maze_world", [12], 10, **{"experience.babbling": 0})
+    assert blind.stage.max() == 0 and blind.imitation_success.mean() == 0.0
+    assert blind.intent_accuracy.mean() < 0.4
 
 
 def test_no_age_or_stage_gate_in_the_code():
