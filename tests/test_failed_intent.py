@@ -28,8 +28,9 @@ def test_doing_nothing_scores_0_and_the_scripted_act_scores_5():
 
 @pytest.fixture(scope="module")
 def batch18():
-    # the paper's age timeline (development=maturation): the earlier, stepped results
-    return batch("failed_intent", 10, 1, [18], workers=2, development="maturation")[0]
+    # the earlier maturation protocol (protocol=familiarisation): the stepped results
+    return batch("failed_intent", 10, 1, [18], workers=2, development="maturation",
+                 protocol="familiarisation")[0]
 
 
 def _g(s, c):
@@ -57,7 +58,7 @@ def test_18_month_olds_re_enact_what_was_meant(batch18):
 
 def test_12_month_olds_need_stage_4_for_the_unseen_goal(batch18):
     s12 = batch("failed_intent", 12, 2, [12], ["demonstration_intention"], workers=2,
-                development="maturation")[0]
+                development="maturation", protocol="familiarisation")[0]
     assert s12.target_acts.mean() <= _g(batch18, "demonstration_intention").mean() - 2.0
 
 
@@ -87,7 +88,7 @@ def lived18():
 
 
 def test_familiarisation_never_shows_the_test_toys(monkeypatch):
-    from infantsim.paradigms.failed_intent import experience
+    from infantsim.paradigms.failed_intent import env, experience
     from infantsim.paradigms.failed_intent.toys import FamiliarToy
     seen = []
     real = experience.Scene
@@ -95,7 +96,8 @@ def test_familiarisation_never_shows_the_test_toys(monkeypatch):
     def spy(toy, *a, **k):
         seen.append(toy)
         return real(toy, *a, **k)
-    monkeypatch.setattr(experience, "Scene", spy)
+    monkeypatch.setattr(experience, "Scene", spy)       # watched adults
+    monkeypatch.setattr(env, "Scene", spy)              # its own play, through the env
     p = registry.get("failed_intent").parameters({}, "demonstration_intention")
     experience.live(p, 18.0, np.random.default_rng(0))
     assert seen and all(isinstance(t, FamiliarToy) for t in seen)

@@ -1,4 +1,6 @@
-"""Failed intent from experience (`development=experience`, the default).
+"""Failed intent: the shared protocol of both accounts (`development=experience`, the
+default, and `development=maturation`, which changes only the Learner's gating: the
+terms are gated by the age timeline, `Learner(..., stage=subject.stage)`).
 
 An infant of age A has lived A months of the experience schedule (`infantsim.development`)
 before the test, on familiarisation toys only (`toys.FAMILIAR`: blocks to put on platforms
@@ -7,19 +9,21 @@ their target acts, before the test.
 
 What it learns, with the one Learner:
 * watched actions: an adult completes a familiar toy's act (share `adult_goal_rate`) or
-  handles it. States generalise across toys: the hand's distance to the toy's site (7
-  bins) x the moved part's distance to the site (6 bins) x whether the hand holds it x
-  the quadrant of the hand around the site: 336 states. Actions: the hand moves towards
-  the site, stays, or moves away (every 0.1 s). So the prior model P(a|s,g) and the
-  state model P(s|g) are about hands, parts and sites, not about any one toy. Goals: the
-  part at its site (target) or none (handling); goals are object states, so P(g) is over
-  every state (goal_space = 336) for the evidence criterion.
+  handles it. States generalise across toys (the rule is beside N_STATES): the hand's
+  distance to the toy's site (7 bins) x the moved part's distance to the site (6 bins) x
+  the hand's contact with the part (away, at it, holding it) x the quadrant of the hand
+  around the site: 504 states. Actions are the infant's own motor commands, every 0.1 s,
+  and what it sees an adult's hand do is read in the same terms (the rule beside
+  ACTIONS): reach for the part, move up, down, left or right, stay, grasp, release. So
+  the prior model P(a|s,g) and the state model P(s|g) are about hands, parts and sites,
+  not about any one toy. Goals: the part at its site (target) or none (handling); goals
+  are object states, so P(g) is over every state (goal_space = N_STATES).
 * watched goal choices: one count of P(g) each (what the adult was seen to choose).
-* object play: own tries of its two motor programs on familiar toys, carry (the part to
-  the site) and handle. They teach the forward model of its own hand (egocentric, as in
-  the maze: a command moves the hand a bin nearer, leaves it, or a bin away; `HandBody`),
-  and its motor models: P(part at site | program) and, from the watched adults,
-  P(program | goal).
+* object play: in each episode the infant chooses to put a familiar toy's block on its
+  site or to handle it, and tries with its own commands for PLAY_TRY s, planned as at
+  the test (`try_and_correct`). What its commands do teaches its forward model P(s'|s,a)
+  (`HandEffects`: egocentric, one kernel per command and context). Where its prior model
+  has seen nothing yet (early on), the Learner babbles a command.
 * babbling: its own arm's postures, seen and felt. They teach its body model: how much
   the lengths of its own limbs seem to vary (perception noise; its limbs are rigid).
 
@@ -36,18 +40,22 @@ At the test, on each novel toy:
    instead (as the paper's Fig. 4c does over epochs), and `accumulated` is the
    IntentTracker variant, which counts P(s|g) only for the first state. Only an agent has
    goals; a thing moves for no goal, so P(target | watched) = rho x P(target | Eq. 8).
-3. Response, about 20 s. If P(target | watched) > `threshold`, the infant pursues the target
-   through its own motor models: Eq. 5 picks the program most likely to bring the part to
-   the site, argmax P(at site | program) P(program | target). Otherwise its goal is none,
-   and it plays: it handles the toy, `play_attempts` times. Carrying needs a destination,
-   and only a goal gives one, so without a goal the infant does not carry the part
-   anywhere in particular. With no demonstration there is nothing to infer, and it
-   plays. The response is
-   also scored at every threshold of `THRESHOLDS` (the sweep), from the same physics.
-
-The means of carrying are the infant's own skill, written as the adult's target-act
-keyframes of that toy (grip the part, take it to the site) with the infant's motor noise;
-what the infant must infer is whether to use it.
+3. Response, about 20 s. If P(target | watched) > `threshold`, the infant pursues the
+   target with its own means (`try_and_correct`): every 0.1 s it perceives its state and
+   chooses a command by Eq. 5 with its own models (`Learner.act`: the next state it wants,
+   from its prior and state models for the goal, and the command most likely to get
+   there, P(s'|s,a) P(a|s,g); the goal state, the part at its site, is what it plans
+   towards, as in Eq. 9). The command moves its hand in the physics, through the env;
+   nothing of the adult's programs is replayed. When an attempt fails (its hand closes on
+   nothing, the part slips or is let go of away from the site) it perceives the new state
+   and plans again, learning from what its commands did, until the target act or the end
+   of the period. The trial table shows its attempts, the failed ones, and whether it
+   corrected them (`attempts`, `failed_attempts`, `corrected`). Otherwise its goal is
+   none, and it plays: it handles the toy, `play_attempts` times (its handling program).
+   Carrying needs a destination, and only a goal gives one, so without a goal the infant
+   does not carry the part anywhere in particular. With no demonstration there is
+   nothing to infer, and it plays. The response is also scored at every threshold of
+   `THRESHOLDS` (the sweep), from the same physics.
 """
 
 from __future__ import annotations
@@ -57,62 +65,171 @@ import math
 import numpy as np
 
 from infantsim import development
+from infantsim.histogram import SparseHistogram, runs
 from infantsim.learner import Learner, Trajectory
-from infantsim.models import EgocentricForwardModel, TabularForwardModel
 from infantsim.protocol import Subject, SubjectResult, counterbalanced
 
 from .acts import (DEMOS, FAILED, HUMAN_GRIP, INFANT_GRIP, MANIPULATE, PERIOD, SLIP_GRIP, TARGET,
                    THRESHOLDS, familiar_manipulate, familiar_target, noisy, sweep_measure)
-from .env import FailedIntentEnv, perform
-from .toys import FAMILIAR, PART_SITE, TOYS, FamiliarToy, Scene
+from .env import FailedIntentEnv, draw_scene, perform
+from .toys import FAMILIAR, FPS, PART_SITE, TOYS, FamiliarToy, Scene
+
+FRAMES_PER_STEP = 4                          # control frames per 0.1 s (FPS 40)
 
 HAND_BINS = (0.015, 0.03, 0.05, 0.08, 0.12, 0.18)   # m, the hand's distance to the site
 PART_BINS = (0.01, 0.02, 0.04, 0.07, 0.11)          # m, the moved part's distance to it
-N_STATES = (len(HAND_BINS) + 1) * (len(PART_BINS) + 1) * 2 * 4   # x held x quadrant
-N_ACTIONS, N_GOALS, TARGET_GOAL, NO_GOAL = 3, 2, 0, 1
-CARRY, HANDLE = 0, 1                        # the infant's own motor programs
+N_QUADRANTS = 4                                     # above or below, left or right of the site
+# World size (the rule): a state is what the infant sees of the stimulus, in the terms it
+# can generalise across objects: how far its hand is from the site the part belongs at
+# (len(HAND_BINS) + 1 bins), how far the part is from it (len(PART_BINS) + 1 bins), the
+# hand's contact with the part (3: away from it, at it, holding it), and the hand's
+# quadrant around the site (4): N_STATES = 7 x 6 x 3 x 4 = 504. "At it" is within
+# GRIP_REACH, the distance at which a closing hand takes hold in the physics (toys.py).
+# It was added (from 336 states, which had only "holding it or not") in issue 26, after a
+# first try of the infant's own means: without it the infant cannot see when its hand
+# has got to the part, so it cannot learn when to grasp. Set before any group result. Provenance of the bins: ours. They were NOT set before
+# the results: the world was 24 states (4 hand bins x 3 part bins x held) until a test
+# found "no age effect" between 12 and 18 months, and it became these 336 states (commit
+# 911c5ab) in the change that delivered that age effect (issue 26 asks us to say so). The bin edges
+# follow the toys' scale (the smallest part bin, 1 cm, is a part resting at its site;
+# the largest hand bin, 18 cm, is about the reach from the start to a site), but their
+# number and spacing were chosen after that result.
+GRIP_REACH = 0.03    # m: a hand this near a part takes hold of it when it closes (toys.py)
+N_CONTACTS = 3       # away from the part, at it, holding it
+N_STATES = (len(HAND_BINS) + 1) * (len(PART_BINS) + 1) * N_CONTACTS * N_QUADRANTS
+# Actions (the rule): the infant's own motor commands, each 0.1 s, and how it perceives an
+# adult's hand in the same terms, so that what it learns by watching is about commands it
+# can give. A free hand moving nearer the part is a reach; any other motion is labelled by
+# its main direction (up, down, left, right); a hand that moves less than MOVE is still;
+# a hand that takes hold of the part grasps, one that lets go releases. Grasp and release
+# extend the earlier three (towards, still, away from the site): without them the infant
+# could not take the part to the site by its own commands. Ours, set before any result.
+ACTIONS = ("reach", "up", "down", "left", "right", "stay", "grasp", "release")
+REACH, UP, DOWN, LEFT, RIGHT, STAY, GRASP, RELEASE = range(len(ACTIONS))
+N_ACTIONS, N_GOALS, TARGET_GOAL, NO_GOAL = len(ACTIONS), 2, 0, 1
+MOVE = 0.004          # m per 0.1 s: below this the hand is still (as before; ours)
+STEP = 0.025          # m per 0.1 s, the infant's hand speed: about the adults' programs'
+                      # (0.13 m in 0.5 s, acts.py); ours, set before any result
+START = (-0.25, 0.3)  # where the infant's hand is when a response period begins (Scene's)
 POINT_NOISE = 0.003                         # SD (m) of seeing a body point
 OWN_ARM = (0.15, 0.12)                      # the infant's upper arm and forearm (m)
 ADULT_ARM, SHOULDER = (0.32, 0.30), (-0.45, 0.40)
 RAIL = (-0.5, 0.45)                         # the device: a carriage on a rail, a rod down
 
 
-def perceive(seen, site) -> Trajectory:
-    """Generic states and actions, every 0.1 s, from (hand x, y, part x, y, held) frames:
-    the hand's distance to the site, the part's, whether the hand holds the part, and the
-    quadrant (above or below, left or right of the site) the hand is in."""
-    f = np.array(seen[::4], dtype=float)
-    x, y, px, py, held = f.T
+def state_codes(x, y, px, py, held, site) -> np.ndarray:
+    """The perceived state of each frame (the rule beside N_STATES): the hand's distance
+    bin to the site, the part's, the hand's contact with the part, the hand's quadrant."""
+    x, y, px, py = (np.asarray(v, dtype=float) for v in (x, y, px, py))
     dh = np.hypot(x - site[0], y - site[1])
     dp = np.hypot(px - site[0], py - site[1])
     code = np.searchsorted(HAND_BINS, dh) * (len(PART_BINS) + 1) + np.searchsorted(PART_BINS, dp)
     quad = 2 * (y >= site[1]) + (x >= site[0])
-    states = ((code * 2 + held.astype(int)) * 4 + quad).tolist()
-    step = np.diff(dh)
-    actions = np.where(step < -0.004, 0, np.where(step > 0.004, 2, 1)).tolist()
-    return Trajectory(states, actions)
+    contact = np.where(np.asarray(held) > 0.5, 2, (np.hypot(x - px, y - py) < GRIP_REACH).astype(int))
+    return (code * N_CONTACTS + contact) * N_QUADRANTS + quad
 
 
-class HandBody:
-    """The infant's own hand in these states, for an egocentric forward model (as in the
-    maze): a command moves the hand one distance bin nearer the site, leaves it, or moves
-    it one bin away (effects 0, 1, 2); the rest of the state stays. A transition that
-    changes more is not a single effect and is not learned from."""
+def action_codes(f: np.ndarray) -> np.ndarray:
+    """The action between consecutive frames (hand x, y, part x, y, held), by the rule
+    beside ACTIONS."""
+    x, y, px, py, held = f.T
+    dx, dy = np.diff(x), np.diff(y)
+    nearer = np.diff(np.hypot(x - px, y - py)) < -MOVE
+    h0, h1 = held[:-1] > 0.5, held[1:] > 0.5
+    a = np.where(np.abs(dx) >= np.abs(dy), np.where(dx > 0, RIGHT, LEFT), np.where(dy > 0, UP, DOWN))
+    a = np.where(~h0 & nearer, REACH, a)
+    a = np.where(np.hypot(dx, dy) < MOVE, STAY, a)
+    return np.where(h1 & ~h0, GRASP, np.where(h0 & ~h1, RELEASE, a))
 
-    n_effects = 3
-    HAND = (len(PART_BINS) + 1) * 2 * 4       # the stride of the hand bin in a state code
 
-    def apply(self, s: int, e: int) -> int:
-        h = s // self.HAND + (e - 1)
-        return s if not 0 <= h <= len(HAND_BINS) else s + (e - 1) * self.HAND
+def perceive(seen, site) -> Trajectory:
+    """Generic states and actions, every 0.1 s, from (hand x, y, part x, y, held) frames:
+    the hand's distance to the site, the part's, the hand's contact with the part, and the
+    quadrant (above or below, left or right of the site) the hand is in; the actions by
+    the rule beside ACTIONS."""
+    f = np.array(seen[::4], dtype=float)
+    states = state_codes(*f.T, site).tolist()
+    return Trajectory(states, action_codes(f).tolist())
 
-    def effect(self, s: int, s_next: int) -> int:
-        return int(self.effects(np.array([s]), np.array([s_next]))[0])
+
+class HandEffects:
+    """The infant's forward model P(s'|s,a) of its own commands, learned from its own
+    tries: egocentric, as the maze's (one kernel shared by the states), but with the
+    context a command acts in, the hand's contact with the part and its quadrant. An
+    effect is how the state changes: the hand's distance bin by -1, 0 or +1, the part's
+    by -1, 0 or +1, and the hand's contact afterwards (27 effects); the quadrant stays. A transition that changes more (a bin by two, or the quadrant) is
+    not a single effect and is not learned from; the infant perceives the new state and
+    plans again from there.
+
+    P(s'|s,a) = K(effect(s, s') | a, contact(s), quadrant(s)), pseudocount 0.1 per effect
+    (as the maze's egocentric model; ours)."""
+
+    n_effects = 3 * 3 * N_CONTACTS
+    CONTACT, PART = N_QUADRANTS, N_CONTACTS * N_QUADRANTS          # strides in a state code
+    HAND = (len(PART_BINS) + 1) * PART
+
+    def __init__(self, alpha: float = 0.1):
+        self.hist = SparseHistogram(self.n_effects, alpha)
+        self._predicted: dict[tuple[int, int], dict[int, float]] = {}
+
+    @classmethod
+    def _parts(cls, s):
+        s = np.asarray(s)
+        return s // cls.HAND, s // cls.PART % (len(PART_BINS) + 1), s // cls.CONTACT % N_CONTACTS, s % N_QUADRANTS
+
+    def context(self, s, a):
+        _, _, contact, quad = self._parts(s)
+        return (np.asarray(a) * N_CONTACTS + contact) * N_QUADRANTS + quad
 
     def effects(self, s, s_next) -> np.ndarray:
-        s, s_next = np.asarray(s), np.asarray(s_next)
-        d, rest = s_next // self.HAND - s // self.HAND, s_next % self.HAND == s % self.HAND
-        return np.where(rest & (np.abs(d) <= 1), d + 1, -1)
+        h, p, _, q = self._parts(s)
+        h2, p2, c2, q2 = self._parts(s_next)
+        ok = (np.abs(h2 - h) <= 1) & (np.abs(p2 - p) <= 1) & (q2 == q)
+        return np.where(ok, ((h2 - h + 1) * 3 + (p2 - p + 1)) * N_CONTACTS + c2, -1)
+
+    def apply(self, s: int, e: int) -> int | None:
+        h, p, _, q = (int(v) for v in self._parts(s))
+        dh, dp, c = e // (3 * N_CONTACTS) - 1, e // N_CONTACTS % 3 - 1, e % N_CONTACTS
+        h, p = h + dh, p + dp
+        if not (0 <= h <= len(HAND_BINS) and 0 <= p <= len(PART_BINS)):
+            return None
+        return ((h * (len(PART_BINS) + 1) + p) * N_CONTACTS + c) * N_QUADRANTS + q
+
+    def update(self, s, a, s_next, stream: bool = False) -> None:
+        s, a, s_next = (np.asarray(v, dtype=np.int64) for v in (s, a, s_next))
+        e = self.effects(s, s_next)
+        keep = e >= 0
+        c = self.context(s[keep], a[keep])
+        self.hist.update(c, e[keep], effective=runs(c, e[keep]) if stream else None)
+        self._predicted = {}
+
+    def prob(self, s: int, a: int, s_next: int) -> float:
+        e = int(self.effects(s, s_next))
+        return 0.0 if e < 0 else self.hist.prob(int(self.context(s, a)), e)
+
+    def probs_to(self, s: int, s_next: int) -> list[float]:
+        e = int(self.effects(s, s_next))
+        if e < 0:
+            return [0.0] * N_ACTIONS
+        return [self.hist.prob(int(self.context(s, a)), e) for a in range(N_ACTIONS)]
+
+    def predict(self, s: int, a: int) -> dict[int, float]:
+        """The next states of (s, a) with their probabilities (do not modify the dict)."""
+        out = self._predicted.get((s, a))
+        if out is None:
+            out = {}
+            for e, pr in enumerate(self.hist.prob_row(int(self.context(s, a)))):
+                s2 = self.apply(s, e)
+                if s2 is not None:
+                    out[s2] = out.get(s2, 0.0) + pr
+            self._predicted[s, a] = out
+        return out
+
+    def samples(self, s: int, a: int) -> float:
+        return self.hist.total(int(self.context(s, a)))
+
+    def evidence(self) -> float:
+        return self.hist.evidence()
 
 
 def act(toy, frames, grip: float):
@@ -181,44 +298,120 @@ class BodyModel:
         return math.exp(-0.5 * (dev / sigma) ** 2)
 
 
-def new_learners(p: dict) -> tuple[Learner, Learner]:
-    kw = dict(usable_evidence=p["usable_evidence"], gate=p["gate"])
-    learner = Learner(N_STATES, N_ACTIONS, N_GOALS, EgocentricForwardModel(HandBody(), N_ACTIONS, 0.1),
-                      None, goal_space=N_STATES, **kw)
-    motor = Learner(2, 2, N_GOALS, TabularForwardModel(2, 2, 0.1), None, **kw)
-    return learner, motor
+def new_learner(p: dict, stage=None) -> Learner:
+    """The one Learner; `stage` is the maturation account's timeline stage (None: from
+    experience), the only thing the two accounts differ in."""
+    return Learner(N_STATES, N_ACTIONS, N_GOALS, HandEffects(), stage, goal_space=N_STATES,
+                   usable_evidence=p["usable_evidence"], gate=p["gate"])
 
 
 def familiar_act(toy: FamiliarToy, carry: bool, noise: float, grip: float, rng):
-    """A carry (the part to its site) or a handling of a familiarisation toy, perceived:
-    (done, states, actions)."""
+    """An adult's carry (the part to its site) or handling of a familiarisation toy,
+    perceived: (done, states, actions)."""
     frames = familiar_target(toy) if carry else familiar_manipulate(toy)
     ok, scene = act(toy, noisy(frames, rng, noise), grip)
     return ok, *perceive(scene.seen, scene.part_site)
 
 
-def live(p: dict, age: float, rng) -> tuple[Learner, Learner, BodyModel, dict]:
-    """The infant's months before the test, on familiarisation toys only."""
-    learner, motor = new_learners(p)
+PLAY_TRY = 2.5      # s, one object-play episode: as long as a familiar program (acts.py); ours
+
+
+def command(a: int, hand, part, rng, noise: float) -> tuple[float, float]:
+    """Where a motor command takes the hand in 0.1 s: a reach goes STEP towards the part
+    (or to it, if nearer), a motion STEP in its direction, with the infant's motor noise
+    (SD `noise` m) on the end point; the other commands leave the hand where it is."""
+    x, y = float(hand[0]), float(hand[1])
+    if a == REACH:
+        dx, dy = float(part[0]) - x, float(part[1]) - y
+        d = math.hypot(dx, dy)
+        k = min(1.0, STEP / d) if d > 0 else 0.0
+        x, y = x + k * dx, y + k * dy
+    elif a in (UP, DOWN, LEFT, RIGHT):
+        x += STEP * ((a == RIGHT) - (a == LEFT))
+        y += STEP * ((a == UP) - (a == DOWN))
+    else:
+        return x, y
+    x, y = x + rng.normal(0.0, noise), y + rng.normal(0.0, noise)
+    return min(max(x, -0.5), 0.5), min(max(y, 0.0), 0.5)
+
+
+def try_and_correct(env: FailedIntentEnv, toy, learner: Learner, goal: int, p: dict, rng,
+                    period: float = PERIOD, learn: bool = True, film: list | None = None) -> dict:
+    """The infant pursues `goal` on its copy of `toy`, through the env, with its own means.
+    Every 0.1 s it perceives the state s (`state_codes`, from its observation) and chooses a
+    command by Eq. 5 with its own models (`Learner.act`: the next state it wants from its
+    prior and state models, the command by P(s'|s,a) P(a|s,g)); the command moves its hand
+    in the physics (`command`, 4 control frames), and it perceives where that got it.
+    Nothing is replayed: when an attempt fails (the hand closes on nothing, the part slips
+    or is let go of away from its site) it goes on from the state it now sees, until the
+    target act (the env's reward) or the end of `period`. Its forward model learns from
+    every command it gives (`learn`), in play and at the test, as the object-lift robot
+    learns P_r from its own tries: a command that does not do what it predicted is
+    chosen less.
+
+    An attempt begins when the hand takes hold of the part (or holds it from the start),
+    or closes on nothing (a miss); it fails unless the target act follows it. Returns
+    done, latency (s), attempts, failed attempts, and the commands given."""
+    obs, _ = env.reset(options={"toy": toy, "learner_grip": INFANT_GRIP, "learner_hand": START})
+    site = env.scenes["learner"].part_site
+    view = obs["learner"][:5]
+    s = int(state_codes(*view, site))
+    learner.begin_episode()
+    closed, holding = False, bool(view[4] > 0.5)
+    attempts, done, latency = int(holding), False, float("nan")
+    states, actions = [s], []
+    for k in range(int(round(period * 10))):
+        a = learner.act(s, goal, rng)
+        opens = a == GRASP and not closed
+        closed = (closed or a == GRASP) and a != RELEASE
+        x0, y0 = float(view[0]), float(view[1])
+        x1, y1 = command(a, view[:2], view[2:4], rng, p["motor_noise"])
+        for i in range(1, FRAMES_PER_STEP + 1):
+            f = i / FRAMES_PER_STEP
+            obs, reward, *_ = env.step({"learner": (x0 + f * (x1 - x0), y0 + f * (y1 - y0), float(closed)),
+                                        "instructor": None})
+            if film is not None and i % 2:
+                film.append(draw_scene(env.scenes["learner"]))
+            if reward["learner"] > 0 and not done:
+                done, latency = True, (k * FRAMES_PER_STEP + i) / FPS
+        view = obs["learner"][:5]
+        s = int(state_codes(*view, site))
+        states.append(s)
+        actions.append(a)
+        held = bool(view[4] > 0.5)
+        attempts += (held and not holding) or (opens and not held)
+        holding = held
+        if learn:                  # what its command did, as the object-lift robot's P_r
+            learner.learn_forward(states[-2:-1], [a], [s], stream=False)
+        if done:
+            break
+    return {"done": done, "latency": latency, "attempts": attempts,
+            "failed_attempts": attempts - int(done and attempts > 0), "commands": len(actions)}
+
+
+def live(p: dict, age: float, rng, stage=None) -> tuple[Learner, BodyModel, dict]:
+    """The infant's months before the test, on familiarisation toys only: it watches adults
+    act on them, sees which goals they choose, babbles, and plays: in each object-play
+    episode it chooses to put the block on its site or just to handle it, and tries with
+    its own commands (`try_and_correct`), learning its forward model from what they do."""
+    learner = new_learner(p, stage)
     body, marks = BodyModel(), development.Milestones()
+    env = FailedIntentEnv(max_cycles=10**9)
     for month_end, got in development.schedule_of(p).lifetime(age, rng):
         body.babble(got["babbling"], rng)
         for _ in range(got["watched_actions"]):
             toy = FamiliarToy.draw(FAMILIAR[int(rng.integers(len(FAMILIAR)))], rng)
             goal = TARGET_GOAL if rng.random() < p["adult_goal_rate"] else NO_GOAL
-            ok, states, actions = familiar_act(toy, goal == TARGET_GOAL, 0.004, HUMAN_GRIP, rng)
+            _, states, actions = familiar_act(toy, goal == TARGET_GOAL, 0.004, HUMAN_GRIP, rng)
             learner.watch(states, actions, goal)
-            motor.watch([0, int(ok)], [CARRY if goal == TARGET_GOAL else HANDLE], goal)
         for _ in range(got["watched_goals"]):
             learner.observe_goal(TARGET_GOAL if rng.random() < p["adult_goal_rate"] else NO_GOAL)
         for _ in range(got["object_play"]):
             toy = FamiliarToy.draw(FAMILIAR[int(rng.integers(len(FAMILIAR)))], rng)
-            prog = int(rng.integers(2))
-            ok, states, actions = familiar_act(toy, prog == CARRY, p["motor_noise"], INFANT_GRIP, rng)
-            learner.learn_forward(states[:-1], actions, states[1:])
-            motor.learn_forward([0], [prog], [int(ok)])
+            goal = TARGET_GOAL if rng.random() < 0.5 else NO_GOAL
+            try_and_correct(env, toy, learner, goal, p, rng, PLAY_TRY)
         marks.check(learner, month_end)
-    return learner, motor, body, marks.record(learner)
+    return learner, body, marks.record(learner)
 
 
 def intent(learner: Learner, watched, how: str) -> float:
@@ -241,29 +434,33 @@ def intent(learner: Learner, watched, how: str) -> float:
     return float(learner.goal_posterior_product(watched)[TARGET_GOAL])
 
 
-def respond(env: FailedIntentEnv, toy: str, plan: list[int], p: dict, rng) -> tuple[bool, float]:
-    """Run a response period through the env: the infant's attempts on its copy of the
-    toy, 2 s apart, until the target act or 20 s."""
-    t, latency, done = 2.0, float("nan"), False
-    for prog in plan:
-        frames = TARGET[toy] if prog == CARRY else MANIPULATE[toy]
+def play(env: FailedIntentEnv, toy: str, p: dict, rng) -> dict:
+    """No goal: the infant handles the toy, `play_attempts` times, 2 s apart, until the
+    target act or 20 s (its handling program; without a goal no attempt of its own can
+    fail, so attempts are not scored)."""
+    t = 2.0
+    out = {"done": False, "latency": float("nan"), "attempts": float("nan"),
+           "failed_attempts": float("nan"), "commands": float("nan")}
+    for _ in range(p["play_attempts"]):
+        frames = MANIPULATE[toy]
         ok, _ = perform(env, "learner", toy, noisy(frames, rng, p["motor_noise"]), INFANT_GRIP)
         if ok and t <= PERIOD:
-            return True, t + frames[-1].t
+            return {**out, "done": True, "latency": t + frames[-1].t}
         t += frames[-1].t + 2.0
         if t > PERIOD:
             break
-    return done, latency
+    return out
 
 
 def run_experience(subject: Subject) -> SubjectResult:
+    """The shared protocol: the infant lives its months, then meets the five test toys.
+    Both accounts run it; under maturation the Learner's terms are gated by the timeline
+    stage (`subject.stage`), and that is the only difference."""
     p = subject.params
     rng = np.random.default_rng(subject.seed)
-    learner, motor, body, dev = live(p, subject.age_months, rng)
+    learner, body, dev = live(p, subject.age_months, rng, subject.stage)
     env = FailedIntentEnv(max_cycles=10**9)            # the test session, through the env
     demo, who = DEMOS[p["demonstration"]], p["demonstrator"]
-    # the motor program Eq. 5 picks towards the part at its site
-    pursue = int(np.argmax(motor.action_posterior(0, 1, TARGET_GOAL)))
     measures, trials = {}, []
     totals = {t: 0 for t in THRESHOLDS}
     total = 0
@@ -284,27 +481,29 @@ def run_experience(subject: Subject) -> SubjectResult:
         # both possible responses have their own streams, so every threshold of the
         # sweep is scored from the same physics; a response that no threshold would
         # choose is not run (its stream is drawn all the same)
-        plans = {"pursue": [pursue] * 3,
-                 "play": [HANDLE] * p["play_attempts"]}
-        seeds = dict(zip(plans, rng.integers(2**63, size=2)))
+        responses = {"pursue": lambda r: try_and_correct(env, toy, learner, TARGET_GOAL, p, r),
+                     "play": lambda r: play(env, toy, p, r)}
+        seeds = dict(zip(responses, rng.integers(2**63, size=2)))
         def choice(th: float, p_goal: float = p_goal) -> str:
             return "pursue" if demo is not None and p_goal > th else "play"
         chosen = {choice(th) for th in (*THRESHOLDS, p["threshold"])}
-        outcome = {k: respond(env, toy, plans[k], p, np.random.default_rng(int(seeds[k])))
-                   for k in plans if k in chosen}
+        outcome = {k: responses[k](np.random.default_rng(int(seeds[k])))
+                   for k in responses if k in chosen}
         for th in THRESHOLDS:
-            totals[th] += outcome[choice(th)][0]
-        done, latency = outcome[choice(p["threshold"])]
+            totals[th] += outcome[choice(th)]["done"]
+        out = outcome[choice(p["threshold"])]
+        done = out["done"]
         measures[f"target_act_{toy}"] = float(done)
-        measures[f"latency_{toy}"] = latency
+        measures[f"latency_{toy}"] = out["latency"]
         total += done
         trials.append({"toy": toy, "position": place, "p_target_goal": p_goal, "like_me": rho,
-                       "response": ("pursues the inferred goal" if choice(p["threshold"]) == "pursue"
-                                    else "plays"),
-                       "program": "carry" if pursue == CARRY else "handle",
-                       "target_act": done, "latency": latency})
+                       "response": ("pursues the inferred goal with its own means"
+                                    if choice(p["threshold"]) == "pursue" else "plays"),
+                       "target_act": done, "latency": out["latency"],
+                       "attempts": out["attempts"], "failed_attempts": out["failed_attempts"],
+                       "corrected": bool(done and out["failed_attempts"] > 0),
+                       "commands": out["commands"]})
     measures["target_acts"] = float(total)
     measures.update({sweep_measure(th): float(n) for th, n in totals.items()})
     measures.update(dev)
     return SubjectResult(measures, trials)
-

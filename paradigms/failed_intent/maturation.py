@@ -1,7 +1,9 @@
-"""The maturation account of failed intent (`--set development=maturation`): the earlier
-protocol, kept as the alternative hypothesis to development from experience
-(`experience.py`). The age timeline gives the stage, and the stage and the Like-Me label
-decide what the infant does; that is what this account claims, so only here may they.
+"""The earlier maturation protocol of failed intent, kept as a named alternative:
+`--set development=maturation --set protocol=familiarisation`. By default the maturation
+account runs the shared protocol (`experience.py`) and differs from experience only in
+its gating. Here, instead, the age timeline gives the stage, and the stage rule and the
+Like-Me label rule (`LIKE_ME`) decide what the infant does; that is what this protocol
+claims, so only here may they.
 
 1. Familiarisation (before the test): the infant watches adults on toys of each kind
    (`familiar_acts` target acts and as many manipulations, in random order) and learns,
@@ -109,9 +111,9 @@ def infer(learner: Learner, paths, toy: str, body: str) -> float:
 
 
 def run_maturation(subject: Subject) -> SubjectResult:
-    """The paper's age timeline (`development=maturation`): the earlier protocol, kept as
-    the alternative hypothesis. Familiarisation on the test toys, the Like-Me label rule
-    and the stage rule decide what the infant does."""
+    """The earlier protocol (`protocol=familiarisation`, under `development=maturation`):
+    familiarisation on the test toys, the Like-Me label rule and the stage rule decide
+    what the infant does."""
     p = subject.params
     rng = np.random.default_rng(subject.seed)
     learner = Learner(N_STATES, N_ACTIONS, N_GOALS, TabularForwardModel(N_STATES, N_ACTIONS, 0.1),

@@ -1,10 +1,17 @@
 """Re-enacting intended acts (Meltzoff 1995): one simulated infant, five toys.
 
-Two accounts of development (`--set development=`):
-* experience (the default): `experience.py`. The infant lives its months of the shared
-  experience schedule on other toys, and everything it does follows from what it learned.
-* maturation: `maturation.py`, the earlier protocol, kept as the alternative hypothesis:
-  the age timeline gives the stage, and the stage rule and the Like-Me label rule decide.
+Two accounts of development (`--set development=`), one protocol (`experience.py`): the
+infant lives its months of the shared experience schedule on other toys, then meets the
+five test toys new, and everything it does follows from what it learned, its means to a
+goal included (it plans its own commands and corrects them in the physics).
+* experience (the default): each term of its Learner is used as the gate reads it from
+  the evidence;
+* maturation: the same life and test, with the terms gated by the age timeline
+  (`Learner(..., stage=subject.stage)`); maturation changes only the gating.
+
+`--set protocol=familiarisation` (with `development=maturation` only) runs instead the
+earlier protocol, kept as a named alternative (`maturation.py`): familiarisation on the
+test toys themselves, and the stage rule and the Like-Me label rule decide.
 """
 
 from __future__ import annotations
@@ -23,41 +30,56 @@ from .toys import TOYS
 NAME = __package__.rpartition(".")[2]     # a paradigm is named by its folder
 
 SETTINGS = {
-    "familiar_acts": Setting(None, parse_int(1, 1000), "maturation: watched target acts (and "
-                             "manipulations) of each test toy before the test (default 8)"),
+    "protocol": Setting("shared", parse_choice("shared", "familiarisation"),
+                        "shared: both accounts live the experience schedule and meet the "
+                        "test toys new (the default); familiarisation: the earlier maturation "
+                        "protocol (with development=maturation only): familiarisation on the "
+                        "test toys, the stage rule and the Like-Me label rule"),
+    "familiar_acts": Setting(None, parse_int(1, 1000), "protocol=familiarisation: watched target "
+                             "acts (and manipulations) of each test toy before the test (default 8)"),
     "play_attempts": Setting(3, parse_int(0, 20), "attempts in a response period without an inferred goal"),
     "play_target_rate": Setting(None, parse_float(0.0, 1.0),
-                                "maturation: P(a play attempt is the target act) (default 0.07)"),
-    "motor_noise": Setting(0.008, parse_float(0.0, 0.1), "SD (m) of the infant's keyframe positions"),
+                                "protocol=familiarisation: P(a play attempt is the target act) "
+                                "(default 0.07)"),
+    "motor_noise": Setting(0.008, parse_float(0.0, 0.1), "SD (m) of where the infant's hand "
+                           "ends a motor command (a play program's keyframe, or a 0.1 s command)"),
     "threshold": Setting(0.5, parse_float(0.0, 1.0), "P(target goal) above which the infant re-enacts it"),
     "own_tries": Setting(None, parse_int(0, 100),
-                         "maturation: tries of each own program per test toy in play (default 2)"),
+                         "protocol=familiarisation: tries of each own program per test toy in "
+                         "play (default 2)"),
     "intent": Setting(None, parse_choice("product", "per_step", "accumulated"),
-                      "experience: how the goal is read off the watched attempts: product (the "
+                      "shared protocol: how the goal is read off the watched attempts: product (the "
                       "learner's per-step model, Eq. 8 terms multiplied over steps; the default), "
                       "per_step (the mean of per-step Eq. 8 posteriors) or accumulated "
                       "(IntentTracker)"),
     "adult_goal_rate": Setting(None, parse_float(0.0, 1.0),
-                               "experience: share of the adults' everyday acts on objects that "
+                               "shared protocol: share of the adults' everyday acts on objects that "
                                "complete the object's act, the rest is handling (default 0.5)"),
     "counterbalance": counterbalance_setting("the five test toys"),
     **development.SETTINGS,
 }
-# settings of one account only (None: not set), and their defaults
-MATURATION_ONLY = {"familiar_acts": 8, "play_target_rate": 0.07, "own_tries": 2}
-EXPERIENCE_ONLY = {"intent": "product", "adult_goal_rate": 0.5}
+# settings of one protocol only (None: not set), and their defaults
+FAMILIARISATION_ONLY = {"familiar_acts": 8, "play_target_rate": 0.07, "own_tries": 2}
+SHARED_ONLY = {"intent": "product", "adult_goal_rate": 0.5}
+
+
+def familiarisation(p) -> bool:
+    return p.get("protocol") == "familiarisation"
 
 
 def resolve(params: dict) -> dict:
-    """Refuse a setting of the other account, then fill in the defaults."""
+    """Refuse a setting of the other protocol, then fill in the defaults."""
     p = dict(params)
-    mine, other = ((EXPERIENCE_ONLY, MATURATION_ONLY) if development.is_experience(p)
-                   else (MATURATION_ONLY, EXPERIENCE_ONLY))
+    if familiarisation(p) and development.is_experience(p):
+        raise InfantsimError("--set protocol=familiarisation is the maturation account's earlier "
+                             "protocol; add --set development=maturation, or drop it")
+    mine, other = ((FAMILIARISATION_ONLY, SHARED_ONLY) if familiarisation(p)
+                   else (SHARED_ONLY, FAMILIARISATION_ONLY))
     wrong = [k for k in other if p[k] is not None]
     if wrong:
-        mode = "maturation" if other is MATURATION_ONLY else "experience"
-        raise InfantsimError(f"--set {wrong[0]} applies with --set development={mode} only; "
-                             "drop it, or choose that account")
+        proto = "familiarisation" if other is FAMILIARISATION_ONLY else "shared"
+        raise InfantsimError(f"--set {wrong[0]} applies with --set protocol={proto} only; "
+                             "drop it, or choose that protocol")
     for k, v in {**mine, **other}.items():
         if p[k] is None:
             p[k] = v
@@ -66,7 +88,7 @@ def resolve(params: dict) -> dict:
 
 MEASURES = tuple([Measure("target_acts", "target acts produced, 0-5", "count", 0, 5)]
                  + [Measure(sweep_measure(t), f"target acts had the decision threshold been {t:g} "
-                            "(experience mode)", "count", 0, 5) for t in THRESHOLDS]
+                            "(shared protocol)", "count", 0, 5) for t in THRESHOLDS]
                  + [Measure(f"target_act_{t}", f"1 if the {t} target act was produced", "binary") for t in TOYS]
                  + [Measure(f"latency_{t}", f"seconds to the first {t} target act", "latency",
                             unit="s") for t in TOYS])
@@ -97,9 +119,9 @@ DESIGN = Design(
 
 
 def run_subject(subject: Subject) -> SubjectResult:
-    if development.is_experience(subject.params):
-        return run_experience(subject)
-    return run_maturation(subject)
+    if familiarisation(subject.params):
+        return run_maturation(subject)
+    return run_experience(subject)       # both accounts: the stage gates under maturation
 
 
 PARADIGM = Paradigm(
