@@ -14,7 +14,7 @@ What it learns, with the one Learner:
   the hand's contact with the part (away, at it, holding it) x the quadrant of the hand
   around the site: 504 states. Actions are the infant's own motor commands, every 0.1 s,
   and what it sees an adult's hand do is read in the same terms (the rule beside
-  ACTIONS): reach for the part, move up, down, left or right, stay, grasp, release. So
+  ACTIONS): reach for the part, move in one of eight directions, stay, grasp, release. So
   the prior model P(a|s,g) and the state model P(s|g) are about hands, parts and sites,
   not about any one toy. Goals: the part at its site (target) or none (handling); goals
   are object states, so P(g) is over every state (goal_space = N_STATES).
@@ -60,6 +60,7 @@ At the test, on each novel toy:
 
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
@@ -100,12 +101,16 @@ N_STATES = (len(HAND_BINS) + 1) * (len(PART_BINS) + 1) * N_CONTACTS * N_QUADRANT
 # Actions (the rule): the infant's own motor commands, each 0.1 s, and how it perceives an
 # adult's hand in the same terms, so that what it learns by watching is about commands it
 # can give. A free hand moving nearer the part is a reach; any other motion is labelled by
-# its main direction (up, down, left, right); a hand that moves less than MOVE is still;
-# a hand that takes hold of the part grasps, one that lets go releases. Grasp and release
-# extend the earlier three (towards, still, away from the site): without them the infant
-# could not take the part to the site by its own commands. Ours, set before any result.
-ACTIONS = ("reach", "up", "down", "left", "right", "stay", "grasp", "release")
-REACH, UP, DOWN, LEFT, RIGHT, STAY, GRASP, RELEASE = range(len(ACTIONS))
+# its direction, the nearest of eight compass directions (right, up-right, up, ...); a
+# hand that moves less than MOVE is still; a hand that takes hold of the part grasps, one
+# that lets go releases. Ours: they replace the earlier three (towards, still, away from
+# the site), with which the infant could not take the part to the site by its own
+# commands. A first try of its own means had four directions; with them an adult's
+# diagonal lift was read as a sideways move, and the infant dragged the parts into the
+# posts, so the directions became eight (issue 26, before any group result of this rule).
+DIRECTIONS = ("right", "up-right", "up", "up-left", "left", "down-left", "down", "down-right")
+ACTIONS = ("reach", *DIRECTIONS, "stay", "grasp", "release")
+REACH, STAY, GRASP, RELEASE = 0, len(DIRECTIONS) + 1, len(DIRECTIONS) + 2, len(DIRECTIONS) + 3
 N_ACTIONS, N_GOALS, TARGET_GOAL, NO_GOAL = len(ACTIONS), 2, 0, 1
 MOVE = 0.004          # m per 0.1 s: below this the hand is still (as before; ours)
 STEP = 0.025          # m per 0.1 s, the infant's hand speed: about the adults' programs'
@@ -136,7 +141,7 @@ def action_codes(f: np.ndarray) -> np.ndarray:
     dx, dy = np.diff(x), np.diff(y)
     nearer = np.diff(np.hypot(x - px, y - py)) < -MOVE
     h0, h1 = held[:-1] > 0.5, held[1:] > 0.5
-    a = np.where(np.abs(dx) >= np.abs(dy), np.where(dx > 0, RIGHT, LEFT), np.where(dy > 0, UP, DOWN))
+    a = 1 + np.round(np.arctan2(dy, dx) / (np.pi / 4)).astype(int) % len(DIRECTIONS)
     a = np.where(~h0 & nearer, REACH, a)
     a = np.where(np.hypot(dx, dy) < MOVE, STAY, a)
     return np.where(h1 & ~h0, GRASP, np.where(h0 & ~h1, RELEASE, a))
@@ -171,6 +176,7 @@ class HandEffects:
     def __init__(self, alpha: float = 0.1):
         self.hist = SparseHistogram(self.n_effects, alpha)
         self._predicted: dict[tuple[int, int], dict[int, float]] = {}
+        self._successors: dict[int, list[tuple[int, int]]] = {}
 
     @classmethod
     def _parts(cls, s):
@@ -188,7 +194,7 @@ class HandEffects:
         return np.where(ok, ((h2 - h + 1) * 3 + (p2 - p + 1)) * N_CONTACTS + c2, -1)
 
     def apply(self, s: int, e: int) -> int | None:
-        h, p, _, q = (int(v) for v in self._parts(s))
+        h, p, q = s // self.HAND, s // self.PART % (len(PART_BINS) + 1), s % N_QUADRANTS
         dh, dp, c = e // (3 * N_CONTACTS) - 1, e // N_CONTACTS % 3 - 1, e % N_CONTACTS
         h, p = h + dh, p + dp
         if not (0 <= h <= len(HAND_BINS) and 0 <= p <= len(PART_BINS)):
@@ -203,30 +209,44 @@ class HandEffects:
         self.hist.update(c, e[keep], effective=runs(c, e[keep]) if stream else None)
         self._predicted = {}
 
+    def effect(self, s: int, s_next: int) -> int:
+        """`effects` of one transition, in plain integers (the planner's hot path)."""
+        s, s_next, n = int(s), int(s_next), len(PART_BINS) + 1
+        dh, dp = s_next // self.HAND - s // self.HAND, s_next // self.PART % n - s // self.PART % n
+        if abs(dh) > 1 or abs(dp) > 1 or s_next % N_QUADRANTS != s % N_QUADRANTS:
+            return -1
+        return ((dh + 1) * 3 + dp + 1) * N_CONTACTS + s_next // self.CONTACT % N_CONTACTS
+
+    def _context(self, s: int, a: int) -> int:
+        return (a * N_CONTACTS + s // self.CONTACT % N_CONTACTS) * N_QUADRANTS + s % N_QUADRANTS
+
     def prob(self, s: int, a: int, s_next: int) -> float:
-        e = int(self.effects(s, s_next))
-        return 0.0 if e < 0 else self.hist.prob(int(self.context(s, a)), e)
+        e = self.effect(s, s_next)
+        return 0.0 if e < 0 else self.hist.prob(self._context(int(s), int(a)), e)
 
     def probs_to(self, s: int, s_next: int) -> list[float]:
-        e = int(self.effects(s, s_next))
+        e = self.effect(s, s_next)
         if e < 0:
             return [0.0] * N_ACTIONS
-        return [self.hist.prob(int(self.context(s, a)), e) for a in range(N_ACTIONS)]
+        return [self.hist.prob(self._context(int(s), a), e) for a in range(N_ACTIONS)]
 
     def predict(self, s: int, a: int) -> dict[int, float]:
         """The next states of (s, a) with their probabilities (do not modify the dict)."""
         out = self._predicted.get((s, a))
         if out is None:
             out = {}
-            for e, pr in enumerate(self.hist.prob_row(int(self.context(s, a)))):
-                s2 = self.apply(s, e)
-                if s2 is not None:
-                    out[s2] = out.get(s2, 0.0) + pr
+            c = self._context(s, a)
+            succ = self._successors.get(s)
+            if succ is None:            # where each effect takes s (fixed geometry)
+                succ = self._successors[s] = [(e, s2) for e in range(self.n_effects)
+                                              if (s2 := self.apply(s, e)) is not None]
+            row = self.hist.prob_row(c)
+            out = {s2: row[e] for e, s2 in succ}
             self._predicted[s, a] = out
         return out
 
     def samples(self, s: int, a: int) -> float:
-        return self.hist.total(int(self.context(s, a)))
+        return self.hist.total(self._context(int(s), int(a)))
 
     def evidence(self) -> float:
         return self.hist.evidence()
@@ -318,7 +338,7 @@ PLAY_TRY = 2.5      # s, one object-play episode: as long as a familiar program 
 
 def command(a: int, hand, part, rng, noise: float) -> tuple[float, float]:
     """Where a motor command takes the hand in 0.1 s: a reach goes STEP towards the part
-    (or to it, if nearer), a motion STEP in its direction, with the infant's motor noise
+    (or to it, if nearer), a direction STEP that way, with the infant's motor noise
     (SD `noise` m) on the end point; the other commands leave the hand where it is."""
     x, y = float(hand[0]), float(hand[1])
     if a == REACH:
@@ -326,9 +346,9 @@ def command(a: int, hand, part, rng, noise: float) -> tuple[float, float]:
         d = math.hypot(dx, dy)
         k = min(1.0, STEP / d) if d > 0 else 0.0
         x, y = x + k * dx, y + k * dy
-    elif a in (UP, DOWN, LEFT, RIGHT):
-        x += STEP * ((a == RIGHT) - (a == LEFT))
-        y += STEP * ((a == UP) - (a == DOWN))
+    elif REACH < a < STAY:                   # a direction, 45 degrees apart from right
+        x += STEP * math.cos((a - 1) * math.pi / 4)
+        y += STEP * math.sin((a - 1) * math.pi / 4)
     else:
         return x, y
     x, y = x + rng.normal(0.0, noise), y + rng.normal(0.0, noise)
@@ -434,6 +454,17 @@ def intent(learner: Learner, watched, how: str) -> float:
     return float(learner.goal_posterior_product(watched)[TARGET_GOAL])
 
 
+def adopt(learner: Learner, watched) -> Learner:
+    """The learner with which the infant pursues the goal it inferred on this toy: a copy
+    of its own that has also watched this toy's attempts as attempts at that goal
+    (`Learner.watch`, as every watched action), so its prior and state models know this
+    toy's states; the copy keeps the next toys' inference from depending on the order."""
+    own = copy.deepcopy(learner)
+    for states, actions in watched:
+        own.watch(states, actions, TARGET_GOAL)
+    return own
+
+
 def play(env: FailedIntentEnv, toy: str, p: dict, rng) -> dict:
     """No goal: the infant handles the toy, `play_attempts` times, 2 s apart, until the
     target act or 20 s (its handling program; without a goal no attempt of its own can
@@ -481,7 +512,7 @@ def run_experience(subject: Subject) -> SubjectResult:
         # both possible responses have their own streams, so every threshold of the
         # sweep is scored from the same physics; a response that no threshold would
         # choose is not run (its stream is drawn all the same)
-        responses = {"pursue": lambda r: try_and_correct(env, toy, learner, TARGET_GOAL, p, r),
+        responses = {"pursue": lambda r: try_and_correct(env, toy, adopt(learner, watched), TARGET_GOAL, p, r),
                      "play": lambda r: play(env, toy, p, r)}
         seeds = dict(zip(responses, rng.integers(2**63, size=2)))
         def choice(th: float, p_goal: float = p_goal) -> str:
