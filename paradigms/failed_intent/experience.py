@@ -234,7 +234,6 @@ class HandEffects:
         """The next states of (s, a) with their probabilities (do not modify the dict)."""
         out = self._predicted.get((s, a))
         if out is None:
-            out = {}
             c = self._context(s, a)
             succ = self._successors.get(s)
             if succ is None:            # where each effect takes s (fixed geometry)
@@ -247,6 +246,30 @@ class HandEffects:
 
     def samples(self, s: int, a: int) -> float:
         return self.hist.total(self._context(int(s), int(a)))
+
+    def tables(self) -> tuple[np.ndarray, np.ndarray]:
+        """The fixed geometry, for planning: every state's successor under every effect
+        (N_STATES where an effect leads out of the world) and its context per command."""
+        if not hasattr(self, "_tables"):
+            succ = np.array([[N_STATES if (s2 := self.apply(s, e)) is None else s2
+                              for e in range(self.n_effects)] for s in range(N_STATES)])
+            ctx = np.array([[self._context(s, a) for a in range(N_ACTIONS)] for s in range(N_STATES)])
+            self._tables = (succ, ctx)
+        return self._tables
+
+    def reach(self, goal: np.ndarray, horizon: int) -> np.ndarray:
+        """Q[s, a]: the probability, by this forward model, that a state of `goal` (a mask
+        over states) is reached within `horizon` commands if the infant gives a at s and
+        the best commands after (finite-horizon dynamic programming over P(s'|s,a))."""
+        succ, ctx = self.tables()
+        kernel = np.array([self.hist.probs(c) for c in range(N_ACTIONS * N_CONTACTS * N_QUADRANTS)])
+        kc = kernel[ctx]                                   # states x commands x effects
+        v = np.append(goal.astype(float), 0.0)             # (leaving the world: never)
+        q = np.zeros((N_STATES, N_ACTIONS))
+        for _ in range(horizon):
+            q = np.einsum("sae,se->sa", kc, v[succ])
+            v[:N_STATES] = np.maximum(goal, q.max(axis=1))
+        return q
 
     def evidence(self) -> float:
         return self.hist.evidence()
@@ -322,7 +345,8 @@ def new_learner(p: dict, stage=None) -> Learner:
     """The one Learner; `stage` is the maturation account's timeline stage (None: from
     experience), the only thing the two accounts differ in."""
     return Learner(N_STATES, N_ACTIONS, N_GOALS, HandEffects(), stage, goal_space=N_STATES,
-                   usable_evidence=p["usable_evidence"], gate=p["gate"])
+                   usable_evidence=p["usable_evidence"], gate=p["gate"],
+                   action_selection=p.get("action_selection", "map"))
 
 
 def familiar_act(toy: FamiliarToy, carry: bool, noise: float, grip: float, rng):
@@ -334,6 +358,12 @@ def familiar_act(toy: FamiliarToy, carry: bool, noise: float, grip: float, rng):
 
 
 PLAY_TRY = 2.5      # s, one object-play episode: as long as a familiar program (acts.py); ours
+HORIZON = 30        # commands (3 s) the infant plans ahead: about an adult's act (1.8-2.5 s,
+                    # acts.py); ours, set with the planner, before its group results
+REPLAN = 10         # commands (1 s) between plans, besides a new plan after each failed
+                    # attempt; ours, for time (a plan is a dynamic programme over all states)
+# the goal states it plans towards: the part at its site (part bin 0), as Eq. 9's s_G
+AT_SITE = (np.arange(N_STATES) // HandEffects.PART % (len(PART_BINS) + 1)) == 0
 
 
 def command(a: int, hand, part, rng, noise: float) -> tuple[float, float]:
@@ -353,6 +383,22 @@ def command(a: int, hand, part, rng, noise: float) -> tuple[float, float]:
         return x, y
     x, y = x + rng.normal(0.0, noise), y + rng.normal(0.0, noise)
     return min(max(x, -0.5), 0.5), min(max(y, 0.0), 0.5)
+
+
+def command_for(learner: Learner, s: int, goal: int, plan, rng) -> int:
+    """The command at s towards the goal state (Eq. 9, planning towards s_G, with the
+    multi-step reach of the goal in place of the one-step P(s_G|s,a)):
+    argmax_a P(goal reached | s, a) P(a|s,g), the forward model's reach (`HandEffects.reach`)
+    times the prior model; the MAP command, or with `action_selection=sample` a command
+    drawn in proportion (probability matching, the paper's alternative). Where its forward model sees no way to the goal within the
+    horizon, or without a goal state (handling), Eq. 5 as the Learner acts (`Learner.act`)."""
+    if plan is None or plan[s].max() <= 0.0:
+        return learner.act(s, goal, rng)
+    w = plan[s] * learner.policy(s, goal)
+    if learner.action_selection == "sample":        # probability matching (after Eq. 5)
+        return int(rng.choice(N_ACTIONS, p=w / w.sum()))
+    best = np.flatnonzero(w >= w.max() - 1e-12)
+    return int(best[0]) if len(best) == 1 else int(rng.choice(best))
 
 
 def try_and_correct(env: FailedIntentEnv, toy, learner: Learner, goal: int, p: dict, rng,
@@ -380,8 +426,11 @@ def try_and_correct(env: FailedIntentEnv, toy, learner: Learner, goal: int, p: d
     closed, holding = False, bool(view[4] > 0.5)
     attempts, done, latency = int(holding), False, float("nan")
     states, actions = [s], []
+    plan, planned_at = None, None
     for k in range(int(round(period * 10))):
-        a = learner.act(s, goal, rng)
+        if goal == TARGET_GOAL and (planned_at is None or k - planned_at >= REPLAN):
+            plan, planned_at = learner.forward.reach(AT_SITE, HORIZON), k
+        a = command_for(learner, s, goal, plan, rng)
         opens = a == GRASP and not closed
         closed = (closed or a == GRASP) and a != RELEASE
         x0, y0 = float(view[0]), float(view[1])
@@ -399,7 +448,10 @@ def try_and_correct(env: FailedIntentEnv, toy, learner: Learner, goal: int, p: d
         states.append(s)
         actions.append(a)
         held = bool(view[4] > 0.5)
-        attempts += (held and not holding) or (opens and not held)
+        new = (held and not holding) or (opens and not held)
+        if new and attempts:
+            planned_at = None               # the attempt before failed: plan again
+        attempts += new
         holding = held
         if learn:                  # what its command did, as the object-lift robot's P_r
             learner.learn_forward(states[-2:-1], [a], [s], stream=False)

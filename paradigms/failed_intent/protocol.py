@@ -43,6 +43,10 @@ SETTINGS = {
                                 "(default 0.07)"),
     "motor_noise": Setting(0.008, parse_float(0.0, 0.1), "SD (m) of where the infant's hand "
                            "ends a motor command (a play program's keyframe, or a 0.1 s command)"),
+    "action_selection": Setting("map", parse_choice("map", "sample"),
+                                "how the infant picks its own commands: map (the most probable, "
+                                "Eq. 5 and 9 as written) or sample (probability matching, the "
+                                "paper's alternative)"),
     "threshold": Setting(0.5, parse_float(0.0, 1.0), "P(target goal) above which the infant re-enacts it"),
     "own_tries": Setting(None, parse_int(0, 100),
                          "protocol=familiarisation: tries of each own program per test toy in "
