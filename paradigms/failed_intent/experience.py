@@ -41,11 +41,13 @@ At the test, on each novel toy:
    IntentTracker variant, which counts P(s|g) only for the first state. Only an agent has
    goals; a thing moves for no goal, so P(target | watched) = rho x P(target | Eq. 8).
 3. Response, about 20 s. If P(target | watched) > `threshold`, the infant pursues the
-   target with its own means (`try_and_correct`): every 0.1 s it perceives its state and
-   chooses a command by Eq. 5 with its own models (`Learner.act`: the next state it wants,
-   from its prior and state models for the goal, and the command most likely to get
-   there, P(s'|s,a) P(a|s,g); the goal state, the part at its site, is what it plans
-   towards, as in Eq. 9). The command moves its hand in the physics, through the env;
+   target with its own means (`try_and_correct`). First it reads this toy's watched
+   attempts as attempts at the goal it inferred (`adopt`: `Learner.watch`, as any watched
+   action), so its prior and state models know this toy's states. Then every 0.1 s it
+   perceives its state and chooses a command with its own models, towards the goal state
+   (the part at its site): Eq. 9, argmax_a P(goal reached | s, a) P(a|s,g), the reach
+   computed through its forward model over HORIZON commands (`HandEffects.reach`), where
+   that sees no way, Eq. 5 as `Learner.act`. The command moves its hand in the physics, through the env;
    nothing of the adult's programs is replayed. When an attempt fails (its hand closes on
    nothing, the part slips or is let go of away from the site) it perceives the new state
    and plans again, learning from what its commands did, until the target act or the end
@@ -86,15 +88,14 @@ N_QUADRANTS = 4                                     # above or below, left or ri
 # hand's contact with the part (3: away from it, at it, holding it), and the hand's
 # quadrant around the site (4): N_STATES = 7 x 6 x 3 x 4 = 504. "At it" is within
 # GRIP_REACH, the distance at which a closing hand takes hold in the physics (toys.py).
-# It was added (from 336 states, which had only "holding it or not") in issue 26, after a
-# first try of the infant's own means: without it the infant cannot see when its hand
-# has got to the part, so it cannot learn when to grasp. Set before any group result. Provenance of the bins: ours. They were NOT set before
-# the results: the world was 24 states (4 hand bins x 3 part bins x held) until a test
-# found "no age effect" between 12 and 18 months, and it became these 336 states (commit
-# 911c5ab) in the change that delivered that age effect (issue 26 asks us to say so). The bin edges
-# follow the toys' scale (the smallest part bin, 1 cm, is a part resting at its site;
-# the largest hand bin, 18 cm, is about the reach from the start to a site), but their
-# number and spacing were chosen after that result.
+# Provenance, honestly: the bins are ours and were NOT set before the results. The world
+# was 24 states (4 hand bins x 3 part bins x held) until a test found "no age effect"
+# between 12 and 18 months; it became 336 states (7 x 6 x held x quadrant, commit
+# 911c5ab) in the change that delivered that age effect. The edges follow the toys'
+# scale (1 cm: a part resting at its site; 18 cm: about the reach from a start to a
+# site), but their number and spacing were chosen after that result. The contact
+# (336 -> 504) was added in issue 26 after single tries of the infant's own means, before
+# any group run: without it the infant cannot see when its hand has got to the part.
 GRIP_REACH = 0.03    # m: a hand this near a part takes hold of it when it closes (toys.py)
 N_CONTACTS = 3       # away from the part, at it, holding it
 N_STATES = (len(HAND_BINS) + 1) * (len(PART_BINS) + 1) * N_CONTACTS * N_QUADRANTS
@@ -103,11 +104,14 @@ N_STATES = (len(HAND_BINS) + 1) * (len(PART_BINS) + 1) * N_CONTACTS * N_QUADRANT
 # can give. A free hand moving nearer the part is a reach; any other motion is labelled by
 # its direction, the nearest of eight compass directions (right, up-right, up, ...); a
 # hand that moves less than MOVE is still; a hand that takes hold of the part grasps, one
-# that lets go releases. Ours: they replace the earlier three (towards, still, away from
-# the site), with which the infant could not take the part to the site by its own
-# commands. A first try of its own means had four directions; with them an adult's
-# diagonal lift was read as a sideways move, and the infant dragged the parts into the
-# posts, so the directions became eight (issue 26, before any group result of this rule).
+# that lets go releases. Ours (issue 26): they replace the earlier three (towards, still,
+# away from the site), with which the infant could not take the part to the site by its
+# own commands. The first group run of its own means (10 per condition, seed 0: DT 1.3,
+# DI 0.4, AM 0.2, baseline 0.1, device 0.0) had four directions; eight came after it, with
+# `adopt` and the multi-step plan (`HandEffects.reach`), each for a failure seen in single
+# pursuits (an adult's diagonal lift read as a sideways drag; the box's stick; a command
+# fixed on a next state it cannot reach). Mechanisms, not constants set to a figure, but
+# changes made after a result: weigh them so.
 DIRECTIONS = ("right", "up-right", "up", "up-left", "left", "down-left", "down", "down-right")
 ACTIONS = ("reach", *DIRECTIONS, "stay", "grasp", "release")
 REACH, STAY, GRASP, RELEASE = 0, len(DIRECTIONS) + 1, len(DIRECTIONS) + 2, len(DIRECTIONS) + 3
@@ -386,12 +390,14 @@ def command(a: int, hand, part, rng, noise: float) -> tuple[float, float]:
 
 
 def command_for(learner: Learner, s: int, goal: int, plan, rng) -> int:
-    """The command at s towards the goal state (Eq. 9, planning towards s_G, with the
-    multi-step reach of the goal in place of the one-step P(s_G|s,a)):
-    argmax_a P(goal reached | s, a) P(a|s,g), the forward model's reach (`HandEffects.reach`)
-    times the prior model; the MAP command, or with `action_selection=sample` a command
-    drawn in proportion (probability matching, the paper's alternative). Where its forward model sees no way to the goal within the
-    horizon, or without a goal state (handling), Eq. 5 as the Learner acts (`Learner.act`)."""
+    """The command at s towards the goal state: Eq. 9 (planning towards s_G), with the
+    multi-step reach of the goal in place of the one-step P(s_G|s,a):
+    argmax_a P(goal reached | s, a) P(a|s,g), its forward model's reach
+    (`HandEffects.reach`) times its prior model (`Learner.policy`; a term locked by the
+    maturation timeline has learned nothing and is uniform). The MAP command, or with
+    `action_selection=sample` one drawn in proportion (probability matching, the paper's
+    alternative). Where its forward model sees no way to the goal within the horizon, or
+    without a goal state (handling), Eq. 5 as the Learner acts (`Learner.act`)."""
     if plan is None or plan[s].max() <= 0.0:
         return learner.act(s, goal, rng)
     w = plan[s] * learner.policy(s, goal)
@@ -405,12 +411,13 @@ def try_and_correct(env: FailedIntentEnv, toy, learner: Learner, goal: int, p: d
                     period: float = PERIOD, learn: bool = True, film: list | None = None) -> dict:
     """The infant pursues `goal` on its copy of `toy`, through the env, with its own means.
     Every 0.1 s it perceives the state s (`state_codes`, from its observation) and chooses a
-    command by Eq. 5 with its own models (`Learner.act`: the next state it wants from its
-    prior and state models, the command by P(s'|s,a) P(a|s,g)); the command moves its hand
-    in the physics (`command`, 4 control frames), and it perceives where that got it.
-    Nothing is replayed: when an attempt fails (the hand closes on nothing, the part slips
-    or is let go of away from its site) it goes on from the state it now sees, until the
-    target act (the env's reward) or the end of `period`. Its forward model learns from
+    command with its own models (`command_for`: towards the target, Eq. 9 over a plan of
+    how its commands reach the part at its site, made at the start, every REPLAN commands
+    and after each failed attempt; for handling, Eq. 5 as `Learner.act`); the command
+    moves its hand in the physics (`command`, 4 control frames), and it perceives where
+    that got it. Nothing is replayed: when an attempt fails (the hand closes on nothing,
+    the part slips or is let go of away from its site) it plans again from the state it
+    now sees, until the target act (the env's reward) or the end of `period`. Its forward model learns from
     every command it gives (`learn`), in play and at the test, as the object-lift robot
     learns P_r from its own tries: a command that does not do what it predicted is
     chosen less.
