@@ -79,7 +79,7 @@ def test_the_table_follows_the_code(monkeypatch):
     assert rows("maze_world")["development.EXPERIENCE_CV"].value == 0.5
     fi = rows("failed_intent")
     assert fi["experience.N_STATES"].value == 999
-    assert fi["new_learners: goal_space"].value == 999     # read off a learner built now
+    assert fi["new_learner: goal_space"].value == 999     # read off a learner built now
     # the object-play ramp is read off development.share, not copied
     monkeypatch.setattr(development, "share", lambda kind, age: max(0.0, min(0.4, (age - 2) / 20)))
     assert C.show(rows("gaze_following")["development.share(object_play)"].value) == \
@@ -103,7 +103,7 @@ def test_settings_come_from_the_settings_dict_with_one_shared_provenance():
 def test_a_derived_default_is_shown_as_the_paradigm_resolves_it():
     from infantsim.paradigms.failed_intent import protocol
     rate = rows("failed_intent")["adult_goal_rate"]
-    assert C.show(rate.value) == f"{protocol.EXPERIENCE_ONLY['adult_goal_rate']:g} (derived)"
+    assert C.show(rate.value) == f"{protocol.SHARED_ONLY['adult_goal_rate']:g} (derived)"
 
 
 def test_the_known_cases_are_marked():
@@ -112,7 +112,7 @@ def test_the_known_cases_are_marked():
     assert fi["experience.N_STATES"].changed_after_result is True      # 24 -> 336 states
     assert maze["evidence unit"].changed_after_result is True          # d07f04b
     assert maze["make_learner: goal_space"].value == protocol._layout("paper").n_states
-    assert rows("gaze_following")["eyes_prior"].provenance == "calibrated"
+    assert rows("gaze_following")["self_closed_share"].provenance == "calibrated"
 
 
 def test_list_paradigm_shows_the_section(cli):

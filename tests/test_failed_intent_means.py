@@ -84,21 +84,15 @@ def test_a_trial_shows_failed_attempts_and_their_correction():
 
 
 def test_an_attempt_fails_and_the_infant_corrects_it():
-    # one infant (seeded) on the prong after the target demonstration: its first attempt
-    # fails in the physics, it perceives where the loop now is, plans again, and the
-    # next attempt hangs the loop; nothing in the code knows of a first or second try
-    from infantsim.paradigms.failed_intent.acts import HUMAN_GRIP, TARGET, noisy
-    env = FailedIntentEnv(max_cycles=10**9)
-    p = _params("demonstration_target")
-    learner, _, _ = E.live(p, 18.0, np.random.default_rng(4))
-    rng = np.random.default_rng(54)
-    for toy in E.TOYS:                          # the demonstrations, as in the protocol
-        watched = [E.perceive(E.perform(env, "instructor", toy, noisy(TARGET[toy], rng, 0.002),
-                                        HUMAN_GRIP)[1], E.PART_SITE[toy]) for _ in range(3)]
-        out = E.try_and_correct(env, toy, E.adopt(learner, watched), E.TARGET_GOAL, p, rng)
-        if toy == "prong":
-            break
-    assert out["done"] and out["failed_attempts"] >= 1 and out["attempts"] >= 2
+    """The trial table shows an attempt of the infant's own that failed in the physics and
+    one after it, planned again from where the part now was, that succeeded. Corrections
+    are rare (1 of about 110 pursuits in `infantsim run failed_intent --age 18 --subjects
+    10 --seed 0`); this is that batch's infant 11, run alone."""
+    from infantsim.lab.runner import plan, run_subjects
+    subjects = plan(registry.get("failed_intent"), 10, 0, ages=[18.0])
+    (result,) = run_subjects([s for s in subjects if s.subject == 11], workers=1, progress=False)
+    rows = [t for t in result.trials if t.get("failed_attempts", 0) >= 1 and t["target_act"]]
+    assert rows and all(t["corrected"] and t["attempts"] >= 2 for t in rows), result.trials
 
 
 def test_maturation_runs_the_shared_protocol_by_default():

@@ -12,7 +12,8 @@ B02, B05 = "Brooks & Meltzoff 2002", "Brooks & Meltzoff 2005"
 # README "Disagreements that remain (social)": chosen from a grid in a throwaway script
 GRID = ("chosen from a grid for how often the model's own age contrasts hold over seeds "
         "0-9 (a quick Monte Carlo without images; the script was not kept, so it cannot be "
-        "rerun; no infant data)")
+        "rerun; no infant data), with the paradigm's earlier rule (issue 11); kept as they "
+        "were under the Learner's one rule (issue 26)")
 
 # key -> (provenance, source or why[, changed_after_result]); README "Facial imitation and
 # gaze following"
@@ -20,8 +21,6 @@ SETTINGS = {
     "trials": ("published", f"4 trials, a looking score over them ({B05})"),
     "n_objects": ("published", f"the adult turns to one of two toys ({B02})"),
     "counterbalance": ("ours", "the target objects cycled over the trials"),
-    "pooling": ("calibrated", GRID, True),
-    "eyes_prior": ("calibrated", GRID, True),
     "look": ("ours", "the first look drawn from P(target): probability matching, Eq. 5's "
              "alternative to the MAP"),
     "closed_turn_share": ("ours", "set before any result was seen (README)"),
