@@ -425,6 +425,16 @@ def live(p: dict, age: float, rng: np.random.Generator, stage: int | None = None
     return learner, env, instructor, trials, (marks.record(learner) if stage is None else {})
 
 
+def before_test(p: dict, subject: Subject, rng: np.random.Generator):
+    """The subject's experience before the test: its life on the schedule, or the paper's
+    fixed protocol (`protocol=paper`); either account gates the same experience."""
+    if p["protocol"] != "paper":
+        return live(p, subject.age_months, rng, subject.stage)
+    learner, env, instructor, trials = train(p, subject.stage, rng)
+    dev = development.Milestones().record(learner) if development.is_experience(p) else {}
+    return learner, env, instructor, trials, dev
+
+
 @functools.lru_cache(maxsize=32)
 def _planner(layout: str, p_success: tuple, beta: float, gamma: float, goal_prior: tuple):
     """Planning depends on the maze and the observer only: done once per process."""
@@ -441,12 +451,7 @@ def run_subject(subject: Subject) -> SubjectResult:
         # its own stream for tie-breaks, so the trajectories are those of the greedy run
         bip_rng = np.random.default_rng(np.random.SeedSequence(subject.seed, spawn_key=(1,)))
     bip_ok = {"M1": 0, "M2": 0}
-    if p["protocol"] == "paper":
-        (learner, env, instructor, trials), dev = train(p, subject.stage, rng), {}
-        if development.is_experience(p):
-            dev = development.Milestones().record(learner)
-    else:
-        learner, env, instructor, trials, dev = live(p, subject.age_months, rng, subject.stage)
+    learner, env, instructor, trials, dev = before_test(p, subject, rng)
     layout = env.layout
 
     reached, steps = [], []
