@@ -220,7 +220,7 @@ def _cases(tmp_path):
         (["run", "--age", "-10", "--out", out], "outside the"),
         (["run", "--set", "goal_prior=0.5,0.3,0.1", "--out", out], "sum to 1"),
         (["run", "--set", "goal_prior=0.5,0.5", "--out", out], "one per goal"),
-        (["run", "--set", "demos=1,2", "--set", "protocol=paper", "--out", out],
+        (["run", "maze_world", "--set", "demos=1,2", "--set", "protocol=paper", "--out", out],
          "one per goal"),
         (["run", "maze_world", "--set", "demos=1,2", "--out", out], "protocol=paper"),
         (["run", "--set", "p_success=0.9,0.9", "--out", out], "5 comma-separated"),

@@ -21,11 +21,22 @@ def dz(x):
     return x.mean() / x.std(ddof=1)
 
 
+@pytest.mark.xfail(strict=True, reason="changed by issue 26's graded rule, reported: the newborn's "
+                   "prior model is nearly unused, so Eq. 5 reads the pooled one, and AIM's d_z "
+                   "per gesture is 0.29-0.69 (seed 1), not 0.5 or more for each")
 def test_aim_imitates_each_gesture(facial):
     s, _ = facial
     for age, g in s[s.condition == "aim"].groupby("age_months"):
         for gesture in ("tp", "mo", "lp", "fm"):
             assert dz(g[f"contrast_{gesture}"]) >= 0.5, (age, gesture)
+
+
+def test_aim_matches_every_gesture_more_than_the_others(facial):
+    s, _ = facial
+    for age, g in s[s.condition == "aim"].groupby("age_months"):
+        for gesture in ("tp", "mo", "lp", "fm"):
+            assert g[f"contrast_{gesture}"].mean() > 0.0, (age, gesture)
+        assert dz(g["matching_contrast"]) >= 0.5, age
 
 
 def test_associative_newborns_have_no_map_and_do_not_imitate(facial):

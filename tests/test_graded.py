@@ -123,9 +123,7 @@ def test_whole_term_gates_stay_beside_the_graded_one():
 
 @pytest.mark.parametrize("paradigm, condition, age, measure", [
     ("gaze_following", "eyes_closed", 9.0, "p_follow"),
-    pytest.param("facial_imitation", "associative", 0.69, "matching_contrast", marks=pytest.mark.xfail(
-        strict=True, reason="a disagreement with issue 26, reported: the newborn's Eq. 5 MAP is "
-        "set by its forward model, and the timeline gates only the prior model's weight")),
+    ("facial_imitation", "associative", 0.69, "matching_contrast"),
 ])
 def test_maturation_gates_the_terms_in_gaze_and_facial_imitation(paradigm, condition, age, measure):
     """Maturation does what its name says in every paradigm: the timeline, not what was
