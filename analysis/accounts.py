@@ -86,16 +86,6 @@ def default_account(defaults: Mapping) -> Account:
     return ACCOUNTS[0]
 
 
-def _applies(pub, condition: str, age: float, params: Mapping) -> bool:
-    if pub.condition is not None and condition != pub.condition:
-        return False
-    if pub.age_months is not None and age != pub.age_months:
-        return False
-    if pub.age_range is not None and not pub.age_range[0] <= age <= pub.age_range[1]:
-        return False
-    return all(params.get(k) == v for k, v in pub.requires.items())
-
-
 def _where(pub) -> str:
     return ", ".join(x for x in (
         pub.condition or "",
@@ -117,7 +107,7 @@ def published_cells(design, groups, params: Mapping) -> tuple[list, list]:
         if pub.scale != "M":
             unused.append((label, f"on the {pub.scale} scale, not a group mean"))
             continue
-        match = [(c, a) for c, a in groups if _applies(pub, c, a, params.get(c, {}))]
+        match = [(c, a) for c, a in groups if pub.applies(c, a, params.get(c, {}))]
         if not match:
             unused.append((label, "no simulated group of this run"))
             continue

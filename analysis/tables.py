@@ -138,16 +138,6 @@ def _pattern_applies(pat, subjects: pd.DataFrame) -> bool:
     return set(pat.levels) <= set(block[pat.factor])
 
 
-def _applies(pub, condition: str, age: float, params: dict) -> bool:
-    if pub.condition is not None and condition != pub.condition:
-        return False
-    if pub.age_months is not None and age != pub.age_months:
-        return False
-    if pub.age_range is not None and not pub.age_range[0] <= age <= pub.age_range[1]:
-        return False
-    return all(params.get(k) == v for k, v in pub.requires.items())
-
-
 def published_rows(design, manifest: dict, rows: list[dict], subjects: pd.DataFrame) -> list[dict]:
     """Published values beside the simulated groups they apply to (same condition, age
     and the settings the number assumes), on the published number's own scale. A row
@@ -155,8 +145,8 @@ def published_rows(design, manifest: dict, rows: list[dict], subjects: pd.DataFr
     params = manifest.get("params") or {}
     out = []
     for pub in design.published:
-        match = [r for r in rows if r.get(pub.measure) is not None and _applies(
-            pub, r.get("condition"), float(r.get("age_months", "nan")), params.get(r.get("condition"), {}))]
+        match = [r for r in rows if r.get(pub.measure) is not None and pub.applies(
+            r.get("condition"), float(r.get("age_months", "nan")), params.get(r.get("condition"), {}))]
         if not match:
             continue
         status = {"A": "approximate (A)", "S": "exact, secondary source (S)",

@@ -171,6 +171,8 @@ MODE_SETTINGS = {
     "development": Setting("experience", parse_choice("experience", "maturation"),
                            "experience: age is accumulated experience and the stage is "
                            "measured; maturation: the paper's age timeline gates the terms"),
+    # Provenance: ours, the issue 26 design (the paper's thesis, section 2.2: one algorithm
+    # whose models grow with data), chosen before any result; the others stay beside it
     "gate": Setting("bayes", parse_choice(*GATES),
                     "bayes: each term is used as far as Bayesian model comparison says its "
                     "contexts are informative (graded); evidence: a term is used, whole, once "

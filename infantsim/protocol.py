@@ -210,6 +210,17 @@ class Published:
     n: int | None = None
     sd: float | None = None
 
+    def applies(self, condition: str, age: float, params: Mapping) -> bool:
+        """Whether this value describes a simulated group of that condition, age and
+        parameters (the report's comparison and the accounts table share it)."""
+        if self.condition is not None and condition != self.condition:
+            return False
+        if self.age_months is not None and age != self.age_months:
+            return False
+        if self.age_range is not None and not self.age_range[0] <= age <= self.age_range[1]:
+            return False
+        return all(params.get(k) == v for k, v in self.requires.items())
+
 
 @dataclass(frozen=True)
 class Curve:
