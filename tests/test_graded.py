@@ -144,3 +144,26 @@ def test_no_paradigm_keeps_an_inference_rule_of_its_own():
     found = [f"{p.relative_to(root)}:{i}" for p in root.rglob("*.py") if p.name != "constants.py"
              for i, line in enumerate(p.read_text().splitlines(), 1) if rule.search(line)]
     assert not found, found
+
+
+def test_graded_measure_tells_a_step_from_a_ramp_and_says_its_uncertainty():
+    """`python -m infantsim.lab.graded`: a linear rise over four ages has a largest step of a
+    third of the rise, a switch all of it; the bootstrap interval brackets the point value,
+    and a curve whose cells are noise around a flat line is not called graded."""
+    import numpy as np
+    import pandas as pd
+    from infantsim.lab.graded import effect_row, largest_share
+
+    assert largest_share(np.array([0.0, 1.0, 2.0, 3.0]), 1) == pytest.approx(1 / 3)
+    assert largest_share(np.array([0.0, 0.0, 3.0, 3.0]), 1) == pytest.approx(1.0)
+    assert largest_share(np.array([3.0, 2.0, 1.0, 0.0]), -1) == pytest.approx(1 / 3)
+    assert largest_share(np.array([0.0, 1.0, 0.0]), 1) == float("inf")
+    rng = np.random.default_rng(0)
+    ramp = pd.DataFrame({"age_months": np.repeat([0.0, 3.0, 6.0, 9.0], 40),
+                         "m": np.repeat([0.0, 1.0, 2.0, 3.0], 40) + rng.normal(0, 0.1, 160)})
+    r = effect_row(ramp, "m", 1, np.random.default_rng(1))
+    lo, hi = (float(x) for x in r["share 95% CI"].strip("[]").split(","))
+    assert r["graded"] and lo <= r["largest step share"] <= hi and r["P(graded)"] > 0.99
+    flat = ramp.assign(m=rng.normal(0, 1, 160))
+    f = effect_row(flat, "m", 1, np.random.default_rng(1))
+    assert f["P(graded)"] < 0.5, f
