@@ -78,7 +78,7 @@ def effect_row(subjects: pd.DataFrame, measure: str, sign: int,
     cells = [subjects.loc[subjects.age_months == a, measure].to_numpy(float) for a in m.index]
     boot = np.array([largest_share(np.array([rng.choice(c, c.size).mean() for c in cells]), sign)
                      for _ in range(BOOTSTRAP)])
-    lo, hi = np.quantile(boot, [0.025, 0.975])
+    lo, hi = (float(np.quantile(boot, q, method="inverted_cdf")) for q in (0.025, 0.975))
     return {"means by age": ", ".join(f"{a:g}: {v:.2f}" for a, v in m.items()),
             "rise": rise, "direction holds": rise > 0,
             "largest step share": share if rise > 0 else float("nan"),
