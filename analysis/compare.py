@@ -1,8 +1,10 @@
 """Simulated infants beside a researcher's own (`infantsim compare RESULTS --data FILE`).
 
-The infants' file is a tidy CSV: one row per infant with `subject`, `condition`, the age
-(`age_months`, or `age_days`), and measure columns named as the paradigm names them (or
-mapped with `--map infant_column=measure`). Both data sets get the same descriptives and
+The infants' file is a tidy CSV: one row per infant, or one row per trial (a `trial`
+column), with `subject`, `condition`, the age (`age_months`, fractional, or `age_days`), and
+measure columns named as the paradigm names them (or mapped with `--map COLUMN=NAME` or
+`--map-file`). What becomes of every row, and how trials are aggregated and ages binned,
+is `infantsim.analysis.intake`'s, and the ledger says it. Both data sets get the same descriptives and
 the same tests (`infantsim.analysis.tables.paradigm_tables`), side by side, with the agreement: for
 each effect whether direction and significance agree, the RMSE and correlation of the
 cell means, and whether each observed mean lies inside the simulated 95% interval.
@@ -17,12 +19,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from infantsim.development import DAYS_PER_MONTH
 from infantsim.errors import InfantsimError
 
 
 MAX_DATA_BYTES = 16 * 2**20     # an infants' CSV: 16 MiB
-MAX_DATA_ROWS = 10_000          # and 10,000 infants (a cell's bootstrap holds 2,000 x n draws)
+MAX_DATA_ROWS = 200_000         # rows: a trial-level file of 10,000 infants x 20 trials
+
 MISSING = ("", "NA")            # the cells that mean "no value"
 
 
@@ -66,8 +68,8 @@ def read_csv_strictly(path: Path, what: str = "data file") -> pd.DataFrame:
             rows.append(row)
             lines.append(line)
             if len(rows) > MAX_DATA_ROWS:
-                raise InfantsimError(f"{path} has more than {MAX_DATA_ROWS:,} rows; give one row "
-                                     "per infant (at most that many)")
+                raise InfantsimError(f"{path} has more than {MAX_DATA_ROWS:,} rows; give at most "
+                                     "that many (one row per infant or per trial)")
     except csv.Error as e:
         raise InfantsimError(f"{path} is not a readable CSV (line {reader.line_num}: {e})") from None
     if header is None:
@@ -85,80 +87,49 @@ def read_csv_strictly(path: Path, what: str = "data file") -> pd.DataFrame:
     return df
 
 
-def read_infants(path: Path, manifest: dict, mapping: dict[str, str]) -> pd.DataFrame:
-    """The infants' data, checked against the run's design; one line on any fault."""
+def read_infants(path: Path, manifest: dict, mapping: dict[str, str], run_ages=None,
+                 age_bins=None, no_response=()):
+    """The infants' data, every row's fate decided and counted (`analysis.intake`), and
+    each infant's measures checked against their range; one line on any fault. Returns
+    the `Intake` (its `infants` table has one row per kept infant)."""
+    from infantsim.analysis import intake
     from infantsim.protocol import Design
-    path = Path(path)
-    if not (path.exists() or path.is_symlink()):
-        raise InfantsimError(f"no data file {path}; give a CSV with one row per infant")
-    df = read_csv_strictly(path)
-    if df.empty:
-        raise InfantsimError(f"{path} has no rows; give one row per infant")
-    for src, dst in mapping.items():
-        if src not in df.columns:
-            raise InfantsimError(f"--map {src}=...: {path} has no column {src!r}")
-        if dst in df.columns and dst not in mapping:
-            raise InfantsimError(f"--map {src}={dst}: {path} already has a column {dst!r}; "
-                                 f"rename or drop one of the two")
-    df = df.rename(columns=mapping)
+    ages = run_ages if run_ages is not None else manifest.get("ages") or []
+    if not ages:
+        raise InfantsimError("the run records no ages; rerun it with --age")
+    got = intake.read(Path(path), manifest, mapping, ages, age_bins=age_bins,
+                      no_response=tuple(no_response))
     design = Design.from_dict(manifest["design"])
-    measures = [m.name for m in design.measures]
-    for col in ("subject", "condition"):
-        if col not in df.columns:
-            raise InfantsimError(f"{path} has no {col!r} column; columns needed: subject, "
-                                 "condition, age_months (or age_days) and measures")
-    if "age_months" not in df.columns:
-        if "age_days" not in df.columns:
-            raise InfantsimError(f"{path} has no age column; add age_months or age_days")
-        df["age_months"] = pd.to_numeric(df["age_days"], errors="coerce") / DAYS_PER_MONTH
-    present = [m for m in measures if m in df.columns]
-    if not present:
-        raise InfantsimError(f"{path} has none of the measures of {manifest['paradigm']} "
-                             f"({', '.join(measures)}); name or --map a column to one")
-    lines = df.attrs["lines"]
-    if df["subject"].duplicated().any():
-        row = int(df.index[df["subject"].duplicated()][0])
-        raise InfantsimError(f"{path}, line {lines[row]}: subject {df['subject'].iloc[row]!r} "
-                             "appears twice; one row per infant")
-    known = set(manifest.get("conditions") or [])
-    bad = df.index[~df["condition"].astype(str).isin(known)]
-    if len(bad):
-        r = int(bad[0])
-        raise InfantsimError(f"{path}, line {lines[r]}: unknown condition {df['condition'].iloc[r]!r}; "
-                             f"the run has {', '.join(sorted(known))}")
-    _check_values(df, path, manifest, design, present)
-    df["stage"] = np.nan
-    return df[["subject", "condition", "age_months", "stage"] + present]
-
-
-def _check_values(df: pd.DataFrame, path: Path, manifest: dict, design, present: list) -> None:
-    """Numbers where numbers belong, ages in the paradigm's range, measures in theirs;
-    converts the columns to numbers in place."""
-    lines = df.attrs.get("lines") or [i + 2 for i in range(len(df))]
-    for col in ["age_months"] + present:
-        num = pd.to_numeric(df[col], errors="coerce")     # int64 or float64, as read_csv
-        bad = df.index[(num.isna() & df[col].notna()) | np.isinf(num.astype(float))]
-        if len(bad):
-            r = int(bad[0])
-            raise InfantsimError(f"{path}, line {lines[r]}: {col} = {df[col].iloc[r]!r} is not a "
-                                 "finite number; leave the cell empty (or NA) for a missing value")
-        df[col] = num
-    lo, hi = manifest.get("age_range") or (-6.0, 36.0)
-    bad = df.index[(df["age_months"] < lo) | (df["age_months"] > hi) | df["age_months"].isna()]
-    if len(bad):
-        r = int(bad[0])
-        raise InfantsimError(f"{path}, line {lines[r]}: age {df['age_months'].iloc[r]:g} months is "
-                             f"outside {lo:g} to {hi:g} months")
-    bounds = {m.name: m for m in design.measures}
-    for col in present:
-        lo_m, hi_m = bounds[col].bounds(next(iter((manifest.get("params") or {}).values()), {}))
-        out = df.index[((df[col] < lo_m) if lo_m is not None else False)
-                       | ((df[col] > hi_m) if hi_m is not None else False)]
+    df, trial_level = got.infants, "trials" in got.infants.columns
+    lines = got.rows.line[got.rows.fate == "kept"].tolist()
+    params = next(iter((manifest.get("params") or {}).values()), {})
+    for m in design.measures:
+        if m.name not in df.columns:
+            continue
+        lo, hi = m.bounds(params)
+        out = df.index[((df[m.name] < lo) if lo is not None else False)
+                       | ((df[m.name] > hi) if hi is not None else False)]
         if len(out):
             r = int(out[0])
-            raise InfantsimError(f"{path}, line {lines[r]}: {col} = {df[col].iloc[r]:g} is outside "
-                                 f"its range ({lo_m if lo_m is not None else ''} to "
-                                 f"{hi_m if hi_m is not None else ''})")
+            where = (f"subject {df.subject.iloc[r]!r} (its trials)" if trial_level
+                     else f"line {lines[r]}")
+            raise InfantsimError(f"{path}, {where}: {m.name} = {df[m.name].iloc[r]:g} is outside "
+                                 f"its range ({lo if lo is not None else ''} to "
+                                 f"{hi if hi is not None else ''})")
+    if got.infants.empty:
+        raise InfantsimError(f"{path}: no row is left to compare ({ledger_line(got)}); see the "
+                             "reasons, fix the file or run the simulation at its conditions and ages")
+    return got
+
+
+def ledger_line(got) -> str:
+    """The excluded rows in a few words: '3 rows: unknown condition 'x' (2), duplicate (1)'."""
+    bad = got.rows[got.rows.fate == "excluded"]
+    if bad.empty:
+        return "none excluded"
+    kinds = bad.reason.str.replace(r" of line \d+", "", regex=True).value_counts()
+    return f"{len(bad)} of {len(got.rows)} rows excluded: " + ", ".join(
+        f"{k} ({v})" for k, v in kinds.items())
 
 
 def compare(sim_tables: dict, obs_tables: dict) -> dict:

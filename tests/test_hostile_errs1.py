@@ -63,7 +63,7 @@ def test_a_ragged_row_is_refused_naming_its_line(cli, done, tmp_path, rows, line
 def test_nan_and_inf_in_a_measure_are_refused_naming_line_and_column(cli, done, tmp_path, value):
     text = HEADER + "1,standard,18,0.5\n2,standard,18,0.25\n# a comment\n" + f"3,standard,18,{value}\n"
     for err in (compare(cli, done, text), fit(cli, tmp_path, text)):
-        assert "line 5: intent_accuracy" in err and "not a finite number" in err
+        assert "line 5, column 4: intent_accuracy" in err and "not a finite number" in err
     # a missing value is an empty cell (or NA)
     f = done.parent / "missing.csv"
     f.write_text(text.replace(value, "") + "4,standard,18,NA\n5,standard,18,1\n")

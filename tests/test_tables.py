@@ -290,7 +290,7 @@ def test_compare_refuses_bad_infant_files_with_one_line(cli, tmp_path):
         "age.csv": good + "a,eyes_open,400,1\n",                                 # age range
         "text.csv": good + "a,eyes_open,12,yes\n",                               # not a number
         "range.csv": good + "a,eyes_open,12,1.5\n",                              # out of range
-        "twice.csv": good + "a,eyes_open,12,1\na,eyes_closed,12,0\n",            # duplicate
+        "twice.csv": good + "a,eyes_shut,12,1\na,eyes_closed,30,0\n",            # nothing left
         "binary.csv": "\x00\x01\x02",                                            # not a CSV
     }
     for name, text in faults.items():

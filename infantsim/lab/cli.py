@@ -184,11 +184,33 @@ def _add_compare(sub) -> None:
                           "infantsim compare results/gaze_following --data infants.csv")
     cmp_.add_argument("dir", metavar="RESULTS/PARADIGM")
     cmp_.add_argument("--data", required=True, metavar="FILE.csv",
-                      help="one row per infant: subject, condition, age_months (or age_days), measures")
-    cmp_.add_argument("--map", action="append", default=[], metavar="COLUMN=MEASURE",
-                      help="rename an infant column to a measure")
+                      help="one row per infant, or per trial (a trial column): subject, condition, "
+                      "age_months (fractional) or age_days, measures")
+    _add_data_options(cmp_)
     cmp_.add_argument("--out", default=None, metavar="DIR",
                       help="where the tables and figure go (default RESULTS/PARADIGM/compare)")
+
+
+def _add_data_options(p) -> None:
+    """How an infants' file is read: shared by compare and fit."""
+    p.add_argument("--map", action="append", default=[], metavar="COLUMN=NAME",
+                   help="rename a column of the file (to subject, condition, age_months, age_days, "
+                   "trial or a measure)")
+    p.add_argument("--map-file", default=None, metavar="FILE",
+                   help="a file of COLUMN=NAME lines, as --map")
+    p.add_argument("--age-bins", default=None, metavar="E0,E1,...",
+                   help="age bin edges in months, each bin holding one of the run's ages "
+                   "(default: each infant at the run's nearest age)")
+    p.add_argument("--no-response", action="append", default=[], metavar="VALUE",
+                   help="a cell value that means no response (besides an empty cell and NA)")
+
+
+def _read_data(args, manifest, run_ages=None):
+    from infantsim.analysis import compare as cmp
+    from infantsim.analysis.intake import parse_bins, parse_map_file
+    items = list(args.map) + (parse_map_file(Path(args.map_file)) if args.map_file else [])
+    return cmp.read_infants(Path(args.data), manifest, cmp.parse_map(items), run_ages,
+                            parse_bins(args.age_bins), args.no_response)
 
 
 def _add_fit(sub) -> None:
@@ -199,7 +221,7 @@ def _add_fit(sub) -> None:
     ft.add_argument("file", metavar="STUDY.toml")
     ft.add_argument("--data", required=True, metavar="FILE.csv")
     ft.add_argument("--free", action="append", default=[], metavar="KEY=LOW:HIGH")
-    ft.add_argument("--map", action="append", default=[], metavar="COLUMN=MEASURE")
+    _add_data_options(ft)
     ft.add_argument("--grid", type=int, default=9, help="grid points per free setting (default 9)")
     ft.add_argument("--no-recovery", action="store_true", help="skip the parameter-recovery check")
     ft.add_argument("--workers", type=int, default=None)
@@ -1033,9 +1055,10 @@ def cmd_compare(args) -> int:
         raise InfantsimError(f"no paradigm results in {folder}; give a folder such as "
                              "results/gaze_following")
     manifest, subj, trials = load_paradigm(folder)
-    infants = cmp.read_infants(Path(args.data), manifest, cmp.parse_map(args.map))
+    got = _read_data(args, manifest)
     sim = paradigm_tables(manifest, subj, trials)
-    obs = paradigm_tables(manifest, infants)
+    obs = paradigm_tables(manifest, got.infants.drop(columns=["age_observed", "trials"],
+                                                     errors="ignore"))
     result = cmp.compare(sim, obs)
     if result["cells"].empty:
         raise InfantsimError(f"{args.data}: no condition x age cell of the infants is in the run; "
@@ -1045,12 +1068,14 @@ def cmd_compare(args) -> int:
     check_writable(out)
     _hold(out)
     out.mkdir(parents=True, exist_ok=True)
-    for name, df in result.items():
+    tables = {"ledger": got.ledger, "rows": got.rows, "infants": got.infants, **result}
+    for name, df in tables.items():
         atomic_write(out / f"{name}.csv", table_bytes(df))
     cmp.plot(result["cells"], out / "simulated_against_observed.png",
              f"{manifest['paradigm']}: simulated against observed cell means ({Path(args.data).name})")
+    print(got.text())
     print(cmp.tables_text(result))
-    print(f"wrote {out}/cells.csv, effects.csv, fit.csv, simulated_against_observed.png",
+    print(f"wrote {out}/" + ", ".join(f"{n}.csv" for n in tables) + ", simulated_against_observed.png",
           file=sys.stderr)
     return 0
 
@@ -1075,7 +1100,9 @@ def cmd_fit(args) -> int:
     conds = s["conditions"] or list(p.default_conditions)
     manifest = {"paradigm": p.name, **p.record(), "conditions": conds,
                 "params": {c: p.parameters({}, c) for c in conds}}
-    data = cmp.read_infants(Path(args.data), manifest, cmp.parse_map(args.map))
+    got = _read_data(args, manifest, s["ages"] or list(p.default_ages))
+    print(got.text(), file=sys.stderr)
+    data = got.infants.drop(columns=["age_observed", "trials"], errors="ignore")
     measures = [m for m in p.measures if m in data.columns]
     sim = study_simulator(s, args.workers)
     res = fitting.fit(s, sim, data, measures, free, grid=args.grid)

@@ -1,0 +1,163 @@
+"""Real infants' data in, every row accounted for (issue 27): `compare --data` and `fit
+--data` read per-infant and trial-level files, fractional ages and age_days, no-response
+cells and labs, and write a ledger in which every row read appears."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from infantsim.analysis import intake
+from infantsim.errors import InfantsimError
+from infantsim.lab import registry
+from infantsim.lab.cli import main
+from helpers import refused
+
+SMALL = ["--subjects", "2", "--workers", "1", "--no-progress", "--no-accounts"]
+
+
+def manifest(name="gaze_following", conditions=("eyes_open", "eyes_closed")):
+    p = registry.get(name)
+    return {"paradigm": p.name, **p.record(), "conditions": list(conditions),
+            "params": {c: p.parameters({}, c) for c in conditions}}
+
+
+def write(tmp_path, text, name="infants.csv"):
+    f = tmp_path / name
+    f.write_text(text)
+    return f
+
+
+@pytest.fixture(scope="module")
+def gaze_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("gz")
+    assert main(["run", "gaze_following", *SMALL, "--age", "8", "10", "12", "--condition",
+                 "eyes_open", "eyes_closed", "--out", str(out)]) == 0
+    return out / "gaze_following"
+
+
+def messy_trials(rng) -> str:
+    """A two-lab, trial-level file: ages in days (so fractional months), NA responses, one
+    infant in a condition the run does not have, one out of the model's ages, one trial
+    given twice."""
+    lines = ["subject,lab,age_days,condition,trial,correct"]
+    for lab in ("A", "B"):
+        for i in range(10):
+            age = int(rng.choice([244, 304, 365])) + int(rng.integers(-8, 8))
+            cond = ("eyes_open", "eyes_closed")[i % 2]
+            if (lab, i) == ("A", 3):
+                cond = "eyes_shut"
+            if (lab, i) == ("B", 4):
+                age = 1300
+            for t in range(1, 5):
+                v = "NA" if rng.random() < 0.15 else str(int(rng.random() < 0.7))
+                lines.append(f"{lab}{i},{lab},{age},{cond},{t},{v}")
+    lines.append(lines[1].rsplit(",", 1)[0] + ",1")      # A0's trial 1 again
+    return "\n".join(lines) + "\n"
+
+
+def test_a_messy_trial_level_file_loses_no_row_without_a_line(cli, gaze_run, tmp_path):
+    f = write(tmp_path, messy_trials(np.random.default_rng(0)))
+    status, out, err = cli("compare", gaze_run, "--data", f, "--map", "correct=prop_correct",
+                           "--out", tmp_path / "cmp")
+    assert status == 0, err
+    read = len(pd.read_csv(f))
+    rows = pd.read_csv(tmp_path / "cmp" / "rows.csv")
+    assert len(rows) == read and rows.line.is_unique          # every row read, by its line
+    led = pd.read_csv(tmp_path / "cmp" / "ledger.csv", dtype={"age bin": str}).set_index("age bin")
+    excluded = led.filter(like="excluded:").sum(axis=1)
+    assert (led["kept rows"] + excluded == led["rows"]).all()
+    assert led.loc["all", "rows"] == read
+    assert led.loc["all", "excluded: unknown condition"] == 4
+    assert led.loc["all", "excluded: outside the model's ages"] == 4
+    assert led.loc["all", "excluded: duplicate"] == 1
+    assert led.loc["all", "no response"] == int((pd.read_csv(f).correct.isna()).sum())
+    assert "'eyes_shut'" in out and "ledger" in out
+    infants = pd.read_csv(tmp_path / "cmp" / "infants.csv")
+    assert len(infants) == 18 and set(infants.trials) == {4}
+    # the ages in days, to the day, and each at its nearest run age
+    assert set(infants.age_months) <= {8.0, 10.0, 12.0}
+    assert (abs(infants.age_observed - infants.age_months) < 1.0).all()
+
+
+def test_no_response_counts_as_the_measure_kind_says():
+    assert intake.NO_RESPONSE["proportion"] == 0.0 and intake.NO_RESPONSE["latency"] is None
+
+
+def test_a_trial_with_no_response_counts_as_no_correct_look(tmp_path):
+    text = ("subject,age_months,condition,trial,prop_correct\n"
+            "a,10.1,eyes_open,1,1\na,10.1,eyes_open,2,NA\na,10.1,eyes_open,3,none\n"
+            "a,10.1,eyes_open,4,1\n")
+    got = intake.read(write(tmp_path, text), manifest(), {}, [10.0], no_response=("none",))
+    assert got.infants.prop_correct.tolist() == [0.5]
+    assert got.ledger.set_index("age bin").loc["all", "no response"] == 2
+    # without declaring "none" the cell is not a number: one line, naming line and column
+    with pytest.raises(InfantsimError, match=r"line 4, column 5: prop_correct = 'none'"):
+        intake.read(write(tmp_path, text), manifest(), {}, [10.0])
+
+
+def test_fractional_ages_go_to_the_nearest_run_age_and_others_are_named(tmp_path):
+    """The new user's file of issue 27: ages such as 10.1 and 9.8 months were dropped
+    unless exactly 10.0. Now each is set at the run's age within a month, and an infant
+    far from every run age is excluded with its reason."""
+    ages = [10.1, 9.8, 12.4, 11.9, 15.0, 9.2]
+    text = "subject,age_months,condition,prop_correct\n" + "".join(
+        f"s{i},{a},eyes_open,0.5\n" for i, a in enumerate(ages))
+    got = intake.read(write(tmp_path, text), manifest(), {}, [10.0, 12.0, 18.0])
+    assert got.infants.age_months.tolist() == [10.0, 10.0, 12.0, 12.0, 10.0]
+    assert got.rows.set_index("subject").loc["s4", "reason"] == "in no age bin"
+    assert "[9, 11) -> 10" in " ".join(got.notes)
+    # explicit bins, each holding one run age
+    got = intake.read(write(tmp_path, text), manifest(), {}, [10.0, 12.0, 18.0],
+                      age_bins=intake.parse_bins("9,11,14,20"))
+    assert got.infants.age_months.tolist() == [10.0, 10.0, 12.0, 12.0, 18.0, 10.0]
+    with pytest.raises(InfantsimError, match="holds 2 of the run's ages"):
+        intake.bins_for([10.0, 12.0], intake.parse_bins("9,13"))
+
+
+def test_age_days_to_the_day_and_a_duplicate_infant_is_named(tmp_path):
+    text = ("subject,age_days,condition,prop_correct\n"
+            "a,304,eyes_open,0.75\nb,305,eyes_closed,0.25\na,304,eyes_closed,0.5\n")
+    got = intake.read(write(tmp_path, text), manifest(), {}, [10.0])
+    assert got.infants.age_observed.tolist() == pytest.approx([304 / 30.44, 305 / 30.44])
+    assert got.rows.reason.iloc[2] == "duplicate of line 2"
+
+
+def test_one_infant_with_two_conditions_is_refused_naming_its_lines(tmp_path):
+    text = "subject,age_months,condition,trial,prop_correct\na,10,eyes_open,1,1\na,10,eyes_closed,2,0\n"
+    with pytest.raises(InfantsimError, match="lines 2 and 3: subject 'a' has two different condition"):
+        intake.read(write(tmp_path, text), manifest(), {}, [10.0])
+
+
+def test_a_mapping_file(cli, gaze_run, tmp_path):
+    data = write(tmp_path, "id,months,cond,correct\na,10.2,eyes_open,0.75\nb,9.9,eyes_closed,0.5\n")
+    m = write(tmp_path, "# my lab's names\nid = subject\nmonths=age_months\ncond=condition\n"
+              "correct=prop_correct\n", "map.txt")
+    status, out, err = cli("compare", gaze_run, "--data", data, "--map-file", m,
+                           "--out", tmp_path / "cmp")
+    assert status == 0, err
+    bad = write(tmp_path, "id = subject\nmonths\n", "bad.txt")
+    err = refused(cli, "compare", gaze_run, "--data", data, "--map-file", bad)
+    assert "bad.txt, line 2, column 1: expected COLUMN=NAME" in err
+
+
+def test_a_file_whose_every_row_is_excluded_says_why(cli, gaze_run, tmp_path):
+    data = write(tmp_path, "subject,age_months,condition,prop_correct\na,10,eyes_shut,1\nb,20,eyes_open,1\n")
+    err = refused(cli, "compare", gaze_run, "--data", data)
+    assert "no row is left" in err and "unknown condition 'eyes_shut' (1)" in err
+    assert "in no age bin (1)" in err
+
+
+@pytest.mark.slow
+def test_failed_intent_at_six_ages_with_a_baseline_at_zero_writes_every_table(tmp_path):
+    """Issue 27: a run at 12-24 months whose baseline cells have no variance ended in a
+    statsmodels traceback after subjects.csv was written. Now the cell is "not computable"."""
+    argv = ["run", "failed_intent", "--age", "12", "14", "16", "18", "20", "24", "--condition",
+            "demonstration_intention", "baseline", "--subjects", "4", "--workers", "2",
+            "--no-progress", "--no-accounts", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    folder = tmp_path / "failed_intent"
+    for name in ("subjects.csv", "trials.csv", "manifest.json"):
+        assert (folder / name).stat().st_size > 0
+    assert (tmp_path / "report.md").read_text().count("|") > 10
