@@ -88,7 +88,7 @@ def read_csv_strictly(path: Path, what: str = "data file") -> pd.DataFrame:
 
 
 def read_infants(path: Path, manifest: dict, mapping: dict[str, str], run_ages=None,
-                 age_bins=None, no_response=()):
+                 age_bins=None, no_response=(), bins=None):
     """The infants' data, every row's fate decided and counted (`analysis.intake`), and
     each infant's measures checked against their range; one line on any fault. Returns
     the `Intake` (its `infants` table has one row per kept infant)."""
@@ -98,7 +98,7 @@ def read_infants(path: Path, manifest: dict, mapping: dict[str, str], run_ages=N
     if not ages:
         raise InfantsimError("the run records no ages; rerun it with --age")
     got = intake.read(Path(path), manifest, mapping, ages, age_bins=age_bins,
-                      no_response=tuple(no_response))
+                      no_response=tuple(no_response), bins=bins)
     design = Design.from_dict(manifest["design"])
     df, trial_level = got.infants, "trials" in got.infants.columns
     lines = got.rows.line[got.rows.fate == "kept"].tolist()

@@ -116,6 +116,25 @@ def bins_for(run_ages, edges: list[float] | None) -> list[tuple[float, float, fl
     return out
 
 
+def sample_bins(ages, edges: list[float] | None) -> list[tuple[float, float, float]]:
+    """Bins for a run of twins (`run --sample`), whose ages are the infants' own: the
+    `--age-bins` edges, each bin labelled by its midpoint, or by default whole months,
+    [k - 0.5, k + 0.5) labelled k, over the ages there are."""
+    if edges is None:
+        lo, hi = math.floor(min(ages) + 0.5), math.floor(max(ages) + 0.5)
+        return [(k - 0.5, k + 0.5, float(k)) for k in range(int(lo), int(hi) + 1)]
+    return [(a, b, (a + b) / 2) for a, b in zip(edges, edges[1:])]
+
+
+def assign(ages, bins) -> np.ndarray:
+    """Each age's bin label (NaN in none)."""
+    out = np.full(len(ages), np.nan)
+    for lo, hi, label in bins:
+        a = np.asarray(ages, float)
+        out[(a >= lo) & (a < hi)] = label
+    return out
+
+
 def _numbers(df: pd.DataFrame, col: str, path: Path, lines, missing: set) -> pd.Series:
     """A column as numbers: missing cells are NaN, anything else must be a finite number."""
     raw = df[col]
@@ -131,7 +150,8 @@ def _numbers(df: pd.DataFrame, col: str, path: Path, lines, missing: set) -> pd.
 
 
 def read(path: Path, manifest: dict, mapping: dict[str, str], run_ages, *,
-         age_bins: list[float] | None = None, no_response: tuple[str, ...] = ()) -> Intake:
+         age_bins: list[float] | None = None, no_response: tuple[str, ...] = (),
+         bins: list | None = None) -> Intake:
     """The infants' data, checked, every row's fate decided and counted (see the module)."""
     from infantsim.analysis.compare import read_csv_strictly
     from infantsim.protocol import Design
@@ -172,7 +192,8 @@ def read(path: Path, manifest: dict, mapping: dict[str, str], run_ages, *,
     missing = set(no_response)
     values = {m: _numbers(df, m, path, lines, missing) for m in present}
     trial_level = "trial" in df.columns
-    bins = bins_for(run_ages, age_bins)
+    given = bins is not None
+    bins = bins if given else bins_for(run_ages, age_bins)
     lo_age, hi_age = manifest.get("age_range") or (-6.0, 36.0)
     known = set(manifest.get("conditions") or [])
 
@@ -244,7 +265,8 @@ def read(path: Path, manifest: dict, mapping: dict[str, str], run_ages, *,
                      + (f"counted as {fill:g}" if fill is not None
                         else "left out of its mean, counted in the ledger"))
     notes.append("age bins (months): " + "; ".join(f"[{lo:g}, {hi:g}) -> {a:g}" for lo, hi, a in bins)
-                 + (" (--age-bins)" if age_bins else " (the run's ages, nearest)"))
+                 + (" (--age-bins)" if age_bins else " (whole months: a run of twins)" if given
+                    else " (the run's ages, nearest)"))
     unknown = sorted({str(c) for c in rows.condition[rows.reason.str.startswith("unknown condition")]})
     if unknown:
         notes.append(f"unknown conditions (not in the run: {', '.join(sorted(known))}): "
@@ -275,3 +297,64 @@ def ledger(rows: pd.DataFrame, present: list[str], trial_level: bool) -> pd.Data
     if not trial_level:
         out = out.drop(columns="trials")
     return out
+
+
+@dataclass
+class Twin:
+    infant: str             # the real infant's subject id
+    condition: str
+    age_months: float
+    line: int               # its (first) line in the file
+
+
+def read_sample(path: Path, paradigm, mapping: dict[str, str] | None = None) -> tuple[list[Twin], list[str]]:
+    """The infants to simulate one twin each of (`run --sample FILE`): per-infant or
+    trial-level rows (a `trial` column; one twin per subject) with subject, condition and
+    age_months or age_days. An infant in a condition the paradigm does not have, with no
+    age, or outside its ages, gets no twin, and the returned notes say so, naming lines."""
+    from infantsim.analysis.compare import read_csv_strictly
+    path = Path(path)
+    if not (path.exists() or path.is_symlink()):
+        raise InfantsimError(f"no sample file {path}; give a CSV with one row per infant or per trial")
+    df = read_csv_strictly(path, "sample file")
+    if df.empty:
+        raise InfantsimError(f"{path} has no rows; give one row per infant or per trial")
+    lines = df.attrs["lines"]
+    df = df.rename(columns=mapping or {})
+    for col in ("subject", "condition"):
+        if col not in df.columns:
+            raise InfantsimError(f"{path} has no {col!r} column; a sample needs subject, condition "
+                                 "and age_months (or age_days)")
+    if "age_months" in df.columns:
+        age = _numbers(df, "age_months", path, lines, set())
+    elif "age_days" in df.columns:
+        age = _numbers(df, "age_days", path, lines, set()) / DAYS_PER_MONTH
+    else:
+        raise InfantsimError(f"{path} has no age column; add age_months or age_days")
+    lo, hi = paradigm.age_range or (-6.0, 36.0)
+    twins, skipped, first = [], {}, {}
+    for i in range(len(df)):
+        s, c, a = str(df["subject"].iloc[i]), df["condition"].iloc[i], float(age.iloc[i])
+        if s in first:
+            t = first[s]
+            if t is not None and (c != t.condition or a != t.age_months):
+                raise InfantsimError(f"{path}, lines {t.line} and {lines[i]}: subject {s!r} has two "
+                                     "conditions or ages; one infant has one condition and one age")
+            continue
+        why = (f"unknown condition {c!r}" if c not in paradigm.conditions else
+               "no age" if not math.isfinite(a) else
+               f"outside {paradigm.name}'s ages ({lo:g} to {hi:g} months)" if not lo <= a <= hi else "")
+        if why:
+            skipped.setdefault(why, []).append(lines[i])
+            first[s] = None
+            continue
+        first[s] = Twin(s, c, a, lines[i])
+        twins.append(first[s])
+    notes = [f"{len(twins)} twins of {len(first)} infants in {path.name}"]
+    for why, at in skipped.items():
+        notes.append(f"no twin: {why}, {len(at)} infant(s), line(s) "
+                     + ", ".join(map(str, at[:10])) + (" ..." if len(at) > 10 else ""))
+    if not twins:
+        raise InfantsimError(f"{path}: no infant can have a twin ({'; '.join(notes[1:])}); fix the "
+                             "conditions or ages")
+    return twins, notes

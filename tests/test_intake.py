@@ -161,3 +161,39 @@ def test_failed_intent_at_six_ages_with_a_baseline_at_zero_writes_every_table(tm
     for name in ("subjects.csv", "trials.csv", "manifest.json"):
         assert (folder / name).stat().st_size > 0
     assert (tmp_path / "report.md").read_text().count("|") > 10
+
+
+def test_twins_live_at_their_infants_ages_to_the_day_whatever_the_workers(cli, tmp_path):
+    f = write(tmp_path, messy_trials(np.random.default_rng(1)))
+    real = pd.read_csv(f).drop_duplicates("subject")
+    tables = []
+    for w in ("1", "2"):
+        status, _, err = cli("run", "gaze_following", "--sample", f, "--seed", "5", "--workers", w,
+                             "--no-progress", "--out", tmp_path / f"w{w}")
+        assert status == 0, err
+        folder = tmp_path / f"w{w}" / "gaze_following"
+        tables.append([(folder / n).read_bytes() for n in ("subjects.csv", "trials.csv")])
+    assert tables[0] == tables[1]
+    import json
+    man = json.loads((tmp_path / "w1" / "gaze_following" / "manifest.json").read_text())
+    twins = pd.read_csv(tmp_path / "w1" / "gaze_following" / "subjects.csv")
+    kept = real[real.condition.isin(["eyes_open", "eyes_closed"]) & (real.age_days < 24 * 30.44)]
+    assert man["sample"]["twin_of"] == kept.subject.tolist()
+    assert (np.round(twins.age_months * 30.44).astype(int) == kept.age_days.to_numpy()).all()
+    assert (twins.condition.to_numpy() == kept.condition.to_numpy()).all()
+    assert any("unknown condition 'eyes_shut'" in n for n in man["sample"]["notes"])
+    # compare bins twins and infants alike: each cell holds as many twins as infants
+    status, out, err = cli("compare", tmp_path / "w1" / "gaze_following", "--data", f,
+                           "--map", "correct=prop_correct", "--out", tmp_path / "cmp")
+    assert status == 0, err
+    cells = pd.read_csv(tmp_path / "cmp" / "cells.csv")
+    assert (cells.sim_n == cells.obs_n).all() and "whole months" in out
+
+
+def test_a_sample_run_refuses_a_design_of_its_own(cli, tmp_path):
+    f = write(tmp_path, "subject,age_months,condition\na,10,eyes_open\n")
+    err = refused(cli, "run", "gaze_following", "--sample", f, "--age", "12", "--out", tmp_path)
+    assert "leave out --age" in err
+    err = refused(cli, "run", "gaze_following", "--sample", write(tmp_path, "subject,age_months,condition\n"
+                  "a,40,eyes_open\n", "old.csv"), "--out", tmp_path)
+    assert "no infant can have a twin" in err and "line(s) 2" in err

@@ -131,6 +131,10 @@ def _add_run(sub) -> None:
     r.add_argument("--cap", action="append", default=[], metavar="AGE=N",
                    help="at most N subjects per cell at this age (the first N of the plan)")
     r.add_argument("--condition", nargs="+", metavar="C", help="conditions to run")
+    r.add_argument("--sample", default=None, metavar="INFANTS.csv",
+                   help="simulate one twin per real infant: its condition, at its own age "
+                   "(age_months or age_days; per-infant or trial-level rows), instead of "
+                   "--subjects x --age x --condition")
     r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="a paradigm setting; PARADIGM.KEY=VALUE targets one paradigm")
     r.add_argument("--timeline", default=None, metavar="ONSETS",
@@ -205,12 +209,12 @@ def _add_data_options(p) -> None:
                    help="a cell value that means no response (besides an empty cell and NA)")
 
 
-def _read_data(args, manifest, run_ages=None):
+def _read_data(args, manifest, run_ages=None, bins=None):
     from infantsim.analysis import compare as cmp
     from infantsim.analysis.intake import parse_bins, parse_map_file
     items = list(args.map) + (parse_map_file(Path(args.map_file)) if args.map_file else [])
     return cmp.read_infants(Path(args.data), manifest, cmp.parse_map(items), run_ages,
-                            parse_bins(args.age_bins), args.no_response)
+                            parse_bins(args.age_bins), args.no_response, bins)
 
 
 def _add_fit(sub) -> None:
@@ -459,6 +463,14 @@ def _check_run_args(args) -> None:
     if args.timeline is not None and not args.timeline.strip():     # not the default, silently
         raise InfantsimError("--timeline is empty; give the stage onsets and end in months, "
                              "e.g. --timeline=-3,0,9,18,36, or leave it out for the default")
+    if getattr(args, "sample", None):
+        given = [f for f, v in (("--subjects", args.subjects), ("--age", args.age),
+                                ("--condition", args.condition), ("--cap", args.cap)) if v]
+        if given:
+            raise InfantsimError(f"--sample gives the infants, their conditions and ages; leave out "
+                                 f"{', '.join(given)}")
+        if len(args.paradigms) != 1:
+            raise InfantsimError("--sample simulates one paradigm's infants; name one paradigm")
     from .study import MAX_AGES
     if args.age is not None and len(args.age) > MAX_AGES:
         raise InfantsimError(f"--age gives {len(args.age):,} ages; at most {MAX_AGES} ages per "
@@ -504,7 +516,9 @@ def cmd_run(args) -> int:
         args.out = "results"
     from ..records import package_versions
     from .parts import check_writable
-    from .runner import check_backend, plan
+    from infantsim.analysis.intake import read_sample
+    from ..records import sha256
+    from .runner import check_backend, plan, plan_sample
     check_backend(args.workers, args.backend, args.scheduler)
     _check_run_args(args)
 
@@ -522,13 +536,24 @@ def cmd_run(args) -> int:
                 raise InfantsimError(f"unknown condition {bad[0]!r} for {p.name}; choose from "
                                      + ", ".join(p.conditions))
         n = p.default_n if args.subjects is None else args.subjects
-        subjects = plan(p, n, args.seed, args.age, args.condition, sets[p.name], timeline)
+        if args.sample:
+            twins, notes = read_sample(Path(args.sample), p)
+            subjects = plan_sample(p, twins, args.seed, sets[p.name], timeline)
+            n = None
+            sample = {"file": Path(args.sample).name, "sha256": sha256(Path(args.sample)),
+                      "twin_of": [t.infant for t in twins], "notes": notes}
+            for line in notes:
+                print(f"sample: {line}", file=sys.stderr)
+        else:
+            subjects = plan(p, n, args.seed, args.age, args.condition, sets[p.name], timeline)
+            sample = None
         caps = _caps(args.cap, {s.age_months for s in subjects})
         if caps:
             subjects = _capped(subjects, caps)
         manifest = {
             "paradigm": p.name, "command": ["infantsim"] + sys.argv[1:], "seed": args.seed,
             "subjects_per_group": n,
+            **({"sample": sample} if sample else {}),
             **({"caps": {f"{a:g}": c for a, c in sorted(caps.items())}} if caps else {}),
             **({"inputs": inputs} if (inputs := _input_files(p, subjects)) else {}),
             "conditions": list(dict.fromkeys(s.condition for s in subjects)),
@@ -541,7 +566,7 @@ def cmd_run(args) -> int:
         }
         # the other accounts' runs go first, so that their records are written when the
         # main run's summary and report read them
-        if not args.no_accounts:
+        if not args.no_accounts and not args.sample:      # accounts are run beside a design
             jobs += _account_jobs(args, out, p, n, sets[p.name], timeline, caps, subjects, manifest)
         jobs.append((p, subjects, manifest, out))
     if (out / "manifest.json").is_file():       # checked before its lock file is made there
@@ -1055,7 +1080,12 @@ def cmd_compare(args) -> int:
         raise InfantsimError(f"no paradigm results in {folder}; give a folder such as "
                              "results/gaze_following")
     manifest, subj, trials = load_paradigm(folder)
-    got = _read_data(args, manifest)
+    bins = None
+    if "sample" in manifest:      # twins at the infants' own ages: both sides binned alike
+        from infantsim.analysis.intake import assign, parse_bins, sample_bins
+        bins = sample_bins(manifest["ages"], parse_bins(args.age_bins))
+        subj = subj.assign(age_months=assign(subj.age_months, bins)).dropna(subset=["age_months"])
+    got = _read_data(args, manifest, bins=bins)
     sim = paradigm_tables(manifest, subj, trials)
     obs = paradigm_tables(manifest, got.infants.drop(columns=["age_observed", "trials"],
                                                      errors="ignore"))

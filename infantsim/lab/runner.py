@@ -68,6 +68,29 @@ def plan(paradigm: Paradigm, n: int, seed: int, ages: Sequence[float] | None = N
     return subjects
 
 
+def plan_sample(paradigm: Paradigm, twins, seed: int, overrides: dict[str, str] | None = None,
+                timeline: Timeline = DEFAULT_TIMELINE) -> list[Subject]:
+    """One simulated twin per real infant (`run --sample`): its condition, at its own age,
+    numbered from 1 in the file's order; `position` counts within its condition, for
+    counterbalancing, as in a planned cell."""
+    if not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InfantsimError(f"--seed must be a whole number >= 0, got {seed}")
+    conditions = list(dict.fromkeys(t.condition for t in twins))
+    params = {c: paradigm.parameters(overrides or {}, c) for c in conditions}
+    subjects, within = [], dict.fromkeys(conditions, 0)
+    for k, t in enumerate(twins, 1):
+        if development.is_experience(params[t.condition]):
+            development.check_age(t.age_months)
+            stage = None
+        else:
+            stage = int(timeline.stage_at(t.age_months))
+        subjects.append(Subject(k, paradigm.name, t.condition, float(t.age_months), stage,
+                                subject_seed(seed, paradigm.name, k), params[t.condition],
+                                within[t.condition]))
+        within[t.condition] += 1
+    return subjects
+
+
 def run_one(subject: Subject) -> SubjectResult:
     """Run one subject (the job a worker process executes), its measures checked
     against the paradigm's Design."""
