@@ -6,12 +6,15 @@ candidate runs the same simulated infants (the study's seed: common random numbe
 differences between candidates come from the setting, not from sampling. The search is a
 grid (geometric when the range is positive and spans 4x or more), then a bounded
 refinement with scipy.optimize (`minimize_scalar` for one setting, Powell for two) around
-the best grid point. The profile interval of one setting is the range whose distance is
-within 3.84 (chi-square, 1 df, 95%) of the minimum, read off every evaluated point (the
-grid, the refinement and `local` points across the grid cells beside the estimate).
+the best grid point. Each setting's profile interval holds the values whose (profile)
+distance is within 3.84 (chi-square, 1 df, 95%) of the minimum, read off every evaluated
+point and widened out to the nearest evaluated point outside it (`profile_interval`).
+An estimate on a bound, an interval reaching a bound and one spanning the whole range
+(not identified) are flagged (`flags`).
 
 A parameter-recovery check simulates new data at the estimate (another seed) and fits it
-again: the estimate should lie inside the refit's interval.
+again: each setting's truth must lie inside the refit's interval, and no interval may span
+the whole range; otherwise it is "not recovered", and `infantsim fit` exits 1.
 """
 
 from __future__ import annotations
@@ -85,11 +88,62 @@ def _grid(lo: float, hi: float, k: int) -> np.ndarray:
     return np.geomspace(lo, hi, k) if lo > 0 and hi / lo >= 4 else np.linspace(lo, hi, k)
 
 
+def profile_interval(xs, ds, dmin: float, lo: float, hi: float) -> tuple[float, float]:
+    """The 95% profile interval read off evaluated points, conservatively: from the nearest
+    evaluated point outside it below to the nearest outside it above (the boundary lies
+    somewhere between an inside and an outside point), or the range's bound where no point
+    outside it was evaluated. So one inside point alone still gives an interval as wide as
+    the evaluation's resolution there, not a single value."""
+    xs, ds = np.asarray(xs, float), np.asarray(ds, float)
+    order = np.argsort(xs)
+    xs, ds = xs[order], ds[order]
+    inside = np.flatnonzero(ds <= dmin + CHI2_95_1DF)
+    i0, i1 = int(inside[0]), int(inside[-1])
+    return (float(xs[i0 - 1]) if i0 > 0 else float(lo),
+            float(xs[i1 + 1]) if i1 < len(xs) - 1 else float(hi))
+
+
+def flags(estimate: dict, interval: dict, free: dict) -> dict[str, list[str]]:
+    """What an estimate cannot claim: on a bound of its range (the best value may lie
+    beyond it), an interval reaching a bound (open there), or one spanning the whole range
+    (the data do not identify the setting)."""
+    out = {}
+    for k, (lo, hi) in free.items():
+        f, v = [], estimate[k]
+        tol = 1e-6 * (hi - lo)
+        if abs(v - lo) <= tol or abs(v - hi) <= tol:
+            f.append(f"on the bound {lo:g}" if abs(v - lo) <= tol else f"on the bound {hi:g}")
+        if k in interval:
+            a, b = interval[k]
+            if a <= lo + tol and b >= hi - tol:
+                f.append("not identified: the interval spans the whole range")
+            elif a <= lo + tol or b >= hi - tol:
+                f.append("the interval reaches a bound of the range")
+        out[k] = f
+    return out
+
+
+def _profiles(cache: dict, keys: list[str]) -> dict[str, tuple[list, list]]:
+    """Each setting's profile over the evaluated points: for each value of it evaluated,
+    the least distance over the other setting's values evaluated with it."""
+    out = {}
+    for j, k in enumerate(keys):
+        best: dict[float, float] = {}
+        for point, d in cache.items():
+            x = point[j]
+            best[x] = min(best.get(x, math.inf), d)
+        xs = sorted(best)
+        out[k] = (xs, [best[x] for x in xs])
+    return out
+
+
 def fit(study: dict, simulate, observed: pd.DataFrame, measures, free: dict, n: int | None = None,
         seed: int | None = None, grid: int = 9, local: int = 9) -> dict:
-    """The estimate of the free setting(s), the distance, and (one setting) the profile
-    interval. `simulate` (values, conditions, ages, n, seed) gives a subjects table with
-    the free settings set to `values`: the lab's `runner.study_simulator(study)`."""
+    """The estimate of the free setting(s), the distance, each setting's 95% profile
+    interval (`profile_interval`) and its flags (`flags`). `simulate` (values, conditions,
+    ages, n, seed) gives a subjects table with the free settings set to `values`: the lab's
+    `runner.study_simulator(study)`. With two settings the profile of each is taken over
+    the grid's values of the other (a grid of `grid` // 2 + 1 values each, then Powell)."""
     n = n or study["n"] or 20
     seed = study["seed"] if seed is None else seed
     f = Objective(simulate, observed, measures, list(free), n, seed)
@@ -100,40 +154,76 @@ def fit(study: dict, simulate, observed: pd.DataFrame, measures, free: dict, n: 
         vals = [f([x]) for x in pts]
         i = int(np.argmin(vals))
         a, b = pts[max(i - 1, 0)], pts[min(i + 1, len(pts) - 1)]
-        res = optimize.minimize_scalar(lambda x: f([x]), bounds=(a, b), method="bounded",
-                                       options={"xatol": (b - a) / 50, "maxiter": 12})
-        best = float(res.x) if res.fun <= vals[i] else float(pts[i])
-        dmin = min(f([best]), min(vals))
+        optimize.minimize_scalar(lambda x: f([x]), bounds=(a, b), method="bounded",
+                                 options={"xatol": (b - a) / 50, "maxiter": 12})
         # the interval is read off evaluated points: fill the neighbouring grid cells
         for x in np.linspace(a, b, local):
             f([x])
-        dmin = min(f.cache.values())
-        seen = sorted((k[0], v) for k, v in f.cache.items())
-        inside = [x for x, v in seen if v <= dmin + CHI2_95_1DF]
-        return {"estimate": {keys[0]: best}, "distance": dmin,
-                "interval": {keys[0]: (min(inside), max(inside))}, "evaluations": len(f.cache),
-                "cells": len(f.obs), "n_per_cell": n}
-    grids = [_grid(*free[k], max(3, grid // 2)) for k in keys]
-    pts = [(x, y) for x in grids[0] for y in grids[1]]
-    vals = [f(p) for p in pts]
-    start = pts[int(np.argmin(vals))]
-    res = optimize.minimize(f, start, method="Powell", bounds=[free[k] for k in keys],
-                            options={"maxfev": 30, "xtol": 1e-2})
-    best = tuple(res.x) if res.fun <= min(vals) else start
-    return {"estimate": dict(zip(keys, map(float, best))), "distance": float(min(res.fun, min(vals))),
-            "interval": {}, "evaluations": len(f.cache), "cells": len(f.obs), "n_per_cell": n}
+        estimate = {keys[0]: float(min(f.cache, key=f.cache.get)[0])}
+    else:
+        grids = [_grid(*free[k], max(3, grid // 2 + 1)) for k in keys]
+        pts = [(x, y) for x in grids[0] for y in grids[1]]
+        vals = [f(p) for p in pts]
+        start = pts[int(np.argmin(vals))]
+        optimize.minimize(f, start, method="Powell", bounds=[free[k] for k in keys],
+                          options={"maxfev": 30, "xtol": 1e-2})
+        estimate = dict(zip(keys, map(float, min(f.cache, key=f.cache.get))))
+    dmin = min(f.cache.values())
+    prof = _profiles(f.cache, keys)
+    interval = {k: profile_interval(*prof[k], dmin, *free[k]) for k in keys}
+    return {"estimate": estimate, "distance": dmin, "interval": interval,
+            "flags": flags(estimate, interval, free), "profile": prof,
+            "evaluations": len(f.cache), "cells": len(f.obs), "n_per_cell": n}
+
+
+def tables(res: dict, rec: dict | None) -> dict[str, pd.DataFrame]:
+    """What `fit --out` writes: estimates (with intervals and flags), each setting's
+    profile over its evaluated values, and the recovery check."""
+    est = pd.DataFrame([{"setting": k, "estimate": v, "ci_low": res["interval"][k][0],
+                         "ci_high": res["interval"][k][1], "flags": "; ".join(res["flags"][k]),
+                         "distance": res["distance"], "cells": res["cells"],
+                         "n_per_cell": res["n_per_cell"]} for k, v in res["estimate"].items()])
+    prof = pd.DataFrame([{"setting": k, "value": x, "distance": d}
+                         for k, (xs, ds) in res["profile"].items() for x, d in zip(xs, ds)])
+    out = {"estimates": est, "profile": prof}
+    if rec is not None:
+        out["recovery"] = pd.DataFrame([{"setting": k, "truth": rec["truth"][k], "refit": v,
+                                         "ci_low": rec["interval"][k][0], "ci_high": rec["interval"][k][1],
+                                         "flags": "; ".join(rec["flags"][k]),
+                                         "recovered": rec["recovered_each"][k]}
+                                        for k, v in rec["estimate"].items()])
+    return out
+
+
+def plot_profile(res: dict, path, title: str) -> None:
+    from infantsim.analysis import style
+    keys = list(res["profile"])
+    fig, axes = style.figure(1, len(keys), figsize=(4.2 * len(keys), 3.6), squeeze=False)
+    for ax, k in zip(axes[0], keys):
+        xs, ds = res["profile"][k]
+        ax.plot(xs, ds, "o-", ms=3, color=style.COLOURS[0], label="profile distance")
+        ax.axhline(res["distance"] + CHI2_95_1DF, color="0.5", ls="--", lw=0.8,
+                   label="minimum + 3.84 (95%)")
+        lo, hi = res["interval"][k]
+        ax.axvspan(lo, hi, color=style.COLOURS[0], alpha=0.12, label="95% interval")
+        ax.axvline(res["estimate"][k], color="k", lw=0.8, label="estimate")
+        ax.set_xlabel(k)
+        ax.set_ylabel("chi-square distance")
+        ax.legend(frameon=False, fontsize=7)
+    fig.suptitle(title)
+    style.save(fig, path)
 
 
 def recovery(study: dict, simulate, measures, free: dict, truth: dict, n: int, seed: int,
              grid: int = 9) -> dict:
-    """Simulate infants at `truth` (another seed) and fit them: is the truth recovered?"""
+    """Simulate infants at `truth` (another seed) and fit them: is the truth recovered?
+    Recovered: every setting's truth inside its refit interval, and no interval spanning
+    the whole range (a setting the data do not identify is not recovered)."""
     conds = study["conditions"] or list(study["paradigm"].default_conditions)
     ages = study["ages"] or list(study["paradigm"].default_ages)
     data = simulate(truth, conds, ages, n, seed + 7919)
     got = fit(study, simulate, data, measures, free, n=n, seed=seed, grid=grid)
-    out = {"truth": truth, **got}
-    if got["interval"]:
-        k = next(iter(truth))
-        lo, hi = got["interval"][k]
-        out["recovered"] = bool(lo <= truth[k] <= hi)
-    return out
+    each = {k: bool(got["interval"][k][0] <= truth[k] <= got["interval"][k][1]
+                    and not any(f.startswith("not identified") for f in got["flags"][k]))
+            for k in truth}
+    return {"truth": truth, **got, "recovered_each": each, "recovered": all(each.values())}

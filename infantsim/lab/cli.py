@@ -229,6 +229,8 @@ def _add_fit(sub) -> None:
     ft.add_argument("--grid", type=int, default=9, help="grid points per free setting (default 9)")
     ft.add_argument("--no-recovery", action="store_true", help="skip the parameter-recovery check")
     ft.add_argument("--workers", type=int, default=None)
+    ft.add_argument("--out", default=None, metavar="DIR",
+                    help="write estimates.csv, profile.csv, recovery.csv, ledger.csv and profile.png here")
 
 
 def _add_report(sub) -> None:
@@ -1110,6 +1112,7 @@ def cmd_compare(args) -> int:
     return 0
 
 
+@_writer
 def cmd_fit(args) -> int:
     from infantsim.analysis import compare as cmp
     from infantsim.analysis import fit as fitting
@@ -1134,21 +1137,45 @@ def cmd_fit(args) -> int:
     print(got.text(), file=sys.stderr)
     data = got.infants.drop(columns=["age_observed", "trials"], errors="ignore")
     measures = [m for m in p.measures if m in data.columns]
+    out = Path(args.out) if args.out else None
+    if out is not None:
+        from .parts import check_writable
+        check_writable(out)
     sim = study_simulator(s, args.workers)
     res = fitting.fit(s, sim, data, measures, free, grid=args.grid)
     for k, v in res["estimate"].items():
-        ci = res["interval"].get(k)
-        print(f"{k}: {v:.4g}" + (f", 95% profile interval [{ci[0]:.4g}, {ci[1]:.4g}]" if ci else ""))
+        ci = res["interval"][k]
+        flag = "; ".join(res["flags"][k])
+        print(f"{k}: {v:.4g}, 95% profile interval [{ci[0]:.4g}, {ci[1]:.4g}]"
+              + (f" ({flag})" if flag else ""))
     print(f"distance (chi-square over {res['cells']} cell means): {res['distance']:.3f}; "
           f"{res['evaluations']} candidates, {res['n_per_cell']} simulated infants per cell")
+    rec = None
     if not args.no_recovery:
         rec = fitting.recovery(s, sim, measures, free, res["estimate"], res["n_per_cell"],
                                s["seed"], args.grid)
         for k, v in rec["estimate"].items():
-            ci = rec["interval"].get(k)
-            print(f"recovery: data simulated at {k} = {rec['truth'][k]:.4g} fit to {v:.4g}"
-                  + (f" [{ci[0]:.4g}, {ci[1]:.4g}]: {'recovered' if rec['recovered'] else 'NOT recovered'}"
-                     if ci else ""))
+            ci = rec["interval"][k]
+            flag = "; ".join(rec["flags"][k])
+            print(f"recovery: data simulated at {k} = {rec['truth'][k]:.4g} fit to {v:.4g} "
+                  f"[{ci[0]:.4g}, {ci[1]:.4g}]" + (f" ({flag})" if flag else "") + ": "
+                  + ("recovered" if rec["recovered_each"][k] else "not recovered"))
+    if out is not None:
+        from ..records import atomic_write, table_bytes
+        _writing("no file is half-written; run the same command again")
+        _hold(out)
+        out.mkdir(parents=True, exist_ok=True)
+        written = fitting.tables(res, rec)
+        written["ledger"] = got.ledger
+        for name, df in written.items():
+            atomic_write(out / f"{name}.csv", table_bytes(df))
+        fitting.plot_profile(res, out / "profile.png", f"{p.name}: fit to {Path(args.data).name}")
+        print(f"wrote {out}/" + ", ".join(f"{n}.csv" for n in written) + ", profile.png",
+              file=sys.stderr)
+    if rec is not None and not rec["recovered"]:
+        print("not recovered: the fit cannot be trusted at this design; see the recovery lines",
+              file=sys.stderr)
+        return 1
     return 0
 
 
