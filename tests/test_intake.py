@@ -197,3 +197,28 @@ def test_a_sample_run_refuses_a_design_of_its_own(cli, tmp_path):
     err = refused(cli, "run", "gaze_following", "--sample", write(tmp_path, "subject,age_months,condition\n"
                   "a,40,eyes_open\n", "old.csv"), "--out", tmp_path)
     assert "no infant can have a twin" in err and "line(s) 2" in err
+
+
+def test_agreement_scores_a_model_against_chance_age_and_the_infants_own_ceiling():
+    """Infants whose counts depend on condition: simulated infants drawn from the same
+    distributions score near the ceiling (a score near 1), a model that ignores the
+    condition scores lower, and the difference interval covers 0 only for the first."""
+    from infantsim.analysis import agreement
+    rng = np.random.default_rng(0)
+
+    def draw(n, p_by_cond):
+        return pd.DataFrame([{"subject": f"{c}{i}", "condition": c, "age_months": 18.0,
+                              "acts": float(rng.binomial(5, p))}
+                             for c, p in p_by_cond.items() for i in range(n)])
+    infants = draw(60, {"a": 0.8, "b": 0.1})
+    same = draw(400, {"a": 0.8, "b": 0.1})
+    blind = draw(400, {"a": 0.45, "b": 0.45})
+    _, good = agreement.per_infant(same, infants, ["acts"])
+    _, bad = agreement.per_infant(blind, infants, ["acts"])
+    g, b = good.iloc[0], bad.iloc[0]
+    assert g.ceiling > g.chance and g.model > g.age_only + 0.3    # age alone: the pooled conditions
+    assert 0.8 <= g.score <= 1.3 and b.score < g.score - 0.3
+    cells = agreement.cells(same, infants, ["acts"])
+    assert ((cells.difference_ci_low <= 0) & (cells.difference_ci_high >= 0)).all()
+    cells = agreement.cells(blind, infants, ["acts"])
+    assert not ((cells.difference_ci_low <= 0) & (cells.difference_ci_high >= 0)).any()

@@ -1100,15 +1100,25 @@ def cmd_compare(args) -> int:
     check_writable(out)
     _hold(out)
     out.mkdir(parents=True, exist_ok=True)
-    tables = {"ledger": got.ledger, "rows": got.rows, "infants": got.infants, **result}
+    from infantsim.analysis import agreement
+    present = [m for m in result["cells"].measure.unique()]
+    sim_subj = subj[subj.condition.isin(got.infants.condition.unique())]
+    by_cell = agreement.cells(sim_subj, got.infants, present)
+    each, scores = agreement.per_infant(sim_subj, got.infants, present)
+    tables = {"ledger": got.ledger, "rows": got.rows, "infants": got.infants, **result,
+              "agreement": by_cell, "per_infant": each, "scores": scores}
     for name, df in tables.items():
         atomic_write(out / f"{name}.csv", table_bytes(df))
     cmp.plot(result["cells"], out / "simulated_against_observed.png",
              f"{manifest['paradigm']}: simulated against observed cell means ({Path(args.data).name})")
+    agreement.plot(by_cell, out / "by_age.png",
+                   f"{manifest['paradigm']}: infants and simulated infants by age ({Path(args.data).name})")
     print(got.text())
     print(cmp.tables_text(result))
-    print(f"wrote {out}/" + ", ".join(f"{n}.csv" for n in tables) + ", simulated_against_observed.png",
-          file=sys.stderr)
+    print("\nper infant (mean log-probability of each infant's value)\n"
+          + (scores.to_string(index=False, float_format=lambda x: f"{x:.3f}") if len(scores) else "(none)"))
+    print(f"wrote {out}/" + ", ".join(f"{n}.csv" for n in tables)
+          + ", simulated_against_observed.png, by_age.png", file=sys.stderr)
     return 0
 
 
