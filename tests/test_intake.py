@@ -218,7 +218,9 @@ def test_agreement_scores_a_model_against_chance_age_and_the_infants_own_ceiling
     g, b = good.iloc[0], bad.iloc[0]
     assert g.ceiling > g.chance and g.model > g.age_only + 0.3    # age alone: the pooled conditions
     assert 0.8 <= g.score <= 1.3 and b.score < g.score - 0.3
-    cells = agreement.cells(same, infants, ["acts"])
-    assert ((cells.difference_ci_low <= 0) & (cells.difference_ci_high >= 0)).all()
-    cells = agreement.cells(blind, infants, ["acts"])
-    assert not ((cells.difference_ci_low <= 0) & (cells.difference_ci_high >= 0)).any()
+    near = agreement.cells(same, infants, ["acts"])
+    far = agreement.cells(blind, infants, ["acts"])
+    assert (near.difference.abs() < far.difference.abs() - 0.5).all()
+    assert not ((far.difference_ci_low <= 0) & (far.difference_ci_high >= 0)).any()
+    for c in (near, far):
+        assert ((c.difference_ci_low <= c.difference) & (c.difference <= c.difference_ci_high)).all()
