@@ -6,6 +6,8 @@ age-only baseline and a noise ceiling.
 * **Cells.** Per measure, condition and age bin: each side's N and mean, and the
   difference simulated − infants, each with a 95% percentile interval over 2,000
   bootstrap resamples of each side (seeded, so the same files give the same bytes).
+* **Labs.** With a `lab` column, the same mixed model for the infants and, in a run of
+  twins, for their twins (`labs`).
 * **Per infant.** Each infant's value of a measure is scored by its log-probability
   under a distribution over the measure's values:
   - *model*: the simulated infants' values in its cell;
@@ -150,3 +152,45 @@ def plot(table: pd.DataFrame, path, title: str) -> None:
         ax.legend(frameon=False, fontsize=7)
     fig.suptitle(title)
     style.save(fig, path)
+
+
+def labs(sim: pd.DataFrame, obs: pd.DataFrame, measures, twin_lab: dict | None) -> pd.DataFrame:
+    """Several labs: the same mixed model fitted to the infants and to their twins,
+    measure ~ condition (+ age in months, where there are several ages) with a random
+    intercept per lab (statsmodels MixedLM, REML), on each infant's value. The twins carry
+    their infants' labs (`twin_lab`: simulated subject -> lab; a run of twins only).
+    A model that cannot be fitted (one lab, one level, no variance) is a "not computable"
+    row, never an error."""
+    import warnings
+
+    import statsmodels.formula.api as smf
+    rows = []
+    sides = [("infants", obs)]
+    if twin_lab:
+        sides.append(("simulated", sim.assign(lab=sim.subject.map(twin_lab))))
+    for m in measures:
+        for who, d in sides:
+            d = d[["lab", "condition", "age_months", m]].dropna()
+            d = d.rename(columns={m: "y"})
+            terms = [t for t, col in (("C(condition)", "condition"), ("age_months", "age_months"))
+                     if d[col].nunique() > 1]
+            why = ("one lab" if d.lab.nunique() < 2 else "no variance" if d.y.std() == 0
+                   else "no condition or age varies" if not terms else "")
+            if why:
+                rows.append({"measure": m, "data": who, "term": "", "note": f"not computable: {why}"})
+                continue
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    fit = smf.mixedlm("y ~ " + " + ".join(terms), d, groups=d["lab"]).fit(reml=True)
+            except (ValueError, np.linalg.LinAlgError) as e:
+                rows.append({"measure": m, "data": who, "term": "",
+                             "note": f"not computable: {str(e).splitlines()[0][:80]}"})
+                continue
+            ci = fit.conf_int()
+            for term in fit.fe_params.index:
+                rows.append({"measure": m, "data": who, "term": term, "estimate": fit.fe_params[term],
+                             "se": fit.bse_fe[term], "ci_low": ci.loc[term, 0], "ci_high": ci.loc[term, 1],
+                             "p": fit.pvalues[term], "lab_variance": float(fit.cov_re.iloc[0, 0]),
+                             "labs": d.lab.nunique(), "n": len(d), "note": ""})
+    return pd.DataFrame(rows)

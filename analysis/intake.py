@@ -3,7 +3,8 @@
 A file holds one row per infant, or one row per trial (it has a `trial` column):
 `subject`, `condition`, the age (`age_months`, fractional, or `age_days`), and measure
 columns named as the paradigm names them (or renamed with `--map COLUMN=NAME` or a
-mapping file). Other columns (a lab, a coder) are kept in the rows table and ignored.
+mapping file). A `lab` column is a grouping factor (labs or sites; `agreement.labs`);
+other columns (a coder) are ignored.
 
 What happens to each row is decided here, and written down:
 * a row whose condition the run does not have, whose age is missing, outside the
@@ -242,12 +243,16 @@ def read(path: Path, manifest: dict, mapping: dict[str, str], run_ages, *,
                                      "has one condition and one age")
     data = pd.DataFrame({"subject": df["subject"], "condition": df["condition"],
                          "age_months": bin_age, "age_observed": age})
+    has_lab = "lab" in df.columns      # a grouping factor: labs or sites (`agreement.labs`)
+    if has_lab:
+        data["lab"] = df["lab"].fillna("").astype(str)
     for m in present:       # a trial with no response counts by its kind; an infant's
         fill = NO_RESPONSE[kinds[m]] if trial_level else None    # missing value is missing
         data[m] = values[m] if fill is None else values[m].fillna(fill)
     data = data[kept.to_numpy()]
     if trial_level:
-        agg = {"condition": "first", "age_months": "first", "age_observed": "first"}
+        agg = {"condition": "first", "age_months": "first", "age_observed": "first",
+               **({"lab": "first"} if has_lab else {})}
         agg.update({m: "mean" if kinds[m] in MEAN_KINDS else "sum" for m in present})
         infants = data.groupby("subject", sort=False).agg(agg).reset_index()
         infants["trials"] = data.groupby("subject", sort=False).size().to_numpy()
@@ -274,7 +279,8 @@ def read(path: Path, manifest: dict, mapping: dict[str, str], run_ages, *,
     infants["stage"] = np.nan
     led = ledger(rows, present, trial_level)
     return Intake(infants[["subject", "condition", "age_months", "age_observed", "stage"]
-                          + (["trials"] if trial_level else []) + present], rows, led, notes)
+                          + (["lab"] if has_lab else []) + (["trials"] if trial_level else [])
+                          + present], rows, led, notes)
 
 
 def ledger(rows: pd.DataFrame, present: list[str], trial_level: bool) -> pd.DataFrame:

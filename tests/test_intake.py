@@ -188,6 +188,17 @@ def test_twins_live_at_their_infants_ages_to_the_day_whatever_the_workers(cli, t
     assert status == 0, err
     cells = pd.read_csv(tmp_path / "cmp" / "cells.csv")
     assert (cells.sim_n == cells.obs_n).all() and "whole months" in out
+    # two labs: the same mixed model for the infants and for their twins, in their labs
+    labs = pd.read_csv(tmp_path / "cmp" / "labs.csv")
+    assert set(labs.data) == {"infants", "simulated"} and (labs.labs == 2).all()
+
+
+def test_one_lab_is_not_computable_not_an_error():
+    from infantsim.analysis import agreement
+    d = pd.DataFrame({"subject": list("abcd"), "lab": "A", "condition": ["x", "y"] * 2,
+                      "age_months": 12.0, "m": [1.0, 2.0, 1.5, 2.5]})
+    got = agreement.labs(d, d, ["m"], None)
+    assert got.note.tolist() == ["not computable: one lab"]
 
 
 def test_a_sample_run_refuses_a_design_of_its_own(cli, tmp_path):

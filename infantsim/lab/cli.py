@@ -1107,6 +1107,12 @@ def cmd_compare(args) -> int:
     each, scores = agreement.per_infant(sim_subj, got.infants, present)
     tables = {"ledger": got.ledger, "rows": got.rows, "infants": got.infants, **result,
               "agreement": by_cell, "per_infant": each, "scores": scores}
+    if "lab" in got.infants.columns:
+        twin_lab = None
+        if "sample" in manifest:      # each twin in its infant's lab
+            lab_of = dict(zip(got.infants.subject.astype(str), got.infants.lab))
+            twin_lab = {k: lab_of.get(str(i)) for k, i in enumerate(manifest["sample"]["twin_of"], 1)}
+        tables["labs"] = agreement.labs(sim_subj, got.infants, present, twin_lab)
     for name, df in tables.items():
         atomic_write(out / f"{name}.csv", table_bytes(df))
     cmp.plot(result["cells"], out / "simulated_against_observed.png",
@@ -1115,6 +1121,9 @@ def cmd_compare(args) -> int:
                    f"{manifest['paradigm']}: infants and simulated infants by age ({Path(args.data).name})")
     print(got.text())
     print(cmp.tables_text(result))
+    if "labs" in tables:
+        print("\nlabs (mixed model, random intercept per lab)\n"
+              + tables["labs"].to_string(index=False, float_format=lambda x: f"{x:.3f}"))
     print("\nper infant (mean log-probability of each infant's value)\n"
           + (scores.to_string(index=False, float_format=lambda x: f"{x:.3f}") if len(scores) else "(none)"))
     print(f"wrote {out}/" + ", ".join(f"{n}.csv" for n in tables)
