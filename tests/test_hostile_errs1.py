@@ -299,3 +299,49 @@ def test_a_deep_manifest_in_the_out_folder_is_another_run(cli, tmp_path):
     err = refused(cli, "run", "maze_world", "--subjects", "1", "--age", "18", "--workers", "1",
                   "--no-progress", "--out", tmp_path / "o")
     assert "holds a run" in err
+
+
+# ---- issue 27's new inputs: age bins, no-response values, mapping files, samples, fit --out
+@pytest.mark.parametrize("bins,words", [
+    ("", "two or more increasing edges"), ("17", "two or more increasing edges"),
+    ("19,17", "two or more increasing edges"), ("17,x", "two or more increasing edges"),
+    ("17,inf", "two or more increasing edges"), ("10,12", "holds 0 of the run's ages"),
+])
+def test_bad_age_bins_are_one_line(cli, done, bins, words):
+    assert words in compare(cli, done, HEADER + "1,standard,18,0.5\n", "--age-bins", bins)
+
+
+def test_a_mapping_file_that_is_not_one(cli, done, tmp_path):
+    for text, words in (("\x00\x01", "line 1, column 1"), ("=x\n", "line 1, column 1"),
+                        ("a=b\na=c\n", "given twice")):
+        m = tmp_path / "m.txt"
+        m.write_bytes(text.encode("latin-1"))
+        assert words in compare(cli, done, HEADER + "1,standard,18,0.5\n", "--map-file", m), text
+    compare(cli, done, HEADER + "1,standard,18,0.5\n", "--map-file", tmp_path / "none.txt")
+
+
+@pytest.mark.parametrize("text,words", [
+    ("", "no rows"),
+    ("subject,age_months\na,18\n", "no 'condition' column"),
+    ("subject,condition\na,standard\n", "no age column"),
+    ("subject,condition,age_months\na,standard,x\n", "line 2, column 3"),
+    ("subject,condition,age_months\na,standard,18\na,standard,12\n", "two conditions or ages"),
+    ("subject,condition,age_months\na,nonsense,18\n", "no infant can have a twin"),
+])
+def test_bad_sample_files_are_one_line(cli, tmp_path, text, words):
+    f = tmp_path / "sample.csv"
+    f.write_text(text)
+    err = refused(cli, "run", "maze_world", "--sample", f, "--out", tmp_path / "o")
+    assert words in err
+    assert not (tmp_path / "o").exists()
+    err = refused(cli, "run", "maze_world", "gaze_following", "--sample", f, "--out", tmp_path / "o")
+    assert "name one paradigm" in err
+
+
+def test_fit_out_onto_a_file_is_one_line(cli, tmp_path):
+    f = tmp_path / "infants.csv"
+    f.write_text(HEADER + "1,standard,3,0.5\n")
+    (tmp_path / "taken").write_text("mine")
+    refused(cli, "fit", DATA / "maze_fit.toml", "--data", f, "--free",
+            "experience.watched_actions=0.25:4", "--no-recovery", "--out", tmp_path / "taken")
+    assert (tmp_path / "taken").read_text() == "mine"

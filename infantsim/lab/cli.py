@@ -1152,14 +1152,14 @@ def cmd_fit(args) -> int:
     conds = s["conditions"] or list(p.default_conditions)
     manifest = {"paradigm": p.name, **p.record(), "conditions": conds,
                 "params": {c: p.parameters({}, c) for c in conds}}
-    got = _read_data(args, manifest, s["ages"] or list(p.default_ages))
-    print(got.text(), file=sys.stderr)
-    data = got.infants.drop(columns=["age_observed", "trials"], errors="ignore")
-    measures = [m for m in p.measures if m in data.columns]
     out = Path(args.out) if args.out else None
     if out is not None:
         from .parts import check_writable
         check_writable(out)
+    got = _read_data(args, manifest, s["ages"] or list(p.default_ages))
+    print(got.text(), file=sys.stderr)
+    data = got.infants.drop(columns=["age_observed", "trials"], errors="ignore")
+    measures = [m for m in p.measures if m in data.columns]
     sim = study_simulator(s, args.workers)
     res = fitting.fit(s, sim, data, measures, free, grid=args.grid)
     for k, v in res["estimate"].items():
