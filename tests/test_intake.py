@@ -235,3 +235,16 @@ def test_agreement_scores_a_model_against_chance_age_and_the_infants_own_ceiling
     assert not ((far.difference_ci_low <= 0) & (far.difference_ci_high >= 0)).any()
     for c in (near, far):
         assert ((c.difference_ci_low <= c.difference) & (c.difference <= c.difference_ci_high)).all()
+
+
+def test_a_study_file_names_its_sample(cli, tmp_path):
+    write(tmp_path, "subject,age_days,condition\na,305,eyes_open\nb,366,eyes_closed\n", "babies.csv")
+    study = write(tmp_path, '[study]\nparadigm = "gaze_following"\nout = "res"\n[design]\n'
+                  'sample = "babies.csv"\n', "s.toml")
+    status, _, err = cli("run", study, "--workers", "1", "--no-progress")
+    assert status == 0, err
+    twins = pd.read_csv(tmp_path / "res" / "gaze_following" / "subjects.csv")
+    assert (np.round(twins.age_months * 30.44).astype(int) == [305, 366]).all()
+    bad = write(tmp_path, '[study]\nparadigm = "gaze_following"\n[design]\nsample = "babies.csv"\n'
+                'n_per_cell = 4\n', "bad.toml")
+    assert "a sample file alone; leave out n_per_cell" in refused(cli, "run", bad)

@@ -29,7 +29,7 @@ from ..protocol import accepts
 SECTIONS = ("study", "design", "settings", "hypothesis")
 STUDY_KEYS = {"paradigm": str, "seed": int, "out": str, "workers": int}
 DESIGN_KEYS = {"conditions": list, "ages_months": list, "ages_days": list, "n_per_cell": int,
-               "caps": dict}
+               "caps": dict, "sample": str}
 HYPOTHESIS_KEYS = {"name": str, "measure": str, "factor": str, "levels": list, "at": dict,
                    "direction": str, "alpha": float, "sesoi": float}
 DIRECTIONS = ("greater", "less", "none")
@@ -152,11 +152,19 @@ def parse(text: str, path) -> dict:
     except InfantsimError as e:
         bad("study", "paradigm", str(e).split("; ", 1)[-1])
     conds, ages, caps = _check_design(design, paradigm, bad)
+    sample = None
+    if "sample" in design:        # twins of real infants (`run --sample`): the file is the design
+        others = [k for k in ("conditions", "ages_months", "ages_days", "n_per_cell", "caps")
+                  if k in design]
+        if others:
+            bad("design", "sample", f"a sample file alone; leave out {', '.join(others)}")
+        sample = Path(path).parent / design["sample"]
     settings = _check_settings(data.get("settings", {}), paradigm, bad)
     hyps = _check_hypotheses(data.get("hypothesis", []), paradigm, bad)
     return {"paradigm": paradigm, "seed": study.get("seed", 0), "out": study.get("out", "results"),
             "workers": study.get("workers"), "conditions": conds, "ages": ages,
-            "n": design.get("n_per_cell"), "caps": caps, "settings": settings, "hypotheses": hyps,
+            "n": design.get("n_per_cell"), "caps": caps, "sample": sample,
+            "settings": settings, "hypotheses": hyps,
             "text": text}
 
 
@@ -298,6 +306,8 @@ def to_argv(s: dict) -> list[str]:
         argv += ["--condition"] + list(s["conditions"])
     for age, cap in s.get("caps", {}).items():
         argv += ["--cap", f"{age!r}={cap}"]
+    if s.get("sample"):
+        argv += ["--sample", str(s["sample"])]
     for k, v in s["settings"].items():
         argv += ["--set", f"{k}={_setting_text(v)}"]
     return argv
