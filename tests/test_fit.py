@@ -73,3 +73,20 @@ def test_a_setting_the_data_do_not_identify_is_not_recovered_and_exits_1(cli, tm
     assert est["flags"].iloc[0].startswith("not identified")
     assert (tmp_path / "fit" / "profile.png").stat().st_size > 0
     assert not pd.read_csv(tmp_path / "fit" / "recovery.csv").recovered.iloc[0]
+
+
+@pytest.mark.slow
+def test_fit_recovers_two_known_experience_rates():
+    """Issue 27: data simulated with two known settings are fitted back within both
+    intervals (maze, 3 and 6 months, 30 per cell, tests/data/maze_fit.toml)."""
+    from infantsim.lab import study
+    from infantsim.lab.runner import study_simulator
+    s = study.load(DATA / "maze_fit.toml")
+    free = {"experience.watched_actions": (0.25, 4.0), "experience.babbling": (0.25, 4.0)}
+    truth = {"experience.watched_actions": 1.0, "experience.babbling": 1.0}
+    rec = fit.recovery(s, study_simulator(s, 2), ["imitation_success", "intent_accuracy"], free,
+                       truth, n=30, seed=3, grid=9)
+    for k in truth:
+        lo, hi = rec["interval"][k]
+        assert lo <= truth[k] <= hi, (k, rec["interval"][k], rec["estimate"][k])
+    assert rec["recovered"], rec["flags"]
