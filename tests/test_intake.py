@@ -2,7 +2,6 @@
 --data` read per-infant and trial-level files, fractional ages and age_days, no-response
 cells and labs, and write a ledger in which every row read appears."""
 
-import math
 
 import numpy as np
 import pandas as pd

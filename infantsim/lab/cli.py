@@ -1133,7 +1133,6 @@ def cmd_compare(args) -> int:
 
 @_writer
 def cmd_fit(args) -> int:
-    from infantsim.analysis import compare as cmp
     from infantsim.analysis import fit as fitting
     from . import study
     from .runner import check_backend, study_simulator
