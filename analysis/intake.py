@@ -150,16 +150,13 @@ def _numbers(df: pd.DataFrame, col: str, path: Path, lines, missing: set) -> pd.
     return num.where(~empty, np.nan)
 
 
-def read(path: Path, manifest: dict, mapping: dict[str, str], run_ages, *,
-         age_bins: list[float] | None = None, no_response: tuple[str, ...] = (),
-         bins: list | None = None) -> Intake:
-    """The infants' data, checked, every row's fate decided and counted (see the module)."""
+def _open(path: Path, what: str, mapping: dict[str, str]) -> tuple[pd.DataFrame, list[int]]:
+    """A user's file read strictly, its columns renamed, subject and condition present."""
     from infantsim.analysis.compare import read_csv_strictly
-    from infantsim.protocol import Design
     path = Path(path)
     if not (path.exists() or path.is_symlink()):
-        raise InfantsimError(f"no data file {path}; give a CSV with one row per infant or per trial")
-    df = read_csv_strictly(path)
+        raise InfantsimError(f"no {what} {path}; give a CSV with one row per infant or per trial")
+    df = read_csv_strictly(path, what)
     if df.empty:
         raise InfantsimError(f"{path} has no rows; give one row per infant or per trial")
     for src, dst in mapping.items():
@@ -170,117 +167,131 @@ def read(path: Path, manifest: dict, mapping: dict[str, str], run_ages, *,
                                  f"rename or drop one of the two")
     lines = df.attrs["lines"]
     df = df.rename(columns=mapping)
-    design = Design.from_dict(manifest["design"])
-    kinds = {m.name: m.kind for m in design.measures}
     for col in ("subject", "condition"):
         if col not in df.columns:
             raise InfantsimError(f"{path} has no {col!r} column; columns needed: subject, "
                                  "condition, age_months (or age_days) and measures")
-    notes = []
+    return df, lines
+
+
+def _age(df: pd.DataFrame, path: Path, lines, notes: list) -> pd.Series:
+    """Each row's age in months: age_months (fractional), else age_days / 30.44."""
     if "age_months" in df.columns:
-        age = _numbers(df, "age_months", path, lines, set())
         if "age_days" in df.columns:
             notes.append("age: age_months used; age_days ignored")
-    elif "age_days" in df.columns:
-        age = _numbers(df, "age_days", path, lines, set()) / DAYS_PER_MONTH
+        return _numbers(df, "age_months", path, lines, set())
+    if "age_days" in df.columns:
         notes.append(f"age: age_days / {DAYS_PER_MONTH} days per month")
-    else:
-        raise InfantsimError(f"{path} has no age column; add age_months or age_days")
-    present = [m for m in kinds if m in df.columns]
-    if not present:
-        raise InfantsimError(f"{path} has none of the measures of {manifest['paradigm']} "
-                             f"({', '.join(kinds)}); name or --map a column to one")
-    missing = set(no_response)
-    values = {m: _numbers(df, m, path, lines, missing) for m in present}
-    trial_level = "trial" in df.columns
-    given = bins is not None
-    bins = bins if given else bins_for(run_ages, age_bins)
+        return _numbers(df, "age_days", path, lines, set()) / DAYS_PER_MONTH
+    raise InfantsimError(f"{path} has no age column; add age_months or age_days")
+
+
+def _fates(df: pd.DataFrame, age: pd.Series, bins, lines, manifest: dict,
+           trial_level: bool) -> pd.DataFrame:
+    """Each row: its line, age bin, and kept or excluded with the reason."""
     lo_age, hi_age = manifest.get("age_range") or (-6.0, 36.0)
     known = set(manifest.get("conditions") or [])
-
-    def bin_of(a):
-        if not math.isfinite(a):
-            return None
-        return next((b for b in bins if b[0] <= a < b[1]), None)
-
-    fates, reasons, bin_age = [], [], []
-    seen = {}
+    fates, reasons, bin_age, seen = [], [], [], {}
     for i in range(len(df)):
         a = float(age.iloc[i])
-        b = bin_of(a)
+        b = next((b for b in bins if b[0] <= a < b[1]), None) if math.isfinite(a) else None
         bin_age.append(b[2] if b else math.nan)
-        cond = df["condition"].iloc[i]
-        subj = df["subject"].iloc[i]
+        cond, subj = df["condition"].iloc[i], df["subject"].iloc[i]
         key = (subj, df["trial"].iloc[i]) if trial_level else subj
-        if cond not in known:
-            why = f"unknown condition {cond!r}"
-        elif not math.isfinite(a):
-            why = "no age"
-        elif not lo_age <= a <= hi_age:
-            why = f"outside the model's ages ({lo_age:g} to {hi_age:g} months)"
-        elif b is None:
-            why = "in no age bin"
-        elif key in seen:
-            why = f"duplicate of line {lines[seen[key]]}"
-        else:
-            why = ""
+        why = (f"unknown condition {cond!r}" if cond not in known else
+               "no age" if not math.isfinite(a) else
+               f"outside the model's ages ({lo_age:g} to {hi_age:g} months)"
+               if not lo_age <= a <= hi_age else
+               "in no age bin" if b is None else
+               f"duplicate of line {lines[seen[key]]}" if key in seen else "")
+        if not why:
             seen[key] = i
         reasons.append(why)
         fates.append("excluded" if why else "kept")
-    rows = pd.DataFrame({"line": lines, "subject": df["subject"], "condition": df["condition"],
+    return pd.DataFrame({"line": lines, "subject": df["subject"], "condition": df["condition"],
                          "age_observed": age, "age_bin": bin_age, "fate": fates, "reason": reasons})
-    for m in present:
-        rows[f"{m}_no_response"] = values[m].isna() & (rows.fate == "kept")
+
+
+def _consistent(rows: pd.DataFrame, path: Path) -> None:
+    """One infant's trial rows agree on its condition and age."""
     kept = rows.fate == "kept"
-    if trial_level:         # one infant's rows must agree on what it is
-        for col in ("condition", "age_observed"):
-            g = rows[kept].groupby("subject")[col].nunique(dropna=False)
-            if (g > 1).any():
-                s = g.index[g > 1][0]
-                first = rows[kept & (rows.subject == s)].line.tolist()[:2]
-                raise InfantsimError(f"{path}, lines {first[0]} and {first[1]}: subject {s!r} has two "
-                                     f"different {col.replace('_observed', '')} values; one infant "
-                                     "has one condition and one age")
+    for col in ("condition", "age_observed"):
+        g = rows[kept].groupby("subject")[col].nunique(dropna=False)
+        if (g > 1).any():
+            s = g.index[g > 1][0]
+            first = rows[kept & (rows.subject == s)].line.tolist()[:2]
+            raise InfantsimError(f"{path}, lines {first[0]} and {first[1]}: subject {s!r} has two "
+                                 f"different {col.replace('_observed', '')} values; one infant "
+                                 "has one condition and one age")
+
+
+def _aggregate(df, rows, values, kinds, present, trial_level: bool, notes: list) -> pd.DataFrame:
+    """The kept rows as one row per infant (trial rows aggregated by the measure's kind)."""
     data = pd.DataFrame({"subject": df["subject"], "condition": df["condition"],
-                         "age_months": bin_age, "age_observed": age})
+                         "age_months": rows.age_bin, "age_observed": rows.age_observed})
     has_lab = "lab" in df.columns      # a grouping factor: labs or sites (`agreement.labs`)
     if has_lab:
         data["lab"] = df["lab"].fillna("").astype(str)
     for m in present:       # a trial with no response counts by its kind; an infant's
         fill = NO_RESPONSE[kinds[m]] if trial_level else None    # missing value is missing
         data[m] = values[m] if fill is None else values[m].fillna(fill)
-    data = data[kept.to_numpy()]
-    if trial_level:
-        agg = {"condition": "first", "age_months": "first", "age_observed": "first",
-               **({"lab": "first"} if has_lab else {})}
-        agg.update({m: "mean" if kinds[m] in MEAN_KINDS else "sum" for m in present})
-        infants = data.groupby("subject", sort=False).agg(agg).reset_index()
-        infants["trials"] = data.groupby("subject", sort=False).size().to_numpy()
-        how = ", ".join(f"{m} = {'mean' if kinds[m] in MEAN_KINDS else 'sum'} over trials"
-                        for m in present)
-        notes.append(f"one row per trial, aggregated per infant: {how}")
-    else:
-        infants = data.reset_index(drop=True)
-        notes.append("one row per infant")
-    if len(infants) > MAX_INFANTS:
-        raise InfantsimError(f"{path} has more than {MAX_INFANTS:,} infants; give at most that many")
-    for m in present:
-        fill = NO_RESPONSE[kinds[m]] if trial_level else None
         notes.append(f"{'no response' if trial_level else 'a missing value'} in {m}: "
                      + (f"counted as {fill:g}" if fill is not None
                         else "left out of its mean, counted in the ledger"))
+    data = data[(rows.fate == "kept").to_numpy()]
+    if not trial_level:
+        notes.insert(0, "one row per infant")
+        return data.reset_index(drop=True)
+    how = {m: "mean" if kinds[m] in MEAN_KINDS else "sum" for m in present}
+    agg = {"condition": "first", "age_months": "first", "age_observed": "first",
+           **({"lab": "first"} if has_lab else {}), **how}
+    infants = data.groupby("subject", sort=False).agg(agg).reset_index()
+    infants["trials"] = data.groupby("subject", sort=False).size().to_numpy()
+    notes.insert(0, "one row per trial, aggregated per infant: "
+                 + ", ".join(f"{m} = {h} over trials" for m, h in how.items()))
+    return infants
+
+
+def read(path: Path, manifest: dict, mapping: dict[str, str], run_ages, *,
+         age_bins: list[float] | None = None, no_response: tuple[str, ...] = (),
+         bins: list | None = None) -> Intake:
+    """The infants' data, checked, every row's fate decided and counted (see the module)."""
+    from infantsim.protocol import Design
+    path = Path(path)
+    df, lines = _open(path, "data file", mapping)
+    kinds = {m.name: m.kind for m in Design.from_dict(manifest["design"]).measures}
+    notes = []
+    age = _age(df, path, lines, notes)
+    present = [m for m in kinds if m in df.columns]
+    if not present:
+        raise InfantsimError(f"{path} has none of the measures of {manifest['paradigm']} "
+                             f"({', '.join(kinds)}); name or --map a column to one")
+    values = {m: _numbers(df, m, path, lines, set(no_response)) for m in present}
+    trial_level = "trial" in df.columns
+    given = bins is not None
+    bins = bins if given else bins_for(run_ages, age_bins)
+    rows = _fates(df, age, bins, lines, manifest, trial_level)
+    for m in present:
+        rows[f"{m}_no_response"] = values[m].isna() & (rows.fate == "kept")
+    if trial_level:
+        _consistent(rows, path)
+    how = []
+    infants = _aggregate(df, rows, values, kinds, present, trial_level, how)
+    if len(infants) > MAX_INFANTS:
+        raise InfantsimError(f"{path} has more than {MAX_INFANTS:,} infants; give at most that many")
+    notes += how
     notes.append("age bins (months): " + "; ".join(f"[{lo:g}, {hi:g}) -> {a:g}" for lo, hi, a in bins)
                  + (" (--age-bins)" if age_bins else " (whole months: a run of twins)" if given
                     else " (the run's ages, nearest)"))
     unknown = sorted({str(c) for c in rows.condition[rows.reason.str.startswith("unknown condition")]})
     if unknown:
-        notes.append(f"unknown conditions (not in the run: {', '.join(sorted(known))}): "
+        known = sorted(manifest.get("conditions") or [])
+        notes.append(f"unknown conditions (not in the run: {', '.join(known)}): "
                      + ", ".join(repr(c) for c in unknown))
     infants["stage"] = np.nan
-    led = ledger(rows, present, trial_level)
-    return Intake(infants[["subject", "condition", "age_months", "age_observed", "stage"]
-                          + (["lab"] if has_lab else []) + (["trials"] if trial_level else [])
-                          + present], rows, led, notes)
+    cols = ["subject", "condition", "age_months", "age_observed", "stage"] + \
+        [c for c in ("lab", "trials") if c in infants.columns] + present
+    return Intake(infants[cols], rows, ledger(rows, present, trial_level), notes)
 
 
 def ledger(rows: pd.DataFrame, present: list[str], trial_level: bool) -> pd.DataFrame:
@@ -318,25 +329,9 @@ def read_sample(path: Path, paradigm, mapping: dict[str, str] | None = None) -> 
     trial-level rows (a `trial` column; one twin per subject) with subject, condition and
     age_months or age_days. An infant in a condition the paradigm does not have, with no
     age, or outside its ages, gets no twin, and the returned notes say so, naming lines."""
-    from infantsim.analysis.compare import read_csv_strictly
     path = Path(path)
-    if not (path.exists() or path.is_symlink()):
-        raise InfantsimError(f"no sample file {path}; give a CSV with one row per infant or per trial")
-    df = read_csv_strictly(path, "sample file")
-    if df.empty:
-        raise InfantsimError(f"{path} has no rows; give one row per infant or per trial")
-    lines = df.attrs["lines"]
-    df = df.rename(columns=mapping or {})
-    for col in ("subject", "condition"):
-        if col not in df.columns:
-            raise InfantsimError(f"{path} has no {col!r} column; a sample needs subject, condition "
-                                 "and age_months (or age_days)")
-    if "age_months" in df.columns:
-        age = _numbers(df, "age_months", path, lines, set())
-    elif "age_days" in df.columns:
-        age = _numbers(df, "age_days", path, lines, set()) / DAYS_PER_MONTH
-    else:
-        raise InfantsimError(f"{path} has no age column; add age_months or age_days")
+    df, lines = _open(path, "sample file", mapping or {})
+    age = _age(df, path, lines, [])
     lo, hi = paradigm.age_range or (-6.0, 36.0)
     twins, skipped, first = [], {}, {}
     for i in range(len(df)):

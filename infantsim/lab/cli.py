@@ -518,9 +518,7 @@ def cmd_run(args) -> int:
         args.out = "results"
     from ..records import package_versions
     from .parts import check_writable
-    from infantsim.analysis.intake import read_sample
-    from ..records import sha256
-    from .runner import check_backend, plan, plan_sample
+    from .runner import check_backend
     check_backend(args.workers, args.backend, args.scheduler)
     _check_run_args(args)
 
@@ -537,18 +535,7 @@ def cmd_run(args) -> int:
             if bad:
                 raise InfantsimError(f"unknown condition {bad[0]!r} for {p.name}; choose from "
                                      + ", ".join(p.conditions))
-        n = p.default_n if args.subjects is None else args.subjects
-        if args.sample:
-            twins, notes = read_sample(Path(args.sample), p)
-            subjects = plan_sample(p, twins, args.seed, sets[p.name], timeline)
-            n = None
-            sample = {"file": Path(args.sample).name, "sha256": sha256(Path(args.sample)),
-                      "twin_of": [t.infant for t in twins], "notes": notes}
-            for line in notes:
-                print(f"sample: {line}", file=sys.stderr)
-        else:
-            subjects = plan(p, n, args.seed, args.age, args.condition, sets[p.name], timeline)
-            sample = None
+        subjects, n, sample = _plan(args, p, sets[p.name], timeline)
         caps = _caps(args.cap, {s.age_months for s in subjects})
         if caps:
             subjects = _capped(subjects, caps)
@@ -579,6 +566,23 @@ def cmd_run(args) -> int:
     from .lock import FolderLock
     with FolderLock(out, "infantsim " + " ".join(sys.argv[1:])):
         return _run_jobs(args, out, jobs)
+
+
+def _plan(args, p, overrides, timeline):
+    """(subjects, N per cell, the manifest's sample entry): the design's cells, or one twin
+    per real infant of `--sample` (N None)."""
+    from .runner import plan, plan_sample
+    if not args.sample:
+        n = p.default_n if args.subjects is None else args.subjects
+        return plan(p, n, args.seed, args.age, args.condition, overrides, timeline), n, None
+    from infantsim.analysis.intake import read_sample
+    from ..records import sha256
+    twins, notes = read_sample(Path(args.sample), p)
+    for line in notes:
+        print(f"sample: {line}", file=sys.stderr)
+    sample = {"file": Path(args.sample).name, "sha256": sha256(Path(args.sample)),
+              "twin_of": [t.infant for t in twins], "notes": notes}
+    return plan_sample(p, twins, args.seed, overrides, timeline), None, sample
 
 
 def _account_jobs(args, out: Path, p, n, overrides, timeline, caps, subjects, manifest) -> list:
@@ -1131,6 +1135,20 @@ def cmd_compare(args) -> int:
     return 0
 
 
+def _write_fit(out: Path, res: dict, rec, got, title: str) -> None:
+    """`fit --out`: the estimates, profile, recovery and ledger tables and the profile plot."""
+    from infantsim.analysis import fit as fitting
+    from ..records import atomic_write, table_bytes
+    _writing("no file is half-written; run the same command again")
+    _hold(out)
+    out.mkdir(parents=True, exist_ok=True)
+    written = {**fitting.tables(res, rec), "ledger": got.ledger}
+    for name, df in written.items():
+        atomic_write(out / f"{name}.csv", table_bytes(df))
+    fitting.plot_profile(res, out / "profile.png", title)
+    print(f"wrote {out}/" + ", ".join(f"{n}.csv" for n in written) + ", profile.png", file=sys.stderr)
+
+
 @_writer
 def cmd_fit(args) -> int:
     from infantsim.analysis import fit as fitting
@@ -1179,17 +1197,7 @@ def cmd_fit(args) -> int:
                   f"[{ci[0]:.4g}, {ci[1]:.4g}]" + (f" ({flag})" if flag else "") + ": "
                   + ("recovered" if rec["recovered_each"][k] else "not recovered"))
     if out is not None:
-        from ..records import atomic_write, table_bytes
-        _writing("no file is half-written; run the same command again")
-        _hold(out)
-        out.mkdir(parents=True, exist_ok=True)
-        written = fitting.tables(res, rec)
-        written["ledger"] = got.ledger
-        for name, df in written.items():
-            atomic_write(out / f"{name}.csv", table_bytes(df))
-        fitting.plot_profile(res, out / "profile.png", f"{p.name}: fit to {Path(args.data).name}")
-        print(f"wrote {out}/" + ", ".join(f"{n}.csv" for n in written) + ", profile.png",
-              file=sys.stderr)
+        _write_fit(out, res, rec, got, f"{p.name}: fit to {Path(args.data).name}")
     if rec is not None and not rec["recovered"]:
         print("not recovered: the fit cannot be trusted at this design; see the recovery lines",
               file=sys.stderr)
