@@ -33,11 +33,14 @@ import math
 import numpy as np
 import pandas as pd
 
+# Provenance of all four: ours, set before any result. 2,000 resamples is a percentile
+# interval's usual size; 200 splits make the ceiling's Monte Carlo error small beside its
+# spread; 20 values keep a histogram's cells filled at a study's N; half a
+# pseudo-observation per value is the Jeffreys prior of a multinomial, the usual choice
+# that keeps an unseen value possible
 BOOTSTRAP = 2000
 SPLITS = 200
 MAX_SUPPORT = 20
-# Provenance (both): ours, set before any result: half a pseudo-observation per value is
-# the Jeffreys prior of a multinomial, the usual choice that keeps an unseen value possible
 SMOOTHING = 0.5
 SEED = 20070101          # the bootstrap's and the splits' seed: fixed, so the output is too
 
@@ -93,16 +96,17 @@ def per_infant(sim: pd.DataFrame, obs: pd.DataFrame, measures) -> tuple[pd.DataF
         k = len(support)
         o_idx, s_idx = index(o[m].to_numpy(float)), index(s[m].to_numpy(float))
         chance = -math.log(k)
+        model = {key: _logp(s_idx[g], k) for key, g in s.groupby(["condition", "age_months"]).indices.items()}
+        by_age = {a: np.bincount(o_idx[g], minlength=k) for a, g in o.groupby("age_months").indices.items()}
         for i, r in enumerate(o.itertuples(index=False)):
-            here = ((s.condition == r.condition) & (s.age_months == r.age_months)).to_numpy()
-            if not here.any():
+            lp = model.get((r.condition, r.age_months))
+            if lp is None:
                 continue
-            same_age = (o.age_months == r.age_months).to_numpy().copy()
-            same_age[i] = False
+            others = by_age[r.age_months] - np.bincount([o_idx[i]], minlength=k)   # leave one out
+            age_only = np.log((others + SMOOTHING) / (others + SMOOTHING).sum())
             rows.append({"measure": m, "subject": r.subject, "condition": r.condition,
                          "age_months": r.age_months, "value": getattr(r, m),
-                         "model": _logp(s_idx[here], k)[o_idx[i]], "chance": chance,
-                         "age_only": _logp(o_idx[same_age], k)[o_idx[i]]})
+                         "model": lp[o_idx[i]], "chance": chance, "age_only": age_only[o_idx[i]]})
         ceiling = []
         groups = [np.flatnonzero(((o.condition == c) & (o.age_months == a)).to_numpy())
                   for (c, a) in o.groupby(["condition", "age_months"]).groups]

@@ -1105,7 +1105,7 @@ def cmd_compare(args) -> int:
     _hold(out)
     out.mkdir(parents=True, exist_ok=True)
     from infantsim.analysis import agreement
-    present = [m for m in result["cells"].measure.unique()]
+    present = list(result["cells"].measure.unique())
     sim_subj = subj[subj.condition.isin(got.infants.condition.unique())]
     by_cell = agreement.cells(sim_subj, got.infants, present)
     each, scores = agreement.per_infant(sim_subj, got.infants, present)

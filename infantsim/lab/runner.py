@@ -33,6 +33,15 @@ from ..threads import single_threaded
 from . import registry
 
 
+def _stage(params: dict, age: float, timeline: Timeline) -> int | None:
+    """The maturation account reads the stage off the timeline; from experience it is
+    measured after the subject has run (None here), within the schedule's ages."""
+    if development.is_experience(params):
+        development.check_age(age)
+        return None
+    return int(timeline.stage_at(age))
+
+
 def plan(paradigm: Paradigm, n: int, seed: int, ages: Sequence[float] | None = None,
          conditions: Sequence[str] | None = None, overrides: dict[str, str] | None = None,
          timeline: Timeline = DEFAULT_TIMELINE) -> list[Subject]:
@@ -50,14 +59,7 @@ def plan(paradigm: Paradigm, n: int, seed: int, ages: Sequence[float] | None = N
             raise InfantsimError(f"age {bad[0]:g} months is outside the ages {paradigm.name} "
                                  f"accepts ({lo:g} to {hi:g}); choose an age in that range")
     params = {c: paradigm.parameters(overrides or {}, c) for c in conditions}
-    def stage(c, a):
-        """The maturation account reads the stage off the timeline; from experience it
-        is measured after the subject has run (None here), within the schedule's ages."""
-        if development.is_experience(params[c]):
-            development.check_age(a)
-            return None
-        return int(timeline.stage_at(a))
-    stages = {(c, a): stage(c, a) for c in conditions for a in ages}
+    stages = {(c, a): _stage(params[c], a, timeline) for c in conditions for a in ages}
     subjects, k = [], 0
     for c in conditions:
         for a in ages:
@@ -79,11 +81,7 @@ def plan_sample(paradigm: Paradigm, twins, seed: int, overrides: dict[str, str] 
     params = {c: paradigm.parameters(overrides or {}, c) for c in conditions}
     subjects, within = [], dict.fromkeys(conditions, 0)
     for k, t in enumerate(twins, 1):
-        if development.is_experience(params[t.condition]):
-            development.check_age(t.age_months)
-            stage = None
-        else:
-            stage = int(timeline.stage_at(t.age_months))
+        stage = _stage(params[t.condition], t.age_months, timeline)
         subjects.append(Subject(k, paradigm.name, t.condition, float(t.age_months), stage,
                                 subject_seed(seed, paradigm.name, k), params[t.condition],
                                 within[t.condition]))

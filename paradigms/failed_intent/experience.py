@@ -77,11 +77,11 @@ from .acts import (DEMOS, FAILED, HUMAN_GRIP, INFANT_GRIP, MANIPULATE, PERIOD, S
 from .env import FailedIntentEnv, draw_scene, perform
 from .toys import FAMILIAR, FPS, PART_SITE, TOYS, FamiliarToy, Scene
 
-FRAMES_PER_STEP = 4      # control frames per 0.1 s (FPS 40): derived from the physics rate
+FRAMES_PER_STEP = round(FPS / 10)   # control frames per 0.1 s command: derived from the physics rate
 
 HAND_BINS = (0.015, 0.03, 0.05, 0.08, 0.12, 0.18)   # m, the hand's distance to the site
 PART_BINS = (0.01, 0.02, 0.04, 0.07, 0.11)          # m, the moved part's distance to it
-N_QUADRANTS = 4          # above or below, left or right of the site (ours, with the 336 states)
+N_QUADRANTS = 4          # above or below, left or right of the site (ours, chosen after a result: see below)
 # World size (the rule): a state is what the infant sees of the stimulus, in the terms it
 # can generalise across objects: how far its hand is from the site the part belongs at
 # (len(HAND_BINS) + 1 bins), how far the part is from it (len(PART_BINS) + 1 bins), the
