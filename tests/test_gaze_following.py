@@ -152,3 +152,62 @@ def test_gaze_seeds_refuses_bad_input_with_exit_2(argv, capsys):
     assert e.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err and "Traceback" not in "\n".join(err)
+
+
+# ---- issue 27's variants: where a head turn points, learned; when the infant looks
+from types import SimpleNamespace
+
+from infantsim.histogram import SparseHistogram
+from infantsim.paradigms.gaze_following import protocol as G
+from infantsim.perception import PAN_GRID, TILT_GRID
+
+
+def _scene(pan_seen: float):
+    """A pose likelihood peaked at one pan, a face at the origin and three objects at
+    -25, 0 and +25 degrees (as `object_direction` sees them)."""
+    face = SimpleNamespace(cx=0.0, cy=0.0)
+    objects = [SimpleNamespace(x=G.DEPTH * np.tan(np.radians(a)), y=0.0) for a in (-25.0, 0.0, 25.0)]
+    L = np.exp(-0.5 * ((PAN_GRID[None, :] - pan_seen) / 2.0) ** 2) * np.ones((len(TILT_GRID), 1))
+    return L / L.sum(), face, objects
+
+
+def test_a_learned_head_turn_points_nowhere_without_watched_actions_and_at_its_object_with_many():
+    L, face, objects = _scene(25.0)
+    none = G.head_points(L, face, objects, SparseHistogram(G.N_WHERE))
+    assert np.allclose(none, 1 / 3)
+    where = SparseHistogram(G.N_WHERE)
+    G.watch_where(where, 2000, 18.0, np.random.default_rng(0))
+    many = G.head_points(L, face, objects, where)
+    assert np.argmax(many) == 2 and many[2] > 0.8
+    given = G.head_points(L, face, objects, None)
+    assert np.argmax(given) == 2
+
+
+def test_an_infant_sure_where_to_look_looks_sooner_and_a_short_window_leaves_no_shift():
+    p = {"shift_rate": 0.3, "cued_shift_rate": 2.0, "response_window_s": 5.0}
+    rng = np.random.default_rng(0)
+    sure = [G.shift_latency(np.array([0.98, 0.01, 0.01]), p, rng) for _ in range(400)]
+    unsure = [G.shift_latency(np.array([0.34, 0.33, 0.33]), p, rng) for _ in range(400)]
+    assert np.mean(np.isinf(unsure)) > 0.1 > np.mean(np.isinf(sure))
+    assert np.mean([t for t in sure if np.isfinite(t)]) < np.mean([t for t in unsure if np.isfinite(t)])
+    p["response_window_s"] = 0.1
+    assert np.mean(np.isinf([G.shift_latency(np.array([0.34, 0.33, 0.33]), p, rng)
+                             for _ in range(200)])) > 0.9
+
+
+@pytest.mark.slow
+def test_learned_gaze_following_rises_from_watched_actions_and_stays_at_chance_without_them():
+    """Issue 27's bar, under the variants (`geometry=learned response=hazard`), 3 targets,
+    32 per age, seed 0 (the README table): below 0.6 at 8 months, rising to 18 months
+    (the 95% interval of the rise above 0), some trials without a look, and near chance
+    (within 0.1 of 1/3) at every age without watched actions."""
+    from infantsim.lab.infant_like import measure, rise
+    m = measure(32, 0, 2)
+    learned = m[m.variant == "learned, hazard"].set_index("age_months")
+    assert learned.prop_correct[8.0] < 0.6
+    assert rise(learned)[1] > 0
+    assert learned.prop_shift.min() < 1
+    none = m[m.variant == "learned, hazard, no watched actions"]
+    assert (none.prop_correct - 1 / 3).abs().max() < 0.1
+    paper = m[m.variant == "given, immediate (the paper's)"]
+    assert paper.prop_correct.min() > 0.95

@@ -28,11 +28,25 @@ SETTINGS = {
     "self_closed_share": ("calibrated", GRID, True),
     "self_covered_share": ("calibrated", f"half of self_closed_share, {GRID}", True),
     "self_experience": ("ours", "none: no training study"),
+    "geometry": ("published", "given: the paper's robot reads the head pose's likelihood at "
+                 "each object's direction (Shon et al. 2007, section 4.2); learned is issue 27's "
+                 "variant, ours"),
+    "response": ("ours", "immediate: the paper's model has no timing; hazard is issue 27's "
+                 "variant, set before any result"),
+    "shift_rate": ("ours", "set before any result (issue 27): without a cue, an infant looks "
+                   "from a still face to the toys after about 3 s on average"),
+    "cued_shift_rate": ("ours", "set before any result (issue 27): sure where to look, it looks "
+                        "after about 0.4 s, a few hundred ms as infants' saccade latencies"),
+    "response_window_s": ("ours", "set before any result (issue 27): a look later than 5 s "
+                          "after the turn is not counted as following it"),
 }
 
 
 def constants() -> list[Constant]:
     return [
+        Constant("protocol.WHERE_RANGE, WHERE_BIN_DEG", (protocol.WHERE_RANGE, protocol.WHERE_BIN_DEG),
+                 "ours", "geometry=learned: the things an adult turns to lie within +-45 degrees "
+                 "of her midline, counted in 10-degree bins; set before any result (issue 27)"),
         Constant("protocol.HUE_BINS x SIZE_BINS", (protocol.HUE_BINS, protocol.SIZE_BINS),
                  "unknown", f"{UNDECLARED}: bins of the learned prior over object features"),
     ]

@@ -47,12 +47,31 @@ from published norms: the only function of age here):
 2. the eyes: open (sclera seen), covered (a cloth over them) or closed;
 3. the objects on the table (saturated blobs) and the pan/tilt that would point at each;
 4. P(target = o) from w = P(acts on the turned-to object | eyes) (`Learner.action_prior`):
-   w for the object the
-   head points at (weighted by the pose likelihood), (1 - w)/(n - 1) for each other;
+   w for the object the head points at, h(o), and (1 - w)/(n - 1) for each other;
    times bottom-up salience (blob area) and a prior over object features (colour x size)
    that it learns for this instructor across trials.
-Its first look is drawn from P(target = o) (probability matching, Eq. 5's alternative to
-the MAP; `--set look=map` takes the MAP) and scored +1 (target) or -1.
+
+Where a head turn points, h(o), is given by default (`geometry=given`, the paper's
+robot, section 4.2: the likelihood read at each object's exact direction). Beside it is
+issue 27's variant `geometry=learned` (ours): each watched action of the schedule is an
+adult who turns her head to a thing somewhere in front of her (pan uniform over
++-WHERE_RANGE degrees) and acts on it; the infant sees her pan through its acuity at that
+age and counts, in one SparseHistogram, where the thing she acted on lay (WHERE_BIN_DEG
+bins) given the pan it saw. At the test the pose likelihood (Fig. 7b), summed over the
+same bins, is mapped through those counts: with no watched action every object is as
+likely; with few, a turn says little more than "that side" (Butterworth & Jarrett 1991's
+ecological stage, here from counts, not from an age); with many, it singles out the
+object.
+
+When it looks: by default at once (`response=immediate`; the paper's model has no
+timing, so `latency_s` is empty). Beside it is issue 27's variant `response=hazard`
+(ours, set before any result): the infant looks away from her face to a toy at a rate
+(per second) of `shift_rate` (spontaneous) plus `cued_shift_rate` times how sure it is
+where to look (the best object's P(target) above chance, as a share of the most it could
+be above chance); the latency is that exponential waiting time, and a trial with no look
+within `response_window_s` is a no-shift trial (scored 0). Its look is drawn from
+P(target = o) (probability matching, Eq. 5's alternative to the MAP; `--set look=map`
+takes the MAP) and scored +1 (target) or -1.
 """
 
 from __future__ import annotations
@@ -67,7 +86,7 @@ from infantsim.errors import InfantsimError
 from infantsim.histogram import SparseHistogram
 from infantsim.learner import Learner
 from infantsim.models import TabularForwardModel
-from infantsim.perception import (acuity_sigma_px, estimate_pose, eye_cue, find_face,
+from infantsim.perception import (PAN_GRID, acuity_sigma_px, estimate_pose, eye_cue, find_face,
                                   find_nose, find_objects, likelihood_at, pose_likelihood)
 from infantsim.protocol import (Design, Measure, Paradigm, Pattern, Published, Setting,
                                 Subject, SubjectResult, counterbalance_setting, counterbalanced,
@@ -83,6 +102,10 @@ CUES = ("open", "closed", "covered")
 OPEN, CLOSED, COVERED = range(len(CUES))
 ON_TURNED, ELSEWHERE = 0, 1
 # self-experience: the kind worn -> (how others wearing it look, whether it sees through it)
+# where a head turn points (geometry=learned); ours, set before any result (issue 27): the
+# things an adult turns to lie within +-45 degrees of her midline, counted in 10-degree bins
+WHERE_RANGE, WHERE_BIN_DEG = 45.0, 10.0
+N_WHERE = int(2 * WHERE_RANGE / WHERE_BIN_DEG)
 SELF = {"blindfold_opaque": (COVERED, False), "blindfold_see_through": (COVERED, True),
         "headband": (OPEN, True)}
 
@@ -116,6 +139,22 @@ SETTINGS = {
                                  "are shut and it notices it sees nothing (ours)"),
     "self_covered_share": Setting(0.15, parse_float(0.0, 1.0),
                                   "share in which something covers its eyes (ours)"),
+    "geometry": Setting("given", parse_choice("given", "learned"),
+                        "where a head turn points: given (the paper's robot, section 4.2), or "
+                        "learned from watched actions (issue 27's variant)"),
+    "response": Setting("immediate", parse_choice("immediate", "hazard"),
+                        "immediate: the first look follows the turn at once (the paper's "
+                        "model has no timing); hazard: it looks away from her face at a "
+                        "rate, within a response window, or not at all (issue 27's variant)"),
+    "shift_rate": Setting(0.3, parse_float(0.0, 100.0),
+                          "looks away from her face to a toy, spontaneously, at this rate per "
+                          "second (ours)"),
+    "cued_shift_rate": Setting(2.0, parse_float(0.0, 100.0),
+                               "added to the rate (per second) when it is sure where she looks "
+                               "(ours)"),
+    "response_window_s": Setting(5.0, parse_float(0.1, 1e6),
+                                 "seconds after the turn in which a look counts; none: a no-"
+                                 "shift trial, scored 0 (ours)"),
     "self_experience": Setting("none", parse_self_experience,
                                "KIND:N: N episodes before the test wearing KIND (blindfold_opaque, "
                                "blindfold_see_through or headband), or none"),
@@ -123,9 +162,14 @@ SETTINGS = {
 }
 
 MEASURES = (
-    Measure("looking_score", "sum over trials of +1 (first look to the target) or -1", "score",
-            "-trials", "trials"),
+    Measure("looking_score", "sum over trials of +1 (first look to the target), -1 (to another) "
+            "or 0 (no shift)", "score", "-trials", "trials"),
     Measure("prop_correct", "share of trials whose first look goes to the target", "proportion"),
+    Measure("prop_shift", "share of trials with a look to a toy within the response window",
+            "proportion"),
+    Measure("latency_s", "mean seconds from the turn to the first look, over trials with one "
+            "(response=hazard; empty otherwise)",
+            "latency", unit="seconds"),
     Measure("pose_error_deg", "median head-pose estimation error (degrees, larger of pan and tilt)",
             "score", 0, 180, "degrees"),
     Measure("p_follow", "what the infant expects of the seen eyes: P(she acts on the object she "
@@ -202,11 +246,34 @@ def _eyes(u, closed: float, covered: float, otherwise: int):
     return np.where(u < closed, CLOSED, np.where(u < closed + covered, COVERED, otherwise))
 
 
-def live(p: dict, age: float, learner: Learner, rng) -> None:
+def where_bin(pan):
+    """The WHERE_BIN_DEG bin of a pan (degrees); pans beyond +-WHERE_RANGE fall in the end bins."""
+    return np.clip(((np.asarray(pan) + WHERE_RANGE) // WHERE_BIN_DEG).astype(int), 0, N_WHERE - 1)
+
+
+def pan_noise_deg(age: float) -> float:
+    """How far off (SD, degrees) the infant reads a head's pan at an age: its acuity limit
+    (`acuity_sigma_px`) on where it sees the nose, which moves HEAD_FEATURES' nose radius
+    (0.8 face radii) per radian of pan on a face of 34 px."""
+    return math.degrees(acuity_sigma_px(max(age, 0.0)) / (0.8 * 34.0))
+
+
+def watch_where(where: SparseHistogram, k: int, age: float, rng) -> None:
+    """k watched actions: she turns to a thing (pan uniform over +-WHERE_RANGE) and acts on
+    it; the infant counts where it lay given the pan it saw through its acuity."""
+    true = rng.uniform(-WHERE_RANGE, WHERE_RANGE, k)
+    seen = true + rng.normal(0.0, pan_noise_deg(age), k)
+    where.update(where_bin(seen), where_bin(true))
+
+
+def live(p: dict, age: float, learner: Learner, rng, where: SparseHistogram | None = None) -> None:
     """The infant's life to this age, month by month: the everyday head turns it has
-    watched, and its own object play with its eyes shut or covered (Like me)."""
+    watched, the actions it has watched (where a turn points), and its own object play
+    with its eyes shut or covered (Like me)."""
     n = p["n_objects"]
-    for _, got in development.schedule_of(p).lifetime(age, rng):
+    for month_end, got in development.schedule_of(p).lifetime(age, rng):
+        if where is not None and got["watched_actions"]:
+            watch_where(where, got["watched_actions"], month_end - 0.5, rng)
         k = got["watched_goals"]
         if k:
             eyes = _eyes(rng.random(k), p["closed_turn_share"], p["covered_turn_share"], OPEN)
@@ -241,15 +308,40 @@ def p_follow(learner: Learner, cue: int) -> float:
     return float(learner.action_prior(cue, 0)[ON_TURNED])
 
 
+def head_points(L: np.ndarray, face, objects, where: SparseHistogram | None) -> np.ndarray:
+    """h(o), where the head turn points: the pose likelihood summed over the pan bins and
+    mapped through the learned counts (geometry=learned), or read at each object's exact
+    direction (geometry=given, `where` None); normalised over the objects."""
+    if where is None:
+        head = np.array([likelihood_at(L, *object_direction(face, o)) for o in objects])
+    else:
+        seen = np.bincount(where_bin(PAN_GRID), weights=L.sum(axis=0), minlength=N_WHERE)
+        lies = seen @ np.array([where.probs(b) for b in range(N_WHERE)])
+        head = lies[where_bin([object_direction(face, o)[0] for o in objects])]
+    head = head + 1e-300
+    return head / head.sum()
+
+
+def shift_latency(post: np.ndarray, p: dict, rng) -> float:
+    """Seconds to the first look (inf: none within the window). The rate is the spontaneous
+    one plus the cued one times how sure the infant is where to look (see the docstring)."""
+    n = len(post)
+    sure = (post.max() - 1.0 / n) / (1.0 - 1.0 / n) if n > 1 else 1.0
+    rate = p["shift_rate"] + p["cued_shift_rate"] * sure
+    t = float(rng.exponential(1.0 / rate)) if rate > 0 else math.inf
+    return t if t <= p["response_window_s"] else math.inf
+
+
 def perceive_and_look(img, learner: Learner, colour_prior: SparseHistogram, sigma: float, rng,
-                      look: str):
-    """One first look from one image; returns (look, eyes seen, w, pose estimate, objects)."""
+                      p: dict, where: SparseHistogram | None):
+    """One first look from one image; returns (look or -1 for no shift, latency, eyes seen,
+    w, pose estimate, objects)."""
     if sigma > 1.0:                                  # the image as the infant's acuity renders it
         img = cv2.GaussianBlur(img, (0, 0), sigma)
     face = find_face(img)
     objects = find_objects(img)
     if face is None or not objects:
-        return int(rng.integers(max(1, len(objects)))), "", float("nan"), None, objects
+        return int(rng.integers(max(1, len(objects)))), math.nan, "", float("nan"), None, objects
     cue = eye_cue(img, face)
     w = p_follow(learner, CUES.index(cue))
     nose = find_nose(img, face)
@@ -261,14 +353,16 @@ def perceive_and_look(img, learner: Learner, colour_prior: SparseHistogram, sigm
     post = post * np.array([colour_prior.prob(0, feature(o)) for o in objects])
     n = len(objects)
     if L is not None and n > 1:
-        head = np.array([likelihood_at(L, *object_direction(face, o)) for o in objects]) + 1e-300
-        h = head / head.sum()
+        h = head_points(L, face, objects, where)
         post = post * (w * h + (1.0 - w) * (1.0 - h) / (n - 1))
         if w > 1.0 / n:                     # learn what this instructor attends to
-            colour_prior.add(0, feature(objects[int(np.argmax(head))]))
+            colour_prior.add(0, feature(objects[int(np.argmax(h))]))
     post = post / post.sum()
-    choice = int(np.argmax(post)) if look == "map" else int(rng.choice(n, p=post))
-    return choice, cue, w, pose, objects
+    latency = shift_latency(post, p, rng) if p["response"] == "hazard" else math.nan
+    if p["response"] == "hazard" and not math.isfinite(latency):
+        return -1, latency, cue, w, pose, objects
+    choice = int(np.argmax(post)) if p["look"] == "map" else int(rng.choice(n, p=post))
+    return choice, latency, cue, w, pose, objects
 
 
 def run_subject(subject: Subject) -> SubjectResult:
@@ -276,7 +370,8 @@ def run_subject(subject: Subject) -> SubjectResult:
     rng = np.random.default_rng(subject.seed)
     env = GazeFollowingEnv(n_objects=p["n_objects"])
     learner = new_learner(p, subject.stage)
-    live(p, subject.age_months, learner, rng)
+    where = SparseHistogram(N_WHERE) if p["geometry"] == "learned" else None
+    live(p, subject.age_months, learner, rng, where)
     # its own stream, so that adding self-experience changes nothing else of the subject
     self_experience(p, learner, np.random.default_rng([subject.seed, 1]))
     sigma = acuity_sigma_px(subject.age_months)
@@ -290,21 +385,26 @@ def run_subject(subject: Subject) -> SubjectResult:
                            options={"eyes_open": p["eyes_open"], "occluder": p["occluder"], "face": face})
         face = env.base_face                      # the same instructor on every trial
         obs, *_ = env.step({"instructor": target})
-        look, cue, w, pose, objects = perceive_and_look(obs["learner"], learner, colour_prior, sigma, rng,
-                                                        p["look"])
+        look, latency, cue, w, pose, objects = perceive_and_look(obs["learner"], learner, colour_prior,
+                                                                 sigma, rng, p, where)
         # map the look (an index into the objects it saw, left to right) onto the scene's
         order = np.argsort([o.x for o in env.objects])
-        scene_look = int(order[look]) if look < len(order) else -1
-        env.step({"learner": max(scene_look, 0)})
+        scene_look = int(order[look]) if 0 <= look < len(order) else -1
+        if look >= 0:
+            env.step({"learner": max(scene_look, 0)})
         hit = scene_look == target
-        score += 1 if hit else -1
+        score += 0 if look < 0 else 1 if hit else -1
         ws.append(w)
         if pose is not None:
             errors.append(max(abs(pose[0] - env.face.pan), abs(pose[1] - env.face.tilt)))
         trials.append({"trial": k + 1, "target": target + 1, "look": scene_look + 1, "correct": hit,
+                       "shift": look >= 0, "latency_s": latency,
                        "eyes_seen": cue, "p_follow": w, "objects_seen": len(objects),
                        "pan_true": env.face.pan, "pan_estimated": pose[0] if pose else np.nan})
+    shifts = [t["latency_s"] for t in trials if t["shift"]]
     m = {"looking_score": float(score), "prop_correct": float(np.mean([t["correct"] for t in trials])),
+         "prop_shift": len(shifts) / len(trials),
+         "latency_s": float(np.nanmean(shifts)) if np.isfinite(shifts).any() else np.nan,
          "pose_error_deg": float(np.median(errors)) if errors else np.nan,
          "p_follow": float(np.nanmean(ws)) if np.isfinite(ws).any() else np.nan}
     if development.is_experience(p):

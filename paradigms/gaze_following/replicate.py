@@ -59,11 +59,12 @@ def demo(out: Path, seed: int = 0) -> None:
     from infantsim.perception import acuity_sigma_px
 
     from .env import GazeFollowingEnv
-    from .protocol import N_FEATURES, PARADIGM, live, new_learner, perceive_and_look
+    from .protocol import N_FEATURES, N_WHERE, PARADIGM, live, new_learner, perceive_and_look
     rng = np.random.default_rng(seed)
     p = {k: v.default for k, v in PARADIGM.settings.items()}
     learner = new_learner(p, None)
-    live(p, 18.0, learner, rng)
+    where = SparseHistogram(N_WHERE)
+    live(p, 18.0, learner, rng, where)
     env = GazeFollowingEnv(render_mode="rgb_array")
     prior = SparseHistogram(N_FEATURES, alpha=1.0)
     frames = []
@@ -72,15 +73,17 @@ def demo(out: Path, seed: int = 0) -> None:
         env.reset(seed=int(rng.integers(2**31)), options={"eyes_open": eyes, "occluder": occ})
         target = int(rng.integers(env.n_objects))
         obs, *_ = env.step({"instructor": target})
-        look, cue, w, _, objs = perceive_and_look(obs["learner"], learner, prior,
-                                                  acuity_sigma_px(18.0), rng, p["look"])
+        look, latency, cue, w, _, objs = perceive_and_look(obs["learner"], learner, prior,
+                                                           acuity_sigma_px(18.0), rng, p, where)
         order = np.argsort([o.x for o in env.objects])
-        env.step({"learner": int(order[look])})
+        if look >= 0:
+            env.step({"learner": int(order[look])})
         img = env.render().copy()
         t = env.objects[target]
         cv2.drawMarker(img, (t.x, t.y - t.size - 12), (220, 40, 40), cv2.MARKER_TRIANGLE_DOWN, 14, 2)
-        cap = (f"eyes seen {cue}, P(follow) {w:.2f}: "
-               f"{'target' if order[look] == target else 'distractor'}")
+        seen = ("no shift" if look < 0 else
+                f"{'target' if order[look] == target else 'distractor'} after {latency:.1f} s")
+        cap = f"eyes seen {cue}, P(follow) {w:.2f}: {seen}"
         cv2.putText(img, cap, (6, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.42, (0, 0, 0), 1)
         frames += [Image.fromarray(img)] * 4
     write_gif(out, frames, 300,
@@ -88,5 +91,6 @@ def demo(out: Path, seed: int = 0) -> None:
               "lived 18 months of the experience schedule watches the adult turn to a target "
               "with her eyes open, closed, under a blindfold and under a headband.",
               legend="Red triangle: the object she turned to (the target). Green ring: the "
-              "infant's first look. Top text: the eyes as the infant read them from the image, "
-              "its P(she acts on what she turned to), and whether it looked at the target.")
+              "infant's first look (none: no shift within the response window). Top text: the "
+              "eyes as the infant read them from the image, its P(she acts on what she turned "
+              "to), and whether (and how soon) it looked at the target.")
