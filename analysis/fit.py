@@ -73,15 +73,24 @@ class Objective:
     def __call__(self, values) -> float:
         key = tuple(round(float(v), 10) for v in np.atleast_1d(values))
         if key not in self.cache:
-            data = self.simulate(dict(zip(self.free, key)), sorted(set(self.obs.condition)),
-                                 sorted(set(self.obs.age_months)), self.n, self.seed)
-            sim = cell_stats(data, self.measures)
-            both = self.obs.merge(sim, on=["condition", "age_months", "measure"],
-                                  suffixes=("_obs", "_sim"))
-            var = both.se_obs.fillna(0) ** 2 + both.se_sim.fillna(0) ** 2
-            var = var.where(var > 0, 1e-4)            # a cell without variance: a small floor
-            self.cache[key] = float(((both.mean_obs - both.mean_sim) ** 2 / var).sum())
+            self.cache[key] = self.distance(self.infants(dict(zip(self.free, key))))[0]
         return self.cache[key]
+
+    def infants(self, values: dict) -> pd.DataFrame:
+        """Simulated infants at `values`, in the observed cells."""
+        return self.simulate(values, sorted(set(self.obs.condition)),
+                             sorted(set(self.obs.age_months)), self.n, self.seed)
+
+    def distance(self, data: pd.DataFrame) -> tuple[float, pd.DataFrame]:
+        """The chi-square distance of simulated infants from the observed cell means, and
+        the cells side by side."""
+        sim = cell_stats(data, self.measures)
+        both = self.obs.merge(sim, on=["condition", "age_months", "measure"],
+                              suffixes=("_obs", "_sim"))
+        var = both.se_obs.fillna(0) ** 2 + both.se_sim.fillna(0) ** 2
+        var = var.where(var > 0, 1e-4)            # a cell without variance: a small floor
+        both["chi2"] = (both.mean_obs - both.mean_sim) ** 2 / var
+        return float(both.chi2.sum()), both
 
 
 def _grid(lo: float, hi: float, k: int) -> np.ndarray:
@@ -227,3 +236,18 @@ def recovery(study: dict, simulate, measures, free: dict, truth: dict, n: int, s
                     and not any(f.startswith("not identified") for f in got["flags"][k]))
             for k in truth}
     return {"truth": truth, **got, "recovered_each": each, "recovered": all(each.values())}
+
+
+def holdout(simulate, observed: pd.DataFrame, measures, estimate: dict, n: int, seed: int) -> dict:
+    """The fitted model scored on infants the fit never saw (`fit --holdout`): the
+    chi-square distance over their cell means at the estimate and, for reference, at the
+    study's own settings (unfitted), and each measure's per-infant score
+    (`agreement.per_infant`: model against chance, an age-only baseline and the
+    infants' split-half ceiling). The same seed and N per cell as the fit."""
+    from .agreement import per_infant
+    f = Objective(simulate, observed, measures, list(estimate), n, seed)
+    fitted = f.infants(estimate)
+    d_fit, cells = f.distance(fitted)
+    d_own, _ = f.distance(f.infants({}))
+    _, scores = per_infant(fitted, observed, measures)
+    return {"distance": d_fit, "distance_unfitted": d_own, "cells": cells, "scores": scores}

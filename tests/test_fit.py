@@ -2,6 +2,7 @@
 estimate on a bound flagged, a setting the data do not identify not "recovered", and a
 failed recovery exits 1; `--out` writes the fit's tables and its profile plot."""
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -90,3 +91,28 @@ def test_fit_recovers_two_known_experience_rates():
         lo, hi = rec["interval"][k]
         assert lo <= truth[k] <= hi, (k, rec["interval"][k], rec["estimate"][k])
     assert rec["recovered"], rec["flags"]
+
+
+@pytest.mark.slow
+def test_a_fit_predicts_held_out_infants_better_than_the_unfitted_model(cli, tmp_path):
+    """`fit --holdout`: infants simulated at a quarter of the schedule's watched actions
+    (two runs, two seeds: one to fit, one held out) are predicted better at the estimate
+    than with the study's own rate (1), and the holdout tables are written."""
+    from infantsim.lab.cli import main
+    for name, seed in (("fit", "11"), ("held", "12")):
+        assert main(["run", "maze_world", "--subjects", "12", "--age", "3", "6", "--condition",
+                     "standard", "--set", "intent_trials=3", "--set", "experience.watched_actions=0.25",
+                     "--seed", seed, "--no-accounts", "--no-progress", "--workers", "2",
+                     "--out", str(tmp_path / name)]) == 0
+    status, out, err = cli("fit", DATA / "maze_fit.toml",
+                           "--data", tmp_path / "fit" / "maze_world" / "subjects.csv",
+                           "--holdout", tmp_path / "held" / "maze_world" / "subjects.csv",
+                           "--free", "experience.watched_actions=0.1:2", "--grid", "5",
+                           "--no-recovery", "--workers", "2", "--out", tmp_path / "f")
+    assert status == 0, err
+    line = next(x for x in out.splitlines() if x.startswith("holdout (subjects.csv"))
+    at_fit, unfitted = map(float, re.search(r"distance ([\d.]+) over .* estimate, ([\d.]+) with",
+                                             line).groups())
+    assert at_fit < unfitted, line
+    assert set(pd.read_csv(tmp_path / "f" / "holdout.csv").columns) >= {"mean_obs", "mean_sim", "chi2"}
+    assert len(pd.read_csv(tmp_path / "f" / "holdout_scores.csv")) >= 1

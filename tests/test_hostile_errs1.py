@@ -345,3 +345,13 @@ def test_fit_out_onto_a_file_is_one_line(cli, tmp_path):
     refused(cli, "fit", DATA / "maze_fit.toml", "--data", f, "--free",
             "experience.watched_actions=0.25:4", "--no-recovery", "--out", tmp_path / "taken")
     assert (tmp_path / "taken").read_text() == "mine"
+
+
+def test_fit_holdout_that_is_the_data_or_missing_is_one_line_before_any_fit(cli, tmp_path):
+    f = tmp_path / "infants.csv"
+    f.write_text(HEADER + "1,standard,3,0.5\n")
+    err = refused(cli, "fit", DATA / "maze_fit.toml", "--data", f, "--free",
+                  "experience.watched_actions=0.25:4", "--no-recovery", "--holdout", f)
+    assert "hold out" in err
+    refused(cli, "fit", DATA / "maze_fit.toml", "--data", f, "--free",
+            "experience.watched_actions=0.25:4", "--no-recovery", "--holdout", tmp_path / "none.csv")

@@ -228,6 +228,9 @@ def _add_fit(sub) -> None:
     _add_data_options(ft)
     ft.add_argument("--grid", type=int, default=9, help="grid points per free setting (default 9)")
     ft.add_argument("--no-recovery", action="store_true", help="skip the parameter-recovery check")
+    ft.add_argument("--holdout", default=None, metavar="FILE.csv",
+                    help="score the fitted model on these infants, which the fit never sees "
+                    "(read as --data is, with the same --map)")
     ft.add_argument("--workers", type=int, default=None)
     ft.add_argument("--out", default=None, metavar="DIR",
                     help="write estimates.csv, profile.csv, recovery.csv, ledger.csv and profile.png here")
@@ -1135,14 +1138,40 @@ def cmd_compare(args) -> int:
     return 0
 
 
-def _write_fit(out: Path, res: dict, rec, got, title: str) -> None:
-    """`fit --out`: the estimates, profile, recovery and ledger tables and the profile plot."""
+def _read_holdout(args, manifest, ages):
+    """`fit --holdout`: the held-out infants, read as --data is read (before the fit, so a
+    bad file is refused before any work or output)."""
+    return _read_data(argparse.Namespace(**{**vars(args), "data": args.holdout}), manifest, ages)
+
+
+def _holdout(args, held, s, sim, measures, res) -> dict:
+    """`fit --holdout`: the fit scored on the held-out infants."""
+    from infantsim.analysis import fit as fitting
+    infants = held.infants.drop(columns=["age_observed", "trials"], errors="ignore")
+    got = fitting.holdout(sim, infants, [m for m in measures if m in infants.columns],
+                          res["estimate"], res["n_per_cell"], s["seed"])
+    print(f"holdout ({Path(args.holdout).name}, {len(infants)} infants the fit never saw): "
+          f"distance {got['distance']:.3f} over {len(got['cells'])} cell means at the estimate, "
+          f"{got['distance_unfitted']:.3f} with the study's own settings")
+    for r in got["scores"].itertuples():
+        print(f"holdout {r.measure}: score {r.score:.2f} (log-probability per infant: model "
+              f"{r.model:.3f}, age only {r.age_only:.3f}, chance {r.chance:.3f}, ceiling "
+              f"{r.ceiling:.3f})" + (f"; {r.note}" if r.note else ""))
+    return {**got, "ledger": held.ledger}
+
+
+def _write_fit(out: Path, res: dict, rec, got, title: str, held: dict | None = None) -> None:
+    """`fit --out`: the estimates, profile, recovery and ledger tables and the profile plot
+    (and with --holdout, the held-out cells, scores and ledger)."""
     from infantsim.analysis import fit as fitting
     from ..records import atomic_write, table_bytes
     _writing("no file is half-written; run the same command again")
     _hold(out)
     out.mkdir(parents=True, exist_ok=True)
     written = {**fitting.tables(res, rec), "ledger": got.ledger}
+    if held is not None:
+        written.update({"holdout": held["cells"], "holdout_scores": held["scores"],
+                        "holdout_ledger": held["ledger"]})
     for name, df in written.items():
         atomic_write(out / f"{name}.csv", table_bytes(df))
     fitting.plot_profile(res, out / "profile.png", title)
@@ -1164,6 +1193,8 @@ def cmd_fit(args) -> int:
             p.settings[k].parse(k, repr(v))
     if not 3 <= args.grid <= 101:
         raise InfantsimError("--grid must be between 3 and 101")
+    if args.holdout and Path(args.holdout).resolve() == Path(args.data).resolve():
+        raise InfantsimError("--holdout is the --data file; hold out infants the fit does not see")
     check_backend(args.workers, "local", None)
     _cap_workers(args)
     conds = s["conditions"] or list(p.default_conditions)
@@ -1174,7 +1205,11 @@ def cmd_fit(args) -> int:
         from .parts import check_writable
         check_writable(out)
     got = _read_data(args, manifest, s["ages"] or list(p.default_ages))
+    held_in = (_read_holdout(args, manifest, s["ages"] or list(p.default_ages))
+               if args.holdout else None)     # read before any line is printed or fit
     print(got.text(), file=sys.stderr)
+    if held_in is not None:
+        print("holdout " + held_in.text(), file=sys.stderr)
     data = got.infants.drop(columns=["age_observed", "trials"], errors="ignore")
     measures = [m for m in p.measures if m in data.columns]
     sim = study_simulator(s, args.workers)
@@ -1196,8 +1231,9 @@ def cmd_fit(args) -> int:
             print(f"recovery: data simulated at {k} = {rec['truth'][k]:.4g} fit to {v:.4g} "
                   f"[{ci[0]:.4g}, {ci[1]:.4g}]" + (f" ({flag})" if flag else "") + ": "
                   + ("recovered" if rec["recovered_each"][k] else "not recovered"))
+    held = _holdout(args, held_in, s, sim, measures, res) if held_in is not None else None
     if out is not None:
-        _write_fit(out, res, rec, got, f"{p.name}: fit to {Path(args.data).name}")
+        _write_fit(out, res, rec, got, f"{p.name}: fit to {Path(args.data).name}", held)
     if rec is not None and not rec["recovered"]:
         print("not recovered: the fit cannot be trusted at this design; see the recovery lines",
               file=sys.stderr)
