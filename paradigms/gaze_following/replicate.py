@@ -63,7 +63,7 @@ def demo(out: Path, seed: int = 0) -> None:
     rng = np.random.default_rng(seed)
     p = {k: v.default for k, v in PARADIGM.settings.items()}
     learner = new_learner(p, None)
-    where = SparseHistogram(N_WHERE)
+    where = SparseHistogram(N_WHERE) if p["geometry"] == "learned" else None
     live(p, 18.0, learner, rng, where)
     env = GazeFollowingEnv(render_mode="rgb_array")
     prior = SparseHistogram(N_FEATURES, alpha=1.0)
