@@ -30,7 +30,7 @@ def test_more_object_play_its_forward_model_predicts_its_own_commands_better():
     # held-out tries of another infant's commands) better
     env = FailedIntentEnv(max_cycles=10**9)
     rng = np.random.default_rng(5)
-    other, _, _ = E.live(_params(), 12.0, np.random.default_rng(9))
+    other, _, _, _ = E.live(_params(), 12.0, np.random.default_rng(9))
     held_out = []
     for _ in range(3):
         toy = FamiliarToy.draw(FAMILIAR[int(rng.integers(len(FAMILIAR)))], rng)
@@ -40,7 +40,7 @@ def test_more_object_play_its_forward_model_predicts_its_own_commands_better():
         other.forward.update = real
 
     def loglik(factor):
-        lrn, _, _ = E.live(_params(**{"experience.object_play": factor}), 12.0,
+        lrn, _, _, _ = E.live(_params(**{"experience.object_play": factor}), 12.0,
                            np.random.default_rng(2))
         return np.mean([np.log(max(lrn.forward.prob(s, a, s2), 1e-12)) for s, a, s2 in held_out])
     assert loglik(2) > loglik(0)
@@ -139,3 +139,25 @@ def test_perceived_actions_are_commands_the_infant_can_give():
     s, a, s2 = int(states[0]), int(actions[0]), int(states[1])
     if fm.prob(s, a, s2) > 0:
         assert s2 in fm.predict(s, a)
+
+
+# ---- issue 27's variant free_play=reproduce: baseline acts from the infant's own play
+def test_free_play_seeks_only_an_outcome_its_own_play_produced():
+    """With free_play=reproduce the infant seeks the part-at-its-site outcome as often as
+    its own object play produced it: never after none, always after only that; the
+    default (handle) never seeks it. Without object play it has produced nothing."""
+    from infantsim.histogram import SparseHistogram
+    env = FailedIntentEnv(max_cycles=10**9)
+    learner, _, _, own = E.live(_params("baseline", **{"experience.object_play": 0}), 12.0,
+                                np.random.default_rng(4))
+    assert own.total(0) == 0
+    always = SparseHistogram(len(E.OWN_OUTCOMES), alpha=0.0)
+    always.add(0, E.AT_ITS_SITE, 5)
+    never = SparseHistogram(len(E.OWN_OUTCOMES), alpha=0.0)
+    never.add(0, E.ELSEWHERE, 5)
+    p = _params("baseline", free_play="reproduce")
+    sought = [E.play(env, "dumbbell", p, np.random.default_rng(k), learner, h)["own_goal"]
+              for k, h in enumerate((always, never, own))]
+    assert sought == [True, False, False]
+    assert not E.play(env, "dumbbell", _params("baseline"), np.random.default_rng(0), learner,
+                      always)["own_goal"]

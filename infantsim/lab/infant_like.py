@@ -1,7 +1,9 @@
-"""Gaze following as infants do it? Issue 27's bar for the variant mechanisms, measured.
+"""Infant-like behaviour? Issue 27's bars for the variant mechanisms, measured.
 
     python -m infantsim.lab.infant_like [--subjects 32] [--seed 0] [--workers 2]
+    python -m infantsim.lab.infant_like --failed-intent [--subjects 40] [--seed 1]
 
+Gaze following (the default):
 With three targets (`n_objects=3`) and the eyes open, for each variant of the gaze
 paradigm (`geometry`, `response`; see `infantsim.paradigms.gaze_following.protocol`) and
 for the learned geometry with the schedule's watched actions removed (0) and tenfold
@@ -11,6 +13,12 @@ eyes-open below 0.6 at 8 months, a rise of at least 0.2 by 18 months, some no-sh
 trials, and near chance (1/3) without watched actions. The table prints whatever the
 model does; nothing here was set after its first output (the variants' constants are
 documented where they live).
+
+Failed intent (`--failed-intent`): baseline infants at 18 months, under `free_play=handle`
+(the default) and `free_play=reproduce` (issue 27's variant), and the variant without
+object play. Issue 27's bar: 0.3-1.5 target acts (of 5), falling to 0 without object play.
+Printed: mean target acts with a 95% interval, and the share of toys on which the infant
+sought an outcome its own play had produced.
 """
 
 from __future__ import annotations
@@ -69,15 +77,43 @@ def table(m: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
+FI_ROWS = (("handle (the default)", {}),
+           ("reproduce", {"free_play": "reproduce"}),
+           ("reproduce, no object play", {"free_play": "reproduce", "experience.object_play": 0}))
+
+
+def failed_intent_table(n: int, seed: int, workers: int) -> str:
+    """Baseline infants at 18 months under each free play: target acts and seeking."""
+    lines = ["| free play | N | target acts M [95% CI] | toys on which it sought an own-play outcome |",
+             "| --- | --- | --- | --- |"]
+    for label, sets in FI_ROWS:
+        s, t = batch("failed_intent", n, seed, [18.0], ["baseline"], workers, **sets)
+        x = s.target_acts
+        half = 1.959964 * x.std(ddof=1) / math.sqrt(len(x))
+        sought = (t.response == "plays, seeking an outcome of its own play").mean()
+        lines.append(f"| {label} | {len(x)} | {x.mean():.2f} [{max(0.0, x.mean() - half):.2f}, "
+                     f"{x.mean() + half:.2f}] | {sought:.3f} |")
+    return "\n".join(lines)
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(prog="python -m infantsim.lab.infant_like", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--subjects", type=int, default=32, help="infants per age and variant (32)")
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--failed-intent", action="store_true",
+                    help="failed intent's baseline under each free play, instead of gaze")
+    ap.add_argument("--subjects", type=int, default=None,
+                    help="infants per cell (32 for gaze, 40 for failed intent)")
+    ap.add_argument("--seed", type=int, default=None, help="seed (0 for gaze, 1 for failed intent)")
     ap.add_argument("--workers", type=int, default=2)
     a = ap.parse_args(argv)
-    if a.subjects < 2:
+    if a.subjects is not None and a.subjects < 2:
         ap.error("--subjects must be at least 2")
+    if a.failed_intent:
+        n, seed = a.subjects or 40, 1 if a.seed is None else a.seed
+        print(f"failed intent, baseline, 18 months, {n} infants per row, seed {seed}")
+        print(failed_intent_table(n, seed, a.workers))
+        return
+    a.subjects, a.seed = a.subjects or 32, 0 if a.seed is None else a.seed
     print(f"gaze following, eyes open, 3 targets, {a.subjects} per age, seed {a.seed}")
     print(table(measure(a.subjects, a.seed, a.workers)))
 

@@ -28,6 +28,8 @@ SETTINGS = {
     "adult_goal_rate": ("ours", "share of adults' everyday acts on objects that complete the "
                         "object's act"),
     "counterbalance": ("published", "the five toys in counterbalanced order (Meltzoff 1995)"),
+    "free_play": ("ours", "handle: the toolkit's earlier free play; reproduce is issue 27's "
+                  "variant (Piaget's secondary circular reactions), set before any result"),
 }
 
 

@@ -116,6 +116,8 @@ DIRECTIONS = ("right", "up-right", "up", "up-left", "left", "down-left", "down",
 ACTIONS = ("reach", *DIRECTIONS, "stay", "grasp", "release")
 REACH, STAY, GRASP, RELEASE = 0, len(DIRECTIONS) + 1, len(DIRECTIONS) + 2, len(DIRECTIONS) + 3
 N_ACTIONS, N_GOALS, TARGET_GOAL, NO_GOAL = len(ACTIONS), 2, 0, 1
+OWN_OUTCOMES = ("part at its site", "elsewhere")     # what an own object-play episode produced
+AT_ITS_SITE, ELSEWHERE = range(len(OWN_OUTCOMES))
 MOVE = 0.004          # m per 0.1 s: below this the hand is still (as before; ours)
 STEP = 0.025          # m per 0.1 s, the infant's hand speed: about the adults' programs'
                       # (0.13 m in 0.5 s, acts.py); ours, set before any result
@@ -469,13 +471,17 @@ def try_and_correct(env: FailedIntentEnv, toy, learner: Learner, goal: int, p: d
             "failed_attempts": attempts - int(done and attempts > 0), "commands": len(actions)}
 
 
-def live(p: dict, age: float, rng, stage=None) -> tuple[Learner, BodyModel, dict]:
+def live(p: dict, age: float, rng, stage=None
+         ) -> tuple[Learner, BodyModel, dict, SparseHistogram]:
     """The infant's months before the test, on familiarisation toys only: it watches adults
     act on them, sees which goals they choose, babbles, and plays: in each object-play
     episode it chooses to put the block on its site or just to handle it, and tries with
-    its own commands (`try_and_correct`), learning its forward model from what they do."""
+    its own commands (`try_and_correct`), learning its forward model from what they do.
+    Returns the learner, its body model, its milestones and what its own play produced
+    (`OWN_OUTCOMES`: one count per episode, the part at its site or not)."""
     learner = new_learner(p, stage)
     body, marks = BodyModel(), development.Milestones()
+    own = SparseHistogram(len(OWN_OUTCOMES), alpha=0.0)
     env = FailedIntentEnv(max_cycles=10**9)
     for month_end, got in development.schedule_of(p).lifetime(age, rng):
         body.babble(got["babbling"], rng)
@@ -489,9 +495,10 @@ def live(p: dict, age: float, rng, stage=None) -> tuple[Learner, BodyModel, dict
         for _ in range(got["object_play"]):
             toy = FamiliarToy.draw(FAMILIAR[int(rng.integers(len(FAMILIAR)))], rng)
             goal = TARGET_GOAL if rng.random() < 0.5 else NO_GOAL
-            try_and_correct(env, toy, learner, goal, p, rng, PLAY_TRY)
+            done = try_and_correct(env, toy, learner, goal, p, rng, PLAY_TRY)["done"]
+            own.add(0, AT_ITS_SITE if done else ELSEWHERE)
         marks.check(learner, month_end)
-    return learner, body, marks.record(learner)
+    return learner, body, marks.record(learner), own
 
 
 def intent(learner: Learner, watched, how: str) -> float:
@@ -525,13 +532,28 @@ def adopt(learner: Learner, watched) -> Learner:
     return own
 
 
-def play(env: FailedIntentEnv, toy: str, p: dict, rng) -> dict:
-    """No goal: the infant handles the toy, `play_attempts` times, 2 s apart, until the
-    target act or 20 s (its handling program; without a goal no attempt of its own can
-    fail, so attempts are not scored)."""
+def play(env: FailedIntentEnv, toy: str, p: dict, rng, learner: Learner | None = None,
+         own: SparseHistogram | None = None) -> dict:
+    """No inferred goal: free play for the response period.
+
+    `free_play=handle` (the default): the infant handles the toy, `play_attempts` times,
+    2 s apart, until the target act or 20 s (its handling program; without a goal no
+    attempt of its own can fail, so attempts are not scored).
+
+    `free_play=reproduce` (issue 27's variant; ours, set before any result): first, with
+    the probability that its own object play put a part at its site (`own`, counted with
+    no pseudocount: an outcome it never produced is never sought; Piaget's secondary
+    circular reactions, in which infants repeat what their own acts made happen), it
+    seeks that outcome on this toy with its own means (`try_and_correct` on a copy of its
+    learner, so the toys' order does not matter); otherwise it handles the toy as above.
+    Without object play it has produced nothing, and only handles."""
+    if (p.get("free_play") == "reproduce" and own is not None and own.total(0) > 0
+            and rng.random() < own.prob(0, AT_ITS_SITE)):
+        return {**try_and_correct(env, toy, copy.deepcopy(learner), TARGET_GOAL, p, rng),
+                "own_goal": True}
     t = 2.0
     out = {"done": False, "latency": float("nan"), "attempts": float("nan"),
-           "failed_attempts": float("nan"), "commands": float("nan")}
+           "failed_attempts": float("nan"), "commands": float("nan"), "own_goal": False}
     for _ in range(p["play_attempts"]):
         frames = MANIPULATE[toy]
         ok, _ = perform(env, "learner", toy, noisy(frames, rng, p["motor_noise"]), INFANT_GRIP)
@@ -549,7 +571,7 @@ def run_experience(subject: Subject) -> SubjectResult:
     stage (`subject.stage`), and that is the only difference."""
     p = subject.params
     rng = np.random.default_rng(subject.seed)
-    learner, body, dev = live(p, subject.age_months, rng, subject.stage)
+    learner, body, dev, own = live(p, subject.age_months, rng, subject.stage)
     env = FailedIntentEnv(max_cycles=10**9)            # the test session, through the env
     demo, who = DEMOS[p["demonstration"]], p["demonstrator"]
     measures, trials = {}, []
@@ -573,7 +595,7 @@ def run_experience(subject: Subject) -> SubjectResult:
         # sweep is scored from the same physics; a response that no threshold would
         # choose is not run (its stream is drawn all the same)
         responses = {"pursue": lambda r: try_and_correct(env, toy, adopt(learner, watched), TARGET_GOAL, p, r),
-                     "play": lambda r: play(env, toy, p, r)}
+                     "play": lambda r: play(env, toy, p, r, learner, own)}
         seeds = dict(zip(responses, rng.integers(2**63, size=2)))
         def choice(th: float, p_goal: float = p_goal) -> str:
             return "pursue" if demo is not None and p_goal > th else "play"
@@ -589,7 +611,9 @@ def run_experience(subject: Subject) -> SubjectResult:
         total += done
         trials.append({"toy": toy, "position": place, "p_target_goal": p_goal, "like_me": rho,
                        "response": ("pursues the inferred goal with its own means"
-                                    if choice(p["threshold"]) == "pursue" else "plays"),
+                                    if choice(p["threshold"]) == "pursue" else
+                                    "plays, seeking an outcome of its own play" if out.get("own_goal")
+                                    else "plays"),
                        "target_act": done, "latency": out["latency"],
                        "attempts": out["attempts"], "failed_attempts": out["failed_attempts"],
                        "corrected": bool(done and out["failed_attempts"] > 0),

@@ -59,12 +59,17 @@ SETTINGS = {
     "adult_goal_rate": Setting(None, parse_float(0.0, 1.0),
                                "shared protocol: share of the adults' everyday acts on objects that "
                                "complete the object's act, the rest is handling (default 0.5)"),
+    "free_play": Setting(None, parse_choice("handle", "reproduce"),
+                         "shared protocol: without an inferred goal the infant handles the toy "
+                         "(handle; the default) or first seeks, as often as its own object play "
+                         "produced it, the outcome its play produced (reproduce; issue 27's "
+                         "variant)"),
     "counterbalance": counterbalance_setting("the five test toys"),
     **development.SETTINGS,
 }
 # settings of one protocol only (None: not set), and their defaults
 FAMILIARISATION_ONLY = {"familiar_acts": 8, "play_target_rate": 0.07, "own_tries": 2}
-SHARED_ONLY = {"intent": "product", "adult_goal_rate": 0.5}
+SHARED_ONLY = {"intent": "product", "adult_goal_rate": 0.5, "free_play": "handle"}
 
 
 def familiarisation(p) -> bool:

@@ -36,7 +36,7 @@ def demo(out: Path, seed: int = 0) -> None:
     from .protocol import PARADIGM
     rng = np.random.default_rng(seed)
     p = PARADIGM.parameters({}, "demonstration_intention")
-    learner, body, _ = live(p, 18.0, rng)
+    learner, body, _, _ = live(p, 18.0, rng)
     env = FailedIntentEnv(max_cycles=10**9)
     frames = []
     for toy in ("dumbbell", "prong"):
