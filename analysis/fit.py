@@ -1,4 +1,4 @@
-"""Fit one or two free settings of a study to infants' data (`infantsim fit`).
+"""Fit free settings of a study to infants' data (`infantsim fit`).
 
 The distance between simulation and data is a chi-square over the cells and measures the
 data hold: sum ((simulated mean - observed mean)^2 / (se_obs^2 + se_sim^2)). Every
@@ -6,7 +6,9 @@ candidate runs the same simulated infants (the study's seed: common random numbe
 differences between candidates come from the setting, not from sampling. The search is a
 grid (geometric when the range is positive and spans 4x or more), then a bounded
 refinement with scipy.optimize (`minimize_scalar` for one setting, Powell for two) around
-the best grid point. Each setting's profile interval holds the values whose (profile)
+the best grid point; for three or four, a global search (differential evolution) over
+their box, with each setting's profile read as the lower envelope of the evaluated
+points in `grid` bins of its range (`_profiles`). Each setting's profile interval holds the values whose (profile)
 distance is within 3.84 (chi-square, 1 df, 95%) of the minimum, read off every evaluated
 point and widened out to the nearest evaluated point outside it (`profile_interval`).
 An estimate on a bound, an interval reaching a bound and one spanning the whole range
@@ -28,6 +30,13 @@ from scipy import optimize
 from infantsim.errors import InfantsimError
 
 CHI2_95_1DF = 3.841458820694124
+# Three or more free settings: a global search, scipy's differential evolution (ours, set
+# before any result: the smallest population scipy advises, 5 per setting, and up to
+# GLOBAL_ITERATIONS generations; every candidate is a whole simulated sample, and the
+# Sobol start rounds the population up to a power of two, so a fit of 3 settings runs at
+# most 16 x 13 = 208 simulations, and 3 x `grid` more for the slices). MAX_FREE: ours,
+# for time.
+MAX_FREE, GLOBAL_POPSIZE, GLOBAL_ITERATIONS = 4, 5, 12
 
 
 def parse_free(items) -> dict[str, tuple[float, float]]:
@@ -45,8 +54,8 @@ def parse_free(items) -> dict[str, tuple[float, float]]:
         if key in out:
             raise InfantsimError(f"--free {key}: given twice; give each setting once")
         out[key] = (lo, hi)
-    if not 1 <= len(out) <= 2:
-        raise InfantsimError("give one or two --free KEY=LOW:HIGH settings to fit")
+    if not 1 <= len(out) <= MAX_FREE:
+        raise InfantsimError(f"give one to {MAX_FREE} --free KEY=LOW:HIGH settings to fit")
     return out
 
 
@@ -132,18 +141,45 @@ def flags(estimate: dict, interval: dict, free: dict) -> dict[str, list[str]]:
     return out
 
 
-def _profiles(cache: dict, keys: list[str]) -> dict[str, tuple[list, list]]:
+def _profiles(cache: dict, keys: list[str], free: dict | None = None,
+              bins: int | None = None) -> dict[str, tuple[list, list]]:
     """Each setting's profile over the evaluated points: for each value of it evaluated,
-    the least distance over the other setting's values evaluated with it."""
+    the least distance over the other settings' values evaluated with it. With `bins`
+    (the global search, whose points rarely share a value) the values are grouped into
+    that many equal bins of the range, each represented by its best point: the lower
+    envelope of what was evaluated (the search's points and the slices through its best,
+    `_global`). It can only overstate a profile distance (the exact profile minimises over
+    the other settings), so with settings that trade off against each other the interval
+    may be narrower than the exact profile's; it says so in the README."""
     out = {}
     for j, k in enumerate(keys):
-        best: dict[float, float] = {}
+        best: dict[float, tuple[float, float]] = {}
         for point, d in cache.items():
             x = point[j]
-            best[x] = min(best.get(x, math.inf), d)
-        xs = sorted(best)
-        out[k] = (xs, [best[x] for x in xs])
+            if bins:
+                lo, hi = free[k]
+                x = min(int((x - lo) / (hi - lo) * bins), bins - 1)
+            if d < best.get(x, (math.inf, 0.0))[0]:
+                best[x] = (d, point[j])
+        xs = sorted(best, key=lambda b: best[b][1])
+        out[k] = ([best[x][1] for x in xs], [best[x][0] for x in xs])
     return out
+
+
+def _global(f, keys: list[str], free: dict, seed: int, grid: int) -> None:
+    """Differential evolution over the free settings' box (three or more settings), then
+    for each setting a slice through the best point: `grid` values of it, the others at
+    the best point's. The slices are what tell an unidentified setting (flat along its
+    own axis) from one the search merely left unexplored."""
+    optimize.differential_evolution(f, [free[k] for k in keys], popsize=GLOBAL_POPSIZE,
+                                    maxiter=GLOBAL_ITERATIONS, seed=seed, polish=False,
+                                    init="sobol", tol=1e-3)
+    best = np.array(min(f.cache, key=f.cache.get))
+    for j, k in enumerate(keys):
+        for x in _grid(*free[k], grid):
+            point = best.copy()
+            point[j] = x
+            f(point)
 
 
 def fit(study: dict, simulate, observed: pd.DataFrame, measures, free: dict, n: int | None = None,
@@ -152,7 +188,9 @@ def fit(study: dict, simulate, observed: pd.DataFrame, measures, free: dict, n: 
     interval (`profile_interval`) and its flags (`flags`). `simulate` (values, conditions,
     ages, n, seed) gives a subjects table with the free settings set to `values`: the lab's
     `runner.study_simulator(study)`. With two settings the profile of each is taken over
-    the grid's values of the other (a grid of `grid` // 2 + 1 values each, then Powell)."""
+    the grid's values of the other (a grid of `grid` // 2 + 1 values each, then Powell);
+    with three or four, differential evolution searches their box (`_global`) and each
+    profile is the lower envelope of the evaluated points in `grid` bins (`_profiles`)."""
     n = n or study["n"] or 20
     seed = study["seed"] if seed is None else seed
     f = Objective(simulate, observed, measures, list(free), n, seed)
@@ -169,16 +207,19 @@ def fit(study: dict, simulate, observed: pd.DataFrame, measures, free: dict, n: 
         for x in np.linspace(a, b, local):
             f([x])
         estimate = {keys[0]: float(min(f.cache, key=f.cache.get)[0])}
-    else:
+    elif len(keys) == 2:
         grids = [_grid(*free[k], max(3, grid // 2 + 1)) for k in keys]
         pts = [(x, y) for x in grids[0] for y in grids[1]]
         vals = [f(p) for p in pts]
         start = pts[int(np.argmin(vals))]
         optimize.minimize(f, start, method="Powell", bounds=[free[k] for k in keys],
                           options={"maxfev": 30, "xtol": 1e-2})
+    else:
+        _global(f, keys, free, seed, grid)
+    if len(keys) > 1:
         estimate = dict(zip(keys, map(float, min(f.cache, key=f.cache.get))))
     dmin = min(f.cache.values())
-    prof = _profiles(f.cache, keys)
+    prof = _profiles(f.cache, keys, free, grid if len(keys) > 2 else None)
     interval = {k: profile_interval(*prof[k], dmin, *free[k]) for k in keys}
     return {"estimate": estimate, "distance": dmin, "interval": interval,
             "flags": flags(estimate, interval, free), "profile": prof,

@@ -116,3 +116,33 @@ def test_a_fit_predicts_held_out_infants_better_than_the_unfitted_model(cli, tmp
     assert at_fit < unfitted, line
     assert set(pd.read_csv(tmp_path / "f" / "holdout.csv").columns) >= {"mean_obs", "mean_sim", "chi2"}
     assert len(pd.read_csv(tmp_path / "f" / "holdout_scores.csv")) >= 1
+
+
+def test_three_settings_are_found_by_the_global_search_each_with_an_interval():
+    """A known bowl in three settings (one cell each, and one reading two of them): the
+    global search (differential evolution) recovers each inside an interval narrower
+    than its range, and a setting no cell reads is flagged not identified."""
+    truth = {"x": 1.0, "y": 2.0, "z": 0.5}
+
+    def simulate(values, conditions, ages, n, seed):
+        rng = np.random.default_rng(seed)
+        means = {1.0: 0.3 * values["x"], 2.0: 0.05 * values["y"] + 0.1 * values["x"],
+                 3.0: 0.4 * values["z"]}
+        return pd.DataFrame([{"condition": "c", "age_months": a, "m": m + rng.normal(0, 0.05)}
+                             for a, m in means.items() for _ in range(n)])
+
+    study = {"n": 40, "seed": 1, "conditions": ["c"], "ages": [1.0, 2.0, 3.0], "paradigm": None}
+    free = {"x": (0.0, 3.0), "y": (0.0, 4.0), "z": (0.0, 2.0)}
+    rec = fit.recovery(study, simulate, ["m"], free, truth, n=40, seed=1, grid=9)
+    for k in truth:
+        lo, hi = rec["interval"][k]
+        assert lo <= truth[k] <= hi and (lo, hi) != free[k], (k, lo, hi, rec["estimate"])
+    assert rec["recovered"]
+    population = 2 ** int(np.ceil(np.log2(fit.GLOBAL_POPSIZE * 3)))     # Sobol's start
+    assert rec["evaluations"] <= (fit.GLOBAL_ITERATIONS + 1) * population + 3 * 9
+
+    def blind(values, conditions, ages, n, seed):       # nothing reads w
+        return simulate({k: values[k] for k in truth}, conditions, ages, n, seed)
+    got = fit.fit(study, blind, simulate(truth, None, None, 40, 9), ["m"],
+                  {**free, "w": (0.0, 1.0)}, n=40, seed=1)
+    assert got["flags"]["w"] == ["not identified: the interval spans the whole range"]

@@ -218,7 +218,7 @@ def _read_data(args, manifest, run_ages=None, bins=None):
 
 
 def _add_fit(sub) -> None:
-    ft = sub.add_parser("fit", help="fit one or two settings of a study to infants' data",
+    ft = sub.add_parser("fit", help="fit one to four settings of a study to infants' data",
                         description="Fit free settings (e.g. an experience rate) so that the "
                         "simulated cell means match the infants'. Example: infantsim fit "
                         "study.toml --data infants.csv --free experience.watched_actions=0.25:4")
