@@ -355,3 +355,12 @@ def test_fit_holdout_that_is_the_data_or_missing_is_one_line_before_any_fit(cli,
     assert "hold out" in err
     refused(cli, "fit", DATA / "maze_fit.toml", "--data", f, "--free",
             "experience.watched_actions=0.25:4", "--no-recovery", "--holdout", tmp_path / "none.csv")
+
+
+def test_fit_with_more_free_settings_than_it_searches_is_one_line(cli, tmp_path):
+    f = tmp_path / "infants.csv"
+    f.write_text(HEADER + "1,standard,3,0.5\n")
+    free = [x for k in ("babbling", "watched_actions", "object_play", "watched_goals")
+            for x in ("--free", f"experience.{k}=0.5:2")] + ["--free", "intent_trials=1:5"]
+    err = refused(cli, "fit", DATA / "maze_fit.toml", "--data", f, "--no-recovery", *free)
+    assert "one to 4" in err
