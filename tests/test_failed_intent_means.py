@@ -142,22 +142,25 @@ def test_perceived_actions_are_commands_the_infant_can_give():
 
 
 # ---- issue 27's variant free_play=reproduce: baseline acts from the infant's own play
-def test_free_play_seeks_only_an_outcome_its_own_play_produced():
+def test_free_play_seeks_only_an_outcome_its_own_play_produced_or_chose():
     """With free_play=reproduce the infant seeks the part-at-its-site outcome as often as
-    its own object play produced it: never after none, always after only that; the
-    default (handle) never seeks it. Without object play it has produced nothing."""
+    its own object play produced it: never after none, always after only that; habit, as
+    often as it chose it; the default (handle) never seeks it. Without object play it has
+    produced and chosen nothing."""
     from infantsim.histogram import SparseHistogram
     env = FailedIntentEnv(max_cycles=10**9)
     learner, _, _, own = E.live(_params("baseline", **{"experience.object_play": 0}), 12.0,
                                 np.random.default_rng(4))
-    assert own.total(0) == 0
-    always = SparseHistogram(len(E.OWN_OUTCOMES), alpha=0.0)
-    always.add(0, E.AT_ITS_SITE, 5)
-    never = SparseHistogram(len(E.OWN_OUTCOMES), alpha=0.0)
-    never.add(0, E.ELSEWHERE, 5)
-    p = _params("baseline", free_play="reproduce")
-    sought = [E.play(env, "dumbbell", p, np.random.default_rng(k), learner, h)["own_goal"]
-              for k, h in enumerate((always, never, own))]
-    assert sought == [True, False, False]
-    assert not E.play(env, "dumbbell", _params("baseline"), np.random.default_rng(0), learner,
-                      always)["own_goal"]
+    assert own.total(E.TARGET_GOAL) + own.total(E.NO_GOAL) == 0
+    produced = SparseHistogram(len(E.OWN_OUTCOMES), alpha=0.0)
+    produced.add(E.NO_GOAL, E.AT_ITS_SITE, 5)            # by chance, while handling
+    chose = SparseHistogram(len(E.OWN_OUTCOMES), alpha=0.0)
+    chose.add(E.TARGET_GOAL, E.ELSEWHERE, 5)             # chosen, never produced
+    assert E.own_play_share(produced, "reproduce") == 1 and E.own_play_share(produced, "habit") == 0
+    assert E.own_play_share(chose, "reproduce") == 0 and E.own_play_share(chose, "habit") == 1
+    assert E.own_play_share(own, "habit") is None and E.own_play_share(produced, "handle") is None
+    seek = lambda mode, h, k=0: E.play(env, "dumbbell", _params("baseline", free_play=mode),  # noqa: E731
+                                       np.random.default_rng(k), learner, h)["own_goal"]
+    assert [seek("reproduce", produced), seek("reproduce", chose), seek("reproduce", own)] == [True, False, False]
+    assert [seek("habit", chose), seek("habit", produced)] == [True, False]
+    assert not seek("handle", produced)

@@ -15,10 +15,11 @@ model does; nothing here was set after its first output (the variants' constants
 documented where they live).
 
 Failed intent (`--failed-intent`): baseline infants at 18 months, under `free_play=handle`
-(the default) and `free_play=reproduce` (issue 27's variant), and the variant without
-object play. Issue 27's bar: 0.3-1.5 target acts (of 5), falling to 0 without object play.
+(the default), `free_play=reproduce` (issue 27's variant) and `free_play=habit` (a second
+variant, designed after reproduce's row was seen), each variant also without object
+play. Issue 27's bar: 0.3-1.5 target acts (of 5), falling to 0 without object play.
 Printed: mean target acts with a 95% interval, and the share of toys on which the infant
-sought an outcome its own play had produced.
+sought a part at its site in free play.
 """
 
 from __future__ import annotations
@@ -79,12 +80,14 @@ def table(m: pd.DataFrame) -> str:
 
 FI_ROWS = (("handle (the default)", {}),
            ("reproduce", {"free_play": "reproduce"}),
-           ("reproduce, no object play", {"free_play": "reproduce", "experience.object_play": 0}))
+           ("reproduce, no object play", {"free_play": "reproduce", "experience.object_play": 0}),
+           ("habit (designed after reproduce's row was seen)", {"free_play": "habit"}),
+           ("habit, no object play", {"free_play": "habit", "experience.object_play": 0}))
 
 
 def failed_intent_table(n: int, seed: int, workers: int) -> str:
     """Baseline infants at 18 months under each free play: target acts and seeking."""
-    lines = ["| free play | N | target acts M [95% CI] | toys on which it sought an own-play outcome |",
+    lines = ["| free play | N | target acts M [95% CI] | toys on which it sought a part at its site |",
              "| --- | --- | --- | --- |"]
     for label, sets in FI_ROWS:
         s, t = batch("failed_intent", n, seed, [18.0], ["baseline"], workers, **sets)

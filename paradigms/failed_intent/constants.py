@@ -29,7 +29,8 @@ SETTINGS = {
                         "object's act"),
     "counterbalance": ("published", "the five toys in counterbalanced order (Meltzoff 1995)"),
     "free_play": ("ours", "handle: the toolkit's earlier free play; reproduce is issue 27's "
-                  "variant (Piaget's secondary circular reactions), set before any result"),
+                  "variant (Piaget's secondary circular reactions), set before any result; "
+                  "habit was added after reproduce was seen not to lift the baseline"),
 }
 
 

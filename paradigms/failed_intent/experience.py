@@ -477,8 +477,9 @@ def live(p: dict, age: float, rng, stage=None
     act on them, sees which goals they choose, babbles, and plays: in each object-play
     episode it chooses to put the block on its site or just to handle it, and tries with
     its own commands (`try_and_correct`), learning its forward model from what they do.
-    Returns the learner, its body model, its milestones and what its own play produced
-    (`OWN_OUTCOMES`: one count per episode, the part at its site or not)."""
+    Returns the learner, its body model, its milestones and its own play: one count per
+    episode of what it chose (the condition: TARGET_GOAL or NO_GOAL) and what it produced
+    (`OWN_OUTCOMES`: the part at its site or not)."""
     learner = new_learner(p, stage)
     body, marks = BodyModel(), development.Milestones()
     own = SparseHistogram(len(OWN_OUTCOMES), alpha=0.0)
@@ -496,7 +497,7 @@ def live(p: dict, age: float, rng, stage=None
             toy = FamiliarToy.draw(FAMILIAR[int(rng.integers(len(FAMILIAR)))], rng)
             goal = TARGET_GOAL if rng.random() < 0.5 else NO_GOAL
             done = try_and_correct(env, toy, learner, goal, p, rng, PLAY_TRY)["done"]
-            own.add(0, AT_ITS_SITE if done else ELSEWHERE)
+            own.add(goal, AT_ITS_SITE if done else ELSEWHERE)
         marks.check(learner, month_end)
     return learner, body, marks.record(learner), own
 
@@ -532,6 +533,17 @@ def adopt(learner: Learner, watched) -> Learner:
     return own
 
 
+def own_play_share(own: SparseHistogram, free_play: str | None) -> float | None:
+    """The share of its own object-play episodes that put a part at its site (reproduce)
+    or in which it chose to (habit); None under handle, or without any own play."""
+    n = own.total(TARGET_GOAL) + own.total(NO_GOAL)
+    if free_play not in ("reproduce", "habit") or n == 0:
+        return None
+    if free_play == "habit":
+        return own.total(TARGET_GOAL) / n
+    return (own.count(TARGET_GOAL, AT_ITS_SITE) + own.count(NO_GOAL, AT_ITS_SITE)) / n
+
+
 def play(env: FailedIntentEnv, toy: str, p: dict, rng, learner: Learner | None = None,
          own: SparseHistogram | None = None) -> dict:
     """No inferred goal: free play for the response period.
@@ -541,14 +553,19 @@ def play(env: FailedIntentEnv, toy: str, p: dict, rng, learner: Learner | None =
     attempt of its own can fail, so attempts are not scored).
 
     `free_play=reproduce` (issue 27's variant; ours, set before any result): first, with
-    the probability that its own object play put a part at its site (`own`, counted with
-    no pseudocount: an outcome it never produced is never sought; Piaget's secondary
-    circular reactions, in which infants repeat what their own acts made happen), it
-    seeks that outcome on this toy with its own means (`try_and_correct` on a copy of its
-    learner, so the toys' order does not matter); otherwise it handles the toy as above.
-    Without object play it has produced nothing, and only handles."""
-    if (p.get("free_play") == "reproduce" and own is not None and own.total(0) > 0
-            and rng.random() < own.prob(0, AT_ITS_SITE)):
+    the probability that its own object play put a part at its site (`own_play_share`:
+    an outcome it never produced is never sought; Piaget's secondary circular reactions,
+    in which infants repeat what their own acts made happen), it seeks that outcome on
+    this toy with its own means (`try_and_correct` on a copy of its learner, so the toys'
+    order does not matter); otherwise it handles the toy as above.
+
+    `free_play=habit` (a second variant, designed after `reproduce` was seen not to lift
+    the baseline; weigh it so): the same, with the probability that it chose to put a
+    part at its site in its own play (a habit of play, whatever the play produced).
+
+    Without object play it has neither produced nor chosen anything, and only handles."""
+    share = own_play_share(own, p.get("free_play")) if own is not None else None
+    if share is not None and rng.random() < share:
         return {**try_and_correct(env, toy, copy.deepcopy(learner), TARGET_GOAL, p, rng),
                 "own_goal": True}
     t = 2.0

@@ -59,11 +59,11 @@ SETTINGS = {
     "adult_goal_rate": Setting(None, parse_float(0.0, 1.0),
                                "shared protocol: share of the adults' everyday acts on objects that "
                                "complete the object's act, the rest is handling (default 0.5)"),
-    "free_play": Setting(None, parse_choice("handle", "reproduce"),
+    "free_play": Setting(None, parse_choice("handle", "reproduce", "habit"),
                          "shared protocol: without an inferred goal the infant handles the toy "
-                         "(handle; the default) or first seeks, as often as its own object play "
-                         "produced it, the outcome its play produced (reproduce; issue 27's "
-                         "variant)"),
+                         "(handle; the default) or first seeks a part at its site, as often as "
+                         "its own object play produced that (reproduce) or chose it (habit); "
+                         "issue 27's variants"),
     "counterbalance": counterbalance_setting("the five test toys"),
     **development.SETTINGS,
 }
