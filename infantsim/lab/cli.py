@@ -98,7 +98,8 @@ def _add_list(sub) -> None:
                         "with a name, that paradigm's settings with their defaults, ranges "
                         "and meanings, and the constants that shape its results with their "
                         "provenance. Example: infantsim list gaze_following")
-    ls.add_argument("paradigm", nargs="?", metavar="PARADIGM")
+    ls.add_argument("paradigm", nargs="?", metavar="PARADIGM",
+                    help="a paradigm, or `learners`: the learners that can be the infant")
     ls.add_argument("--format", choices=("text", "md", "csv"), default="text",
                     help="text (default); md or csv: only the table of the constants that "
                     "shape the age curves, with their provenance (every paradigm's without "
@@ -131,6 +132,9 @@ def _add_run(sub) -> None:
     r.add_argument("--cap", action="append", default=[], metavar="AGE=N",
                    help="at most N subjects per cell at this age (the first N of the plan)")
     r.add_argument("--condition", nargs="+", metavar="C", help="conditions to run")
+    r.add_argument("--learner", default=None, metavar="NAME",
+                   help="who is the infant: bayesian (default), random, cloning, an installed "
+                   "learner (`infantsim list learners`), package.module:Class or FILE.py:Class")
     r.add_argument("--sample", default=None, metavar="INFANTS.csv",
                    help="simulate one twin per real infant: its condition, at its own age "
                    "(age_months or age_days; per-infant or trial-level rows), instead of "
@@ -365,6 +369,13 @@ def list_constants(names: list[str], fmt: str) -> None:
 
 
 def cmd_list(args) -> int:
+    if args.paradigm == "learners":
+        from .. import agents
+        for line in agents.listing():
+            print(line)
+        takes = [n for n, p in registry.paradigms().items() if "learner" in p.settings]
+        print(f"paradigms that take --learner: {', '.join(takes)}")
+        return 0
     if args.format != "text":
         list_constants([registry.get(args.paradigm).name] if args.paradigm
                        else list(registry.paradigms()), args.format)
@@ -529,6 +540,8 @@ def cmd_run(args) -> int:
     paradigms = [registry.get(n) for n in names]
     timeline = Timeline.parse(args.timeline) if args.timeline else DEFAULT_TIMELINE
     sets = _split_sets(args.set, names)
+    if getattr(args, "learner", None):
+        _set_learner(args.learner, sets)
     check_backend(args.workers, args.backend, args.scheduler)
     out = Path(args.out)
     jobs = []
@@ -552,6 +565,7 @@ def cmd_run(args) -> int:
             "ages": list(dict.fromkeys(s.age_months for s in subjects)),
             "timeline": timeline.to_text(), "workers": args.workers, "backend": args.backend,
             "params": {s.condition: dict(s.params) for s in subjects},
+            **_learner_record(subjects),
             **p.record(), "versions": package_versions(),
             **({"study": args.study_text} if getattr(args, "study_text", None) else {}),
             "infantsim": package_versions()["infantsim"], "python": sys.version.split()[0],
@@ -569,6 +583,26 @@ def cmd_run(args) -> int:
     from .lock import FolderLock
     with FolderLock(out, "infantsim " + " ".join(sys.argv[1:])):
         return _run_jobs(args, out, jobs)
+
+
+def _set_learner(spec: str, sets: dict) -> None:
+    """`--learner`: the `learner` setting of every paradigm run, each of which must take one."""
+    from .. import agents
+    agents.load(spec)
+    for name, own in sets.items():
+        if "learner" not in registry.get(name).settings:
+            takes = [n for n, p in registry.paradigms().items() if "learner" in p.settings]
+            raise InfantsimError(f"--learner: {name} runs only the toolkit's own learner so far "
+                                 f"(paradigms that take one: {', '.join(takes)}); drop --learner "
+                                 "or run those paradigms")
+        own["learner"] = spec
+
+
+def _learner_record(subjects) -> dict:
+    """The manifest's learner entry (name, version, source) when it is not the default."""
+    from .. import agents
+    specs = {s.params.get("learner") for s in subjects} - {None, agents.DEFAULT}
+    return {"learner": agents.describe(next(iter(specs)))} if specs else {}
 
 
 def _plan(args, p, overrides, timeline):

@@ -12,6 +12,8 @@ SHARED = ("schedule", "learner", "timeline")
 
 # key -> (provenance, source or why[, changed_after_result]); README "The model as built"
 SETTINGS = {
+    "learner": ("ours", "bayesian: the toolkit's Learner, the paper's model (Eq. 1-8); any other "
+                "learner runs beside it through the same protocol (issue 28)"),
     "layout": ("published", f"the paper's 20x20 maze, start and goals as its text gives them "
                f"({P07}); the walls are ours (the paper's figure is not in its text)"),
     "goal_prior": ("published", f"P(g) = 0.67, 0.27, 0.06 ({P07}), the paper layout's sidecar"),

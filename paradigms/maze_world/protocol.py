@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from infantsim import development
+from infantsim import agents, development
 from infantsim.errors import InfantsimError, InfantsimWarning
 from infantsim.records import load_json, read_input
 from infantsim.learner import Learner, Trajectory
@@ -57,6 +57,15 @@ MAX_TRAJECTORY_STEPS = 5_000_000
 
 def _parse_layout(key: str, text: str) -> str:
     return parse_text(key, text)
+
+
+def parse_learner(key: str, text: str) -> str:
+    """A learner's name, checked by loading it (`agents.load`)."""
+    agents.load(str(text))
+    return str(text)
+
+
+parse_learner.accepts = "bayesian, random, cloning, an installed learner, or package.module:Class"
 
 
 _parse_layout.accepts = parse_text.accepts
@@ -102,6 +111,10 @@ SETTINGS = {
     "bip_beta": Setting(2.0, parse_float(0.0, 100.0), "inverse planning: Boltzmann rationality"),
     "bip_gamma": Setting(0.25, parse_float(0.0, 1.0),
                          "inverse planning M2: probability that the goal switches per step"),
+    "learner": Setting(agents.DEFAULT, parse_learner,
+                       "who is the infant: bayesian (the toolkit's Learner), random, cloning, "
+                       "an installed learner (`infantsim list learners`) or package.module:Class "
+                       "(docs/learners.md)"),
     **development.SETTINGS,
 }
 
@@ -291,9 +304,21 @@ def _env_seed(rng: np.random.Generator) -> int:
     return int(rng.integers(2**63))
 
 
-def babble(learner: Learner, layout: Layout, p: dict, rng: np.random.Generator,
+def as_agent(who, rng: np.random.Generator | None = None):
+    """The protocol's learner (`infantsim.agents`): a bare Learner (as the replication
+    figures and benchmarks pass one) behind `BayesianLearner`, with this generator."""
+    if isinstance(who, Learner):
+        agent = agents.BayesianLearner().attach(who)
+        agent.begin(NAME, {}, rng)
+        return agent
+    return who
+
+
+def babble(learner, layout: Layout, p: dict, rng: np.random.Generator,
            steps: int | None = None) -> None:
-    """Learn the forward model from own random commands (`babbling_steps` by default)."""
+    """Own commands (`babbling_steps` by default), then what they did: the Bayesian
+    learner learns its forward model from them."""
+    agent = as_agent(learner, rng)
     steps = p["babbling_steps"] if steps is None else steps
     if steps == 0:
         return
@@ -306,11 +331,11 @@ def babble(learner: Learner, layout: Layout, p: dict, rng: np.random.Generator,
     obs, _ = env.reset(seed=_env_seed(rng), options={"learner_start": start})
     states, actions = [int(obs["learner"][0])], []
     for _ in range(steps):
-        a = learner.babble(rng)
+        a = _checked(agent, agent.babble(states[-1]), env)
         obs, *_ = env.step({"learner": a, "instructor": STAY})
         actions.append(a)
         states.append(int(obs["learner"][0]))
-    learner.learn_forward(states[:-1], actions, states[1:])
+    agent.felt(states, actions)
 
 
 def instructor_run(env: MazeWorldEnv, instructor: ShortestPathInstructor, goal: int,
@@ -329,25 +354,26 @@ def instructor_run(env: MazeWorldEnv, instructor: ShortestPathInstructor, goal: 
     return Trajectory(states, actions), False
 
 
-def watch_one(learner: Learner, env: MazeWorldEnv, instructor, goal: int, p: dict,
+def watch_one(learner, env: MazeWorldEnv, instructor, goal: int, p: dict,
               rng: np.random.Generator) -> tuple[bool, int]:
     """Watch one instructor trajectory towards `goal`, labelled by the goal cell the
-    learner saw it end on (one that ends elsewhere is not learned from)."""
+    learner saw it end on (None: it ended elsewhere; the Bayesian learner does not learn
+    from such a one)."""
     (states, actions), reached = instructor_run(env, instructor, goal, rng)
     goals = env.layout.goal_states
     label = goals.index(states[-1]) if states[-1] in goals else None
-    if label is not None:
-        learner.watch(states, actions if p["actions_observed"] else None, label)
+    as_agent(learner, rng).watch(states, actions if p["actions_observed"] else None, label)
     return reached, len(actions)
 
 
-def observe_goal_choices(learner: Learner, p: dict, n: int, rng: np.random.Generator) -> None:
+def observe_goal_choices(learner, p: dict, n: int, rng: np.random.Generator) -> None:
     """`n` goal choices of the instructor, drawn from its P(g), each one count of P(g)."""
+    agent = as_agent(learner, rng)
     for g in rng.choice(len(p["goal_prior"]), size=n, p=p["goal_prior"]).tolist():
-        learner.observe_goal(g)
+        agent.see_goal(g)
 
 
-def watch_demonstrations(learner: Learner, env: MazeWorldEnv, instructor, p: dict,
+def watch_demonstrations(learner, env: MazeWorldEnv, instructor, p: dict,
                          rng: np.random.Generator) -> list[dict]:
     trials = []
     for g, count in enumerate(p["demos"]):
@@ -359,13 +385,14 @@ def watch_demonstrations(learner: Learner, env: MazeWorldEnv, instructor, p: dic
     return trials
 
 
-def imitate(learner: Learner, env: MazeWorldEnv, goal: int, rng) -> tuple[bool, int, list[int]]:
+def imitate(learner, env: MazeWorldEnv, goal: int, rng) -> tuple[bool, int, list[int]]:
     """One imitation trial; returns (reached, steps, the learner's cells)."""
+    agent = as_agent(learner, rng)
     obs, _ = env.reset(seed=_env_seed(rng), options={"learner_goal": goal})
-    learner.begin_episode()
+    agent.begin_trial(goal)
     path = [int(obs["learner"][0])]
     while "learner" in env.agents:
-        a = learner.act(path[-1], goal, rng)
+        a = _checked(agent, agent.act(path[-1]), env)
         obs, _, term, _, _ = env.step({"learner": a, "instructor": STAY})
         path.append(int(obs["learner"][0]))
         if term["learner"]:
@@ -379,21 +406,41 @@ def _argmax(p: np.ndarray, rng: np.random.Generator) -> int:
     return int(ties[0]) if len(ties) == 1 else int(rng.choice(ties))
 
 
-def infer_intent(learner: Learner, states, actions, observed: bool):
-    """Per-step and accumulated posteriors along one watched trajectory."""
-    tracker = learner.intent_tracker()
+def infer_intent(learner, states, actions, observed: bool, n_goals: int | None = None):
+    """Per-step and accumulated posteriors along one watched trajectory (a learner
+    without `intent` gives None for both; one without the accumulated variant, None for
+    that)."""
+    agent = as_agent(learner)
+    if not callable(getattr(agent, "intent", None)):
+        return None, None
+    agent.begin_trial(None)
+    both = callable(getattr(agent, "intent_accumulated", None))
     per_step, accumulated = [], []
     for s, a, s2 in zip(states[:-1], actions, states[1:]):
         a_seen = a if observed else None
-        per_step.append(learner.intent(s, a_seen, s2))
-        accumulated.append(tracker.update(s, a_seen, s2))
-    return np.array(per_step), np.array(accumulated)
+        q = agent.intent(s, a_seen, s2)
+        per_step.append(q if n_goals is None else agents.check_belief(_spec(agent), q, n_goals))
+        if both:
+            accumulated.append(agent.intent_accumulated(s, a_seen, s2))
+    return np.array(per_step), (np.array(accumulated) if both else None)
 
 
-def train(p: dict, stage: int, rng: np.random.Generator):
-    """Phases 1-2: babble, then watch. Returns (learner, env, instructor, trials)."""
+def _spec(agent) -> str:
+    return getattr(agent, "spec", None) or getattr(agent, "name", type(agent).__name__)
+
+
+def _checked(agent, action, env: MazeWorldEnv) -> int:
+    """The learner's action, refused in one line when outside the env's action space."""
+    if isinstance(agent, agents.BayesianLearner):
+        return action
+    return agents.check_action(_spec(agent), action, env.action_space("learner"))
+
+
+def train(p: dict, stage: int, rng: np.random.Generator, agent=None):
+    """Phases 1-2: babble, then watch. Returns (learner, env, instructor, trials): the
+    Bayesian Learner, or `agent` where one is given."""
     layout = _layout(p["layout"])
-    learner = make_learner(layout, stage, p)
+    learner = make_learner(layout, stage, p) if agent is None else agent
     babble(learner, layout, p, rng)
     env = MazeWorldEnv(layout, p["p_success"], max_cycles=p["max_steps"])
     instructor = ShortestPathInstructor(layout, p["epsilon"])
@@ -401,15 +448,17 @@ def train(p: dict, stage: int, rng: np.random.Generator):
     return learner, env, instructor, trials
 
 
-def live(p: dict, age: float, rng: np.random.Generator, stage: int | None = None):
+def live(p: dict, age: float, rng: np.random.Generator, stage: int | None = None, agent=None):
     """The infant lives `age` months of the schedule, month by month (under maturation,
     `stage` gates its terms; the experience is the same). Babbling is own commands in the open field (or the maze); a watched action
     is one instructor trajectory towards a goal the instructor chose by its P(g),
     labelled by the goal cell it was seen to end on; a watched goal choice is one count
     of P(g). The maze has no objects, so object play adds nothing here. Returns
-    (learner, env, instructor, trials, development columns)."""
+    (learner, env, instructor, trials, development columns): the Bayesian Learner, or
+    `agent` where one is given (whose internals are not read: no milestones)."""
     layout = _layout(p["layout"])
-    learner = make_learner(layout, stage, p)
+    own = agent is None
+    learner = make_learner(layout, stage, p) if own else agent
     env = MazeWorldEnv(layout, p["p_success"], max_cycles=p["max_steps"])
     instructor = ShortestPathInstructor(layout, p["epsilon"])
     marks, trials = development.Milestones(), []
@@ -418,21 +467,36 @@ def live(p: dict, age: float, rng: np.random.Generator, stage: int | None = None
         for g in rng.choice(len(layout.goals), size=got["watched_actions"], p=p["goal_prior"]).tolist():
             watch_one(learner, env, instructor, g, p, rng)
         observe_goal_choices(learner, p, got["watched_goals"], rng)
-        marks.check(learner, month_end)
+        if own:
+            marks.check(learner, month_end)
         trials.append({"phase": "development", "age_months": month_end,
                        **{f"n_{kind}": n for kind, n in got.items()},
-                       **{f"evidence_{t}": e for t, e in learner.evidence().items()}})
-    return learner, env, instructor, trials, (marks.record(learner) if stage is None else {})
+                       **({f"evidence_{t}": e for t, e in learner.evidence().items()} if own else {})})
+    return learner, env, instructor, trials, (marks.record(learner) if stage is None and own else {})
 
 
-def before_test(p: dict, subject: Subject, rng: np.random.Generator):
+def before_test(p: dict, subject: Subject, rng: np.random.Generator, agent=None):
     """The subject's experience before the test: its life on the schedule, or the paper's
     fixed protocol (`protocol=paper`); either account gates the same experience."""
     if p["protocol"] != "paper":
-        return live(p, subject.age_months, rng, subject.stage)
-    learner, env, instructor, trials = train(p, subject.stage, rng)
-    dev = development.Milestones().record(learner) if development.is_experience(p) else {}
+        return live(p, subject.age_months, rng, subject.stage, agent)
+    learner, env, instructor, trials = train(p, subject.stage, rng, agent)
+    dev = (development.Milestones().record(learner)
+           if development.is_experience(p) and agent is None else {})
     return learner, env, instructor, trials, dev
+
+
+def new_agent(p: dict, subject: Subject):
+    """The learner named by `learner` (None: the Bayesian Learner, built by `live`), born
+    with its own generator from the subject's seed and the env's spaces."""
+    if p["learner"] == agents.DEFAULT:
+        return None
+    layout = _layout(p["layout"])
+    env = MazeWorldEnv(layout, p["p_success"], max_cycles=p["max_steps"])
+    spaces = {"observation": env.observation_space("learner"), "action": env.action_space("learner"),
+              "n_goals": len(layout.goals), "n_states": layout.n_states}
+    return agents.new(p["learner"], NAME, spaces,
+                      np.random.default_rng(np.random.SeedSequence(subject.seed, spawn_key=(28,))))
 
 
 @functools.lru_cache(maxsize=32)
@@ -451,7 +515,8 @@ def run_subject(subject: Subject) -> SubjectResult:
         # its own stream for tie-breaks, so the trajectories are those of the greedy run
         bip_rng = np.random.default_rng(np.random.SeedSequence(subject.seed, spawn_key=(1,)))
     bip_ok = {"M1": 0, "M2": 0}
-    learner, env, instructor, trials, dev = before_test(p, subject, rng)
+    agent = new_agent(p, subject)
+    learner, env, instructor, trials, dev = before_test(p, subject, rng, agent)
     layout = env.layout
 
     reached, steps = [], []
@@ -467,25 +532,28 @@ def run_subject(subject: Subject) -> SubjectResult:
     goals = rng.choice(len(layout.goals), size=p["intent_trials"], p=p["goal_prior"]).tolist()
     for g in goals:
         (states, actions), ok = instructor_run(env, instructor, g, rng)
-        per, acc = infer_intent(learner, states, actions, p["actions_observed"])
-        hit = sum(_argmax(x, rng) == g for x in per)
-        hit_acc = sum(_argmax(x, rng) == g for x in acc)
-        n_steps += len(per)
+        per, acc = infer_intent(learner, states, actions, p["actions_observed"],
+                                None if agent is None else len(layout.goals))
+        hit = sum(_argmax(x, rng) == g for x in per) if per is not None else np.nan
+        hit_acc = sum(_argmax(x, rng) == g for x in acc) if acc is not None else np.nan
+        n_steps += len(actions)
         n_ok += hit
         n_ok_acc += hit_acc
-        row = {"phase": "intent", "goal": g + 1, "reached": ok, "steps": len(per),
-               "intent_accuracy": hit / max(len(per), 1),
-               "intent_accuracy_accumulated": hit_acc / max(len(per), 1)}
+        row = {"phase": "intent", "goal": g + 1, "reached": ok, "steps": len(actions),
+               "intent_accuracy": hit / max(len(actions), 1),
+               "intent_accuracy_accumulated": hit_acc / max(len(actions), 1)}
         if bip is not None:
             seen = actions if p["actions_observed"] else None
             for model in ("M1", "M2"):
                 post = bip.posteriors(states, seen, model)
                 h = sum(_argmax(x, bip_rng) == g for x in post)
                 bip_ok[model] += h
-                row[f"bip_accuracy_{model.lower()}"] = h / max(len(per), 1)
+                row[f"bip_accuracy_{model.lower()}"] = h / max(len(actions), 1)
         trials.append(row)
 
-    err = float(np.abs(learner.forward.kernel() - true_kernel(p["p_success"])).mean())
+    # the Bayesian Learner's own forward model; another learner's internals are not read
+    err = (float(np.abs(learner.forward.kernel() - true_kernel(p["p_success"])).mean())
+           if agent is None else float("nan"))
     measures = {
         "imitation_success": float(np.mean(reached)),
         "imitation_steps": float(np.mean(steps)) if steps else float("nan"),

@@ -1,0 +1,349 @@
+"""Any agent as the learner (issue 28): the protocol a learner implements, how one is
+named and loaded, and the learners that ship.
+
+A paradigm that supports learners (`Paradigm.learners`, so far the maze) lives the
+experience schedule and sits the test session *through* this protocol: the toolkit's own
+Bayesian learner (`BayesianLearner`, the default) goes through the same calls as any
+other, so the interface cannot change what the default does. A learner sees what an
+infant would, in the terms of the paradigm's env (`infantsim list learners` and
+docs/learners.md give each paradigm's observations and actions), and everything scored
+is what it did; the toolkit never reads its internals.
+
+The calls, in the order a subject's life makes them (observations and actions are the
+env's: in the maze an observation is a cell index, an action one of the env's
+`Discrete(5)` moves):
+
+    begin(paradigm, spaces, rng)     born: the env's spaces and its own numpy Generator
+    babble(observation) -> action    body babbling: a command of its own ...
+    felt(observations, actions)      ... and, after a bout, what its commands did
+    watch(observations, actions, goal)   a watched action: an adult's trajectory (actions
+                                     None when they are not seen) and the goal it was seen
+                                     to reach (None: none)
+    see_goal(goal)                   a watched goal choice
+    begin_trial(goal)                the test: a new trial towards a goal ...
+    act(observation) -> action       ... one step of it
+    intent(observation, action, next_observation) -> P(goal) (optional)
+                                     where a paradigm scores intent: its belief about the
+                                     goal of the trajectory it is watching now, after this
+                                     step (`begin_trial(None)` starts a watched one)
+
+A learner is named by a built-in name (`LEARNERS`), by `package.module:Class`, by
+`FILE.py:Class` (a file anywhere), or by an entry point of the group `infantsim.learners`. It is constructed with no arguments; it
+has `name` and `version` (recorded in the run's manifest).
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+from importlib import metadata
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from .errors import InfantsimError
+
+ENTRY_POINTS = "infantsim.learners"
+
+
+@runtime_checkable
+class InfantLearner(Protocol):
+    """What a learner implements (see the module docstring for when each call comes)."""
+
+    name: str
+    version: str
+
+    def begin(self, paradigm: str, spaces: dict, rng: np.random.Generator) -> None: ...
+    def babble(self, observation: Any) -> Any: ...
+    def felt(self, observations: list, actions: list) -> None: ...
+    def watch(self, observations: list, actions: list | None, goal: int | None) -> None: ...
+    def see_goal(self, goal: int) -> None: ...
+    def begin_trial(self, goal: int | None) -> None: ...
+    def act(self, observation: Any) -> Any: ...
+
+
+class RandomLearner:
+    """A reference: every command drawn uniformly from the action space; it learns
+    nothing and has no belief about goals."""
+
+    name, version = "random", "1"
+    about = "a reference: every command uniformly at random; it learns nothing"
+
+    def begin(self, paradigm, spaces, rng):
+        self.space, self.rng = spaces["action"], rng
+
+    def babble(self, observation):
+        return int(self.rng.integers(self.space.n))
+
+    def felt(self, observations, actions):
+        pass
+
+    def watch(self, observations, actions, goal):
+        pass
+
+    def see_goal(self, goal):
+        pass
+
+    def begin_trial(self, goal):
+        pass
+
+    def act(self, observation):
+        return int(self.rng.integers(self.space.n))
+
+
+class CloningLearner(RandomLearner):
+    """Behavioural cloning of the instructor: counts of the actions it saw adults take in
+    each observation towards each goal, P(a | s, g) (a pseudocount of 0.1 per action,
+    ours), and at the test the most frequent one (ties at random). No forward model, so
+    it cannot use what its own babbling did; no goal inference; where the adult's actions
+    are not seen it learns nothing."""
+
+    name, version = "cloning", "1"
+    about = ("behavioural cloning: the adults' most frequent action per observation and goal; "
+             "no forward model, no intent")
+    ALPHA = 0.1
+
+    def begin(self, paradigm, spaces, rng):
+        super().begin(paradigm, spaces, rng)
+        self.counts: dict[tuple, np.ndarray] = {}
+        self.goal = None
+
+    def watch(self, observations, actions, goal):
+        if actions is None or goal is None:
+            return
+        for s, a in zip(observations, actions):
+            c = self.counts.setdefault((s, goal), np.zeros(self.space.n))
+            c[int(a)] += 1.0
+
+    def begin_trial(self, goal):
+        self.goal = goal
+
+    def act(self, observation):
+        c = self.counts.get((observation, self.goal))
+        if c is None:
+            return int(self.rng.integers(self.space.n))
+        p = c + self.ALPHA
+        best = np.flatnonzero(p >= p.max() - 1e-12)
+        return int(best[0]) if len(best) == 1 else int(self.rng.choice(best))
+
+
+class BayesianLearner:
+    """The toolkit's own learner (`infantsim.learner.Learner`, Eq. 1-8) behind the
+    protocol. A paradigm builds its Learner (its state and action spaces are the
+    paradigm's) and hands it over with `attach`; each call is the Learner's own, with the
+    subject's generator, so a run through the protocol is the run without it."""
+
+    name, version = "bayesian", "1"
+    about = "the toolkit's Learner (Eq. 1-8), the default"
+
+    def attach(self, learner, observed: bool = True) -> "BayesianLearner":
+        self.learner, self.observed = learner, observed
+        return self
+
+    def begin(self, paradigm, spaces, rng):
+        self.rng, self.goal, self.tracker = rng, None, None
+
+    def babble(self, observation):
+        return self.learner.babble(self.rng)
+
+    def felt(self, observations, actions):
+        self.learner.learn_forward(observations[:-1], actions, observations[1:])
+
+    def watch(self, observations, actions, goal):
+        if goal is not None:
+            self.learner.watch(observations, actions, goal)
+
+    def see_goal(self, goal):
+        self.learner.observe_goal(goal)
+
+    def begin_trial(self, goal):
+        self.goal = goal
+        if goal is None:
+            self.tracker = self.learner.intent_tracker()
+        else:
+            self.learner.begin_episode()
+
+    def act(self, observation):
+        return self.learner.act(observation, self.goal, self.rng)
+
+    def intent(self, observation, action, next_observation):
+        return self.learner.intent(observation, action, next_observation)
+
+    def intent_accumulated(self, observation, action, next_observation):
+        """Our variant beside Eq. 8 (`IntentTracker`): only the built-in learner has it."""
+        return self.tracker.update(observation, action, next_observation)
+
+
+LEARNERS = {c.name: c for c in (BayesianLearner, RandomLearner, CloningLearner)}
+DEFAULT = "bayesian"
+
+
+def _installed() -> dict[str, metadata.EntryPoint]:
+    return {ep.name: ep for ep in metadata.entry_points(group=ENTRY_POINTS)}
+
+
+def load(spec: str) -> type:
+    """The learner class a name gives: built in, an entry point, or module:Class."""
+    if spec in LEARNERS:
+        return LEARNERS[spec]
+    eps = _installed()
+    if spec in eps:
+        try:
+            return eps[spec].load()
+        except Exception as e:      # a plugin's own failure: said in one line
+            raise InfantsimError(f"learner {spec!r}: its entry point failed to load "
+                                 f"({type(e).__name__}: {e})") from None
+    module, sep, attr = spec.rpartition(":")
+    if module.endswith(".py"):
+        return _checked_class(spec, _from_file(spec, module, attr))
+    if not sep or not module or not attr:
+        raise InfantsimError(f"unknown learner {spec!r}; give one of {', '.join(LEARNERS)}, "
+                             f"an installed one (`infantsim list learners`) or package.module:Class")
+    try:
+        cls = getattr(importlib.import_module(module), attr)
+    except ModuleNotFoundError as e:
+        raise InfantsimError(f"learner {spec!r}: no module {e.name!r} (is its folder on "
+                             "PYTHONPATH, or the package installed?)") from None
+    except AttributeError:
+        raise InfantsimError(f"learner {spec!r}: module {module!r} has no {attr!r}") from None
+    except Exception as e:
+        raise InfantsimError(f"learner {spec!r}: importing {module!r} failed "
+                             f"({type(e).__name__}: {e})") from None
+    return _checked_class(spec, cls)
+
+
+def _from_file(spec: str, path: str, attr: str) -> type:
+    """A class from a Python file (FILE.py:Class), imported under a name of its own."""
+    import importlib.util
+    import sys
+    from pathlib import Path
+    f = Path(path).resolve()
+    if not f.is_file():
+        raise InfantsimError(f"learner {spec!r}: no file {path}")
+    name = "infantsim_learner_" + f.stem
+    mod = sys.modules.get(name)
+    if mod is None or getattr(mod, "__file__", None) != str(f):
+        try:
+            loader_spec = importlib.util.spec_from_file_location(name, f)
+            mod = importlib.util.module_from_spec(loader_spec)
+            sys.modules[name] = mod
+            loader_spec.loader.exec_module(mod)
+        except Exception as e:
+            sys.modules.pop(name, None)
+            raise InfantsimError(f"learner {spec!r}: importing {path} failed "
+                                 f"({type(e).__name__}: {e})") from None
+    if not hasattr(mod, attr):
+        raise InfantsimError(f"learner {spec!r}: {path} has no {attr!r}")
+    return getattr(mod, attr)
+
+
+def _checked_class(spec: str, cls) -> type:
+    missing = [m for m in ("begin", "babble", "felt", "watch", "see_goal", "begin_trial", "act")
+               if not callable(getattr(cls, m, None))]
+    if missing:
+        raise InfantsimError(f"learner {spec!r} lacks {', '.join(missing)}; see "
+                             "docs/learners.md for the protocol")
+    return cls
+
+
+def describe(spec: str) -> dict:
+    """What the manifest records of a learner: its name, version and where it came from."""
+    cls = load(spec)
+    return {"spec": spec, "name": str(getattr(cls, "name", spec)),
+            "version": str(getattr(cls, "version", "unknown")),
+            "source": "built in" if spec in LEARNERS else f"{cls.__module__}:{cls.__qualname__}"}
+
+
+def listing() -> list[str]:
+    """`infantsim list learners`: the built-in learners, then the installed ones."""
+    lines = [f"{n}: built in, {c.about}" for n, c in LEARNERS.items()]
+    lines += [f"{n}: installed, {ep.value}" for n, ep in sorted(_installed().items())]
+    return lines
+
+
+def check_action(spec: str, action, space) -> int:
+    """An action inside the env's action space, as an int; a one-line error otherwise."""
+    try:
+        a = int(action)
+        ok = float(action) == a and space.contains(a)
+    except (TypeError, ValueError, OverflowError):
+        ok = False
+    if not ok:
+        raise InfantsimError(f"learner {spec!r} returned {action!r}, outside the action space "
+                             f"{space}")
+    return a
+
+
+def check_belief(spec: str, p, n_goals: int) -> np.ndarray:
+    """A goal belief as n_goals probabilities summing to 1; a one-line error otherwise."""
+    try:
+        q = np.asarray(p, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        q = np.array([])
+    if q.shape != (n_goals,) or not np.all(np.isfinite(q)) or (q < 0).any() \
+            or not math.isclose(float(q.sum()), 1.0, abs_tol=1e-6):
+        raise InfantsimError(f"learner {spec!r}: intent must return {n_goals} probabilities "
+                             f"summing to 1, got {p!r}")
+    return q
+
+
+# ---- a learner that raises, hangs or answers outside its space: one line, by name
+CALL_SECONDS = 10.0     # ours: a per-call limit far above any shipped learner's (< 10 ms)
+
+
+class _Hung(Exception):
+    pass
+
+
+def _alarm(signum, frame):
+    raise _Hung()
+
+
+class Guarded:
+    """A learner whose every call is watched: an exception it raises, or a call that runs
+    past CALL_SECONDS (where the process can set a timer: Unix, main thread), becomes one
+    line naming the learner and the call (an `InfantsimError`)."""
+
+    def __init__(self, learner, spec: str):
+        self._learner, self.spec = learner, spec
+        self.name = str(getattr(learner, "name", spec))
+
+    def __getattr__(self, attr):
+        got = getattr(self._learner, attr)
+        if not callable(got):
+            return got
+
+        def call(*args, **kwargs):
+            import signal
+            import threading
+            timed = hasattr(signal, "setitimer") and threading.current_thread() is threading.main_thread()
+            if timed:
+                before = signal.signal(signal.SIGALRM, _alarm)
+                signal.setitimer(signal.ITIMER_REAL, CALL_SECONDS)
+            try:
+                return got(*args, **kwargs)
+            except _Hung:
+                raise InfantsimError(f"learner {self.spec!r}: {attr}() ran past the "
+                                     f"{CALL_SECONDS:g} s limit of one call") from None
+            except InfantsimError:
+                raise
+            except Exception as e:
+                raise InfantsimError(f"learner {self.spec!r}: {attr}() raised "
+                                     f"{type(e).__name__}: {e}") from None
+            finally:
+                if timed:
+                    signal.setitimer(signal.ITIMER_REAL, 0)
+                    signal.signal(signal.SIGALRM, before)
+        return call
+
+
+def new(spec: str, paradigm: str, spaces: dict, rng: np.random.Generator) -> Guarded:
+    """A learner built from its name, guarded, and born into a paradigm."""
+    cls = load(spec)
+    try:
+        learner = cls()
+    except Exception as e:
+        raise InfantsimError(f"learner {spec!r}: constructing it raised {type(e).__name__}: {e}") from None
+    g = Guarded(learner, spec)
+    g.begin(paradigm, spaces, rng)
+    return g

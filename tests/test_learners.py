@@ -1,0 +1,76 @@
+"""Any agent as the learner (issue 28, the maze so far): the protocol, its loading, the
+shipped references, and a misbehaving learner named in one line."""
+
+import shutil
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from infantsim import agents
+from infantsim.errors import InfantsimError
+from infantsim.lab import registry
+from infantsim.protocol import Subject
+
+from helpers import BIN, infants, one_line
+
+ROOT = Path(__file__).resolve().parent.parent
+BAD = Path(__file__).parent / "data" / "learners" / "misbehaving.py"
+
+
+def test_the_shipped_learners_and_names_load_or_say_why_not():
+    assert agents.load("bayesian") is agents.BayesianLearner
+    assert agents.load(f"{ROOT / 'docs' / 'example_learner.py'}:Imitator").name == "imitator"
+    for spec, says in (("nobody", "unknown learner"), ("no_such_module:X", "no module"),
+                       ("infantsim.agents:Nothing", "has no"), (f"{BAD}:Missing", "has no"),
+                       ("infantsim.agents:InfantsimError", "lacks")):
+        with pytest.raises(InfantsimError, match=says):
+            agents.load(spec)
+
+
+def test_a_random_infant_imitates_nothing_and_has_no_intent_and_cloning_copies_routes():
+    rnd = infants("maze_world", 6, [18.0], ["standard"], learner="random")
+    assert rnd.imitation_success.max() == 0.0
+    assert rnd.intent_accuracy.isna().all() and rnd.forward_model_error.isna().all()
+    bc = infants("maze_world", 6, [18.0], ["standard"], learner="cloning")
+    assert bc.imitation_success.mean() > rnd.imitation_success.mean()
+
+
+def test_the_same_seed_gives_the_same_bytes_for_a_deterministic_learner():
+    a = infants("maze_world", 3, [6.0], ["standard"], learner="cloning", seed=5)
+    b = infants("maze_world", 3, [6.0], ["standard"], learner="cloning", seed=5)
+    pd.testing.assert_frame_equal(a, b)
+
+
+def _subject(spec):
+    p = registry.get("maze_world")
+    params = p.parameters({"learner": spec}, "standard")
+    return Subject(1, p.name, "standard", 6.0, None, 3, params, 0)
+
+
+@pytest.mark.parametrize("kind, says", [("Raiser", r"babble\(\) raised ValueError: boom"),
+                                        ("Outside", "outside the action space"),
+                                        ("Hang", r"ran past the 0.2 s limit")])
+def test_a_misbehaving_learner_is_named_in_one_error(monkeypatch, kind, says):
+    monkeypatch.setattr(agents, "CALL_SECONDS", 0.2)
+    with pytest.raises(InfantsimError, match=says) as e:
+        registry.get("maze_world").run_subject(_subject(f"{BAD}:{kind}"))
+    assert f"misbehaving.py:{kind}" in str(e.value)
+
+
+def test_the_example_learner_runs_from_a_folder_outside_the_checkout(tmp_path):
+    import subprocess
+    shutil.copy(ROOT / "docs" / "example_learner.py", tmp_path / "example_learner.py")
+    r = subprocess.run([str(BIN), "run", "maze_world", "--learner", "example_learner.py:Imitator",
+                        "--subjects", "3", "--age", "6", "--no-accounts", "--no-progress",
+                        "--workers", "2", "--out", "out"], cwd=tmp_path, capture_output=True,
+                       text=True)
+    assert r.returncode == 0, r.stderr
+    import json
+    m = json.loads((tmp_path / "out" / "maze_world" / "manifest.json").read_text())
+    assert m["learner"]["name"] == "imitator" and m["learner"]["version"] == "1"
+    s = pd.read_csv(tmp_path / "out" / "maze_world" / "subjects.csv")
+    assert len(s) == 3 and s.imitation_success.notna().all()
+    r = subprocess.run([str(BIN), "run", "gaze_following", "--learner", "random", "--out", "o"],
+                       cwd=tmp_path, capture_output=True, text=True)
+    assert one_line(r.returncode, r.stderr) and "only the toolkit's own learner" in r.stderr
