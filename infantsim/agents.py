@@ -174,7 +174,132 @@ class BayesianLearner:
         return self.tracker.update(observation, action, next_observation)
 
 
-LEARNERS = {c.name: c for c in (BayesianLearner, RandomLearner, CloningLearner)}
+class QLearner(RandomLearner):
+    """Tabular Q-learning from the paradigm's reward (Watkins 1989): Q(s, g, a), updated
+    after each of its own steps at the test (`reward`), epsilon-greedy. Its constants are
+    ours, set before any result: learning rate 0.5, discount 0.95, epsilon 0.1, Q = 0 at
+    the start. It learns nothing from watching: only what its own acts earned counts."""
+
+    name, version = "qlearning", "1"
+    about = "tabular Q-learning from the paradigm's reward at the test; learns nothing by watching"
+    RATE, DISCOUNT, EPSILON = 0.5, 0.95, 0.1
+
+    def begin(self, paradigm, spaces, rng):
+        super().begin(paradigm, spaces, rng)
+        self.q: dict[tuple, np.ndarray] = {}
+        self.goal = None
+
+    def begin_trial(self, goal):
+        self.goal = goal
+
+    def _row(self, s) -> np.ndarray:
+        return self.q.setdefault((s, self.goal), np.zeros(self.space.n))
+
+    def act(self, observation):
+        row = self._row(observation)
+        if self.rng.random() < self.EPSILON:
+            return int(self.rng.integers(self.space.n))
+        best = np.flatnonzero(row >= row.max() - 1e-12)
+        return int(best[0]) if len(best) == 1 else int(self.rng.choice(best))
+
+    def reward(self, observation, action, reward, next_observation, done):
+        row = self._row(observation)
+        target = reward + (0.0 if done else self.DISCOUNT * self._row(next_observation).max())
+        row[action] += self.RATE * (target - row[action])
+
+
+class InversePlanningLearner(RandomLearner):
+    """Bayesian inverse planning (Baker, Saxe & Tenenbaum 2009; `infantsim.inverse_planning`)
+    as a learner, where the paradigm is a grid world it can see (spaces["grid"]: the
+    maze). Unlike the maze's `observer=bip`, which is given the true dynamics, it learns
+    what its commands do from its own babbling (counts of each command's effect, 0.1 per
+    effect to start), where each goal lies from the watched trajectories' ends, and P(g)
+    from watched goal choices (1 per goal to start). At the test it plans by value
+    iteration and takes the best move; it reads intent as BST's M1 (one goal per
+    trajectory, beta = 2, their best fit)."""
+
+    name, version = "inverse_planning", "1"
+    about = "Bayesian inverse planning (BST 2009) on what it learned; grid worlds (the maze)"
+    ALPHA, BETA = 0.1, 2.0
+
+    def begin(self, paradigm, spaces, rng):
+        super().begin(paradigm, spaces, rng)
+        grid = spaces.get("grid")
+        if grid is None:
+            raise InfantsimError(f"learner inverse_planning: {paradigm} is not a grid world it "
+                                 "can plan in (it applies to maze_world)")
+        self.w, self.h = grid["width"], grid["height"]
+        self.free, self.effects = np.asarray(grid["free"], bool).ravel(), list(grid["effects"])
+        n_e = len(self.effects)
+        self.counts = np.full((self.space.n, n_e), self.ALPHA)
+        self.goal_cell: dict[int, int] = {}
+        self.goal_seen = np.ones(spaces["n_goals"])
+        self.planner, self.goal, self.log_post = None, None, None
+
+    def felt(self, observations, actions):
+        for s, a, t in zip(observations[:-1], actions, observations[1:]):
+            d = (((t % self.w) - (s % self.w) + 1) % self.w - 1, ((t // self.w) - (s // self.w) + 1) % self.h - 1)
+            if d in self.effects:
+                self.counts[a, self.effects.index(d)] += 1.0
+
+    def watch(self, observations, actions, goal):
+        if goal is not None:
+            self.goal_cell[goal] = int(observations[-1])
+
+    def see_goal(self, goal):
+        self.goal_seen[goal] += 1.0
+
+    def _plan(self):
+        from .inverse_planning import InversePlanner
+        if self.planner is None:
+            n = self.w * self.h
+            nxt = np.empty((n, len(self.effects)), dtype=np.intp)
+            for s in range(n):
+                x, y = s % self.w, s // self.w
+                for e, (dx, dy) in enumerate(self.effects):
+                    t = (y + dy) * self.w + (x + dx)
+                    ok = 0 <= x + dx < self.w and 0 <= y + dy < self.h and self.free[t] and self.free[s]
+                    nxt[s, e] = t if ok else s
+            self.known = sorted(self.goal_cell)
+            self.nxt = nxt
+            self.effect_probs = self.counts / self.counts.sum(axis=1, keepdims=True)
+            if self.known:
+                self.planner = InversePlanner(nxt, self.effect_probs, [self.goal_cell[g] for g in self.known],
+                                              beta=self.BETA, goal_prior=self.goal_seen[self.known])
+        return self.planner
+
+    def begin_trial(self, goal):
+        self.goal = goal
+        self.log_post = None
+
+    def act(self, observation):
+        plan = self._plan()
+        if plan is None or self.goal not in self.known:
+            return int(self.rng.integers(self.space.n))
+        q = plan.q[self.known.index(self.goal), observation]
+        best = np.flatnonzero(q >= q.max() - 1e-12)
+        return int(best[0]) if len(best) == 1 else int(self.rng.choice(best))
+
+    def intent(self, observation, action, next_observation):
+        plan, k = self._plan(), len(self.goal_seen)
+        if plan is None:
+            return np.full(k, 1.0 / k)
+        if self.log_post is None:
+            self.log_post = np.log(self.goal_seen[self.known] / self.goal_seen[self.known].sum())
+        if action is not None:
+            self.log_post = self.log_post + plan.log_policy[:, observation, action]
+        else:       # P(s'|s,g) = sum_a P(s'|s,a) P(a|s,g)
+            move = self.effect_probs[:, self.nxt[observation] == next_observation].sum(axis=1)
+            pa = np.exp(plan.log_policy[:, observation, :])
+            self.log_post = self.log_post + np.log(pa @ move + 1e-300)
+        post = np.exp(self.log_post - self.log_post.max())
+        out = np.zeros(k)
+        out[self.known] = post / post.sum()
+        return out
+
+
+LEARNERS = {c.name: c for c in (BayesianLearner, RandomLearner, CloningLearner, QLearner,
+                                InversePlanningLearner)}
 DEFAULT = "bayesian"
 
 

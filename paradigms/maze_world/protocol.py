@@ -391,10 +391,13 @@ def imitate(learner, env: MazeWorldEnv, goal: int, rng) -> tuple[bool, int, list
     obs, _ = env.reset(seed=_env_seed(rng), options={"learner_goal": goal})
     agent.begin_trial(goal)
     path = [int(obs["learner"][0])]
+    feedback = getattr(agent, "reward", None)      # a learner that learns from reward
     while "learner" in env.agents:
         a = _checked(agent, agent.act(path[-1]), env)
-        obs, _, term, _, _ = env.step({"learner": a, "instructor": STAY})
+        obs, rew, term, trunc, _ = env.step({"learner": a, "instructor": STAY})
         path.append(int(obs["learner"][0]))
+        if feedback is not None:
+            feedback(path[-2], a, float(rew["learner"]), path[-1], bool(term["learner"]))
         if term["learner"]:
             return True, len(path) - 1, path
     return False, len(path) - 1, path
@@ -494,7 +497,11 @@ def new_agent(p: dict, subject: Subject):
     layout = _layout(p["layout"])
     env = MazeWorldEnv(layout, p["p_success"], max_cycles=p["max_steps"])
     spaces = {"observation": env.observation_space("learner"), "action": env.action_space("learner"),
-              "n_goals": len(layout.goals), "n_states": layout.n_states}
+              "n_goals": len(layout.goals), "n_states": layout.n_states,
+              # the room as it looks: the grid and the moves (a planner may use it)
+              "grid": {"width": layout.width, "height": layout.height,
+                       "free": np.asarray(layout.free, bool),
+                       "effects": GridBody.EFFECTS}}
     return agents.new(p["learner"], NAME, spaces,
                       np.random.default_rng(np.random.SeedSequence(subject.seed, spawn_key=(28,))))
 
