@@ -74,3 +74,32 @@ def test_the_example_learner_runs_from_a_folder_outside_the_checkout(tmp_path):
     r = subprocess.run([str(BIN), "run", "gaze_following", "--learner", "random", "--out", "o"],
                        cwd=tmp_path, capture_output=True, text=True)
     assert one_line(r.returncode, r.stderr) and "only the toolkit's own learner" in r.stderr
+
+
+def test_the_bayesian_learner_named_is_the_default_run_to_the_byte():
+    from infantsim.lab.runner import batch
+    a = batch("maze_world", 3, 2, [6.0, 18.0], ["standard", "states_only"], workers=2)
+    b = batch("maze_world", 3, 2, [6.0, 18.0], ["standard", "states_only"], workers=2,
+              learner="bayesian")
+    for x, y in zip(a, b):
+        pd.testing.assert_frame_equal(x, y)
+
+
+def test_bench_quick_writes_a_leaderboard_with_gaps_and_says_what_it_did_not_run(tmp_path):
+    import subprocess
+    r = subprocess.run([str(BIN), "bench", "--quick", "--learner", "bayesian", "random",
+                        "inverse_planning", "--paradigm", "maze_world", "gaze_following",
+                        "--workers", "2", "--out", str(tmp_path / "b")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    md = (tmp_path / "b" / "leaderboard.md").read_text()
+    assert "gaze_following" in md and "runs only the toolkit's own learner so far" in md
+    lb = pd.read_csv(tmp_path / "b" / "leaderboard.csv")
+    maze = lb[(lb.paradigm == "maze_world") & (lb.measure == "imitation_success")]
+    assert set(maze.learner) == {"bayesian", "random", "inverse_planning"}
+    gaps = pd.read_csv(tmp_path / "b" / "gaps.csv")
+    g = gaps[(gaps.learner == "random") & (gaps.measure == "imitation_success")].iloc[0]
+    assert g.ci_low <= g.minus_bayesian <= g.ci_high and g.minus_bayesian < 0
+    assert (tmp_path / "b" / "leaderboard.png").stat().st_size > 0
+    r = subprocess.run([str(BIN), "bench", "--learner", "nobody", "--out", str(tmp_path / "c")],
+                       capture_output=True, text=True)
+    assert one_line(r.returncode, r.stderr) and not (tmp_path / "c").exists()

@@ -86,7 +86,7 @@ def _build() -> argparse.ArgumentParser:
     p = _Parser(prog="infantsim", description="Simulated developmental imitation experiments "
                 "(Shon, Storz, Meltzoff & Rao 2007).")
     sub = p.add_subparsers(dest="command", parser_class=_Parser, required=True)
-    for add in (_add_list, _add_run, _add_init, _add_power, _add_compare, _add_fit, _add_report,
+    for add in (_add_list, _add_run, _add_init, _add_power, _add_compare, _add_fit, _add_bench, _add_report,
                 _add_replicate, _add_stimuli, _add_demo):
         add(sub)
     return p
@@ -219,6 +219,21 @@ def _read_data(args, manifest, run_ages=None, bins=None):
     items = list(args.map) + (parse_map_file(Path(args.map_file)) if args.map_file else [])
     return cmp.read_infants(Path(args.data), manifest, cmp.parse_map(items), run_ages,
                             parse_bins(args.age_bins), args.no_response, bins)
+
+
+def _add_bench(sub) -> None:
+    b = sub.add_parser("bench", help="learners through each paradigm's battery, side by side",
+                       description="Run each learner as the infant through each paradigm's "
+                       "battery and write a leaderboard (markdown, CSV, figure). Example: "
+                       "infantsim bench --learner bayesian random --quick")
+    b.add_argument("--learner", nargs="+", metavar="NAME",
+                   help="learners (default: every built-in and installed one)")
+    b.add_argument("--paradigm", nargs="+", metavar="P", help="paradigms (default: all)")
+    b.add_argument("--quick", action="store_true", help="4 per cell, first and last age")
+    b.add_argument("--subjects", type=int, default=None, help="N per cell (default: the paradigm's)")
+    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--workers", type=int, default=None)
+    b.add_argument("--out", default="bench", help="output folder (default: bench)")
 
 
 def _add_fit(sub) -> None:
@@ -1304,8 +1319,43 @@ def cmd_init(args) -> int:
     return 0
 
 
+@_writer
+def cmd_bench(args) -> int:
+    """`infantsim bench`: learners through each paradigm's battery (`infantsim.lab.bench`)."""
+    from .. import agents
+    from ..records import atomic_write, table_bytes
+    from . import bench
+    from .parts import check_writable
+    specs = args.learner or list(agents.LEARNERS) + sorted(agents._installed())
+    for spec in specs:
+        agents.load(spec)
+    names = args.paradigm or list(registry.paradigms())
+    for name in names:
+        registry.get(name)
+    if args.subjects is not None and args.subjects < 2:
+        raise InfantsimError("--subjects must be at least 2")
+    out = Path(args.out)
+    check_writable(out)
+    _cap_workers(args)
+    t = bench.bench(specs, names, args.seed, args.workers or 2, args.quick, args.subjects,
+                    progress=lambda line: print(line, file=sys.stderr))
+    _writing("no file is half-written; run the same command again")
+    _hold(out)
+    out.mkdir(parents=True, exist_ok=True)
+    size = "--quick (4 per cell, first and last age)" if args.quick else (
+        f"{args.subjects} per cell" if args.subjects else "each paradigm's default N per cell")
+    header = f"Seed {args.seed}, {size}; learners: {', '.join(specs)}."
+    atomic_write(out / "leaderboard.md", bench.markdown(t, header).encode())
+    for name, df in t.items():
+        atomic_write(out / f"{name}.csv", table_bytes(df))
+    bench.plot(t, out / "leaderboard.png")
+    print(f"wrote {out}/leaderboard.md, leaderboard.csv, gaps.csv, effects.csv, leaderboard.png",
+          file=sys.stderr)
+    return 0
+
+
 COMMANDS = {"list": cmd_list, "run": cmd_run, "report": cmd_report, "init": cmd_init,
-            "power": cmd_power, "compare": cmd_compare, "fit": cmd_fit,
+            "power": cmd_power, "compare": cmd_compare, "fit": cmd_fit, "bench": cmd_bench,
             "replicate": cmd_replicate, "demo": cmd_demo, "stimuli": cmd_stimuli}
 
 

@@ -591,4 +591,6 @@ PARADIGM = Paradigm(
     age_range=(development.PRENATAL_START, development.SCHEDULE_END),
     replicate="infantsim.paradigms.maze_world.replicate:replicate",
     demo="infantsim.paradigms.maze_world.replicate:demo",
+    internal_measures=("intent_accuracy_accumulated", "bip_accuracy_m1", "bip_accuracy_m2",
+                       "forward_model_error"),
 )
