@@ -264,9 +264,28 @@ class InversePlanningLearner(RandomLearner):
             self.nxt = nxt
             self.effect_probs = self.counts / self.counts.sum(axis=1, keepdims=True)
             if self.known:
-                self.planner = InversePlanner(nxt, self.effect_probs, [self.goal_cell[g] for g in self.known],
+                cells = [self.goal_cell[g] for g in self.known]
+                self.planner = InversePlanner(nxt, self.effect_probs, cells,
+                                              np.stack([self._reaching(nxt, c) for c in cells]),
                                               beta=self.BETA, goal_prior=self.goal_seen[self.known])
         return self.planner
+
+    @staticmethod
+    def _reaching(nxt: np.ndarray, goal: int) -> np.ndarray:
+        """The cells from which `goal` can be reached (value iteration holds the rest)."""
+        into: dict[int, set] = {}
+        for s, row in enumerate(nxt):
+            for t in row:
+                into.setdefault(int(t), set()).add(s)
+        seen, todo = {goal}, [goal]
+        while todo:
+            for s in into.get(todo.pop(), ()):
+                if s not in seen:
+                    seen.add(s)
+                    todo.append(s)
+        out = np.zeros(len(nxt), bool)
+        out[list(seen)] = True
+        return out
 
     def begin_trial(self, goal):
         self.goal = goal
