@@ -46,6 +46,13 @@ from .errors import InfantsimError
 ENTRY_POINTS = "infantsim.learners"
 
 
+def Discrete(n: int):
+    """A gymnasium Discrete space (the envs' own kind), for a paradigm whose learner acts
+    at the level of its repertoire (the object-lift robot's library of actions)."""
+    from gymnasium import spaces
+    return spaces.Discrete(n)
+
+
 @runtime_checkable
 class InfantLearner(Protocol):
     """What a learner implements (see the module docstring for when each call comes)."""
@@ -62,15 +69,25 @@ class InfantLearner(Protocol):
     def act(self, observation: Any) -> Any: ...
 
 
+class NotApplicable(InfantsimError):
+    """A learner that cannot be this paradigm's infant (raised in `begin`)."""
+
+
 class RandomLearner:
-    """A reference: every command drawn uniformly from the action space; it learns
-    nothing and has no belief about goals."""
+    """A reference: every command drawn uniformly from the action space (where the
+    paradigm's repertoire is learned by watching, `spaces["repertoire"] == "watched"`,
+    from the actions it has seen); it learns nothing and has no belief about goals."""
 
     name, version = "random", "1"
     about = "a reference: every command uniformly at random; it learns nothing"
 
     def begin(self, paradigm, spaces, rng):
         self.space, self.rng = spaces["action"], rng
+        self.seen = 0 if spaces.get("repertoire") == "watched" else None
+
+    def n_actions(self) -> int:
+        """The actions it may take: the space's, or those it has seen done."""
+        return self.space.n if self.seen is None else max(self.seen, 1)
 
     def babble(self, observation):
         return int(self.rng.integers(self.space.n))
@@ -79,7 +96,8 @@ class RandomLearner:
         pass
 
     def watch(self, observations, actions, goal):
-        pass
+        if self.seen is not None and actions:
+            self.seen = max(self.seen, max(int(a) for a in actions) + 1)
 
     def see_goal(self, goal):
         pass
@@ -88,7 +106,7 @@ class RandomLearner:
         pass
 
     def act(self, observation):
-        return int(self.rng.integers(self.space.n))
+        return int(self.rng.integers(self.n_actions()))
 
 
 class CloningLearner(RandomLearner):
@@ -109,6 +127,7 @@ class CloningLearner(RandomLearner):
         self.goal = None
 
     def watch(self, observations, actions, goal):
+        super().watch(observations, actions, goal)
         if actions is None or goal is None:
             return
         for s, a in zip(observations, actions):
@@ -121,7 +140,7 @@ class CloningLearner(RandomLearner):
     def act(self, observation):
         c = self.counts.get((observation, self.goal))
         if c is None:
-            return int(self.rng.integers(self.space.n))
+            return int(self.rng.integers(self.n_actions()))
         p = c + self.ALPHA
         best = np.flatnonzero(p >= p.max() - 1e-12)
         return int(best[0]) if len(best) == 1 else int(self.rng.choice(best))
@@ -196,9 +215,9 @@ class QLearner(RandomLearner):
         return self.q.setdefault((s, self.goal), np.zeros(self.space.n))
 
     def act(self, observation):
-        row = self._row(observation)
+        row = self._row(observation)[:self.n_actions()]
         if self.rng.random() < self.EPSILON:
-            return int(self.rng.integers(self.space.n))
+            return int(self.rng.integers(self.n_actions()))
         best = np.flatnonzero(row >= row.max() - 1e-12)
         return int(best[0]) if len(best) == 1 else int(self.rng.choice(best))
 
@@ -226,8 +245,8 @@ class InversePlanningLearner(RandomLearner):
         super().begin(paradigm, spaces, rng)
         grid = spaces.get("grid")
         if grid is None:
-            raise InfantsimError(f"learner inverse_planning: {paradigm} is not a grid world it "
-                                 "can plan in (it applies to maze_world)")
+            raise NotApplicable(f"learner inverse_planning: {paradigm} is not a grid world it "
+                                "can plan in (it applies to maze_world)")
         self.w, self.h = grid["width"], grid["height"]
         self.free, self.effects = np.asarray(grid["free"], bool).ravel(), list(grid["effects"])
         n_e = len(self.effects)
@@ -388,6 +407,15 @@ def _checked_class(spec: str, cls) -> type:
         raise InfantsimError(f"learner {spec!r} lacks {', '.join(missing)}; see "
                              "docs/learners.md for the protocol")
     return cls
+
+
+def parse_learner(key: str, text: str) -> str:
+    """A paradigm's `learner` setting: a learner's name, checked by loading it."""
+    load(str(text))
+    return str(text)
+
+
+parse_learner.accepts = "bayesian, random, cloning, qlearning, inverse_planning, an installed learner, FILE.py:Class or package.module:Class"
 
 
 def describe(spec: str) -> dict:

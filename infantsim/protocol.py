@@ -398,8 +398,9 @@ class Paradigm:
     age_range: tuple[float, float] | None = None     # ages the paradigm accepts
     replicate: Callable[..., Any] | str | None = None   # a callable or "module:attr",
     demo: Callable[..., Any] | str | None = None        # loaded only when used
-    # measures read from the toolkit's own Learner or a peer observer, not from what the
-    # infant did: empty for any other learner (`infantsim bench` leaves them out)
+    # measures not of what the infant did: read from the toolkit's own Learner (empty for
+    # any other learner), a peer observer, or the paradigm's own perception (`infantsim
+    # bench` leaves them out)
     internal_measures: tuple[str, ...] = ()
 
     def hook(self, name: str) -> Callable[..., Any] | None:

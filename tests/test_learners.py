@@ -103,3 +103,18 @@ def test_bench_quick_writes_a_leaderboard_with_gaps_and_says_what_it_did_not_run
     r = subprocess.run([str(BIN), "bench", "--learner", "nobody", "--out", str(tmp_path / "c")],
                        capture_output=True, text=True)
     assert one_line(r.returncode, r.stderr) and not (tmp_path / "c").exists()
+
+
+def test_object_lift_takes_a_learner_whose_repertoire_is_what_it_watched():
+    from infantsim.lab.runner import batch
+    a = batch("object_lift", 2, 3, None, ["frames_differ"], workers=2)
+    b = batch("object_lift", 2, 3, None, ["frames_differ"], workers=2, learner="bayesian")
+    for x, y in zip(a, b):
+        pd.testing.assert_frame_equal(x, y)
+    q = infants("object_lift", 4, [18.0], ["frames_differ"], learner="qlearning")
+    r = infants("object_lift", 4, [18.0], ["frames_differ"], learner="random")
+    assert q.robot_success_rate.notna().all() and r.robot_success_rate.notna().all()
+    with pytest.raises(InfantsimError, match="not a grid world"):
+        registry.get("object_lift").run_subject(Subject(
+            1, "object_lift", "frames_differ", 18.0, None, 3,
+            registry.get("object_lift").parameters({"learner": "inverse_planning"}, "frames_differ"), 0))

@@ -115,8 +115,11 @@ def bench(learners: list[str], paradigms: list[str], seed: int, workers: int, qu
             progress(f"bench: {name} with {spec}")
             try:
                 runs[spec] = s = _run(p, spec, n, seed, workers, quick)
-            except InfantsimError as e:
+            except agents.NotApplicable as e:
                 scores.append({"paradigm": name, "learner": spec, "note": f"not applicable: {e}"})
+                continue
+            except InfantsimError as e:          # a learner that misbehaved: said, others run
+                scores.append({"paradigm": name, "learner": spec, "note": f"failed: {e}"})
                 continue
             for (age,), block in s.groupby(["age_months"]):
                 for m in behaviour_measures(p):

@@ -59,13 +59,6 @@ def _parse_layout(key: str, text: str) -> str:
     return parse_text(key, text)
 
 
-def parse_learner(key: str, text: str) -> str:
-    """A learner's name, checked by loading it (`agents.load`)."""
-    agents.load(str(text))
-    return str(text)
-
-
-parse_learner.accepts = "bayesian, random, cloning, an installed learner, or package.module:Class"
 
 
 _parse_layout.accepts = parse_text.accepts
@@ -111,7 +104,7 @@ SETTINGS = {
     "bip_beta": Setting(2.0, parse_float(0.0, 100.0), "inverse planning: Boltzmann rationality"),
     "bip_gamma": Setting(0.25, parse_float(0.0, 1.0),
                          "inverse planning M2: probability that the goal switches per step"),
-    "learner": Setting(agents.DEFAULT, parse_learner,
+    "learner": Setting(agents.DEFAULT, agents.parse_learner,
                        "who is the infant: bayesian (the toolkit's Learner), random, cloning, "
                        "an installed learner (`infantsim list learners`) or package.module:Class "
                        "(docs/learners.md)"),

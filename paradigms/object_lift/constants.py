@@ -19,6 +19,8 @@ P07 = "Shon et al. 2007, section 4.3"
 # key -> (provenance, source or why[, changed_after_result]); README "Body babbling and the
 # object lift" (where the paper gives no value: ours)
 SETTINGS = {
+    "learner": ("ours", "bayesian: the toolkit's Learner, the paper's robot (Eq. 9); any other "
+                "learner runs beside it through the same protocol (issue 28)"),
     "demos": ("published", f"25 human demonstrations ({P07})"),
     "iterations": ("ours", "robot tries"),
     "styles": ("ours", "the human's lift styles and their weights (README)"),

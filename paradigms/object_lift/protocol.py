@@ -30,7 +30,7 @@ from scipy.ndimage import gaussian_filter1d
 from infantsim.actions import NORMALISATIONS, ActionLibrary
 from infantsim.errors import InfantsimError
 from infantsim.frames import IDENTITY, Frame
-from infantsim import development
+from infantsim import agents, development
 from infantsim.learner import Learner
 from infantsim.models import WatchedAndOwnForwardModel
 from infantsim.protocol import (Curve, Design, Measure, Paradigm, Published, Setting,
@@ -91,6 +91,10 @@ SETTINGS = {
     # no schedule here: the protocol is the experience. Every term is always used (Eq. 5
     # and Eq. 9 as written); the stage is measured from what was learned
     **{k: development.MODE_SETTINGS[k] for k in ("development", "prior_odds")},
+    "learner": Setting(agents.DEFAULT, agents.parse_learner,
+                       "who is the robot: bayesian (the toolkit's Learner, Eq. 9), random, "
+                       "cloning, qlearning, an installed learner or package.module:Class "
+                       "(docs/learners.md)"),
 }
 
 MEASURES = (
@@ -136,9 +140,40 @@ def _seed(rng) -> int:
     return int(rng.integers(2**31))
 
 
-def watch(env: ObjectLiftEnv, learner: Learner, library: ActionLibrary, p: dict, frame_h: Frame,
+class LiftBayesian(agents.BayesianLearner):
+    """The robot's Learner behind the learner protocol (`infantsim.agents`): a watched lift
+    also counts in the human's forward model P_h, its own try in P_r, and its choice is
+    Eq. 9's a* = argmax over the `n_known` actions of its library."""
+
+    def attach(self, learner, n_known: int = 0) -> "LiftBayesian":
+        super().attach(learner)
+        self.n_known = n_known
+        return self
+
+    def watch(self, observations, actions, goal):
+        self.learner.watch(observations, actions, goal)
+        self.learner.forward.human.update(observations[:1], actions, observations[1:])
+
+    def begin_trial(self, goal):
+        self.goal = goal
+
+    def act(self, observation):
+        return int(np.argmax(self.learner.action_posterior(observation, GOAL_STATE, 0)[:self.n_known]))
+
+    def felt(self, observations, actions):
+        self.learner.forward.robot.update(observations[:1], actions, observations[1:])
+
+
+def _agent(who, n_known: int = 0):
+    """A bare Learner (the replication passes one) behind `LiftBayesian`, or the learner."""
+    return LiftBayesian().attach(who, n_known) if isinstance(who, Learner) else who
+
+
+def watch(env: ObjectLiftEnv, learner, library: ActionLibrary, p: dict, frame_h: Frame,
           rng: np.random.Generator) -> list[dict]:
-    """Phase 1: the robot watches the human's lifts."""
+    """Phase 1: the robot watches the human's lifts (each seen as its box states before
+    and after, and the library's label of the motion: `watch([s0, s1], [a], 0)`)."""
+    agent = _agent(learner)
     styles, weights = p["styles"], style_weights(p["styles"])
     rest = lift_program(STYLES[0])[0]
     trials = []
@@ -155,35 +190,48 @@ def watch(env: ObjectLiftEnv, learner: Learner, library: ActionLibrary, p: dict,
             seq.append(obs["learner"][7:11])
         s1 = discretise(frame_h.pose_to_local(obs["learner"][11:14]))
         a, new, score = library.observe(np.array(seq))
-        if a >= learner.n_actions:
-            raise InfantsimError(f"more than max_actions = {learner.n_actions} actions; raise --set max_actions")
-        learner.watch([s0, s1], [a], 0)
-        learner.forward.human.update([s0], [a], [s1])
+        if a >= p["max_actions"]:
+            raise InfantsimError(f"more than max_actions = {p['max_actions']} actions; raise --set max_actions")
+        agent.watch([s0, s1], [a], 0)
         trials.append({"phase": "demonstration", "iteration": i + 1, "style": style, "action": a + 1,
                        "new_action": new, "viterbi_score": score, "success": s1 == GOAL_STATE})
     return trials
 
 
-def try_lifts(env: ObjectLiftEnv, learner: Learner, library: ActionLibrary, p: dict,
+def _models(learner: Learner, s0: int, a: int) -> dict:
+    """What the Bayesian Learner's own models say of action a at s0 (the trial rows)."""
+    fwd = learner.forward
+    return {"model": "human" if fwd.uses_human(s0, a) else "robot",
+            "n_human": fwd.human.samples(s0, a), "n_robot": fwd.robot.samples(s0, a),
+            "prior_loglik": math.log(learner.prior.prob(s0, a)),
+            "forward_loglik": math.log(fwd.prob(s0, a, GOAL_STATE))}
+
+
+def try_lifts(env: ObjectLiftEnv, learner, library: ActionLibrary, p: dict,
               frame_r: Frame, rng: np.random.Generator):
-    """Phase 2: the robot chooses by Eq. 9 and learns P_r from its own tries.
+    """Phase 2: the robot chooses (the Bayesian Learner by Eq. 9) and learns P_r from its
+    own tries (`felt([s0, s1], [a])`; a learner that takes a reward gets 1 for the lift).
+    The actions are the library's (`Discrete(len(library))`). The rows log the Learner's
+    own models only for the Bayesian Learner.
 
     Returns (per-iteration rows, chosen actions, successes, two-handedness per action)."""
-    fwd = learner.forward
+    agent = _agent(learner, len(library))
+    own = isinstance(agent, LiftBayesian)
+    space = agents.Discrete(len(library)) if not own else None
+    feedback = getattr(agent, "reward", None)
     programs = [motor_program(library, a, p["smoothing"]) for a in range(len(library))]
     hands2 = [two_handed(pr) for pr in programs]
     rows, chosen, success = [], [], []
     for it in range(1, p["iterations"] + 1):
         obs, _ = env.reset(seed=_seed(rng))
         s0 = discretise(frame_r.pose_to_local(obs["learner"][4:7]))
-        post = learner.action_posterior(s0, GOAL_STATE, 0)[:len(library)]   # Eq. 9
-        a_star = int(np.argmax(post))
+        agent.begin_trial(0)
+        a_star = agent.act(s0)                                   # Eq. 9 for the Learner
+        if not own:
+            a_star = agents.check_action(agent.spec, a_star, space)
         for a in range(len(library)):
             rows.append({"phase": "robot", "iteration": it, "action": a + 1,
-                         "two_handed": hands2[a], "model": "human" if fwd.uses_human(s0, a) else "robot",
-                         "n_human": fwd.human.samples(s0, a), "n_robot": fwd.robot.samples(s0, a),
-                         "prior_loglik": math.log(learner.prior.prob(s0, a)),
-                         "forward_loglik": math.log(fwd.prob(s0, a, GOAL_STATE)),
+                         "two_handed": hands2[a], **(_models(agent.learner, s0, a) if own else {}),
                          "chosen": a == a_star})
         program = shift(programs[a_star], rng.normal(0, p["robot_timing_noise"], 2),
                         rng.normal(1, p["robot_gain_noise"], 2))
@@ -192,8 +240,10 @@ def try_lifts(env: ObjectLiftEnv, learner: Learner, library: ActionLibrary, p: d
         for row in program:
             obs, *_ = env.step({"learner": row})
         s1 = discretise(frame_r.pose_to_local(obs["learner"][4:7]))
-        fwd.robot.update([s0], [a_star], [s1])
+        agent.felt([s0, s1], [a_star])
         ok = s1 == GOAL_STATE
+        if feedback is not None:
+            feedback(s0, a_star, float(ok), s1, True)
         rows[-len(library) + a_star].update(success=ok, chose_two_handed=hands2[a_star])
         chosen.append(a_star)
         success.append(ok)
@@ -235,12 +285,26 @@ def new_learner(p: dict, stage: int | None) -> Learner:
                    prior_odds=p.get("prior_odds", 1.0), gate="none")
 
 
+def new_agent(p: dict, subject: Subject):
+    """The learner named by `learner` (None: the Bayesian Learner), born with its own
+    generator. Its observations are the box's discretised states, its actions the
+    library's (known only from watched lifts: `Discrete(max_actions)` at birth)."""
+    if p["learner"] == agents.DEFAULT:
+        return None
+    spaces = {"observation": agents.Discrete(N_BOX_STATES), "action": agents.Discrete(p["max_actions"]),
+              "n_goals": 1, "n_states": N_BOX_STATES, "goal_state": GOAL_STATE,
+              "repertoire": "watched"}
+    return agents.new(p["learner"], NAME, spaces,
+                      np.random.default_rng(np.random.SeedSequence(subject.seed, spawn_key=(28,))))
+
+
 def run_subject(subject: Subject) -> SubjectResult:
     p = subject.params
     rng = np.random.default_rng(subject.seed)
     env = make_env(p)
     frame_h, frame_r = frames_for(env, p)
-    learner = new_learner(p, subject.stage)
+    agent = new_agent(p, subject)
+    learner = new_learner(p, subject.stage) if agent is None else agent
     library = ActionLibrary(p["epsilon"], p["hmm_states"], p["normalise"], seed=_seed(rng),
                             warm_start=p["hmm_warm_start"])
     trials = watch(env, learner, library, p, frame_h, rng)
@@ -258,7 +322,7 @@ def run_subject(subject: Subject) -> SubjectResult:
         "robot_success_rate": float(np.mean(success[-20:])),
         "push_classification_accuracy": classify_pushes(p, rng),
     }
-    if development.is_experience(p):
+    if development.is_experience(p) and agent is None:
         measures.update(development.Milestones().record(learner))
     return SubjectResult(measures, trials)
 
@@ -277,4 +341,6 @@ PARADIGM = Paradigm(
     run_subject=run_subject,
     replicate="infantsim.paradigms.object_lift.replicate:replicate",
     demo="infantsim.paradigms.object_lift.replicate:demo",
+    # the paradigm's own perception (the HMM library), the same whoever the robot is
+    internal_measures=("actions_discovered", "push_classification_accuracy"),
 )
