@@ -364,3 +364,18 @@ def test_fit_with_more_free_settings_than_it_searches_is_one_line(cli, tmp_path)
             for x in ("--free", f"experience.{k}=0.5:2")] + ["--free", "intent_trials=1:5"]
     err = refused(cli, "fit", DATA / "maze_fit.toml", "--data", f, "--no-recovery", *free)
     assert "one to 4" in err
+
+
+# ---- issue 28's new inputs: learners and the bench; issue 27's variant settings
+def test_a_learner_that_cannot_be_found_or_a_bad_bench_is_one_line(cli, tmp_path):
+    for spec, says in (("nobody", "unknown learner"), (tmp_path / "none.py:X", "no file"),
+                       ("no_such_pkg.mod:X", "no module")):
+        err = refused(cli, "run", "maze_world", "--learner", spec, "--out", tmp_path / "o")
+        assert says in err, err
+    assert not (tmp_path / "o").exists()
+    refused(cli, "bench", "--subjects", "1", "--out", tmp_path / "b")
+    refused(cli, "bench", "--paradigm", "nowhere", "--out", tmp_path / "b")
+    assert not (tmp_path / "b").exists()
+    for key in ("geometry=sideways", "response=later", "shift_rate=-1"):
+        refused(cli, "run", "gaze_following", "--set", key, "--out", tmp_path / "g")
+    refused(cli, "run", "failed_intent", "--set", "free_play=dream", "--out", tmp_path / "f")
