@@ -83,6 +83,7 @@ class RandomLearner:
 
     def begin(self, paradigm, spaces, rng):
         self.space, self.rng = spaces["action"], rng
+        self.n_states = int(spaces.get("n_states") or 1)
         self.seen = 0 if spaces.get("repertoire") == "watched" else None
 
     def n_actions(self) -> int:
@@ -107,6 +108,10 @@ class RandomLearner:
 
     def act(self, observation):
         return int(self.rng.integers(self.n_actions()))
+
+    def predict(self, observation, action):
+        """Where a paradigm scores predictions (body babbling): a state at random, chance."""
+        return int(self.rng.integers(self.n_states))
 
 
 class CloningLearner(RandomLearner):

@@ -118,3 +118,14 @@ def test_object_lift_takes_a_learner_whose_repertoire_is_what_it_watched():
         registry.get("object_lift").run_subject(Subject(
             1, "object_lift", "frames_differ", 18.0, None, 3,
             registry.get("object_lift").parameters({"learner": "inverse_planning"}, "frames_differ"), 0))
+
+
+def test_body_babbling_takes_a_learner_scored_by_what_it_predicts():
+    from infantsim.lab.runner import batch
+    a = batch("body_babbling", 2, 4, None, None, workers=2)
+    b = batch("body_babbling", 2, 4, None, None, workers=2, learner="bayesian")
+    for x, y in zip(a, b):
+        pd.testing.assert_frame_equal(x, y)
+    r = infants("body_babbling", 3, None, None, learner="random")
+    assert r.forward_model_error.isna().all()
+    assert r.prediction_accuracy.max() < a[0].prediction_accuracy.min()

@@ -21,6 +21,7 @@ reason. Nothing is written but the leaderboard's files: `leaderboard.md`,
 from __future__ import annotations
 
 import math
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -102,9 +103,10 @@ def _gaps(p, runs: dict, rng) -> list[dict]:
 def bench(learners: list[str], paradigms: list[str], seed: int, workers: int, quick: bool,
           n: int | None = None, progress=print) -> dict[str, pd.DataFrame]:
     """The leaderboard's tables: scores, gaps from the Bayesian learner, effects."""
-    rng = np.random.default_rng(seed)
     scores, gaps, effects = [], [], []
     for name in paradigms:
+        # each paradigm's bootstrap its own stream: its rows do not depend on the others run
+        rng = np.random.default_rng([seed, zlib.crc32(name.encode())])
         p = registry.get(name)
         if "learner" not in p.settings:
             scores.append({"paradigm": name, "learner": "", "note": "runs only the toolkit's "

@@ -16,6 +16,8 @@ SHARED = ()
 # key -> (provenance, source or why[, changed_after_result]); README "Body babbling and the
 # object lift" (where the paper gives no value: ours)
 SETTINGS = {
+    "learner": ("ours", "bayesian: the toolkit's Learner, the paper's forward model; any other "
+                "learner runs beside it through the same protocol (issue 28)"),
     "babbling_steps": ("ours", "motor commands to babble"),
     "checkpoint": ("ours", "learning-curve spacing; shapes no value"),
     "held_out": ("ours", "held-out random transitions (README)"),

@@ -21,7 +21,7 @@ import functools
 
 import numpy as np
 
-from infantsim import development
+from infantsim import agents, development
 from infantsim.errors import InfantsimError
 from infantsim.learner import Learner
 from infantsim.models import TabularForwardModel
@@ -52,6 +52,10 @@ SETTINGS = {
     # no schedule here: the protocol is the experience. Every term is always used (Eq. 5
     # and Eq. 9 as written); the stage is measured from what was learned
     **{k: development.MODE_SETTINGS[k] for k in ("development", "prior_odds")},
+    "learner": Setting(agents.DEFAULT, agents.parse_learner,
+                       "who is the infant: bayesian (the toolkit's Learner), random, or another "
+                       "learner (docs/learners.md); another learner babbles by its own policy "
+                       "in either condition and is scored by its predict()"),
 }
 
 MEASURES = (
@@ -134,33 +138,77 @@ def resolve(params: dict) -> dict:
     return params
 
 
+class BabblingBayesian(agents.BayesianLearner):
+    """The babbling infant's Learner behind the learner protocol: random commands
+    (`Learner.babble`) or, under `goal_directed`, the command tried least at this state."""
+
+    def attach(self, learner, choose=None) -> "BabblingBayesian":
+        super().attach(learner)
+        self.choose = choose
+        return self
+
+    def babble(self, observation):
+        return self.learner.babble(self.rng) if self.choose is None else self.choose(observation, self.rng)
+
+
+def predictions(agent, held_out: np.ndarray) -> float:
+    """A learner's share of held-out transitions whose next state it predicts
+    (`predict(observation, action) -> next observation`); NaN without `predict`."""
+    predict = getattr(agent, "predict", None)
+    if predict is None:
+        return float("nan")
+    cache = {}
+    for s, a, _ in held_out.tolist():
+        if (s, a) not in cache:
+            cache[(s, a)] = predict(s, a)
+    return float(np.mean([cache[(s, a)] == s2 for s, a, s2 in held_out.tolist()]))
+
+
+def _new(p: dict, subject: Subject, rng, env: BodyBabblingEnv):
+    """(the protocol's learner, the Bayesian Learner or None): the default is the
+    toolkit's Learner behind `BabblingBayesian`, with the subject's generator."""
+    n_states = p["bins"] ** 2
+    if p["learner"] != agents.DEFAULT:
+        spaces = {"observation": agents.Discrete(n_states), "action": env.action_space("learner"),
+                  "n_goals": 0, "n_states": n_states}
+        return agents.new(p["learner"], NAME, spaces, np.random.default_rng(
+            np.random.SeedSequence(subject.seed, spawn_key=(28,)))), None
+    learner = Learner(n_states, N_COMMANDS, 1, TabularForwardModel(n_states, N_COMMANDS, p["alpha"]),
+                      subject.stage, prior_odds=p.get("prior_odds", 1.0), gate="none")
+    choose = goal_directed(learner) if p["babbling"] == "goal_directed" else None
+    agent = BabblingBayesian().attach(learner, choose)
+    agent.begin(NAME, {}, rng)
+    return agent, learner
+
+
 def run_subject(subject: Subject) -> SubjectResult:
     p = subject.params
     rng = np.random.default_rng(subject.seed)
     env = _env(p)
-    n_states = p["bins"] ** 2
-    learner = Learner(n_states, N_COMMANDS, 1, TabularForwardModel(n_states, N_COMMANDS, p["alpha"]),
-                      subject.stage, prior_odds=p.get("prior_odds", 1.0), gate="none")
+    agent, learner = _new(p, subject, rng, env)
     ref = reference(p["bins"], p["motor_noise"], p["reference_steps"])
     held = _rollout(env, p["held_out"], rng)
-    choose = goal_directed(learner) if p["babbling"] == "goal_directed" else None
     trials, done = [], 0
     env.reset(seed=int(rng.integers(2**63)))
     s = env.body_state()
     while done < p["babbling_steps"]:
         n = min(p["checkpoint"], p["babbling_steps"] - done)
         for _ in range(n):      # one step at a time: goal-directed choices use what was learned
-            a = learner.babble(rng) if choose is None else choose(s, rng)
+            a = agent.babble(s)
+            if learner is None:
+                a = agents.check_action(agent.spec, a, env.action_space("learner"))
             env.step({"instructor": IDLE, "learner": a})
             s2 = env.body_state()
-            learner.learn_forward([s], [a], [s2])
+            agent.felt([s, s2], [a])
             s = s2
         done += n
-        err, acc = evaluate(learner.forward, ref, held)
+        # the Bayesian Learner's model against the truth; another learner by what it predicts
+        err, acc = (evaluate(learner.forward, ref, held) if learner is not None
+                    else (float("nan"), predictions(agent, held)))
         trials.append({"phase": "curve", "babbling_steps": done, "forward_model_error": err,
                        "prediction_accuracy": acc})
     measures = {"forward_model_error": err, "prediction_accuracy": acc}
-    if development.is_experience(p):
+    if development.is_experience(p) and learner is not None:
         measures.update(development.Milestones().record(learner))
     return SubjectResult(measures, trials)
 
@@ -201,4 +249,5 @@ PARADIGM = Paradigm(
     run_subject=run_subject,
     resolve=resolve,
     demo=_demo,
+    internal_measures=("forward_model_error",),     # the Bayesian Learner's model
 )
