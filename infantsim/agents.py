@@ -1,8 +1,9 @@
 """Any agent as the learner (issue 28): the protocol a learner implements, how one is
 named and loaded, and the learners that ship.
 
-A paradigm that supports learners (`Paradigm.learners`, so far the maze) lives the
-experience schedule and sits the test session *through* this protocol: the toolkit's own
+A paradigm that takes a learner (a `learner` setting: so far the maze, object lift and
+body babbling) lives the experience schedule and sits the test session *through* this
+protocol: the toolkit's own
 Bayesian learner (`BayesianLearner`, the default) goes through the same calls as any
 other, so the interface cannot change what the default does. A learner sees what an
 infant would, in the terms of the paradigm's env (`infantsim list learners` and
@@ -440,11 +441,9 @@ def listing() -> list[str]:
 
 def check_action(spec: str, action, space) -> int:
     """An action inside the env's action space, as an int; a one-line error otherwise."""
-    try:
-        a = int(action)
-        ok = float(action) == a and space.contains(a)
-    except (TypeError, ValueError, OverflowError):
-        ok = False
+    ok = isinstance(action, (int, np.integer)) and not isinstance(action, (bool, np.bool_))
+    a = int(action) if ok else None
+    ok = ok and space.contains(a)
     if not ok:
         raise InfantsimError(f"learner {spec!r} returned {action!r}, outside the action space "
                              f"{space}")
@@ -468,7 +467,7 @@ def check_belief(spec: str, p, n_goals: int) -> np.ndarray:
 CALL_SECONDS = 10.0     # ours: a per-call limit far above any shipped learner's (< 10 ms)
 
 
-class _Hung(Exception):
+class _Hung(BaseException):      # not an Exception: a learner's own `except` cannot eat it
     pass
 
 
@@ -478,8 +477,10 @@ def _alarm(signum, frame):
 
 class Guarded:
     """A learner whose every call is watched: an exception it raises, or a call that runs
-    past CALL_SECONDS (where the process can set a timer: Unix, main thread), becomes one
-    line naming the learner and the call (an `InfantsimError`)."""
+    past CALL_SECONDS, becomes one line naming the learner and the call (an
+    `InfantsimError`). The time limit needs a timer the process can set (Unix, the main
+    thread: the local backend's workers, not dask's threads) and Python code to interrupt
+    (a long call inside C code ends when it returns)."""
 
     def __init__(self, learner, spec: str):
         self._learner, self.spec = learner, spec
@@ -498,7 +499,11 @@ class Guarded:
                 before = signal.signal(signal.SIGALRM, _alarm)
                 signal.setitimer(signal.ITIMER_REAL, CALL_SECONDS)
             try:
-                return got(*args, **kwargs)
+                try:
+                    return got(*args, **kwargs)
+                finally:                # disarmed before anything else can run
+                    if timed:
+                        signal.setitimer(signal.ITIMER_REAL, 0)
             except _Hung:
                 raise InfantsimError(f"learner {self.spec!r}: {attr}() ran past the "
                                      f"{CALL_SECONDS:g} s limit of one call") from None
@@ -509,7 +514,6 @@ class Guarded:
                                      f"{type(e).__name__}: {e}") from None
             finally:
                 if timed:
-                    signal.setitimer(signal.ITIMER_REAL, 0)
                     signal.signal(signal.SIGALRM, before)
         return call
 

@@ -379,3 +379,12 @@ def test_a_learner_that_cannot_be_found_or_a_bad_bench_is_one_line(cli, tmp_path
     for key in ("geometry=sideways", "response=later", "shift_rate=-1"):
         refused(cli, "run", "gaze_following", "--set", key, "--out", tmp_path / "g")
     refused(cli, "run", "failed_intent", "--set", "free_play=dream", "--out", tmp_path / "f")
+
+
+def test_a_holdout_without_the_fits_measures_is_one_line_before_any_fit(cli, tmp_path):
+    f, h = tmp_path / "infants.csv", tmp_path / "held.csv"
+    f.write_text(HEADER + "1,standard,3,0.5\n")
+    h.write_text("subject,condition,age_months,imitation_success\n1,standard,3,0.5\n")
+    err = refused(cli, "fit", DATA / "maze_fit.toml", "--data", f, "--free",
+                  "experience.watched_actions=0.25:4", "--no-recovery", "--holdout", h)
+    assert "no measure of the fit" in err

@@ -4,6 +4,7 @@ shipped references, and a misbehaving learner named in one line."""
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -129,3 +130,26 @@ def test_body_babbling_takes_a_learner_scored_by_what_it_predicts():
     r = infants("body_babbling", 3, None, None, learner="random")
     assert r.forward_model_error.isna().all()
     assert r.prediction_accuracy.max() < a[0].prediction_accuracy.min()
+
+
+@pytest.mark.parametrize("kind, says", [("Swallower", r"ran past the 0.2 s limit"),
+                                        ("Texter", "outside the action space")])
+def test_a_learner_cannot_swallow_its_time_limit_nor_answer_in_text(monkeypatch, kind, says):
+    monkeypatch.setattr(agents, "CALL_SECONDS", 0.2)
+    with pytest.raises(InfantsimError, match=says):
+        registry.get("maze_world").run_subject(_subject(f"{BAD}:{kind}"))
+    sp = __import__("gymnasium").spaces.Discrete(5)
+    for bad in (True, "1", 2.0, None):
+        with pytest.raises(InfantsimError):
+            agents.check_action("x", bad, sp)
+    assert agents.check_action("x", np.int64(2), sp) == 2
+
+
+def test_bench_with_nothing_to_score_still_writes_its_leaderboard(tmp_path):
+    import subprocess
+    r = subprocess.run([str(BIN), "bench", "--quick", "--learner", "inverse_planning",
+                        "--paradigm", "object_lift", "gaze_following", "--workers", "2",
+                        "--out", str(tmp_path / "b")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    md = (tmp_path / "b" / "leaderboard.md").read_text()
+    assert "not applicable" in md and "runs only the toolkit's own learner" in md

@@ -147,7 +147,10 @@ def markdown(t: dict, header: str) -> str:
         notes = block[block.get("note", "").astype(str) != ""] if "note" in block else block.iloc[:0]
         for r in notes.itertuples():
             out.append(f"- {r.learner or 'every learner'}: {r.note}")
-        scored = block[block["measure"].notna()] if "measure" in block else block.iloc[:0]
+        scored = block[block["measure"].notna()] if "measure" in block.columns else None
+        if scored is None or scored.empty:
+            out.append("")
+            continue
         for m, mb in scored.groupby("measure", sort=False):
             ages = sorted(mb.age_months.unique())
             out.append(f"\n{m}, mean [95% bootstrap CI] by age (months):\n")
@@ -165,9 +168,6 @@ def markdown(t: dict, header: str) -> str:
             for r in g.itertuples():
                 out.append(f"| {r.learner} | {r.measure} | {r.minus_bayesian:+.2f} "
                            f"[{r.ci_low:+.2f}, {r.ci_high:+.2f}] |")
-        if scored.empty:
-            out.append("")
-            continue
         e = t["effects"]
         e = e[e.paradigm == name]
         out.append("\nPublished effects: " + ("none carried by this paradigm" if e.empty else ""))
@@ -181,7 +181,7 @@ def plot(t: dict, path: Path) -> None:
     """leaderboard.png: each learner's mean per measure (pooled over ages) with its CI."""
     from infantsim.analysis import style
     lb = t["leaderboard"]
-    lb = lb[lb["measure"].notna()] if "measure" in lb else lb.iloc[:0]
+    lb = lb[lb["measure"].notna()] if "measure" in lb.columns else lb.iloc[:0].assign(measure=[], paradigm=[])
     keys = list(dict.fromkeys(zip(lb.paradigm, lb.measure)))
     fig, axes = style.figure(1, max(1, len(keys)), figsize=(3.6 * max(1, len(keys)), 3.4), squeeze=False)
     for ax, (name, m) in zip(axes[0], keys):

@@ -1187,10 +1187,14 @@ def cmd_compare(args) -> int:
     return 0
 
 
-def _read_holdout(args, manifest, ages):
+def _read_holdout(args, manifest, ages, measures):
     """`fit --holdout`: the held-out infants, read as --data is read (before the fit, so a
-    bad file is refused before any work or output)."""
-    return _read_data(argparse.Namespace(**{**vars(args), "data": args.holdout}), manifest, ages)
+    bad file is refused before any work or output), holding at least one fitted measure."""
+    held = _read_data(argparse.Namespace(**{**vars(args), "data": args.holdout}), manifest, ages)
+    if not set(measures) & set(held.infants.columns):
+        raise InfantsimError(f"--holdout {args.holdout}: no measure of the fit ({', '.join(measures)}) "
+                             "is in it; map its columns with --map, as for --data")
+    return held
 
 
 def _holdout(args, held, s, sim, measures, res) -> dict:
@@ -1254,13 +1258,13 @@ def cmd_fit(args) -> int:
         from .parts import check_writable
         check_writable(out)
     got = _read_data(args, manifest, s["ages"] or list(p.default_ages))
-    held_in = (_read_holdout(args, manifest, s["ages"] or list(p.default_ages))
+    data = got.infants.drop(columns=["age_observed", "trials"], errors="ignore")
+    measures = [m for m in p.measures if m in data.columns]
+    held_in = (_read_holdout(args, manifest, s["ages"] or list(p.default_ages), measures)
                if args.holdout else None)     # read before any line is printed or fit
     print(got.text(), file=sys.stderr)
     if held_in is not None:
         print("holdout " + held_in.text(), file=sys.stderr)
-    data = got.infants.drop(columns=["age_observed", "trials"], errors="ignore")
-    measures = [m for m in p.measures if m in data.columns]
     sim = study_simulator(s, args.workers)
     res = fitting.fit(s, sim, data, measures, free, grid=args.grid)
     for k, v in res["estimate"].items():

@@ -151,16 +151,21 @@ class BabblingBayesian(agents.BayesianLearner):
         return self.learner.babble(self.rng) if self.choose is None else self.choose(observation, self.rng)
 
 
-def predictions(agent, held_out: np.ndarray) -> float:
+def predictions(agent, held_out: np.ndarray, n_states: int) -> float:
     """A learner's share of held-out transitions whose next state it predicts
     (`predict(observation, action) -> next observation`); NaN without `predict`."""
     predict = getattr(agent, "predict", None)
     if predict is None:
         return float("nan")
-    cache = {}
+    cache, space = {}, agents.Discrete(n_states)
     for s, a, _ in held_out.tolist():
         if (s, a) not in cache:
-            cache[(s, a)] = predict(s, a)
+            guess = predict(s, a)
+            try:
+                cache[(s, a)] = agents.check_action(agent.spec, guess, space)
+            except InfantsimError:
+                raise InfantsimError(f"learner {agent.spec!r}: predict() must return a state "
+                                     f"(a whole number), got {guess!r}") from None
     return float(np.mean([cache[(s, a)] == s2 for s, a, s2 in held_out.tolist()]))
 
 
@@ -204,7 +209,7 @@ def run_subject(subject: Subject) -> SubjectResult:
         done += n
         # the Bayesian Learner's model against the truth; another learner by what it predicts
         err, acc = (evaluate(learner.forward, ref, held) if learner is not None
-                    else (float("nan"), predictions(agent, held)))
+                    else (float("nan"), predictions(agent, held, p["bins"] ** 2)))
         trials.append({"phase": "curve", "babbling_steps": done, "forward_model_error": err,
                        "prediction_accuracy": acc})
     measures = {"forward_model_error": err, "prediction_accuracy": acc}

@@ -30,7 +30,8 @@ SETTINGS = {
     "counterbalance": ("published", "the five toys in counterbalanced order (Meltzoff 1995)"),
     "free_play": ("ours", "handle: the toolkit's earlier free play; reproduce is issue 27's "
                   "variant (Piaget's secondary circular reactions), set before any result; "
-                  "habit was added after reproduce was seen not to lift the baseline"),
+                  "habit was added after reproduce was seen not to lift the baseline, and is "
+                  "in effect a fixed 0.5 (its own play's fair coin)", True),
 }
 
 

@@ -561,11 +561,13 @@ def play(env: FailedIntentEnv, toy: str, p: dict, rng, learner: Learner | None =
 
     `free_play=habit` (a second variant, designed after `reproduce` was seen not to lift
     the baseline; weigh it so): the same, with the probability that it chose to put a
-    part at its site in its own play (a habit of play, whatever the play produced).
+    part at its site in its own play. Its own play chooses that on a fair coin
+    (`live`), so in effect this is a seeking probability of about 0.5, not a learned
+    one.
 
     Without object play it has neither produced nor chosen anything, and only handles."""
     share = own_play_share(own, p.get("free_play")) if own is not None else None
-    if share is not None and rng.random() < share:
+    if share and rng.random() < share:         # no draw at 0: handling as under handle
         return {**try_and_correct(env, toy, copy.deepcopy(learner), TARGET_GOAL, p, rng),
                 "own_goal": True}
     t = 2.0

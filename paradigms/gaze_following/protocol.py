@@ -340,7 +340,12 @@ def perceive_and_look(img, learner: Learner, colour_prior: SparseHistogram, sigm
         img = cv2.GaussianBlur(img, (0, 0), sigma)
     face = find_face(img)
     objects = find_objects(img)
-    if face is None or not objects:
+    if face is None or not objects:      # nothing to follow: a look at random, if any
+        if p["response"] == "hazard" and objects:
+            latency = shift_latency(np.full(len(objects), 1.0 / len(objects)), p, rng)
+            if not math.isfinite(latency):
+                return -1, latency, "", float("nan"), None, objects
+            return int(rng.integers(len(objects))), latency, "", float("nan"), None, objects
         return int(rng.integers(max(1, len(objects)))), math.nan, "", float("nan"), None, objects
     cue = eye_cue(img, face)
     w = p_follow(learner, CUES.index(cue))
@@ -355,7 +360,9 @@ def perceive_and_look(img, learner: Learner, colour_prior: SparseHistogram, sigm
     if L is not None and n > 1:
         h = head_points(L, face, objects, where)
         post = post * (w * h + (1.0 - w) * (1.0 - h) / (n - 1))
-        if w > 1.0 / n:                     # learn what this instructor attends to
+        # learn what this instructor attends to (a learned turn that points at no one
+        # object more than another says nothing of her)
+        if w > 1.0 / n and (where is None or (h >= h.max() - 1e-12).sum() == 1):
             colour_prior.add(0, feature(objects[int(np.argmax(h))]))
     post = post / post.sum()
     latency = shift_latency(post, p, rng) if p["response"] == "hazard" else math.nan
@@ -398,7 +405,7 @@ def run_subject(subject: Subject) -> SubjectResult:
         if pose is not None:
             errors.append(max(abs(pose[0] - env.face.pan), abs(pose[1] - env.face.tilt)))
         trials.append({"trial": k + 1, "target": target + 1, "look": scene_look + 1, "correct": hit,
-                       "shift": look >= 0, "latency_s": latency,
+                       "shift": look >= 0, "latency_s": latency if look >= 0 else np.nan,
                        "eyes_seen": cue, "p_follow": w, "objects_seen": len(objects),
                        "pan_true": env.face.pan, "pan_estimated": pose[0] if pose else np.nan})
     shifts = [t["latency_s"] for t in trials if t["shift"]]

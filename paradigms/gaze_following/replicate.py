@@ -82,7 +82,8 @@ def demo(out: Path, seed: int = 0) -> None:
         t = env.objects[target]
         cv2.drawMarker(img, (t.x, t.y - t.size - 12), (220, 40, 40), cv2.MARKER_TRIANGLE_DOWN, 14, 2)
         seen = ("no shift" if look < 0 else
-                f"{'target' if order[look] == target else 'distractor'} after {latency:.1f} s")
+                ("target" if order[look] == target else "distractor")
+                + (f" after {latency:.1f} s" if np.isfinite(latency) else ""))
         cap = f"eyes seen {cue}, P(follow) {w:.2f}: {seen}"
         cv2.putText(img, cap, (6, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.42, (0, 0, 0), 1)
         frames += [Image.fromarray(img)] * 4

@@ -12,3 +12,17 @@ class Outside(Raiser):
     def babble(self, obs): return 7
 class Hang(Raiser):
     def babble(self, obs): time.sleep(100)
+
+
+class Swallower(Raiser):
+    """Hangs, and catches every Exception on the way: the time limit must still end it."""
+    def babble(self, obs):
+        while True:
+            try:
+                time.sleep(100)
+            except Exception:
+                pass
+
+
+class Texter(Raiser):
+    def babble(self, obs): return "1"
