@@ -125,7 +125,7 @@ class CloningLearner(RandomLearner):
     name, version = "cloning", "1"
     about = ("behavioural cloning: the adults' most frequent action per observation and goal; "
              "no forward model, no intent")
-    ALPHA = 0.1
+    ALPHA = 0.1          # ours, set before any result (the maze Learner's alpha_prior)
 
     def begin(self, paradigm, spaces, rng):
         super().begin(paradigm, spaces, rng)
@@ -207,7 +207,7 @@ class QLearner(RandomLearner):
 
     name, version = "qlearning", "1"
     about = "tabular Q-learning from the paradigm's reward at the test; learns nothing by watching"
-    RATE, DISCOUNT, EPSILON = 0.5, 0.95, 0.1
+    RATE, DISCOUNT, EPSILON = 0.5, 0.95, 0.1      # ours, set before any result (docstring)
 
     def begin(self, paradigm, spaces, rng):
         super().begin(paradigm, spaces, rng)
@@ -245,7 +245,7 @@ class InversePlanningLearner(RandomLearner):
 
     name, version = "inverse_planning", "1"
     about = "Bayesian inverse planning (BST 2009) on what it learned; grid worlds (the maze)"
-    ALPHA, BETA = 0.1, 2.0
+    ALPHA, BETA = 0.1, 2.0     # ours (the maze's alpha_forward) and BST 2009's best fit
 
     def begin(self, paradigm, spaces, rng):
         super().begin(paradigm, spaces, rng)
@@ -518,8 +518,10 @@ class Guarded:
         return call
 
 
-def new(spec: str, paradigm: str, spaces: dict, rng: np.random.Generator) -> Guarded:
-    """A learner built from its name, guarded, and born into a paradigm."""
+def new(spec: str, paradigm: str, spaces: dict, seed: int) -> Guarded:
+    """A learner built from its name, guarded, and born into a paradigm with its own
+    generator, a child of the subject's seed (so its draws leave the world's alone)."""
+    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(28,)))
     cls = load(spec)
     try:
         learner = cls()

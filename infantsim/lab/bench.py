@@ -34,7 +34,7 @@ from . import registry
 from .runner import batch
 
 BOOTSTRAP = 2000     # ours, set before any result (as the report's bootstrap intervals)
-QUICK_N = 4
+QUICK_N = 4          # ours, for tests: the smallest cell with a bootstrap spread; no result read
 
 
 def _boot_mean(x: np.ndarray, rng) -> tuple[float, float, float]:

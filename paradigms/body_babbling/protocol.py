@@ -176,8 +176,7 @@ def _new(p: dict, subject: Subject, rng, env: BodyBabblingEnv):
     if p["learner"] != agents.DEFAULT:
         spaces = {"observation": agents.Discrete(n_states), "action": env.action_space("learner"),
                   "n_goals": 0, "n_states": n_states}
-        return agents.new(p["learner"], NAME, spaces, np.random.default_rng(
-            np.random.SeedSequence(subject.seed, spawn_key=(28,)))), None
+        return agents.new(p["learner"], NAME, spaces, subject.seed), None
     learner = Learner(n_states, N_COMMANDS, 1, TabularForwardModel(n_states, N_COMMANDS, p["alpha"]),
                       subject.stage, prior_odds=p.get("prior_odds", 1.0), gate="none")
     choose = goal_directed(learner) if p["babbling"] == "goal_directed" else None

@@ -495,8 +495,7 @@ def new_agent(p: dict, subject: Subject):
               "grid": {"width": layout.width, "height": layout.height,
                        "free": np.asarray(layout.free, bool),
                        "effects": GridBody.EFFECTS}}
-    return agents.new(p["learner"], NAME, spaces,
-                      np.random.default_rng(np.random.SeedSequence(subject.seed, spawn_key=(28,))))
+    return agents.new(p["learner"], NAME, spaces, subject.seed)
 
 
 @functools.lru_cache(maxsize=32)

@@ -294,8 +294,7 @@ def new_agent(p: dict, subject: Subject):
     spaces = {"observation": agents.Discrete(N_BOX_STATES), "action": agents.Discrete(p["max_actions"]),
               "n_goals": 1, "n_states": N_BOX_STATES, "goal_state": GOAL_STATE,
               "repertoire": "watched"}
-    return agents.new(p["learner"], NAME, spaces,
-                      np.random.default_rng(np.random.SeedSequence(subject.seed, spawn_key=(28,))))
+    return agents.new(p["learner"], NAME, spaces, subject.seed)
 
 
 def run_subject(subject: Subject) -> SubjectResult:
