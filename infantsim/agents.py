@@ -118,9 +118,11 @@ class RandomLearner:
 class CloningLearner(RandomLearner):
     """Behavioural cloning of the instructor: counts of the actions it saw adults take in
     each observation towards each goal, P(a | s, g) (a pseudocount of 0.1 per action,
-    ours), and at the test the most frequent one (ties at random). No forward model, so
-    it cannot use what its own babbling did; no goal inference; where the adult's actions
-    are not seen it learns nothing."""
+    ours), and at the test the most frequent one (ties at random). A trajectory watched
+    with no goal seen counts under "no goal" (None), which is what it copies at a test
+    that names no goal (`begin_trial(None)`: the failed-intent demonstrations). No
+    forward model, so it cannot use what its own babbling did; no goal inference; where
+    the adult's actions are not seen it learns nothing."""
 
     name, version = "cloning", "1"
     about = ("behavioural cloning: the adults' most frequent action per observation and goal; "
@@ -134,7 +136,7 @@ class CloningLearner(RandomLearner):
 
     def watch(self, observations, actions, goal):
         super().watch(observations, actions, goal)
-        if actions is None or goal is None:
+        if actions is None:
             return
         for s, a in zip(observations, actions):
             c = self.counts.setdefault((s, goal), np.zeros(self.space.n))

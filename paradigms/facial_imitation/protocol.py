@@ -49,7 +49,7 @@ from collections import Counter
 
 import numpy as np
 
-from infantsim import development
+from infantsim import agents, development
 from infantsim.histogram import SparseHistogram
 from infantsim.learner import Learner
 from infantsim.models import TabularForwardModel
@@ -85,6 +85,10 @@ SETTINGS = {
     "sees_own_hand": Setting(0.5, parse_float(0.0, 1.0), "P(after birth, a finger movement of its "
                              "own is also seen) (ours)"),
     **development.SETTINGS,
+    "learner": Setting(agents.DEFAULT, agents.parse_learner,
+                       "who is the neonate: bayesian (the toolkit's Learner) or another learner "
+                       "(docs/learners.md), which lives the same schedule through the protocol "
+                       "and makes every response-period gesture by its own policy"),
 }
 
 MEASURES = tuple(
@@ -238,8 +242,115 @@ def respond(env, learner: Learner, p: dict, target: int, seen: int, rng, record)
     return produced
 
 
+def new_agent(p: dict, subject: Subject, env: FacialImitationEnv):
+    """The learner named by `learner` (None: the Bayesian Learner). Its observations are
+    (the adult's expression as read from the image, its own face as felt), gestures
+    indexed like `GESTURES` (0 neutral); its actions the env's `Discrete(5)` commands."""
+    if p["learner"] == agents.DEFAULT:
+        return None
+    from gymnasium import spaces as gym
+    n = len(GESTURES)
+    return agents.new(p["learner"], NAME, {"observation": gym.MultiDiscrete([n, n]),
+                                           "action": env.action_space("learner"),
+                                           "n_goals": 0, "n_states": n * n}, subject.seed)
+
+
+def _gesture(env: FacialImitationEnv, agent, command) -> int:
+    """A command of the learner's through the env (the adult holding still): what its face made."""
+    a = agents.check_action(agent.spec, command, env.action_space("learner"))
+    obs, *_ = env.step({"instructor": None, "learner": a})
+    return int(obs["learner"]["proprioception"])
+
+
+def live_agent(p: dict, age: float, env: FacialImitationEnv, agent, rng) -> dict:
+    """Another learner's life, the schedule of `live` through the protocol: each babble is
+    one command from a neutral face, `felt([(0, 0), (seen, made)], [a])` (seen: its own
+    finger movement, after birth with probability `sees_own_hand`); each face-to-face
+    exchange is a babble, felt, then the adult's expression seen right after it
+    (`watch([(0, made), (seen, 0)], None, None)`: her commands are not seen), an imitation
+    of what its face made with probability `imitated_share`."""
+    n, pairs = len(GESTURES), Counter()
+    for month_end, got in development.schedule_of(p).lifetime(age, rng):
+        born = month_end > 0.0
+        for _ in range(got["babbling"]):
+            a = agent.babble((0, 0))
+            made = _gesture(env, agent, a)
+            seen = FINGERS if born and made == FINGERS and rng.random() < p["sees_own_hand"] else 0
+            agent.felt([(0, 0), (seen, made)], [int(a)])
+            _gesture(env, agent, 0)                                  # the face relaxes
+        for _ in range(got["watched_actions"] if born else 0):
+            a = agent.babble((0, 0))
+            made = _gesture(env, agent, a)
+            agent.felt([(0, 0), (0, made)], [int(a)])
+            shown = made if made and rng.random() < p["imitated_share"] else int(rng.integers(1, n))
+            seen = seen_gesture(env, shown)
+            agent.watch([(0, made), (seen, 0)], None, None)
+            pairs["imitated" if shown == made else "not imitated"] += 1
+    return {f"pairs_{k.replace(' ', '_')}": float(v) for k, v in pairs.items()}
+
+
+def respond_agent(env, agent, p: dict, frames: list[int]) -> list[int]:
+    """Another learner's response period: it has watched the model (`watch` of the
+    expressions read frame by frame, her commands unseen), and then, the adult holding a
+    neutral face, makes every step's command itself (`begin_trial(None)`: it is not told
+    what to do; `act((0, its face))`). The gestures its face made, each step."""
+    agent.watch([(g, 0) for g in frames], None, None)
+    agent.begin_trial(None)
+    produced, made = [], 0
+    for _ in range(p["response_steps"]):
+        a = agent.act((0, made))
+        made = _gesture(env, agent, a)
+        produced.append(made)
+    return produced
+
+
+def run_agent(subject: Subject) -> SubjectResult:
+    """The within-subject test with another learner as the neonate (`new_agent`): the same
+    schedule, gestures, order and coder; what it does in each response period is its own."""
+    p = subject.params
+    rng = np.random.default_rng(subject.seed)
+    env = FacialImitationEnv(motor_precision=p["motor_precision"], max_cycles=10**9)
+    agent = new_agent(p, subject, env)
+    env.reset(seed=int(rng.integers(2**63)))
+    lived = live_agent(p, subject.age_months, env, agent, rng)
+    env.reset(seed=int(rng.integers(2**63)))
+    coder = Coder(p, rng)
+    freq, trials = {}, [{"phase": "life", **lived}]
+    for period, model in enumerate(counterbalanced(MODELLED, p["counterbalance"], subject.position)):
+        frames = []
+        for _ in range(p["model_steps"]):
+            obs, *_ = env.step({"instructor": GESTURES.index(model), "learner": 0})
+            face = find_face(obs["learner"]["image"])
+            frames.append(GESTURES.index(recognise_gesture(obs["learner"]["image"], face))
+                          if face is not None else 0)
+        env.step({"instructor": 0, "learner": 0})
+        produced = respond_agent(env, agent, p, frames)
+        coded = coder.score(produced)
+        for g in MODELLED:
+            freq[f"freq_{CODES[g]}_after_{CODES[model]}"] = float(coded[GESTURES.index(g)])
+        trials.append({"phase": "period", "period": period + 1, "model": CODES[model],
+                       "target_seen": GESTURES[Counter(frames).most_common(1)[0][0]],
+                       "gestures_made": sum(1 for g in produced if g)})
+    # the correspondence is the Bayesian Learner's own: another learner's is not read
+    return SubjectResult({**contrasts(freq), "correspondence_diagonal": float("nan")}, trials)
+
+
+def contrasts(freq: dict) -> dict:
+    """The coded frequencies with each gesture's matching contrast and their mean."""
+    m = dict(freq)
+    for g in MODELLED:
+        c = CODES[g]
+        own = freq[f"freq_{c}_after_{c}"]
+        others = [freq[f"freq_{c}_after_{CODES[o]}"] for o in MODELLED if o != g]
+        m[f"contrast_{c}"] = own - float(np.mean(others))
+    m["matching_contrast"] = float(np.mean([m[f"contrast_{CODES[g]}"] for g in MODELLED]))
+    return m
+
+
 def run_subject(subject: Subject) -> SubjectResult:
     p = subject.params
+    if p["learner"] != agents.DEFAULT:
+        return run_agent(subject)
     rng = np.random.default_rng(subject.seed)
     n = len(GESTURES)
     env = FacialImitationEnv(motor_precision=p["motor_precision"], max_cycles=10**9)
@@ -271,13 +382,7 @@ def run_subject(subject: Subject) -> SubjectResult:
         trials.append({"phase": "period", "period": period + 1, "model": CODES[model],
                        "target_seen": GESTURES[seen], "felt_target": GESTURES[target],
                        "gestures_made": sum(1 for g in produced if g)})
-    m = dict(freq)
-    for g in MODELLED:
-        c = CODES[g]
-        own = freq[f"freq_{c}_after_{c}"]
-        others = [freq[f"freq_{c}_after_{CODES[o]}"] for o in MODELLED if o != g]
-        m[f"contrast_{c}"] = own - float(np.mean(others))
-    m["matching_contrast"] = float(np.mean([m[f"contrast_{CODES[g]}"] for g in MODELLED]))
+    m = contrasts(freq)
     m["correspondence_diagonal"] = float(np.mean([corr.prob(g, g) for g in range(1, n)]))
     if development.is_experience(p):
         m.update(development.Milestones().record(learner))
@@ -322,4 +427,5 @@ PARADIGM = Paradigm(
     design=DESIGN,
     run_subject=run_subject,
     demo=_demo,
+    internal_measures=("correspondence_diagonal",),     # the Bayesian Learner's correspondence
 )

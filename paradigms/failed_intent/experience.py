@@ -417,13 +417,35 @@ def try_and_correct(env: FailedIntentEnv, toy, learner: Learner, goal: int, p: d
     command with its own models (`command_for`: towards the target, Eq. 9 over a plan of
     how its commands reach the part at its site, made at the start, every REPLAN commands
     and after each failed attempt; for handling, Eq. 5 as `Learner.act`); the command
-    moves its hand in the physics (`command`, 4 control frames), and it perceives where
-    that got it. Nothing is replayed: when an attempt fails (the hand closes on nothing,
-    the part slips or is let go of away from its site) it plans again from the state it
-    now sees, until the target act (the env's reward) or the end of `period`. Its forward model learns from
-    every command it gives (`learn`), in play and at the test, as the object-lift robot
-    learns P_r from its own tries: a command that does not do what it predicted is
-    chosen less.
+    moves its hand in the physics (`own_commands`), and it perceives where that got it.
+    Nothing is replayed: when an attempt fails (the hand closes on nothing, the part
+    slips or is let go of away from its site) it plans again from the state it now sees,
+    until the target act (the env's reward) or the end of `period`. Its forward model
+    learns from every command it gives (`learn`), in play and at the test, as the
+    object-lift robot learns P_r from its own tries: a command that does not do what it
+    predicted is chosen less."""
+    learner.begin_episode()
+    plan = {"plan": None, "at": None}
+
+    def choose(k: int, s: int) -> int:
+        if goal == TARGET_GOAL and (plan["at"] is None or k - plan["at"] >= REPLAN):
+            plan["plan"], plan["at"] = learner.forward.reach(AT_SITE, HORIZON), k
+        return command_for(learner, s, goal, plan["plan"], rng)
+
+    def after(s: int, a: int, s2: int, failed: bool, done: bool) -> None:
+        if failed:
+            plan["at"] = None               # the attempt before failed: plan again
+        if learn:                  # what its command did, as the object-lift robot's P_r
+            learner.learn_forward([s], [a], [s2], stream=False)
+    return own_commands(env, toy, choose, after, p, rng, period, film)
+
+
+def own_commands(env: FailedIntentEnv, toy, choose, after, p: dict, rng, period: float,
+                 film: list | None = None) -> dict:
+    """The infant's own commands on its copy of `toy`, through the env: every 0.1 s
+    `choose(k, s)` gives a command at the state s it perceives, the command moves its hand
+    in the physics (`command`, 4 control frames), and `after(s, a, s', failed, done)`
+    hears where that got it, until the target act (the env's reward) or `period` ends.
 
     An attempt begins when the hand takes hold of the part (or holds it from the start),
     or closes on nothing (a miss); it fails unless the target act follows it. Returns
@@ -432,15 +454,10 @@ def try_and_correct(env: FailedIntentEnv, toy, learner: Learner, goal: int, p: d
     site = env.scenes["learner"].part_site
     view = obs["learner"][:5]
     s = int(state_codes(*view, site))
-    learner.begin_episode()
     closed, holding = False, bool(view[4] > 0.5)
-    attempts, done, latency = int(holding), False, float("nan")
-    states, actions = [s], []
-    plan, planned_at = None, None
+    attempts, done, latency, n = int(holding), False, float("nan"), 0
     for k in range(int(round(period * 10))):
-        if goal == TARGET_GOAL and (planned_at is None or k - planned_at >= REPLAN):
-            plan, planned_at = learner.forward.reach(AT_SITE, HORIZON), k
-        a = command_for(learner, s, goal, plan, rng)
+        a = choose(k, s)
         opens = a == GRASP and not closed
         closed = (closed or a == GRASP) and a != RELEASE
         x0, y0 = float(view[0]), float(view[1])
@@ -454,21 +471,19 @@ def try_and_correct(env: FailedIntentEnv, toy, learner: Learner, goal: int, p: d
             if reward["learner"] > 0 and not done:
                 done, latency = True, (k * FRAMES_PER_STEP + i) / FPS
         view = obs["learner"][:5]
-        s = int(state_codes(*view, site))
-        states.append(s)
-        actions.append(a)
+        s2 = int(state_codes(*view, site))
+        n += 1
         held = bool(view[4] > 0.5)
         new = (held and not holding) or (opens and not held)
-        if new and attempts:
-            planned_at = None               # the attempt before failed: plan again
+        failed = bool(new and attempts)
         attempts += new
         holding = held
-        if learn:                  # what its command did, as the object-lift robot's P_r
-            learner.learn_forward(states[-2:-1], [a], [s], stream=False)
+        after(s, a, s2, failed, done)
+        s = s2
         if done:
             break
     return {"done": done, "latency": latency, "attempts": attempts,
-            "failed_attempts": attempts - int(done and attempts > 0), "commands": len(actions)}
+            "failed_attempts": attempts - int(done and attempts > 0), "commands": n}
 
 
 def live(p: dict, age: float, rng, stage=None

@@ -16,7 +16,7 @@ test toys themselves, and the stage rule and the Like-Me label rule decide.
 
 from __future__ import annotations
 
-from infantsim import development
+from infantsim import agents, development
 from infantsim.errors import InfantsimError
 from infantsim.protocol import (Contrast, Design, Measure, Paradigm, Published,
                                 Setting, Subject, SubjectResult, counterbalance_setting, parse_choice,
@@ -25,6 +25,7 @@ from infantsim.protocol import (Contrast, Design, Measure, Paradigm, Published,
 from .acts import THRESHOLDS, sweep_measure
 from .experience import run_experience
 from .maturation import run_maturation
+from .other_learner import run_agent
 from .toys import TOYS
 
 NAME = __package__.rpartition(".")[2]     # a paradigm is named by its folder
@@ -66,6 +67,10 @@ SETTINGS = {
                          "issue 27's variants"),
     "counterbalance": counterbalance_setting("the five test toys"),
     **development.SETTINGS,
+    "learner": Setting(agents.DEFAULT, agents.parse_learner,
+                       "who is the infant (shared protocol): bayesian (the toolkit's Learner) or "
+                       "another learner (docs/learners.md), which lives the same months through "
+                       "the protocol and gives every command of its response itself"),
 }
 # settings of one protocol only (None: not set), and their defaults
 FAMILIARISATION_ONLY = {"familiar_acts": 8, "play_target_rate": 0.07, "own_tries": 2}
@@ -84,6 +89,9 @@ def resolve(params: dict) -> dict:
                              "protocol; add --set development=maturation, or drop it")
     mine, other = ((FAMILIARISATION_ONLY, SHARED_ONLY) if familiarisation(p)
                    else (SHARED_ONLY, FAMILIARISATION_ONLY))
+    if familiarisation(p) and p["learner"] != agents.DEFAULT:
+        raise InfantsimError("--set protocol=familiarisation is the maturation account's own "
+                             "rules; another learner lives the shared protocol: drop one")
     wrong = [k for k in other if p[k] is not None]
     if wrong:
         proto = "familiarisation" if other is FAMILIARISATION_ONLY else "shared"
@@ -132,6 +140,8 @@ DESIGN = Design(
 def run_subject(subject: Subject) -> SubjectResult:
     if familiarisation(subject.params):
         return run_maturation(subject)
+    if subject.params["learner"] != agents.DEFAULT:
+        return run_agent(subject)
     return run_experience(subject)       # both accounts: the stage gates under maturation
 
 
@@ -153,4 +163,6 @@ PARADIGM = Paradigm(
     run_subject=run_subject,
     resolve=resolve,
     demo="infantsim.paradigms.failed_intent.replicate:demo",
+    # the Bayesian infant's threshold sweep (its P(target goal) at other thresholds)
+    internal_measures=tuple(sweep_measure(t) for t in THRESHOLDS),
 )

@@ -81,7 +81,7 @@ import math
 import cv2
 import numpy as np
 
-from infantsim import development
+from infantsim import agents, development
 from infantsim.errors import InfantsimError
 from infantsim.histogram import SparseHistogram
 from infantsim.learner import Learner
@@ -159,6 +159,11 @@ SETTINGS = {
                                "KIND:N: N episodes before the test wearing KIND (blindfold_opaque, "
                                "blindfold_see_through or headband), or none"),
     **development.SETTINGS,
+    "learner": Setting(agents.DEFAULT, agents.parse_learner,
+                       "who is the infant: bayesian (the toolkit's Learner) or another learner "
+                       "(docs/learners.md), which lives the same head turns and own play "
+                       "through the protocol and makes each first look by its own policy "
+                       "(with geometry=given and response=immediate only)"),
 }
 
 MEASURES = (
@@ -212,6 +217,12 @@ def resolve(params: dict) -> dict:
     for a, b in (("closed_turn_share", "covered_turn_share"), ("self_closed_share", "self_covered_share")):
         if params[a] + params[b] > 1.0:
             raise InfantsimError(f"--set {a} and {b} add up to more than 1; lower one of them")
+    if params["learner"] != agents.DEFAULT:
+        for key, own in (("geometry", "given"), ("response", "immediate"), ("look", "sample")):
+            if params[key] != own:
+                raise InfantsimError(f"--set {key}={params[key]} shapes the Bayesian infant's own "
+                                     f"looks; another learner (learner={params['learner']}) looks "
+                                     f"by its own policy: drop one of them")
     return params
 
 
@@ -372,8 +383,117 @@ def perceive_and_look(img, learner: Learner, colour_prior: SparseHistogram, sigm
     return choice, latency, cue, w, pose, objects
 
 
+def new_agent(p: dict, subject: Subject):
+    """The learner named by `learner` (None: the Bayesian Learner). An observation is (the
+    eyes seen, `CUES`; the object the head turn points at, in the objects seen left to
+    right, or n_objects for none), as the toolkit's perception reads them; an action is a
+    look at one of the objects seen (`Discrete(n_objects)`)."""
+    if p["learner"] == agents.DEFAULT:
+        return None
+    from gymnasium import spaces as gym
+    n = p["n_objects"]
+    return agents.new(p["learner"], NAME, {"observation": gym.MultiDiscrete([len(CUES), n + 1]),
+                                           "action": agents.Discrete(n), "n_goals": 1,
+                                           "n_states": len(CUES) * (n + 1)}, subject.seed)
+
+
+def _turns(agent, eyes, sees, n: int, rng, watched: bool) -> None:
+    """Head turns through the protocol: she (or, `watched` False, the infant itself) turns
+    to a thing and acts on it, or, not seeing, on any at random; (eyes, turned) then what
+    was acted on, as `watch(..., goal 0)` or, for its own acts, `felt`."""
+    outcome = np.where(sees | (rng.random(len(eyes)) < 1.0 / n), ON_TURNED, ELSEWHERE)
+    turned = rng.integers(n, size=len(eyes))
+    acted = np.where(outcome == ON_TURNED, turned, (turned + rng.integers(1, n, size=len(eyes))) % n)
+    for e, t, a in zip(eyes.tolist(), turned.tolist(), acted.tolist()):
+        if watched:
+            agent.watch([(e, t), (e, a)], [a], 0)
+        else:
+            agent.felt([(e, t), (e, a)], [a])
+
+
+def live_agent(p: dict, age: float, agent, rng, seed: int) -> None:
+    """Another learner's life, `live`'s schedule through the protocol: the everyday head
+    turns it watches, and its own object play with its eyes shut or covered (`felt`: it
+    turned to one thing, and its hand found one by chance); then any self-experience."""
+    n = p["n_objects"]
+    for month_end, got in development.schedule_of(p).lifetime(age, rng):
+        k = got["watched_goals"]
+        if k:
+            eyes = _eyes(rng.random(k), p["closed_turn_share"], p["covered_turn_share"], OPEN)
+            _turns(agent, eyes, eyes == OPEN, n, rng, True)
+        k = got["object_play"]
+        if k and (p["self_closed_share"] or p["self_covered_share"]):
+            own = _eyes(rng.random(k), p["self_closed_share"], p["self_covered_share"], -1)
+            own = own[own >= 0]
+            if own.size:
+                _turns(agent, own, np.zeros(own.size, bool), n, rng, False)
+    if p["self_experience"] != "none":
+        kind, k = p["self_experience"].split(":")
+        looks, sees = SELF[kind]
+        # its own stream, as the Bayesian infant's (`self_experience`)
+        _turns(agent, np.full(int(k), looks), np.full(int(k), sees), n,
+               np.random.default_rng([seed, 1]), False)
+
+
+def seen_turn(img, sigma: float, n: int, rng) -> tuple[tuple[int, int], list]:
+    """What another learner is given of a trial's image: (the eyes seen, the object the
+    head points at, h(o)'s best, in the objects seen left to right; n_objects: no face or
+    no pose), through the infant's acuity at its age, and the objects seen."""
+    if sigma > 1.0:
+        img = cv2.GaussianBlur(img, (0, 0), sigma)
+    face, objects = find_face(img), find_objects(img)
+    if face is None or not objects:
+        return (OPEN, n), objects
+    cue = CUES.index(eye_cue(img, face))
+    L = pose_likelihood(img, face, sigma_px=sigma, jitter=tuple(rng.normal(0.0, sigma, 2)),
+                        nose=find_nose(img, face))
+    return (cue, int(np.argmax(head_points(L, face, objects, None))) if L is not None else n), objects
+
+
+def run_agent(subject: Subject) -> SubjectResult:
+    """The test with another learner as the infant (`new_agent`): the same life, trials,
+    instructor and scoring; each first look is its `act` (a learner with `reward` is told
+    whether it looked at her object: the env's reward)."""
+    p = subject.params
+    rng = np.random.default_rng(subject.seed)
+    env = GazeFollowingEnv(n_objects=p["n_objects"])
+    agent = new_agent(p, subject)
+    live_agent(p, subject.age_months, agent, rng, subject.seed)
+    sigma, n = acuity_sigma_px(subject.age_months), p["n_objects"]
+    sides = counterbalanced(range(n), p["counterbalance"], subject.position)
+    face, trials, score = None, [], 0
+    feedback = getattr(agent, "reward", None)
+    for k in range(p["trials"]):
+        target = sides[k % len(sides)]
+        obs, _ = env.reset(seed=int(rng.integers(2**63)),
+                           options={"eyes_open": p["eyes_open"], "occluder": p["occluder"], "face": face})
+        face = env.base_face
+        obs, *_ = env.step({"instructor": target})
+        seen, objects = seen_turn(obs["learner"], sigma, n, rng)
+        cue = seen[0]
+        agent.begin_trial(0)
+        look = agents.check_action(agent.spec, agent.act(seen), agents.Discrete(n))
+        order = np.argsort([o.x for o in env.objects])
+        scene_look = int(order[look]) if look < len(objects) and look < len(order) else -1
+        if scene_look >= 0:
+            env.step({"learner": scene_look})
+        hit = scene_look == target
+        score += 0 if scene_look < 0 else 1 if hit else -1
+        if feedback is not None:
+            feedback(seen, look, float(hit), seen, True)
+        trials.append({"trial": k + 1, "target": target + 1, "look": scene_look + 1, "correct": hit,
+                       "shift": scene_look >= 0, "latency_s": np.nan, "eyes_seen": CUES[cue],
+                       "points_at": seen[1] + 1 if seen[1] < n else 0, "objects_seen": len(objects)})
+    return SubjectResult({"looking_score": float(score),
+                          "prop_correct": float(np.mean([t["correct"] for t in trials])),
+                          "prop_shift": float(np.mean([t["shift"] for t in trials])),
+                          "latency_s": np.nan, "pose_error_deg": np.nan, "p_follow": np.nan}, trials)
+
+
 def run_subject(subject: Subject) -> SubjectResult:
     p = subject.params
+    if p["learner"] != agents.DEFAULT:
+        return run_agent(subject)
     rng = np.random.default_rng(subject.seed)
     env = GazeFollowingEnv(n_objects=p["n_objects"])
     learner = new_learner(p, subject.stage)
@@ -437,4 +557,6 @@ PARADIGM = Paradigm(
     age_range=(6.0, 24.0),
     replicate="infantsim.paradigms.gaze_following.replicate:replicate",
     demo="infantsim.paradigms.gaze_following.replicate:demo",
+    # the Bayesian Learner's expectation, and the paradigm's own perception of the pose
+    internal_measures=("p_follow", "pose_error_deg"),
 )
