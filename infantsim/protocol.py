@@ -209,6 +209,9 @@ class Published:
     # accounts table has a likelihood of the mean (infantsim.analysis.accounts)
     n: int | None = None
     sd: float | None = None
+    # the source's 95% CI of `value`, where it gives one (an effect size's: the bench's
+    # agreement score reads its sampling error from it)
+    ci: tuple[float, float] | None = None
 
     def applies(self, condition: str, age: float, params: Mapping) -> bool:
         """Whether this value describes a simulated group of that condition, age and
@@ -303,8 +306,9 @@ class Design:
     def from_dict(cls, d: Mapping) -> Design:
         def published(p):
             p = dict(p)
-            if p.get("age_range") is not None:
-                p["age_range"] = tuple(p["age_range"])
+            for k in ("age_range", "ci"):
+                if p.get(k) is not None:
+                    p[k] = tuple(p[k])
             return Published(**p)
         return cls(tuple(Measure(**m) for m in d["measures"]), tuple(d["between"]),
                    d.get("study", ""), tuple(published(p) for p in d.get("published", ())),

@@ -1,6 +1,8 @@
-"""Any agent as the learner (issue 28, the maze so far): the protocol, its loading, the
-shipped references, and a misbehaving learner named in one line."""
+"""Any agent as the learner (issue 28): the protocol, its loading, the shipped
+references on all six paradigms, what other learners do there, the bench's agreement
+score, and a misbehaving learner named in one line."""
 
+import math
 import shutil
 from pathlib import Path
 
@@ -72,9 +74,14 @@ def test_the_example_learner_runs_from_a_folder_outside_the_checkout(tmp_path):
     assert m["learner"]["name"] == "imitator" and m["learner"]["version"] == "1"
     s = pd.read_csv(tmp_path / "out" / "maze_world" / "subjects.csv")
     assert len(s) == 3 and s.imitation_success.notna().all()
-    r = subprocess.run([str(BIN), "run", "gaze_following", "--learner", "random", "--out", "o"],
-                       cwd=tmp_path, capture_output=True, text=True)
-    assert one_line(r.returncode, r.stderr) and "only the toolkit's own learner" in r.stderr
+    # on a paradigm with infant data, without --no-accounts: the accounts are the Bayesian
+    # learner's settings, so they are not run, and the report says why
+    r = subprocess.run([str(BIN), "run", "gaze_following", "--learner", "example_learner.py:Imitator",
+                        "--subjects", "2", "--age", "12", "--no-progress", "--workers", "2",
+                        "--out", "o"], cwd=tmp_path, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert not (tmp_path / "o" / "gaze_following.accounts").exists()
+    assert "not run with learner example_learner.py:Imitator" in (tmp_path / "o" / "report.md").read_text()
 
 
 def test_the_bayesian_learner_named_is_the_default_run_to_the_byte():
@@ -89,11 +96,18 @@ def test_the_bayesian_learner_named_is_the_default_run_to_the_byte():
 def test_bench_quick_writes_a_leaderboard_with_gaps_and_says_what_it_did_not_run(tmp_path):
     import subprocess
     r = subprocess.run([str(BIN), "bench", "--quick", "--learner", "bayesian", "random",
-                        "inverse_planning", "--paradigm", "maze_world", "gaze_following",
+                        "inverse_planning", "--paradigm", "maze_world", "facial_imitation",
                         "--workers", "2", "--out", str(tmp_path / "b")], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     md = (tmp_path / "b" / "leaderboard.md").read_text()
-    assert "gaze_following" in md and "runs only the toolkit's own learner so far" in md
+    assert "## Agreement with the infant data" in md and "not applicable" in md
+    a = pd.read_csv(tmp_path / "b" / "agreement_summary.csv")
+    assert set(a.learner) == {"bayesian", "random"}
+    assert set(a.paradigm) == {"facial_imitation", "mean over paradigms"}
+    assert ((a.ci_low <= a.score) & (a.score <= a.ci_high)).all()
+    cells = pd.read_csv(tmp_path / "b" / "agreement.csv")
+    # Davis et al.'s pooled d (0-1.6 months) at both quick ages (0 and 1.38), per learner
+    assert len(cells) == 4 and set(cells.scale) == {"d"} and (cells.n == 8).all()
     lb = pd.read_csv(tmp_path / "b" / "leaderboard.csv")
     maze = lb[(lb.paradigm == "maze_world") & (lb.measure == "imitation_success")]
     assert set(maze.learner) == {"bayesian", "random", "inverse_planning"}
@@ -152,4 +166,91 @@ def test_bench_with_nothing_to_score_still_writes_its_leaderboard(tmp_path):
                         "--out", str(tmp_path / "b")], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     md = (tmp_path / "b" / "leaderboard.md").read_text()
-    assert "not applicable" in md and "runs only the toolkit's own learner" in md
+    assert md.count("not applicable") == 2 and "No paradigm run here carries infant data" in md
+
+
+@pytest.mark.parametrize("name", ["maze_world", "body_babbling", "object_lift", "facial_imitation",
+                                  "failed_intent", "gaze_following"])
+def test_every_shipped_learner_lives_each_paradigm_or_says_why_not(name):
+    p = registry.get(name)
+    cond = p.default_conditions[0] if p.default_conditions else next(iter(p.conditions))
+    age = float(p.default_ages[-1]) if p.default_ages else 18.0
+    scored = [m for m in p.measures if m not in p.internal_measures]
+    for spec in agents.LEARNERS:
+        subject = Subject(1, name, cond, age, None, 7, p.parameters({"learner": spec}, cond), 0)
+        try:
+            got = p.run_subject(subject).measures
+        except agents.NotApplicable as e:
+            assert spec == "inverse_planning" and name in str(e) and "applies to" in str(e)
+            continue
+        assert any(np.isfinite(got[m]) for m in scored), (name, spec)
+        if spec != agents.DEFAULT:       # the Bayesian Learner's internals are not another's
+            assert all(not np.isfinite(got[m]) for m in p.internal_measures
+                       if m in got and not m.startswith(("actions_", "push_"))), (name, spec)
+
+
+class Mirror:
+    """A test learner: in a response it repeats the last expression it watched."""
+    name, version = "mirror", "1"
+
+    def begin(self, paradigm, spaces, rng):
+        self.rng, self.last = rng, 0
+
+    def babble(self, observation):
+        return int(self.rng.integers(5))
+
+    def felt(self, observations, actions):
+        pass
+
+    def watch(self, observations, actions, goal):
+        self.last = int(observations[-1][0])
+
+    def see_goal(self, goal):
+        pass
+
+    def begin_trial(self, goal):
+        pass
+
+    def act(self, observation):
+        return self.last if self.rng.random() < 0.3 else 0
+
+
+def test_facial_imitation_gives_another_learner_the_modelled_gesture_as_seen():
+    mirror = infants("facial_imitation", 8, [1.38], ["aim"], learner=f"{Path(__file__).resolve()}:Mirror")
+    rnd = infants("facial_imitation", 8, [1.38], ["aim"], learner="random")
+    assert mirror.matching_contrast.mean() > 2.0 > abs(rnd.matching_contrast.mean())
+    assert mirror.correspondence_diagonal.isna().all()
+
+
+def test_cloning_reenacts_what_it_saw_done_where_infants_reenact_what_was_meant():
+    bc = infants("failed_intent", 6, [18.0], ["demonstration_target", "demonstration_intention"],
+                 learner="cloning")
+    by = bc.groupby("condition").target_acts.mean()
+    # it copies the adult's commands: a completed act more often than a failed one
+    assert by["demonstration_target"] > by["demonstration_intention"] + 0.5
+    assert bc.filter(like="target_acts_at_").isna().all().all()
+
+
+def test_cloning_follows_an_open_eyed_turn_it_has_watched_and_random_does_not():
+    bc = infants("gaze_following", 8, [12.0], ["eyes_open"], learner="cloning")
+    rnd = infants("gaze_following", 8, [12.0], ["eyes_open"], learner="random")
+    assert bc.prop_correct.mean() > 0.9 > 0.7 > rnd.prop_correct.mean()
+    with pytest.raises(InfantsimError, match="geometry=learned shapes the Bayesian infant"):
+        registry.get("gaze_following").parameters({"learner": "random", "geometry": "learned"}, "eyes_open")
+
+
+def test_the_agreement_ceiling_is_what_a_model_that_is_the_infants_scores_on_average():
+    from infantsim.lab import bench
+    from infantsim.protocol import Published
+    rng = np.random.default_rng(0)
+    # infants' population: mean 2, SD 1; the published mean of 10 of them; the model's
+    # 40 simulated infants drawn from the same population
+    pub_means = rng.normal(2.0, 1.0 / np.sqrt(10), 4000)
+    sims = rng.normal(2.0, 1.0, (4000, 40))
+    scores = [math.exp(-bench._cell_z(Published("m", float(mu), "E", n=10), x[None])[0] ** 2 / 2)
+              / bench.CEILING for mu, x in zip(pub_means, sims)]
+    assert abs(np.mean(scores) - 1.0) < 0.03
+    far = bench._cell_z(Published("m", 5.0, "E", n=10), sims[:1])[0]
+    assert math.exp(-far ** 2 / 2) / bench.CEILING < 1e-3
+    d = bench._cell_z(Published("d", 0.68, "E", scale="d", ci=(0.39, 0.96)), rng.normal(0.68, 1, (1, 400)))
+    assert abs(d[0]) < 3

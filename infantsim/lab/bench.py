@@ -12,10 +12,38 @@ is scored is what the learner did:
 - each learner's difference from the Bayesian learner per measure, pooled over ages
   (infants resampled within each age), with its 95% interval.
 
-A paradigm that runs only the toolkit's own learner so far has a row that says so; a
-learner that does not apply to a paradigm (it refuses in `begin`) has a row with its
-reason. Nothing is written but the leaderboard's files: `leaderboard.md`,
-`leaderboard.csv`, `gaps.csv`, `effects.csv` and `leaderboard.png`.
+- agreement with the infant data the paradigm carries, as a share of a noise ceiling
+  (`agreement`, below), per published cell and age bin, per paradigm, and as a mean over
+  the paradigms that carry infant data.
+
+A paradigm that runs only the toolkit's own learner has a row that says so; a learner
+that does not apply to a paradigm (it refuses in `begin`) has a row with its reason.
+Nothing is written but the leaderboard's files: `leaderboard.md`, `leaderboard.csv`,
+`gaps.csv`, `effects.csv`, `agreement.csv` and `leaderboard.png`.
+
+The agreement score. The infant data a paradigm carries are its published values
+(`Design.published`) that give the sampling error a comparison needs: a cell mean with
+its infants' N (and SD where the source gives one), or an effect size with its 95% CI.
+Other published values (the paper's own robot and simulation figures, descriptions) are
+not scored. No paradigm ships per-infant data, so the ceiling comes from the published
+sampling error, not from split-half resampling (`infantsim compare` does that for a
+user's own infants). For each such value and each age of the battery it applies to, the
+learner's group there (its infants at that condition and age; every condition, where the
+value names none) gives z = (simulated - published) / sqrt(v):
+- a cell mean: v = SD^2 / N + s^2 / n, with SD the published SD or, where the source gives
+  none, the learner's own spread s (n its infants), as the accounts table does
+  (`infantsim.analysis.accounts`);
+- an effect size: the learner's d_z (`stats.dz_with_variance`), v = SE^2 + var(d_z), with
+  SE the published CI's half-width / 1.96.
+The cell's score is exp(-z^2 / 2) / CEILING, where CEILING = 1/sqrt(2) is the expected
+exp(-z^2 / 2) of a model whose population values are the infants' (z ~ N(0, 1)). So 1 is
+the noise ceiling: what a model that is the infants scores on average; 0 is a model
+infinitely far off; a model can exceed 1 by luck (at most sqrt(2)). Ours, set before any
+learner was scored: the Brain-Score convention of dividing a raw score by the ceiling's,
+on the likelihood of the published values. A paradigm's score is the mean over its
+cells, the bench's the mean over the paradigms with infant data; each with a 95%
+percentile interval over BOOTSTRAP resamples of the learner's infants within each cell
+(drawn per cell from a stream of its own, and averaged resample by resample).
 """
 
 from __future__ import annotations
@@ -72,6 +100,80 @@ def _effects(p, subjects: pd.DataFrame, spec: str) -> list[dict]:
     return rows
 
 
+CEILING = 1.0 / math.sqrt(2.0)    # E[exp(-z^2/2)] for z ~ N(0, 1): see the docstring
+
+
+def scorable(p) -> tuple[list, list]:
+    """(the published values that are infant data with a sampling error, the others)."""
+    yes, no = [], []
+    for pub in p.design.published:
+        numeric = isinstance(pub.value, (int, float)) and not isinstance(pub.value, bool)
+        ok = numeric and ((pub.scale == "M" and pub.n) or (pub.scale == "d" and pub.ci))
+        (yes if ok else no).append(pub)
+    return yes, no
+
+
+def _cell_z(pub, x: np.ndarray) -> np.ndarray:
+    """z of the published value against each row of x (resamples x infants)."""
+    n = x.shape[1]
+    if pub.scale == "d":
+        sd = x.std(axis=1, ddof=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            d = np.where(sd > 0, x.mean(axis=1) / sd, np.nan)
+        se = (pub.ci[1] - pub.ci[0]) / (2 * 1.959963984540054)
+        v = se ** 2 + 1.0 / n + d * d / (2.0 * n)
+        return (d - pub.value) / np.sqrt(v)
+    m, var = x.mean(axis=1), x.var(axis=1, ddof=1)
+    v = (pub.sd ** 2 if pub.sd else var) / pub.n + var / n
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(v > 0, (m - pub.value) / np.sqrt(v), np.where(m == pub.value, 0.0, np.inf))
+
+
+def agreement(p, subjects: pd.DataFrame, spec: str, rng) -> tuple[list[dict], tuple | None]:
+    """Per published infant value and battery age: the learner's score (see the module
+    docstring) with its bootstrap interval; and the paradigm's (score, BOOTSTRAP
+    resampled scores), the means over its cells (None: no cell scored)."""
+    rows, points, boots = [], [], []
+    for pub in scorable(p)[0]:
+        for age in sorted(set(subjects.age_months)):
+            at = subjects[subjects.age_months == age]
+            conds = [c for c in dict.fromkeys(at.condition)
+                     if pub.applies(c, float(age), p.parameters({"learner": spec}, c))]
+            x = at.loc[at.condition.isin(conds), pub.measure].to_numpy(float)
+            x = x[np.isfinite(x)]
+            if len(x) < 2:
+                continue
+            z0 = float(_cell_z(pub, x[None, :])[0])
+            zb = np.nan_to_num(_cell_z(pub, rng.choice(x, size=(BOOTSTRAP, len(x)))), nan=np.inf)
+            boots.append(np.exp(-zb ** 2 / 2) / CEILING)
+            points.append(math.exp(-z0 ** 2 / 2) / CEILING if math.isfinite(z0) else 0.0)
+            rows.append({"paradigm": p.name, "learner": spec, "measure": pub.measure,
+                         "published": pub.value, "scale": pub.scale, "source": pub.source,
+                         "condition": pub.condition or "every condition", "age_months": age,
+                         "n": len(x), "z": z0, "score": points[-1],
+                         "ci_low": float(np.quantile(boots[-1], 0.025)),
+                         "ci_high": float(np.quantile(boots[-1], 0.975))})
+    return rows, ((float(np.mean(points)), np.mean(boots, axis=0)) if points else None)
+
+
+def _interval(point: float, boot: np.ndarray, **keys) -> dict:
+    return {**keys, "score": point, "ci_low": float(np.quantile(boot, 0.025)),
+            "ci_high": float(np.quantile(boot, 0.975))}
+
+
+def _agreement_summary(per: dict) -> list[dict]:
+    """Each learner's score per paradigm and its mean over paradigms, with intervals."""
+    rows = []
+    for spec in dict.fromkeys(sp for _, sp in per):
+        mine = {name: v for (name, sp), v in per.items() if sp == spec and v is not None}
+        rows += [_interval(pt, b, learner=spec, paradigm=name) for name, (pt, b) in mine.items()]
+        if mine:
+            rows.append(_interval(float(np.mean([pt for pt, _ in mine.values()])),
+                                  np.mean([b for _, b in mine.values()], axis=0),
+                                  learner=spec, paradigm="mean over paradigms"))
+    return rows
+
+
 def _gaps(p, runs: dict, rng) -> list[dict]:
     """Each learner's difference from the Bayesian learner, pooled over ages."""
     base = runs.get(agents.DEFAULT)
@@ -102,11 +204,14 @@ def _gaps(p, runs: dict, rng) -> list[dict]:
 
 def bench(learners: list[str], paradigms: list[str], seed: int, workers: int, quick: bool,
           n: int | None = None, progress=print) -> dict[str, pd.DataFrame]:
-    """The leaderboard's tables: scores, gaps from the Bayesian learner, effects."""
-    scores, gaps, effects = [], [], []
+    """The leaderboard's tables: scores, gaps from the Bayesian learner, effects, and the
+    agreement with the infant data (per cell, and per paradigm with the mean)."""
+    scores, gaps, effects, cells, per = [], [], [], [], {}
     for name in paradigms:
-        # each paradigm's bootstrap its own stream: its rows do not depend on the others run
+        # each paradigm's bootstrap its own stream: its rows do not depend on the others run;
+        # the agreement's a stream of its own, so that it leaves the other rows as they were
         rng = np.random.default_rng([seed, zlib.crc32(name.encode())])
+        rng_agree = np.random.default_rng([seed, zlib.crc32(name.encode()), 1])
         p = registry.get(name)
         if "learner" not in p.settings:
             scores.append({"paradigm": name, "learner": "", "note": "runs only the toolkit's "
@@ -130,18 +235,69 @@ def bench(learners: list[str], paradigms: list[str], seed: int, workers: int, qu
                                    "measure": m, "n": int(block[m].notna().sum()),
                                    "mean": mean, "ci_low": lo, "ci_high": hi, "note": ""})
             effects += _effects(p, s, spec)
+            rows, per[(name, spec)] = agreement(p, s, spec, rng_agree)
+            cells += rows
         gaps += _gaps(p, runs, rng)
     return {"leaderboard": pd.DataFrame(scores), "gaps": pd.DataFrame(gaps),
-            "effects": pd.DataFrame(effects, columns=["paradigm", "learner", "effect", "verdict"])}
+            "effects": pd.DataFrame(effects, columns=["paradigm", "learner", "effect", "verdict"]),
+            "agreement": pd.DataFrame(cells, columns=AGREEMENT_COLUMNS),
+            "agreement_summary": pd.DataFrame(_agreement_summary(per),
+                                              columns=["learner", "paradigm", "score", "ci_low", "ci_high"])}
+
+
+AGREEMENT_COLUMNS = ["paradigm", "learner", "measure", "published", "scale", "source", "condition",
+                     "age_months", "n", "z", "score", "ci_low", "ci_high"]
 
 
 def _fmt(r) -> str:
     return "—" if not np.isfinite(r["mean"]) else f"{r['mean']:.2f} [{r['ci_low']:.2f}, {r['ci_high']:.2f}]"
 
 
+def _ci(r) -> str:
+    return f"{r.score:.2f} [{r.ci_low:.2f}, {r.ci_high:.2f}]"
+
+
+def _agreement_md(t: dict) -> list[str]:
+    """The top table: each learner's agreement per paradigm and its mean, and how many of
+    each paradigm's published effects it reproduced."""
+    a, e = t.get("agreement_summary"), t["effects"]
+    if a is None or a.empty:
+        return ["No paradigm run here carries infant data with a sampling error to score.\n"]
+    names = [n for n in dict.fromkeys(a.paradigm) if n != "mean over paradigms"]
+    out = ["## Agreement with the infant data\n",
+           "Score per paradigm as a share of the noise ceiling (1: what a model that is the "
+           "infants scores on average; 0: infinitely far), mean [95% bootstrap CI]; the "
+           "scoring is in `infantsim.lab.bench`. Effects: published effects reproduced, of "
+           "those run.\n",
+           "| learner | " + " | ".join(names) + " | mean over paradigms | effects reproduced |",
+           "|---|" + "---|" * (len(names) + 2)]
+    for spec, block in a.groupby("learner", sort=False):
+        by = {r.paradigm: r for r in block.itertuples()}
+        mine = e[(e.learner == spec) & ~e.verdict.str.startswith("not run")]
+        won = int((mine.verdict == "reproduced").sum())
+        out.append(f"| {spec} | " + " | ".join(_ci(by[n]) if n in by else "—" for n in names)
+                   + f" | {_ci(by['mean over paradigms']) if 'mean over paradigms' in by else '—'}"
+                   + f" | {won} of {len(mine)} |")
+    return out + [""]
+
+
+def _cells_md(t: dict, name: str) -> list[str]:
+    c = t.get("agreement")
+    c = c[c.paradigm == name] if c is not None and len(c) else None
+    if c is None or c.empty:
+        return []
+    out = ["\nAgreement with the infant data, per published value and age [95% CI]:\n",
+           "| learner | measure | condition | age | published | z | score |", "|---|---|---|---|---|---|---|"]
+    for r in c.itertuples():
+        out.append(f"| {r.learner} | {r.measure} | {r.condition} | {r.age_months:g} | "
+                   f"{r.published:g} ({r.scale}, {r.source}) | {r.z:+.2f} | {_ci(r)} |")
+    return out
+
+
 def markdown(t: dict, header: str) -> str:
-    """leaderboard.md: per paradigm and measure, learners by age; the gaps; the effects."""
-    lb, out = t["leaderboard"], [f"# infantsim bench\n\n{header}\n"]
+    """leaderboard.md: the agreement; per paradigm and measure, learners by age; the gaps;
+    the agreement per cell; the effects."""
+    lb, out = t["leaderboard"], [f"# infantsim bench\n\n{header}\n", *_agreement_md(t)]
     for name, block in lb.groupby("paradigm", sort=False):
         out.append(f"## {name}\n")
         notes = block[block.get("note", "").astype(str) != ""] if "note" in block else block.iloc[:0]
@@ -168,6 +324,7 @@ def markdown(t: dict, header: str) -> str:
             for r in g.itertuples():
                 out.append(f"| {r.learner} | {r.measure} | {r.minus_bayesian:+.2f} "
                            f"[{r.ci_low:+.2f}, {r.ci_high:+.2f}] |")
+        out += _cells_md(t, name)
         e = t["effects"]
         e = e[e.paradigm == name]
         out.append("\nPublished effects: " + ("none carried by this paradigm" if e.empty else ""))

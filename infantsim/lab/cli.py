@@ -646,6 +646,10 @@ def _account_jobs(args, out: Path, p, n, overrides, timeline, caps, subjects, ma
     from .runner import plan
     if not accounts.defined(p.settings):
         return []
+    if "learner" in manifest:        # the accounts are settings of the Bayesian learner's
+        manifest["accounts_note"] = (f"the accounts of development are the toolkit's own "
+                                     f"learner's; not run with learner {manifest['learner']['spec']}")
+        return []
     groups = list(dict.fromkeys((s.condition, s.age_months) for s in subjects))
     need = set(accounts.groups_to_run(p.design, groups, manifest["params"]))
     entries, jobs = [], []
@@ -1353,7 +1357,8 @@ def cmd_bench(args) -> int:
     for name, df in t.items():
         atomic_write(out / f"{name}.csv", table_bytes(df))
     bench.plot(t, out / "leaderboard.png")
-    print(f"wrote {out}/leaderboard.md, leaderboard.csv, gaps.csv, effects.csv, leaderboard.png",
+    print(f"wrote {out}/leaderboard.md, leaderboard.csv, gaps.csv, effects.csv, agreement.csv, "
+          "agreement_summary.csv, leaderboard.png",
           file=sys.stderr)
     return 0
 

@@ -112,7 +112,7 @@ DESIGN = Design(
         Published("matching_contrast", "mean d about 0.06-0.12 (no reliable imitation)", "E",
                   source="Oostenbroek et al. (2016), MetaLab", age_range=(0.23, 2.07)),
         Published("matching_contrast", 0.68, "E", source="Davis et al. (2021) pooled d [0.39, 0.96]",
-                  scale="d", age_range=(0.0, 1.6)),
+                  scale="d", age_range=(0.0, 1.6), ci=(0.39, 0.96)),
     ),
     curves=(Curve("attempt", "attempt", "matched"),),
     meta=MetaAnalysis("neonatal_imitation", "matching_contrast",

@@ -186,11 +186,13 @@ B05 = "Brooks & Meltzoff (2005)"
 DESIGN = Design(
     measures=MEASURES,
     study="Brooks & Meltzoff (2002, 2005): gaze following with eyes open, closed or covered",
+    # n: 32 infants per age at 12, 14 and 18 months (S, ../shared/reference/infant-studies.md),
+    # half per condition (our reading, as default_n): 48 per condition over the three ages
     published=(
         Published("prop_correct", 0.90, "S", condition="eyes_open", source=f"{B02} (press figure)",
-                  age_range=(12.0, 18.0)),
+                  age_range=(12.0, 18.0), n=48),
         Published("prop_correct", 0.46, "S", condition="eyes_closed", source=f"{B02} (press figure)",
-                  age_range=(12.0, 18.0)),
+                  age_range=(12.0, 18.0), n=48),
     ),
     plot_by_age=("prop_correct", "p_follow"),
     patterns=(
