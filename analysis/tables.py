@@ -101,20 +101,7 @@ def paradigm_tables(manifest: dict, subjects: pd.DataFrame, trials: pd.DataFrame
     tests = design_tests(subjects, design.measures, factors, orders, equal_var, correction)
     contrasts = planned_contrasts(subjects, design.contrasts, factors, orders, equal_var, correction)
     curves = [(c, *curve_table(c, subjects, trials, factors)) for c in design.curves]
-    pats = [pat for pat in design.patterns if _pattern_applies(pat, subjects)]
-    patterns = [pattern_check(subjects, pat, orders, equal_var) for pat in pats]
-    # one family: the tests and the equivalence tests behind the verdicts are each
-    # corrected over the patterns, and the verdicts use the corrected p
-    pattern_rows = []
-    if patterns:
-        p_adj = adjust([t.p for _, t, _, _ in patterns], correction)
-        eq_adj = adjust([eq for _, _, eq, _ in patterns], correction)
-        for pat, (v, t, eq, words), pa, ea in zip(pats, patterns, p_adj, eq_adj):
-            if v != "not testable":
-                v = verdict(oriented_expect(pat, subjects, orders)[1], t.statistic, pa, ea,
-                            pat.alpha)
-            pattern_rows.append({"pattern": pat, "verdict": v, "test": t, "p_tost": eq,
-                                 "expected": words, "p_adj": pa, "p_tost_adj": ea})
+    pattern_rows = pattern_verdicts(design.patterns, subjects, orders, equal_var, correction)
     meta = None
     if design.meta is not None and design.meta.measure in subjects:
         from .meta import by_age, summary
@@ -125,6 +112,26 @@ def paradigm_tables(manifest: dict, subjects: pd.DataFrame, trials: pd.DataFrame
             "curves": [c for c in curves if c[1]], "trajectory": trajectory_table(subjects),
             "patterns": pattern_rows, "published": published_rows(design, manifest, rows, subjects),
             "meta": meta, "correction": correction, "equal_var": equal_var}
+
+
+def pattern_verdicts(patterns, subjects: pd.DataFrame, orders: dict, equal_var: bool = False,
+                     correction: str = "holm") -> list[dict]:
+    """The report's verdict on each published pattern the run has the groups for. One
+    family: the tests and the equivalence tests behind the verdicts are each corrected
+    over the patterns, and the verdicts use the corrected p."""
+    pats = [pat for pat in patterns if _pattern_applies(pat, subjects)]
+    checked = [pattern_check(subjects, pat, orders, equal_var) for pat in pats]
+    rows = []
+    if checked:
+        p_adj = adjust([t.p for _, t, _, _ in checked], correction)
+        eq_adj = adjust([eq for _, _, eq, _ in checked], correction)
+        for pat, (v, t, eq, words), pa, ea in zip(pats, checked, p_adj, eq_adj):
+            if v != "not testable":
+                v = verdict(oriented_expect(pat, subjects, orders)[1], t.statistic, pa, ea,
+                            pat.alpha)
+            rows.append({"pattern": pat, "verdict": v, "test": t, "p_tost": eq,
+                         "expected": words, "p_adj": pa, "p_tost_adj": ea})
+    return rows
 
 
 def _pattern_applies(pat, subjects: pd.DataFrame) -> bool:

@@ -89,15 +89,12 @@ def _run(p, spec: str, n: int | None, seed: int, workers: int, quick: bool) -> p
 
 
 def _effects(p, subjects: pd.DataFrame, spec: str) -> list[dict]:
-    from infantsim.analysis import stats
-    rows = []
-    for pat in p.design.patterns:
-        ok = all(subjects[k].isin([v]).any() for k, v in pat.at.items()) and \
-            set(pat.levels) <= set(subjects[pat.factor])
-        got = stats.pattern_check(subjects, pat)[0] if ok else "not run at this design"
-        rows.append({"paradigm": p.name, "learner": spec, "effect": pat.description,
-                     "verdict": got})
-    return rows
+    """The report's verdicts on the paradigm's published patterns (Holm-corrected over
+    those run, as in the report); a pattern whose groups the battery lacks is said."""
+    from infantsim.analysis.tables import pattern_verdicts
+    got = {id(r["pattern"]): r["verdict"] for r in pattern_verdicts(p.design.patterns, subjects, {})}
+    return [{"paradigm": p.name, "learner": spec, "effect": pat.source,
+             "verdict": got.get(id(pat), "not run at this design")} for pat in p.design.patterns]
 
 
 CEILING = 1.0 / math.sqrt(2.0)    # E[exp(-z^2/2)] for z ~ N(0, 1): see the docstring
