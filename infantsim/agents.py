@@ -1,10 +1,9 @@
 """Any agent as the learner (issue 28): the protocol a learner implements, how one is
 named and loaded, and the learners that ship.
 
-A paradigm that takes a learner (a `learner` setting: so far the maze, object lift and
-body babbling) lives the experience schedule and sits the test session *through* this
-protocol: the toolkit's own
-Bayesian learner (`BayesianLearner`, the default) goes through the same calls as any
+A paradigm that takes a learner (a `learner` setting: all six) lives the experience
+schedule and sits the test session *through* this protocol: the toolkit's own Bayesian
+learner (`BayesianLearner`, the default) goes through the same calls as any
 other, so the interface cannot change what the default does. A learner sees what an
 infant would, in the terms of the paradigm's env (`infantsim list learners` and
 docs/learners.md give each paradigm's observations and actions), and everything scored
@@ -21,7 +20,8 @@ env's: in the maze an observation is a cell index, an action one of the env's
                                      None when they are not seen) and the goal it was seen
                                      to reach (None: none)
     see_goal(goal)                   a watched goal choice
-    begin_trial(goal)                the test: a new trial towards a goal ...
+    begin_trial(goal)                the test: a new trial towards a goal (None: a goal it
+                                     is not told, to infer from what it watched) ...
     act(observation) -> action       ... one step of it
     intent(observation, action, next_observation) -> P(goal) (optional)
                                      where a paradigm scores intent: its belief about the
@@ -473,8 +473,24 @@ class _Hung(BaseException):      # not an Exception: a learner's own `except` ca
     pass
 
 
+# The alarm's handler is installed when a learner is guarded, not around every call (that
+# took most of a guarded call's time), and it hands an alarm that comes outside a guarded call
+# to the handler that was there before, so that other users of SIGALRM keep theirs.
+_ARMED = [False]
+_PREVIOUS: list = [None]
+
+
 def _alarm(signum, frame):
-    raise _Hung()
+    if _ARMED[0]:
+        raise _Hung()
+    if callable(_PREVIOUS[0]):
+        _PREVIOUS[0](signum, frame)
+
+
+def _install_alarm() -> None:
+    import signal
+    if signal.getsignal(signal.SIGALRM) is not _alarm:
+        _PREVIOUS[0] = signal.signal(signal.SIGALRM, _alarm)
 
 
 class Guarded:
@@ -485,20 +501,24 @@ class Guarded:
     (a long call inside C code ends when it returns)."""
 
     def __init__(self, learner, spec: str):
+        import signal
+        import threading
         self._learner, self.spec = learner, spec
         self.name = str(getattr(learner, "name", spec))
+        self._timed = hasattr(signal, "setitimer") and threading.current_thread() is threading.main_thread()
+        if self._timed:
+            _install_alarm()            # once per learner: not around each call (time)
 
     def __getattr__(self, attr):
         got = getattr(self._learner, attr)
         if not callable(got):
             return got
+        import signal
+        timed, spec = self._timed, self.spec
 
         def call(*args, **kwargs):
-            import signal
-            import threading
-            timed = hasattr(signal, "setitimer") and threading.current_thread() is threading.main_thread()
             if timed:
-                before = signal.signal(signal.SIGALRM, _alarm)
+                _ARMED[0] = True
                 signal.setitimer(signal.ITIMER_REAL, CALL_SECONDS)
             try:
                 try:
@@ -506,17 +526,16 @@ class Guarded:
                 finally:                # disarmed before anything else can run
                     if timed:
                         signal.setitimer(signal.ITIMER_REAL, 0)
+                        _ARMED[0] = False
             except _Hung:
-                raise InfantsimError(f"learner {self.spec!r}: {attr}() ran past the "
+                raise InfantsimError(f"learner {spec!r}: {attr}() ran past the "
                                      f"{CALL_SECONDS:g} s limit of one call") from None
             except InfantsimError:
                 raise
             except Exception as e:
-                raise InfantsimError(f"learner {self.spec!r}: {attr}() raised "
+                raise InfantsimError(f"learner {spec!r}: {attr}() raised "
                                      f"{type(e).__name__}: {e}") from None
-            finally:
-                if timed:
-                    signal.signal(signal.SIGALRM, before)
+        self.__dict__[attr] = call          # found without __getattr__ from now on
         return call
 
 

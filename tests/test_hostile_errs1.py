@@ -379,6 +379,14 @@ def test_a_learner_that_cannot_be_found_or_a_bad_bench_is_one_line(cli, tmp_path
     for key in ("geometry=sideways", "response=later", "shift_rate=-1"):
         refused(cli, "run", "gaze_following", "--set", key, "--out", tmp_path / "g")
     refused(cli, "run", "failed_intent", "--set", "free_play=dream", "--out", tmp_path / "f")
+    # settings of the Bayesian infant's own looks or rules, with another learner
+    err = refused(cli, "run", "gaze_following", "--learner", "random", "--set", "response=hazard",
+                  "--out", tmp_path / "g")
+    assert "another learner" in err
+    err = refused(cli, "run", "failed_intent", "--learner", "cloning", "--set", "protocol=familiarisation",
+                  "--set", "development=maturation", "--out", tmp_path / "f")
+    assert "another learner" in err
+    assert not (tmp_path / "g").exists() and not (tmp_path / "f").exists()
 
 
 def test_a_holdout_without_the_fits_measures_is_one_line_before_any_fit(cli, tmp_path):

@@ -247,10 +247,18 @@ def test_the_agreement_ceiling_is_what_a_model_that_is_the_infants_scores_on_ave
     # 40 simulated infants drawn from the same population
     pub_means = rng.normal(2.0, 1.0 / np.sqrt(10), 4000)
     sims = rng.normal(2.0, 1.0, (4000, 40))
-    scores = [math.exp(-bench._cell_z(Published("m", float(mu), "E", n=10), x[None])[0] ** 2 / 2)
-              / bench.CEILING for mu, x in zip(pub_means, sims)]
+    scores = [math.exp(-bench._cell_z(Published("m", float(mu), "E", n=10, sd=1.0), x[None], 1.0)[0] ** 2
+                       / 2) / bench.CEILING for mu, x in zip(pub_means, sims)]
     assert abs(np.mean(scores) - 1.0) < 0.03
-    far = bench._cell_z(Published("m", 5.0, "E", n=10), sims[:1])[0]
+    far = bench._cell_z(Published("m", 5.0, "E", n=10), sims[:1], 1.0)[0]
     assert math.exp(-far ** 2 / 2) / bench.CEILING < 1e-3
     d = bench._cell_z(Published("d", 0.68, "E", scale="d", ci=(0.39, 0.96)), rng.normal(0.68, 1, (1, 400)))
     assert abs(d[0]) < 3
+    # no SD published: the Bhatia-Davis bound of the measure's range, the same for every
+    # learner, and a learner with no spread of its own is still scored
+    from infantsim.protocol import Measure
+    m = Measure("target_acts", "", "count", 0, 5)
+    assert bench.infant_sd(Published("target_acts", 1.0, "A", n=10), m, {}) == 2.0
+    assert bench.infant_sd(Published("target_acts", 1.0, "A", n=10, sd=0.7), m, {}) == 0.7
+    z = bench._cell_z(Published("target_acts", 1.0, "A", n=10), np.zeros((1, 10)), 2.0)[0]
+    assert math.isfinite(z) and z < 0

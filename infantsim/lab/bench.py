@@ -1,9 +1,9 @@
 """`infantsim bench`: learners through each paradigm's battery, side by side (issue 28).
 
 For each paradigm that takes a learner (`learner` among its settings) and each learner,
-the paradigm's default battery (its ages and conditions, N per cell; `--quick`: 4 per
-cell at its first and last age) is run in memory with that learner as the infant. What
-is scored is what the learner did:
+the paradigm's default battery (its ages and conditions; its default N per cell, at most
+BENCH_N; `--quick`: 4 per cell at its first and last age) is run in memory with that
+learner as the infant. What is scored is what the learner did:
 
 - each measure the paradigm scores from behaviour, per age, as a mean with a 95%
   bootstrap interval (infants resampled within the cell, BOOTSTRAP resamples);
@@ -30,9 +30,13 @@ sampling error, not from split-half resampling (`infantsim compare` does that fo
 user's own infants). For each such value and each age of the battery it applies to, the
 learner's group there (its infants at that condition and age; every condition, where the
 value names none) gives z = (simulated - published) / sqrt(v):
-- a cell mean: v = SD^2 / N + s^2 / n, with SD the published SD or, where the source gives
-  none, the learner's own spread s (n its infants), as the accounts table does
-  (`infantsim.analysis.accounts`);
+- a cell mean: v = SD^2 / N + s^2 / n (s the learner's SD, n its infants), with SD the
+  published SD or, where the source gives none, the largest SD a measure bounded in
+  [lo, hi] can have at the published mean (Bhatia & Davis 2000: SD^2 <= (hi - mean) x
+  (mean - lo)). That SD is the same for every learner (a property of the infant data,
+  not of the model; the accounts table's use of the model's own spread would give each
+  learner its own ceiling, and a learner with no spread none), and it can only overstate
+  the infants' error, so it errs towards agreement;
 - an effect size: the learner's d_z (`stats.dz_with_variance`), v = SE^2 + var(d_z), with
   SE the published CI's half-width / 1.96.
 The cell's score is exp(-z^2 / 2) / CEILING, where CEILING = 1/sqrt(2) is the expected
@@ -49,6 +53,7 @@ percentile interval over BOOTSTRAP resamples of the learner's infants within eac
 from __future__ import annotations
 
 import math
+import time
 import zlib
 from pathlib import Path
 
@@ -63,6 +68,11 @@ from .runner import batch
 
 BOOTSTRAP = 2000     # ours, set before any result (as the report's bootstrap intervals)
 QUICK_N = 4          # ours, for tests: the smallest cell with a bootstrap spread; no result read
+# the default N per cell: each paradigm's default N, at most BENCH_N. Ours, for time, not
+# for any result: at the paradigms' own defaults (up to 40 per cell) the whole bench took
+# 9 min 58 s on 2 cores, at the edge of issue 28's 10 minutes; 16 is gaze following's
+# default (Brooks & Meltzoff's 32 per age, half per condition). --subjects sets any N.
+BENCH_N = 16
 
 
 def _boot_mean(x: np.ndarray, rng) -> tuple[float, float, float]:
@@ -84,7 +94,7 @@ def _run(p, spec: str, n: int | None, seed: int, workers: int, quick: bool) -> p
     ages = list(p.default_ages)
     if quick:
         ages = sorted({ages[0], ages[-1]})
-    return batch(p.name, QUICK_N if quick else (n or p.default_n), seed, ages,
+    return batch(p.name, QUICK_N if quick else (n or min(p.default_n, BENCH_N)), seed, ages,
                  list(p.default_conditions), workers, learner=spec)[0]
 
 
@@ -110,8 +120,20 @@ def scorable(p) -> tuple[list, list]:
     return yes, no
 
 
-def _cell_z(pub, x: np.ndarray) -> np.ndarray:
-    """z of the published value against each row of x (resamples x infants)."""
+def infant_sd(pub, measure, params) -> float | None:
+    """The infants' SD for a published cell mean: the source's, or the Bhatia-Davis bound
+    of its measure's range at the published mean (None: the measure is unbounded)."""
+    if pub.sd:
+        return float(pub.sd)
+    lo, hi = measure.bounds(params)
+    if lo is None or hi is None:
+        return None
+    return math.sqrt(max(0.0, (hi - pub.value) * (pub.value - lo)))
+
+
+def _cell_z(pub, x: np.ndarray, sd: float | None = None) -> np.ndarray:
+    """z of the published value against each row of x (resamples x infants); `sd` the
+    infants' SD for a cell mean (`infant_sd`)."""
     n = x.shape[1]
     if pub.scale == "d":
         sd = x.std(axis=1, ddof=1)
@@ -121,7 +143,7 @@ def _cell_z(pub, x: np.ndarray) -> np.ndarray:
         v = se ** 2 + 1.0 / n + d * d / (2.0 * n)
         return (d - pub.value) / np.sqrt(v)
     m, var = x.mean(axis=1), x.var(axis=1, ddof=1)
-    v = (pub.sd ** 2 if pub.sd else var) / pub.n + var / n
+    v = (sd ** 2 if sd is not None else var) / pub.n + var / n
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(v > 0, (m - pub.value) / np.sqrt(v), np.where(m == pub.value, 0.0, np.inf))
 
@@ -131,7 +153,10 @@ def agreement(p, subjects: pd.DataFrame, spec: str, rng) -> tuple[list[dict], tu
     docstring) with its bootstrap interval; and the paradigm's (score, BOOTSTRAP
     resampled scores), the means over its cells (None: no cell scored)."""
     rows, points, boots = [], [], []
+    measures = {m.name: m for m in p.design.measures}
     for pub in scorable(p)[0]:
+        sd = None if pub.scale == "d" else infant_sd(pub, measures[pub.measure],
+                                                     p.parameters({}, p.default_conditions[0]))
         for age in sorted(set(subjects.age_months)):
             at = subjects[subjects.age_months == age]
             conds = [c for c in dict.fromkeys(at.condition)
@@ -140,14 +165,16 @@ def agreement(p, subjects: pd.DataFrame, spec: str, rng) -> tuple[list[dict], tu
             x = x[np.isfinite(x)]
             if len(x) < 2:
                 continue
-            z0 = float(_cell_z(pub, x[None, :])[0])
-            zb = np.nan_to_num(_cell_z(pub, rng.choice(x, size=(BOOTSTRAP, len(x)))), nan=np.inf)
+            z0 = float(_cell_z(pub, x[None, :], sd)[0])
+            # |z| past 50 scores exp(-1250), nought: held there, so that inf does not overflow
+            zb = np.clip(np.nan_to_num(_cell_z(pub, rng.choice(x, size=(BOOTSTRAP, len(x))), sd),
+                                       nan=np.inf), -50.0, 50.0)
             boots.append(np.exp(-zb ** 2 / 2) / CEILING)
             points.append(math.exp(-z0 ** 2 / 2) / CEILING if math.isfinite(z0) else 0.0)
             rows.append({"paradigm": p.name, "learner": spec, "measure": pub.measure,
                          "published": pub.value, "scale": pub.scale, "source": pub.source,
                          "condition": pub.condition or "every condition", "age_months": age,
-                         "n": len(x), "z": z0, "score": points[-1],
+                         "n": len(x), "infant_sd": sd, "z": z0, "score": points[-1],
                          "ci_low": float(np.quantile(boots[-1], 0.025)),
                          "ci_high": float(np.quantile(boots[-1], 0.975))})
     return rows, ((float(np.mean(points)), np.mean(boots, axis=0)) if points else None)
@@ -212,11 +239,12 @@ def bench(learners: list[str], paradigms: list[str], seed: int, workers: int, qu
         p = registry.get(name)
         if "learner" not in p.settings:
             scores.append({"paradigm": name, "learner": "", "note": "runs only the toolkit's "
-                           "own learner so far (issue 28)"})
+                           "own learner (it has no `learner` setting)"})
             continue
         runs = {}
         for spec in learners:
             progress(f"bench: {name} with {spec}")
+            start = time.perf_counter()
             try:
                 runs[spec] = s = _run(p, spec, n, seed, workers, quick)
             except agents.NotApplicable as e:
@@ -225,6 +253,7 @@ def bench(learners: list[str], paradigms: list[str], seed: int, workers: int, qu
             except InfantsimError as e:          # a learner that misbehaved: said, others run
                 scores.append({"paradigm": name, "learner": spec, "note": f"failed: {e}"})
                 continue
+            progress(f"bench: {name} with {spec}: {time.perf_counter() - start:.0f} s")
             for (age,), block in s.groupby(["age_months"]):
                 for m in behaviour_measures(p):
                     mean, lo, hi = _boot_mean(block[m].to_numpy(float), rng)
@@ -243,7 +272,7 @@ def bench(learners: list[str], paradigms: list[str], seed: int, workers: int, qu
 
 
 AGREEMENT_COLUMNS = ["paradigm", "learner", "measure", "published", "scale", "source", "condition",
-                     "age_months", "n", "z", "score", "ci_low", "ci_high"]
+                     "age_months", "n", "infant_sd", "z", "score", "ci_low", "ci_high"]
 
 
 def _fmt(r) -> str:
@@ -331,17 +360,35 @@ def markdown(t: dict, header: str) -> str:
     return "\n".join(out) + "\n"
 
 
+def headline(p) -> list[str]:
+    """A paradigm's measures the figure shows: the behaviour measures its published values
+    and patterns are about, else its first behaviour measure."""
+    own = behaviour_measures(p)
+    named = [m for m in dict.fromkeys([x.measure for x in p.design.published]
+                                      + [x.measure for x in p.design.patterns]) if m in own]
+    return named or own[:1]
+
+
 def plot(t: dict, path: Path) -> None:
-    """leaderboard.png: each learner's mean per measure (pooled over ages) with its CI."""
+    """leaderboard.png: the agreement with the infant data, then each paradigm's headline
+    measures (`headline`) by age, each learner's mean with its CI; four panels a row."""
     from infantsim.analysis import style
     lb = t["leaderboard"]
     lb = lb[lb["measure"].notna()] if "measure" in lb.columns else lb.iloc[:0].assign(measure=[], paradigm=[])
-    keys = list(dict.fromkeys(zip(lb.paradigm, lb.measure)))
-    fig, axes = style.figure(1, max(1, len(keys)), figsize=(3.6 * max(1, len(keys)), 3.4), squeeze=False)
-    for ax, (name, m) in zip(axes[0], keys):
+    keys = [(name, m) for name in dict.fromkeys(lb.paradigm) for m in headline(registry.get(name))
+            if m in set(lb.measure[lb.paradigm == name])]
+    a = t.get("agreement_summary")
+    first = 0 if a is None or a.empty else 1
+    k = max(1, len(keys) + first)
+    cols = min(k, 4)
+    rows = -(-k // cols)
+    fig, axes = style.figure(rows, cols, figsize=(3.6 * cols, 3.2 * rows), squeeze=False)
+    panels = list(axes.ravel())
+    if first:
+        _plot_agreement(panels[0], a, style)
+    for ax, (name, m) in zip(panels[first:], keys):
         block = lb[(lb.paradigm == name) & (lb.measure == m)]
-        specs = list(dict.fromkeys(block.learner))
-        for i, spec in enumerate(specs):
+        for i, spec in enumerate(dict.fromkeys(block.learner)):
             b = block[block.learner == spec].sort_values("age_months")
             ax.errorbar(b.age_months, b["mean"], yerr=[b["mean"] - b.ci_low, b.ci_high - b["mean"]],
                         marker="o", ms=3, capsize=2, color=style.COLOURS[i % len(style.COLOURS)],
@@ -349,4 +396,22 @@ def plot(t: dict, path: Path) -> None:
         ax.set_title(f"{name}: {m}", fontsize=8)
         ax.set_xlabel("age (months)")
         ax.legend(frameon=False, fontsize=6)
+    for ax in panels[len(keys) + first:]:
+        ax.set_visible(False)
     style.save(fig, path)
+
+
+def _plot_agreement(ax, a: pd.DataFrame, style) -> None:
+    """The first panel: each learner's agreement per paradigm and its mean, with CIs."""
+    names = list(dict.fromkeys(a.paradigm))
+    specs = list(dict.fromkeys(a.learner))
+    for i, spec in enumerate(specs):
+        b = a[a.learner == spec].set_index("paradigm").reindex(names)
+        x = np.arange(len(names)) + (i - (len(specs) - 1) / 2) * 0.12
+        ax.errorbar(x, b.score, yerr=[b.score - b.ci_low, b.ci_high - b.score], fmt="o", ms=3,
+                    capsize=2, color=style.COLOURS[i % len(style.COLOURS)], label=spec)
+    ax.axhline(1.0, color="0.5", lw=0.8, ls="--")
+    ax.set_xticks(range(len(names)), [n.replace("_", " ") for n in names], rotation=30, fontsize=6)
+    ax.set_ylabel("agreement (1 = noise ceiling)")
+    ax.set_title("agreement with the infant data", fontsize=8)
+    ax.legend(frameon=False, fontsize=6)

@@ -1351,7 +1351,8 @@ def cmd_bench(args) -> int:
     _hold(out)
     out.mkdir(parents=True, exist_ok=True)
     size = "--quick (4 per cell, first and last age)" if args.quick else (
-        f"{args.subjects} per cell" if args.subjects else "each paradigm's default N per cell")
+        f"{args.subjects} per cell" if args.subjects else
+        f"each paradigm's default N per cell, at most {bench.BENCH_N}")
     header = f"Seed {args.seed}, {size}; learners: {', '.join(specs)}."
     atomic_write(out / "leaderboard.md", bench.markdown(t, header).encode())
     for name, df in t.items():

@@ -10,6 +10,8 @@ SHARED = ("schedule", "learner", "timeline")
 # key -> (provenance, source or why[, changed_after_result]); the protocol's docstring and
 # README "Facial imitation and gaze following" (where the paper gives no value: ours)
 SETTINGS = {
+    "learner": ("ours", "bayesian: the toolkit's Learner, the paper's correspondence and prior models (section 2.1); any other learner runs "
+                "beside it through the same protocol (issue 28)"),
     "counterbalance": ("published", "the gestures' order counterbalanced over infants "
                        "(Meltzoff & Moore 1983)"),
     "model_steps": ("ours", "steps each gesture is modelled (README)"),

@@ -11,6 +11,8 @@ SHARED = ("schedule", "learner", "timeline")
 
 # key -> (provenance, source or why[, changed_after_result]); README "Failed intent"
 SETTINGS = {
+    "learner": ("ours", "bayesian: the toolkit's Learner, the paper's model (Eq. 1-9); any other learner runs "
+                "beside it through the same protocol (issue 28)"),
     "protocol": ("ours", "shared: both accounts live the same schedule, so maturation changes "
                  "only the gating (issue 26); familiarisation: the earlier protocol"),
     "action_selection": ("published", "map: the MAP command of Eq. 9 (Shon et al. 2007); "

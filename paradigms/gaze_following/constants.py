@@ -18,6 +18,8 @@ GRID = ("chosen from a grid for how often the model's own age contrasts hold ove
 # key -> (provenance, source or why[, changed_after_result]); README "Facial imitation and
 # gaze following"
 SETTINGS = {
+    "learner": ("ours", "bayesian: the toolkit's Learner, the paper's prior model of others' actions (section 4.2); any other learner runs "
+                "beside it through the same protocol (issue 28)"),
     "trials": ("published", f"4 trials, a looking score over them ({B05})"),
     "n_objects": ("published", f"the adult turns to one of two toys ({B02})"),
     "counterbalance": ("ours", "the target objects cycled over the trials"),
