@@ -289,9 +289,11 @@ def account_table(folder: Path, manifest: Mapping, subjects: pd.DataFrame) -> di
     default = default_account(manifest.get("defaults") or {}).name
     paradigm = str(manifest.get("paradigm"))
     seed = int(manifest.get("seed") or 0)
-    if manifest.get("accounts_note"):
+    learner = manifest.get("learner")
+    if isinstance(learner, Mapping):      # the accounts are settings of the toolkit's own learner
         return {"rows": [], "cells": [], "unused": [], "likelihood": False, "default": default,
-                "accounts": [], "note": str(manifest["accounts_note"])}
+                "accounts": [], "note": "the accounts of development are the toolkit's own "
+                f"learner's; not run with learner {learner.get('spec', '?')}"}
     if not isinstance(entries, list):
         groups = sorted({(str(c), float(a)) for c, a in zip(subjects["condition"], subjects["age_months"])})
         cells, unused = published_cells(design, groups, manifest.get("params") or {})

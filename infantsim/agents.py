@@ -37,6 +37,8 @@ from __future__ import annotations
 
 import importlib
 import math
+import signal
+import time
 from importlib import metadata
 from typing import Any, Protocol, runtime_checkable
 
@@ -473,22 +475,23 @@ class _Hung(BaseException):      # not an Exception: a learner's own `except` ca
     pass
 
 
-# The alarm's handler is installed when a learner is guarded, not around every call (that
-# took most of a guarded call's time), and it hands an alarm that comes outside a guarded call
-# to the handler that was there before, so that other users of SIGALRM keep theirs.
+# The alarm's handler is installed when a learner is guarded (and again if something has
+# replaced it), not around every call: that took most of a guarded call's time. An alarm
+# that comes outside a guarded call goes to the handler that was there before, and a
+# timer another user had set is set again, less the time the call took.
 _ARMED = [False]
 _PREVIOUS: list = [None]
 
 
 def _alarm(signum, frame):
     if _ARMED[0]:
+        _ARMED[0] = False
         raise _Hung()
-    if callable(_PREVIOUS[0]):
+    if callable(_PREVIOUS[0]) and _PREVIOUS[0] is not _alarm:
         _PREVIOUS[0](signum, frame)
 
 
 def _install_alarm() -> None:
-    import signal
     if signal.getsignal(signal.SIGALRM) is not _alarm:
         _PREVIOUS[0] = signal.signal(signal.SIGALRM, _alarm)
 
@@ -501,32 +504,32 @@ class Guarded:
     (a long call inside C code ends when it returns)."""
 
     def __init__(self, learner, spec: str):
-        import signal
         import threading
         self._learner, self.spec = learner, spec
         self.name = str(getattr(learner, "name", spec))
         self._timed = hasattr(signal, "setitimer") and threading.current_thread() is threading.main_thread()
-        if self._timed:
-            _install_alarm()            # once per learner: not around each call (time)
 
     def __getattr__(self, attr):
         got = getattr(self._learner, attr)
         if not callable(got):
             return got
-        import signal
         timed, spec = self._timed, self.spec
 
         def call(*args, **kwargs):
             if timed:
+                _install_alarm()
                 _ARMED[0] = True
-                signal.setitimer(signal.ITIMER_REAL, CALL_SECONDS)
+                start = time.perf_counter()
+                before = signal.setitimer(signal.ITIMER_REAL, CALL_SECONDS)
             try:
                 try:
                     return got(*args, **kwargs)
                 finally:                # disarmed before anything else can run
                     if timed:
-                        signal.setitimer(signal.ITIMER_REAL, 0)
                         _ARMED[0] = False
+                        left = before[0] - (time.perf_counter() - start)
+                        signal.setitimer(signal.ITIMER_REAL, max(left, 1e-6) if before[0] else 0.0,
+                                         before[1])
             except _Hung:
                 raise InfantsimError(f"learner {spec!r}: {attr}() ran past the "
                                      f"{CALL_SECONDS:g} s limit of one call") from None
@@ -535,7 +538,8 @@ class Guarded:
             except Exception as e:
                 raise InfantsimError(f"learner {spec!r}: {attr}() raised "
                                      f"{type(e).__name__}: {e}") from None
-        self.__dict__[attr] = call          # found without __getattr__ from now on
+        if attr not in vars(self._learner):      # a method of its class, not one it may reassign
+            self.__dict__[attr] = call          # found without __getattr__ from now on
         return call
 
 

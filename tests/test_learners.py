@@ -106,8 +106,10 @@ def test_bench_quick_writes_a_leaderboard_with_gaps_and_says_what_it_did_not_run
     assert set(a.paradigm) == {"facial_imitation", "mean over paradigms"}
     assert ((a.ci_low <= a.score) & (a.score <= a.ci_high)).all()
     cells = pd.read_csv(tmp_path / "b" / "agreement.csv")
-    # Davis et al.'s pooled d (0-1.6 months) at both quick ages (0 and 1.38), per learner
-    assert len(cells) == 4 and set(cells.scale) == {"d"} and (cells.n == 8).all()
+    # Davis et al.'s pooled d (0-1.6 months) at both quick ages (0 and 1.38), in each
+    # condition (it names none, so it applies to each group), per learner
+    assert len(cells) == 8 and set(cells.scale) == {"d"} and (cells.n == 4).all()
+    assert set(cells.condition) == {"aim", "associative"}
     lb = pd.read_csv(tmp_path / "b" / "leaderboard.csv")
     maze = lb[(lb.paradigm == "maze_world") & (lb.measure == "imitation_success")]
     assert set(maze.learner) == {"bayesian", "random", "inverse_planning"}

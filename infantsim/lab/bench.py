@@ -41,13 +41,16 @@ value names none) gives z = (simulated - published) / sqrt(v):
   SE the published CI's half-width / 1.96.
 The cell's score is exp(-z^2 / 2) / CEILING, where CEILING = 1/sqrt(2) is the expected
 exp(-z^2 / 2) of a model whose population values are the infants' (z ~ N(0, 1)). So 1 is
-the noise ceiling: what a model that is the infants scores on average; 0 is a model
-infinitely far off; a model can exceed 1 by luck (at most sqrt(2)). Ours, set before any
-learner was scored: the Brain-Score convention of dividing a raw score by the ceiling's,
-on the likelihood of the published values. A paradigm's score is the mean over its
-cells, the bench's the mean over the paradigms with infant data; each with a 95%
-percentile interval over BOOTSTRAP resamples of the learner's infants within each cell
-(drawn per cell from a stream of its own, and averaged resample by resample).
+the noise ceiling: what a model that is the infants scores on average (where the infants'
+SD is the Bhatia-Davis bound, which can only overstate it, such a model scores at least
+1); 0 is a model infinitely far off; a model can exceed 1 by luck (at most sqrt(2)). Ours,
+set before any learner was scored: the Brain-Score convention of dividing a raw score by
+the ceiling's, on the likelihood of the published values. A cell's 95% interval is the
+percentile interval of z over BOOTSTRAP resamples of the learner's infants in the cell
+(each cell a stream of its own), mapped through the score (`_cell_interval`). A
+paradigm's score is the mean over its cells; the bench's, the mean over the paradigms
+every learner was scored in; their intervals are the means of the cells' bounds
+(conservative).
 """
 
 from __future__ import annotations
@@ -110,14 +113,11 @@ def _effects(p, subjects: pd.DataFrame, spec: str) -> list[dict]:
 CEILING = 1.0 / math.sqrt(2.0)    # E[exp(-z^2/2)] for z ~ N(0, 1): see the docstring
 
 
-def scorable(p) -> tuple[list, list]:
-    """(the published values that are infant data with a sampling error, the others)."""
-    yes, no = [], []
-    for pub in p.design.published:
-        numeric = isinstance(pub.value, (int, float)) and not isinstance(pub.value, bool)
-        ok = numeric and ((pub.scale == "M" and pub.n) or (pub.scale == "d" and pub.ci))
-        (yes if ok else no).append(pub)
-    return yes, no
+def scorable(p) -> list:
+    """The published values that are infant data with a sampling error (module docstring)."""
+    return [pub for pub in p.design.published
+            if isinstance(pub.value, (int, float)) and not isinstance(pub.value, bool)
+            and ((pub.scale == "M" and pub.n) or (pub.scale == "d" and pub.ci))]
 
 
 def infant_sd(pub, measure, params) -> float | None:
@@ -148,53 +148,71 @@ def _cell_z(pub, x: np.ndarray, sd: float | None = None) -> np.ndarray:
         return np.where(v > 0, (m - pub.value) / np.sqrt(v), np.where(m == pub.value, 0.0, np.inf))
 
 
-def agreement(p, subjects: pd.DataFrame, spec: str, rng) -> tuple[list[dict], tuple | None]:
-    """Per published infant value and battery age: the learner's score (see the module
-    docstring) with its bootstrap interval; and the paradigm's (score, BOOTSTRAP
-    resampled scores), the means over its cells (None: no cell scored)."""
-    rows, points, boots = [], [], []
+def _score(z) -> np.ndarray:
+    """exp(-z^2/2) / CEILING; |z| held at 50 (exp(-1250): nought) so that inf cannot overflow."""
+    z = np.clip(np.nan_to_num(np.asarray(z, dtype=float), nan=np.inf), -50.0, 50.0)
+    return np.exp(-z ** 2 / 2) / CEILING
+
+
+def _cell_interval(z0: float, zb: np.ndarray) -> tuple[float, float, float]:
+    """A cell's score and 95% interval. The interval is the bootstrap's percentile interval
+    of z, mapped through the score (monotone in |z|): its top is the ceiling's sqrt(2)
+    where it holds z = 0. Resampling the score itself would count the simulated infants'
+    sampling error twice (it is in v already), and set the interval below a good point."""
+    zl, zh = (float(q) for q in np.quantile(np.nan_to_num(zb, nan=np.inf), [0.025, 0.975]))
+    top = _score(0.0) if zl <= 0.0 <= zh else _score(min(abs(zl), abs(zh)))
+    return float(_score(z0)), float(_score(max(abs(zl), abs(zh)))), float(top)
+
+
+def agreement(p, subjects: pd.DataFrame, spec: str, seed: int) -> tuple[list[dict], tuple | None]:
+    """Per published infant value, battery age and condition it applies to (one cell
+    each: a value that names no condition applies to each group, as in the report): the
+    learner's score with its interval (see the module docstring); and the paradigm's
+    (score, low, high): the means over its cells (None: no cell scored)."""
+    rows = []
     measures = {m.name: m for m in p.design.measures}
-    for pub in scorable(p)[0]:
+    for k, pub in enumerate(scorable(p)):
         sd = None if pub.scale == "d" else infant_sd(pub, measures[pub.measure],
                                                      p.parameters({}, p.default_conditions[0]))
         for age in sorted(set(subjects.age_months)):
             at = subjects[subjects.age_months == age]
-            conds = [c for c in dict.fromkeys(at.condition)
-                     if pub.applies(c, float(age), p.parameters({"learner": spec}, c))]
-            x = at.loc[at.condition.isin(conds), pub.measure].to_numpy(float)
-            x = x[np.isfinite(x)]
-            if len(x) < 2:
-                continue
-            z0 = float(_cell_z(pub, x[None, :], sd)[0])
-            # |z| past 50 scores exp(-1250), nought: held there, so that inf does not overflow
-            zb = np.clip(np.nan_to_num(_cell_z(pub, rng.choice(x, size=(BOOTSTRAP, len(x))), sd),
-                                       nan=np.inf), -50.0, 50.0)
-            boots.append(np.exp(-zb ** 2 / 2) / CEILING)
-            points.append(math.exp(-z0 ** 2 / 2) / CEILING if math.isfinite(z0) else 0.0)
-            rows.append({"paradigm": p.name, "learner": spec, "measure": pub.measure,
-                         "published": pub.value, "scale": pub.scale, "source": pub.source,
-                         "condition": pub.condition or "every condition", "age_months": age,
-                         "n": len(x), "infant_sd": sd, "z": z0, "score": points[-1],
-                         "ci_low": float(np.quantile(boots[-1], 0.025)),
-                         "ci_high": float(np.quantile(boots[-1], 0.975))})
-    return rows, ((float(np.mean(points)), np.mean(boots, axis=0)) if points else None)
-
-
-def _interval(point: float, boot: np.ndarray, **keys) -> dict:
-    return {**keys, "score": point, "ci_low": float(np.quantile(boot, 0.025)),
-            "ci_high": float(np.quantile(boot, 0.975))}
+            for c in dict.fromkeys(at.condition):
+                if not pub.applies(c, float(age), p.parameters({"learner": spec}, c)):
+                    continue
+                x = at.loc[at.condition == c, pub.measure].to_numpy(float)
+                x = x[np.isfinite(x)]
+                if len(x) < 2:
+                    continue
+                # each cell's resamples a stream of its own (learner, value, age, condition)
+                rng = np.random.default_rng([seed, zlib.crc32(f"{p.name}|{spec}|{k}|{age}|{c}".encode())])
+                z0 = float(_cell_z(pub, x[None, :], sd)[0])
+                score, lo, hi = _cell_interval(z0, _cell_z(pub, rng.choice(x, size=(BOOTSTRAP, len(x))), sd))
+                rows.append({"paradigm": p.name, "learner": spec, "measure": pub.measure,
+                             "published": pub.value, "scale": pub.scale, "source": pub.source,
+                             "condition": c, "age_months": age, "n": len(x), "infant_sd": sd,
+                             "z": z0, "score": score, "ci_low": lo, "ci_high": hi})
+    if not rows:
+        return rows, None
+    return rows, tuple(float(np.mean([r[key] for r in rows])) for key in ("score", "ci_low", "ci_high"))
 
 
 def _agreement_summary(per: dict) -> list[dict]:
-    """Each learner's score per paradigm and its mean over paradigms, with intervals."""
+    """Each learner's score per paradigm and, over the paradigms every learner scored
+    anywhere was scored in (so that the means compare), its mean over them. The intervals of a paradigm and of
+    the mean are the means of their cells' bounds: conservative, as if the cells' errors
+    were all in one direction."""
+    keys = ["score", "ci_low", "ci_high"]
+    # the learners scored anywhere (one that applies nowhere with infant data has no row)
+    specs = list(dict.fromkeys(sp for (_, sp), v in per.items() if v is not None))
+    common = [n for n in dict.fromkeys(n for n, _ in per)
+              if specs and all(per.get((n, sp)) is not None for sp in specs)]
     rows = []
-    for spec in dict.fromkeys(sp for _, sp in per):
+    for spec in specs:
         mine = {name: v for (name, sp), v in per.items() if sp == spec and v is not None}
-        rows += [_interval(pt, b, learner=spec, paradigm=name) for name, (pt, b) in mine.items()]
-        if mine:
-            rows.append(_interval(float(np.mean([pt for pt, _ in mine.values()])),
-                                  np.mean([b for _, b in mine.values()], axis=0),
-                                  learner=spec, paradigm="mean over paradigms"))
+        rows += [{"learner": spec, "paradigm": name, **dict(zip(keys, v))} for name, v in mine.items()]
+        if common:
+            rows.append({"learner": spec, "paradigm": "mean over paradigms",
+                         **{key: float(np.mean([mine[n][i] for n in common])) for i, key in enumerate(keys)}})
     return rows
 
 
@@ -232,10 +250,9 @@ def bench(learners: list[str], paradigms: list[str], seed: int, workers: int, qu
     agreement with the infant data (per cell, and per paradigm with the mean)."""
     scores, gaps, effects, cells, per = [], [], [], [], {}
     for name in paradigms:
-        # each paradigm's bootstrap its own stream: its rows do not depend on the others run;
-        # the agreement's a stream of its own, so that it leaves the other rows as they were
+        # each paradigm's bootstrap its own stream: its rows do not depend on the others run
+        # (the agreement's cells each have their own, `agreement`)
         rng = np.random.default_rng([seed, zlib.crc32(name.encode())])
-        rng_agree = np.random.default_rng([seed, zlib.crc32(name.encode()), 1])
         p = registry.get(name)
         if "learner" not in p.settings:
             scores.append({"paradigm": name, "learner": "", "note": "runs only the toolkit's "
@@ -261,7 +278,7 @@ def bench(learners: list[str], paradigms: list[str], seed: int, workers: int, qu
                                    "measure": m, "n": int(block[m].notna().sum()),
                                    "mean": mean, "ci_low": lo, "ci_high": hi, "note": ""})
             effects += _effects(p, s, spec)
-            rows, per[(name, spec)] = agreement(p, s, spec, rng_agree)
+            rows, per[(name, spec)] = agreement(p, s, spec, seed)
             cells += rows
         gaps += _gaps(p, runs, rng)
     return {"leaderboard": pd.DataFrame(scores), "gaps": pd.DataFrame(gaps),

@@ -646,10 +646,8 @@ def _account_jobs(args, out: Path, p, n, overrides, timeline, caps, subjects, ma
     from .runner import plan
     if not accounts.defined(p.settings):
         return []
-    if "learner" in manifest:        # the accounts are settings of the Bayesian learner's
-        manifest["accounts_note"] = (f"the accounts of development are the toolkit's own "
-                                     f"learner's; not run with learner {manifest['learner']['spec']}")
-        return []
+    if "learner" in manifest:        # the accounts are settings of the toolkit's own learner
+        return []                    # (the report says so: `accounts.account_table`)
     groups = list(dict.fromkeys((s.condition, s.age_months) for s in subjects))
     need = set(accounts.groups_to_run(p.design, groups, manifest["params"]))
     entries, jobs = [], []

@@ -243,11 +243,9 @@ def respond(env, learner: Learner, p: dict, target: int, seen: int, rng, record)
 
 
 def new_agent(p: dict, subject: Subject, env: FacialImitationEnv):
-    """The learner named by `learner` (None: the Bayesian Learner). Its observations are
-    (the adult's expression as read from the image, its own face as felt), gestures
-    indexed like `GESTURES` (0 neutral); its actions the env's `Discrete(5)` commands."""
-    if p["learner"] == agents.DEFAULT:
-        return None
+    """Another learner, named by `learner`. Its observations are (the adult's expression
+    as read from the image, its own face as felt), gestures indexed like `GESTURES` (0
+    neutral); its actions the env's `Discrete(5)` commands."""
     from gymnasium import spaces as gym
     n = len(GESTURES)
     return agents.new(p["learner"], NAME, {"observation": gym.MultiDiscrete([n, n]),

@@ -16,7 +16,8 @@ N_ACTIONS motor commands (`ACTIONS`), each 0.1 s, moved in the physics.
   infant's own).
 
 At the test, on each toy: the demonstration's attempts, `watch(states, actions, None)`
-(no goal is seen reached: that is the point of the design), then `begin_trial(None)` and
+(no goal is given, even where the demonstration completes the act: what it was
+for is the learner's to read), then `begin_trial(None)` and
 the response period, every command its `act(s)` (with `felt`, and `reward` with the
 env's reward for the target act where it takes one). The threshold sweep is the
 Bayesian infant's and is empty here.

@@ -163,7 +163,7 @@ SETTINGS = {
                        "who is the infant: bayesian (the toolkit's Learner) or another learner "
                        "(docs/learners.md), which lives the same head turns and own play "
                        "through the protocol and makes each first look by its own policy "
-                       "(with geometry=given and response=immediate only)"),
+                       "(with geometry=given, response=immediate and look=sample only)"),
 }
 
 MEASURES = (
@@ -386,15 +386,13 @@ def perceive_and_look(img, learner: Learner, colour_prior: SparseHistogram, sigm
 
 
 def new_agent(p: dict, subject: Subject):
-    """The learner named by `learner` (None: the Bayesian Learner). An observation is (the
-    eyes seen, `CUES`; the object the head turn points at, in the objects seen left to
-    right, or n_objects for none), as the toolkit's perception reads them; an action is a
-    look at one of the objects seen (`Discrete(n_objects)`)."""
-    if p["learner"] == agents.DEFAULT:
-        return None
+    """Another learner, named by `learner`. An observation is (the eyes seen, indexed like
+    `CUES`, or len(CUES) where no face is seen; the object the head turn points at, among
+    the objects seen left to right, or n_objects for none), as the toolkit's perception
+    reads them; an action is a look at one of the objects seen (`Discrete(n_objects)`)."""
     from gymnasium import spaces as gym
     n = p["n_objects"]
-    return agents.new(p["learner"], NAME, {"observation": gym.MultiDiscrete([len(CUES), n + 1]),
+    return agents.new(p["learner"], NAME, {"observation": gym.MultiDiscrete([len(CUES) + 1, n + 1]),
                                            "action": agents.Discrete(n), "n_goals": 1,
                                            "n_states": len(CUES) * (n + 1)}, subject.seed)
 
@@ -445,7 +443,7 @@ def seen_turn(img, sigma: float, n: int, rng) -> tuple[tuple[int, int], list]:
         img = cv2.GaussianBlur(img, (0, 0), sigma)
     face, objects = find_face(img), find_objects(img)
     if face is None or not objects:
-        return (OPEN, n), objects
+        return (len(CUES), n), objects          # no face seen: no eyes, no turn
     cue = CUES.index(eye_cue(img, face))
     L = pose_likelihood(img, face, sigma_px=sigma, jitter=tuple(rng.normal(0.0, sigma, 2)),
                         nose=find_nose(img, face))
@@ -484,7 +482,8 @@ def run_agent(subject: Subject) -> SubjectResult:
         if feedback is not None:
             feedback(seen, look, float(hit), seen, True)
         trials.append({"trial": k + 1, "target": target + 1, "look": scene_look + 1, "correct": hit,
-                       "shift": scene_look >= 0, "latency_s": np.nan, "eyes_seen": CUES[cue],
+                       "shift": scene_look >= 0, "latency_s": np.nan,
+                       "eyes_seen": CUES[cue] if cue < len(CUES) else "",
                        "points_at": seen[1] + 1 if seen[1] < n else 0, "objects_seen": len(objects)})
     return SubjectResult({"looking_score": float(score),
                           "prop_correct": float(np.mean([t["correct"] for t in trials])),
