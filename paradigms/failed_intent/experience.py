@@ -486,6 +486,15 @@ def own_commands(env: FailedIntentEnv, toy, choose, after, p: dict, rng, period:
             "failed_attempts": attempts - int(done and attempts > 0), "commands": n}
 
 
+def watched_act(p: dict, rng) -> tuple[list, list, int]:
+    """One watched action of the schedule: an adult puts a familiar toy's part at its site
+    (share `adult_goal_rate`) or handles it; (states, actions, goal) as perceived."""
+    toy = FamiliarToy.draw(FAMILIAR[int(rng.integers(len(FAMILIAR)))], rng)
+    goal = TARGET_GOAL if rng.random() < p["adult_goal_rate"] else NO_GOAL
+    _, states, actions = familiar_act(toy, goal == TARGET_GOAL, 0.004, HUMAN_GRIP, rng)
+    return states, actions, goal
+
+
 def live(p: dict, age: float, rng, stage=None
          ) -> tuple[Learner, BodyModel, dict, SparseHistogram]:
     """The infant's months before the test, on familiarisation toys only: it watches adults
@@ -502,10 +511,7 @@ def live(p: dict, age: float, rng, stage=None
     for month_end, got in development.schedule_of(p).lifetime(age, rng):
         body.babble(got["babbling"], rng)
         for _ in range(got["watched_actions"]):
-            toy = FamiliarToy.draw(FAMILIAR[int(rng.integers(len(FAMILIAR)))], rng)
-            goal = TARGET_GOAL if rng.random() < p["adult_goal_rate"] else NO_GOAL
-            _, states, actions = familiar_act(toy, goal == TARGET_GOAL, 0.004, HUMAN_GRIP, rng)
-            learner.watch(states, actions, goal)
+            learner.watch(*watched_act(p, rng))
         for _ in range(got["watched_goals"]):
             learner.observe_goal(TARGET_GOAL if rng.random() < p["adult_goal_rate"] else NO_GOAL)
         for _ in range(got["object_play"]):

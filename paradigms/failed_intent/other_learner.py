@@ -32,8 +32,8 @@ from infantsim.protocol import Subject, SubjectResult, counterbalanced
 
 from .acts import DEMOS, FAILED, HUMAN_GRIP, MANIPULATE, PERIOD, SLIP_GRIP, TARGET, THRESHOLDS, noisy, sweep_measure
 from .env import FailedIntentEnv, perform
-from .experience import (N_ACTIONS, N_GOALS, N_STATES, NO_GOAL, PLAY_TRY, TARGET_GOAL, familiar_act,
-                         own_commands, perceive)
+from .experience import (N_ACTIONS, N_GOALS, N_STATES, NO_GOAL, PLAY_TRY, TARGET_GOAL, own_commands,
+                         perceive, watched_act)
 from .toys import FAMILIAR, PART_SITE, TOYS, FamiliarToy
 
 NAME = __package__.rpartition(".")[2]
@@ -66,10 +66,7 @@ def live(p: dict, age: float, agent, rng) -> None:
     env = FailedIntentEnv(max_cycles=10**9)
     for _, got in development.schedule_of(p).lifetime(age, rng):
         for _ in range(got["watched_actions"]):
-            toy = FamiliarToy.draw(FAMILIAR[int(rng.integers(len(FAMILIAR)))], rng)
-            goal = TARGET_GOAL if rng.random() < p["adult_goal_rate"] else NO_GOAL
-            _, states, actions = familiar_act(toy, goal == TARGET_GOAL, 0.004, HUMAN_GRIP, rng)
-            agent.watch(states, actions, goal)
+            agent.watch(*watched_act(p, rng))
         for _ in range(got["watched_goals"]):
             agent.see_goal(TARGET_GOAL if rng.random() < p["adult_goal_rate"] else NO_GOAL)
         for _ in range(got["object_play"]):
