@@ -82,6 +82,14 @@ def test_the_example_learner_runs_from_a_folder_outside_the_checkout(tmp_path):
     assert r.returncode == 0, r.stderr
     assert not (tmp_path / "o" / "gaze_following.accounts").exists()
     assert "not run with learner example_learner.py:Imitator" in (tmp_path / "o" / "report.md").read_text()
+    # and it has a row of its own in the bench, beside the reference
+    r = subprocess.run([str(BIN), "bench", "--quick", "--learner", "example_learner.py:Imitator", "random",
+                        "--paradigm", "gaze_following", "--workers", "2", "--out", "b"],
+                       cwd=tmp_path, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    lb = pd.read_csv(tmp_path / "b" / "leaderboard.csv")
+    assert {"example_learner.py:Imitator", "random"} <= set(lb.learner)
+    assert "| example_learner.py:Imitator |" in (tmp_path / "b" / "leaderboard.md").read_text()
 
 
 def test_the_bayesian_learner_named_is_the_default_run_to_the_byte():
