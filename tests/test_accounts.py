@@ -125,7 +125,8 @@ def test_report_shows_the_accounts_table_for_maze_failed_intent_and_gaze(cli, ba
     for name in ("experience (graded) (default)", "experience (threshold)", "maturation"):
         assert f"| {name} |" in fi
     assert "log-likelihood of the published cell means" in fi
-    assert "RMSE only" in _section(md, "gaze_following")
+    # Brooks & Meltzoff (2002) carry an N (48 per condition, read from 32 per age): a likelihood
+    assert "log-likelihood of the published cell means" in _section(md, "gaze_following")
     assert "no published group mean applies" in _section(md, "maze_world")
     # what `run` wrote is what `report` gives
     assert "Accounts against the infant data" in _section((battery / "report.md").read_text(),
