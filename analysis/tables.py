@@ -687,10 +687,16 @@ def apa_paragraphs(t: dict, subjects: pd.DataFrame) -> list[str]:
         for lev in (a, b):
             g = block.loc[block[factor].map(fmt_level) == lev, x.measure].dropna()
             desc.append(f"{lev} (M = {g.mean():.2f}, SD = {g.std(ddof=1):.2f}, n = {len(g)})")
-        direction = "higher" if x.statistic > 0 else "lower"
         where = f" ({x.within})" if x.within else ""
-        out.append(f"{label + '. ' if label else ''}{x.measure}{where} was {direction} for "
-                   f"{desc[0]} than for {desc[1]}, {apa(replace(x, note=''))}.")
+        # a direction only for a difference that is significant (corrected where it is)
+        p = x.p_adj if math.isfinite(x.p_adj) else x.p
+        if p < 0.05:
+            said = (f"was {'higher' if x.statistic > 0 else 'lower'} for {desc[0]} than for "
+                    f"{desc[1]}")
+        else:
+            said = f"did not differ significantly between {desc[0]} and {desc[1]}"
+        out.append(f"{label + '. ' if label else ''}{x.measure}{where} {said}, "
+                   f"{apa(replace(x, note=''))}.")
     return out
 
 

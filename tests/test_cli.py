@@ -133,11 +133,11 @@ def test_replicate_quick(cli, tmp_path):
     status, out, err = cli("replicate", "maze_world", "--out", tmp_path, "--quick")
     assert status == 0, err
     for f in ("fig3c_kernel.png", "fig4a_imitation.png", "fig4c_intent.png", "fig4d_prior.png",
-              "fig5a_scaling.png", "fig5b_entropy.png", "figures.csv", "scaling.csv"):
+              "fig5a_scaling.png", "fig5b_entropy.png", "figures_maze_world.csv", "scaling.csv"):
         assert (tmp_path / f).stat().st_size > 0, f
     sc = pd.read_csv(tmp_path / "scaling.csv")
     assert list(sc.columns) == ["n_states", "seconds"] and (sc.seconds > 0).all()
-    figs = pd.read_csv(tmp_path / "figures.csv")
+    figs = pd.read_csv(tmp_path / "figures_maze_world.csv")
     row = figs[figs.quantity == "goal 1 argmax in every epoch (this seed)"]
     assert row.value.iloc[0] == "True"
     assert "slope" in out
@@ -184,9 +184,13 @@ def test_replicate_gaze_following(cli, tmp_path):
 def test_replicate_object_lift(cli, tmp_path):
     status, out, err = cli("replicate", "object_lift", "--out", tmp_path, "--quick")
     assert status == 0, err
-    for f in ("fig8_switch.png", "fig9_left_prior_forward.png", "fig9_right_pushes.png", "figures.csv"):
+    for f in ("fig8_switch.png", "fig9_left_prior_forward.png", "fig9_right_pushes.png",
+              "figures_object_lift.csv"):
         assert (tmp_path / f).stat().st_size > 0, f
-    figs = pd.read_csv(tmp_path / "figures.csv")
+    # beside another paradigm's replication in the same folder, each keeps its numbers
+    assert cli("replicate", "gaze_following", "--out", tmp_path)[0] == 0
+    assert {"figures_object_lift.csv", "figures_gaze_following.csv"} <= {p.name for p in tmp_path.iterdir()}
+    figs = pd.read_csv(tmp_path / "figures_object_lift.csv")
     assert (figs.figure == "9 right").sum() >= 6 and "switch iteration" in set(figs.quantity)
 
 

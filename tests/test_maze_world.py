@@ -93,7 +93,7 @@ def test_full_replication(tmp_path):
     from infantsim.lab.cli import main
     assert main(["replicate", "maze_world", "--out", str(tmp_path)]) == 0
     import pandas as pd
-    figs = pd.read_csv(tmp_path / "figures.csv")
+    figs = pd.read_csv(tmp_path / "figures_maze_world.csv")
     rate = figs[figs.quantity.str.startswith("goal 1 argmax in every epoch (seeds")].value.iloc[0]
     assert int(rate.split("/")[0]) >= 27
     sc = pd.read_csv(tmp_path / "scaling.csv")

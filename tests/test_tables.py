@@ -233,6 +233,10 @@ def test_apa_has_one_paragraph_per_planned_comparison(battery):
     assert len([p for p in paras if p.startswith("Exp.")]) == len(tested)
     for x, p in zip(tested, paras):
         assert f"= {x.statistic:.2f}" in p and "SD =" in p and "95% CI" in p
+        # a direction only where the (corrected) p says so
+        sig = (x.p_adj if x.p_adj == x.p_adj else x.p) < 0.05
+        assert ("was higher" in p or "was lower" in p) == sig, p
+        assert ("did not differ significantly" in p) == (not sig), p
 
 
 def test_published_rows_only_where_they_apply(battery, tmp_path):

@@ -43,10 +43,10 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
     rows = [("7b", "true pan, tilt", f"{f.pan:.2f}, {f.tilt:.2f}"),
             ("7b", "peak pan, tilt", f"{pan:.2f}, {tilt:.2f}"),
             ("7b", "error (degrees, larger of pan and tilt)", f"{max(abs(pan - f.pan), abs(tilt - f.tilt)):.2f}")]
-    write_csv(out / "figures.csv", ["figure", "quantity", "value"], rows)
+    write_csv(out / "figures_gaze_following.csv", ["figure", "quantity", "value"], rows)
     for r in rows:
         print(f"Fig. {r[0]}  {r[1]}: {r[2]}")
-    print(f"wrote {out}/fig7b_pose_likelihood.png figures.csv")
+    print(f"wrote {out}/fig7b_pose_likelihood.png figures_gaze_following.csv")
 
 
 def demo(out: Path, seed: int = 0) -> None:

@@ -273,12 +273,12 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
     numbers = (_fig3c(out, learner, p) + _fig4a(out, trial, learner, env, layout)
                + _fig4c(out, trial, quick) + _fig4d(out, learner, layout)
                + _fig5a(out, quick, seed) + _fig5b(out, trial, env, layout, p))
-    write_csv(out / "figures.csv", ["figure", "quantity", "value"], numbers)
+    write_csv(out / "figures_maze_world.csv", ["figure", "quantity", "value"], numbers)
     for fig_, q, v in numbers:
         if fig_ in ("4c", "5a", "4a") or q == "mean absolute error":
             print(f"Fig. {fig_}  {q}: {v}")
     print(f"wrote {out}/fig3c_kernel.png fig4a_imitation.png fig4c_intent.png fig4d_prior.png "
-          "fig5a_scaling.png fig5b_entropy.png figures.csv scaling.csv")
+          "fig5a_scaling.png fig5b_entropy.png figures_maze_world.csv scaling.csv")
 
 
 # ---- demo ----------------------------------------------------------------------------

@@ -143,11 +143,11 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
     numbers += (_fig8(out, robot, res) + _fig9_left(out, robot, top)
                 + _fig9_right(out, res, p, seed, quick))
 
-    write_csv(out / "figures.csv", ["figure", "quantity", "value"], numbers)
+    write_csv(out / "figures_object_lift.csv", ["figure", "quantity", "value"], numbers)
     for f, q, v in numbers:
         if not q.startswith("iteration"):
             print(f"Fig. {f}  {q}: {v}")
-    print(f"wrote {out}/fig8_switch.png fig9_left_prior_forward.png fig9_right_pushes.png figures.csv")
+    print(f"wrote {out}/fig8_switch.png fig9_left_prior_forward.png fig9_right_pushes.png figures_object_lift.csv")
 
 
 def demo(out: Path, seed: int = 0) -> None:
