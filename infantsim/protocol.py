@@ -406,6 +406,9 @@ class Paradigm:
     # any other learner), a peer observer, or the paradigm's own perception (`infantsim
     # bench` leaves them out)
     internal_measures: tuple[str, ...] = ()
+    # trials.csv's columns: name -> (type, unit, meaning), for the codebook
+    # (`infantsim.codebook`)
+    trial_columns: Mapping[str, tuple[str, str, str]] = field(default_factory=dict)
 
     def hook(self, name: str) -> Callable[..., Any] | None:
         """The `replicate` or `demo` function, importing it if given as "module:attr"."""

@@ -276,7 +276,7 @@ FIGURES = ("forest_plot.png", "forest_by_age.png", "development.png")
 COMPARE = "compare"
 COMPARE_FILES = frozenset({"cells.csv", "effects.csv", "fit.csv",
                            "simulated_against_observed.png", ".infantsim.lock"})
-RECORD_FILES = ("subjects.csv", "trials.csv", "manifest.json")
+RECORD_FILES = ("subjects.csv", "trials.csv", "codebook.csv", "manifest.json")
 
 
 def figure_names(design) -> set[str]:

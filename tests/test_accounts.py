@@ -191,7 +191,7 @@ def test_account_runs_resume_and_refuse_like_the_main_run(cli, tmp_path, monkeyp
     threshold = out / "gaze_following.accounts" / "threshold" / "gaze_following"
     man = json.loads((threshold / "manifest.json").read_text())
     assert man["account"] == "experience (threshold)"
-    assert set(man["files"]) == {"subjects.csv", "trials.csv"}
+    assert set(man["files"]) == {"subjects.csv", "trials.csv", "codebook.csv"}
     assert all(p["gate"] == "evidence" for p in man["params"].values())
     st, _, err = cli(*args)
     assert st == 0 and "gaze_following (experience (threshold)): all 2 subjects are already" in err

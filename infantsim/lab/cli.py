@@ -99,7 +99,8 @@ def _add_list(sub) -> None:
                         "and meanings, and the constants that shape its results with their "
                         "provenance. Example: infantsim list gaze_following")
     ls.add_argument("paradigm", nargs="?", metavar="PARADIGM",
-                    help="a paradigm, or `learners`: the learners that can be the infant")
+                    help="a paradigm; `learners`: the learners that can be the infant; `codebook`: "
+                    "every column of the records (docs/codebook.md)")
     ls.add_argument("--format", choices=("text", "md", "csv"), default="text",
                     help="text (default); md or csv: only the table of the constants that "
                     "shape the age curves, with their provenance (every paradigm's without "
@@ -384,6 +385,10 @@ def list_constants(names: list[str], fmt: str) -> None:
 
 
 def cmd_list(args) -> int:
+    if args.paradigm == "codebook":          # docs/codebook.md
+        from .. import codebook
+        print(codebook.markdown(list(registry.paradigms().values())), end="")
+        return 0
     if args.paradigm == "learners":
         from .. import agents
         for line in agents.listing():
@@ -856,11 +861,13 @@ class _Run:
         """Merge the parts into the paradigm's folder; print its summary, draw its figures."""
         from ..records import write_paradigm
         if self.store is not None:
-            folder = write_paradigm(self.out, self.p.name,
-                                    self.store.tables(self.subjects, self.p.measures), self.manifest)
+            tables = self.store.tables(self.subjects, self.p.measures)
+            tables["codebook.csv"] = _codebook(self.p, self.subjects, tables)
+            folder = write_paradigm(self.out, self.p.name, tables, self.manifest)
             self.store.remove()
             self.store = None
-            print(f"wrote {folder}/subjects.csv, trials.csv, manifest.json", file=sys.stderr)
+            print(f"wrote {folder}/subjects.csv, trials.csv, codebook.csv, manifest.json",
+                  file=sys.stderr)
         return None if self.account else _print_summary(self.final)
 
     def stopped(self) -> str:
@@ -921,6 +928,14 @@ def _run_all(args, runs: list[_Run]) -> list:
         bar.close()
         if finisher is not None:
             finisher.shutdown(wait=False, cancel_futures=True)
+
+
+def _codebook(p, subjects, tables: dict) -> tuple[list, list]:
+    """codebook.csv: the codebook of the columns this run wrote (`infantsim.codebook`)."""
+    from .. import codebook
+    params = dict(subjects[0].params) if subjects else {}
+    return codebook.HEADER, codebook.rows(p, params, tables["subjects.csv"][0],
+                                          tables["trials.csv"][0])
 
 
 def _print_summary(folder: Path) -> tuple:

@@ -238,6 +238,15 @@ def _demo(out, seed: int = 0) -> None:
               legend="Lines: the upper arm and forearm. Trail: the hand's last 40 positions.")
 
 
+TRIAL_COLUMNS = {     # trials.csv (`infantsim.codebook`): one row per checkpoint of babbling
+    "phase": ("text", "", "curve: a checkpoint of the learning curve"),
+    "babbling_steps": ("integer", "commands", "motor commands babbled so far"),
+    "forward_model_error": ("number", "", "the forward model's error against the true dynamics at "
+                            "this checkpoint (the Bayesian Learner's only)"),
+    "prediction_accuracy": ("number", "", "share of held-out transitions whose next state it predicts"),
+}
+
+
 PARADIGM = Paradigm(
     name=NAME,
     title="Body babbling: learning the arm's forward model from own motor commands",
@@ -254,4 +263,5 @@ PARADIGM = Paradigm(
     resolve=resolve,
     demo=_demo,
     internal_measures=("forward_model_error",),     # the Bayesian Learner's model
+    trial_columns=TRIAL_COLUMNS,
 )

@@ -411,6 +411,22 @@ def _demo(out, seed: int = 0) -> None:
               "opening, lip protrusion, finger movement) or the response period.")
 
 
+TRIAL_COLUMNS = {     # trials.csv (`infantsim.codebook`)
+    "phase": ("text", "", "life (its experience before the test), period (one modelled gesture "
+              "and its response period) or attempt (one attempt at the target)"),
+    "period": ("integer", "", "the response period, 1 to 4, in the order the gestures were modelled"),
+    "model": ("text", "", "the modelled gesture: tp, mo, lp or fm"),
+    "attempt": ("integer", "", "the attempt's number within the period"),
+    "matched": ("boolean", "", "the attempt made the modelled gesture (as seen)"),
+    "target_seen": ("text", "", "the modelled gesture as the infant read it from the images"),
+    "felt_target": ("text", "", "the felt gesture its correspondence mapped the seen one to"),
+    "gestures_made": ("integer", "", "steps of the period in which its face made a gesture"),
+    "pairs_own_hand": ("number", "", "life: seen-felt pairs from seeing its own finger movements"),
+    "pairs_imitated": ("number", "", "life: pairs from being imitated in face-to-face play"),
+    "pairs_not_imitated": ("number", "", "life: pairs in which the adult showed another expression"),
+}
+
+
 PARADIGM = Paradigm(
     name=NAME,
     title="Facial imitation: neonates match modelled gestures, by AIM or by association",
@@ -426,4 +442,5 @@ PARADIGM = Paradigm(
     run_subject=run_subject,
     demo=_demo,
     internal_measures=("correspondence_diagonal",),     # the Bayesian Learner's correspondence
+    trial_columns=TRIAL_COLUMNS,
 )

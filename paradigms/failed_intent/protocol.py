@@ -145,6 +145,24 @@ def run_subject(subject: Subject) -> SubjectResult:
     return run_experience(subject)       # both accounts: the stage gates under maturation
 
 
+TRIAL_COLUMNS = {     # trials.csv (`infantsim.codebook`): one row per test toy
+    "toy": ("text", "", "the test toy"),
+    "position": ("integer", "", "its place in the infant's order of toys, 1 to 5"),
+    "p_target_goal": ("number", "", "P(target goal | the watched attempts), Eq. 6-8 times the "
+                      "Like-me correspondence (empty without a demonstration)"),
+    "like_me": ("number", "", "the correspondence of the demonstrator's body with its own, 0 to 1"),
+    "response": ("text", "", "what it did in the response period"),
+    "target_act": ("boolean", "", "it produced the target act"),
+    "latency": ("number", "s", "seconds to the target act (empty: none)"),
+    "attempts": ("number", "", "attempts at the part (a grasp or a miss)"),
+    "failed_attempts": ("number", "", "attempts not followed by the target act"),
+    "corrected": ("boolean", "", "it reached the target act after a failed attempt"),
+    "commands": ("number", "", "0.1 s motor commands it gave"),
+    "demonstration_reached_target": ("boolean", "", "protocol=familiarisation: the demonstration "
+                                     "reached the target"),
+}
+
+
 PARADIGM = Paradigm(
     name=NAME,
     title="Failed-intent re-enactment: 18-month-olds do what the adult meant to do",
@@ -165,4 +183,5 @@ PARADIGM = Paradigm(
     demo="infantsim.paradigms.failed_intent.replicate:demo",
     # the Bayesian infant's threshold sweep (its P(target goal) at other thresholds)
     internal_measures=tuple(sweep_measure(t) for t in THRESHOLDS),
+    trial_columns=TRIAL_COLUMNS,
 )

@@ -540,6 +540,23 @@ def run_subject(subject: Subject) -> SubjectResult:
     return SubjectResult(m, trials)
 
 
+TRIAL_COLUMNS = {     # trials.csv (`infantsim.codebook`): one row per trial
+    "trial": ("integer", "", "the trial, 1 to `trials`"),
+    "target": ("integer", "", "the object she turned to, 1 to n_objects, left to right"),
+    "look": ("integer", "", "the object of its first look (0: no look)"),
+    "correct": ("boolean", "", "its first look went to her object"),
+    "shift": ("boolean", "", "it looked to a toy within the response window"),
+    "latency_s": ("number", "s", "seconds from the turn to the first look (response=hazard)"),
+    "eyes_seen": ("text", "", "how it read her eyes: open, closed or covered (empty: no face)"),
+    "p_follow": ("number", "", "P(she acts on what she turned to | the eyes seen), its expectation"),
+    "objects_seen": ("integer", "", "objects its perception found on the table"),
+    "pan_true": ("number", "degrees", "her head's true pan"),
+    "pan_estimated": ("number", "degrees", "the pan it read (Fig. 7b's likelihood, its MAP)"),
+    "points_at": ("integer", "", "another learner: the object the turn pointed at as given to it "
+                  "(0: none)"),
+}
+
+
 PARADIGM = Paradigm(
     name=NAME,
     title="Gaze following: the first look after a head turn with the eyes open, closed or covered",
@@ -560,4 +577,5 @@ PARADIGM = Paradigm(
     demo="infantsim.paradigms.gaze_following.replicate:demo",
     # the Bayesian Learner's expectation, and the paradigm's own perception of the pose
     internal_measures=("p_follow", "pose_error_deg"),
+    trial_columns=TRIAL_COLUMNS,
 )

@@ -567,6 +567,27 @@ def run_subject(subject: Subject) -> SubjectResult:
 
 
 
+TRIAL_COLUMNS = {     # trials.csv (`infantsim.codebook`)
+    "phase": ("text", "", "development (a month of its life), demonstration (a watched "
+              "trajectory), imitation (a test trial) or intent (a watched test trajectory)"),
+    "age_months": ("number", "months", "development: the month's end"),
+    "n_babbling": ("integer", "", "development: babbling steps so far"),
+    "n_watched_actions": ("integer", "", "development: watched trajectories so far"),
+    "n_object_play": ("integer", "", "development: object-play episodes so far"),
+    "n_watched_goals": ("integer", "", "development: watched goal choices so far"),
+    **{f"evidence_{t}": ("number", "", f"development: the evidence for the {t} term so far")
+       for t in ("forward", "prior", "state", "goal")},
+    "goal": ("integer", "", "the goal, 1 to the layout's goals"),
+    "reached": ("boolean", "", "the trajectory reached the goal"),
+    "steps": ("integer", "", "steps of the trajectory"),
+    "intent_accuracy": ("number", "", "intent: share of steps whose most probable goal (Eq. 8) is "
+                        "the true one"),
+    "intent_accuracy_accumulated": ("number", "", "the same by the accumulated variant"),
+    "bip_accuracy_m1": ("number", "", "the same by the inverse-planning observer, model M1"),
+    "bip_accuracy_m2": ("number", "", "the same by the inverse-planning observer, model M2"),
+}
+
+
 PARADIGM = Paradigm(
     name=NAME,
     title="Maze world: imitation and intent inference in a stochastic maze",
@@ -585,4 +606,5 @@ PARADIGM = Paradigm(
     demo="infantsim.paradigms.maze_world.replicate:demo",
     internal_measures=("intent_accuracy_accumulated", "bip_accuracy_m1", "bip_accuracy_m2",
                        "forward_model_error"),
+    trial_columns=TRIAL_COLUMNS,
 )

@@ -327,6 +327,26 @@ def run_subject(subject: Subject) -> SubjectResult:
 
 
 
+TRIAL_COLUMNS = {     # trials.csv (`infantsim.codebook`)
+    "phase": ("text", "", "demonstration (a watched human lift) or robot (one of its actions at "
+              "one of its tries)"),
+    "iteration": ("integer", "", "the demonstration or the robot's try"),
+    "style": ("text", "", "the human's lifting style"),
+    "action": ("integer", "", "the action's label in the HMM library, from 1"),
+    "new_action": ("boolean", "", "this demonstration added an action to the library"),
+    "viterbi_score": ("number", "", "the log likelihood of the motion under its action's HMM"),
+    "success": ("boolean", "", "the box reached the goal state"),
+    "two_handed": ("boolean", "", "the action uses both hands"),
+    "model": ("text", "", "which forward model the Bayesian robot used: human or robot"),
+    "n_human": ("number", "", "watched outcomes of the action at this state"),
+    "n_robot": ("number", "", "its own outcomes of the action at this state"),
+    "prior_loglik": ("number", "", "log P(a | s), the prior model"),
+    "forward_loglik": ("number", "", "log P(goal | s, a), the forward model"),
+    "chosen": ("boolean", "", "the action it chose at this try"),
+    "chose_two_handed": ("boolean", "", "the action it chose uses both hands"),
+}
+
+
 PARADIGM = Paradigm(
     name=NAME,
     title="Object lift: a robot learns a lift by watching a human, then by trying",
@@ -342,4 +362,5 @@ PARADIGM = Paradigm(
     demo="infantsim.paradigms.object_lift.replicate:demo",
     # the paradigm's own perception (the HMM library), the same whoever the robot is
     internal_measures=("actions_discovered", "push_classification_accuracy"),
+    trial_columns=TRIAL_COLUMNS,
 )
