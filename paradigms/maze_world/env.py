@@ -112,8 +112,9 @@ class MazeWorldEnv(DyadEnv):
 
 
 def render_maze(layout: Layout, positions: dict[str, int] | None = None, cell: int = 16,
-                trails: dict[str, list[int]] | None = None) -> np.ndarray:
-    """An RGB image of the maze: walls dark, goals shaded, agents as discs."""
+                trails: dict[str, list[int]] | None = None, numbers: bool = False) -> np.ndarray:
+    """An RGB image of the maze: walls dark, goals shaded (with their numbers, 1 up, if
+    `numbers`), agents as discs."""
     h, w = layout.height, layout.width
     img = np.full((h * cell, w * cell, 3), 235, dtype=np.uint8)
     free = layout.free[::-1]                 # image rows run top to bottom
@@ -126,6 +127,10 @@ def render_maze(layout: Layout, positions: dict[str, int] | None = None, cell: i
         cv2.ellipse(img, centre(g), (cell // 2 - 1, cell // 3), 0, 0, 360,
                     GOAL_COLOURS[i % len(GOAL_COLOURS)], -1)
         cv2.ellipse(img, centre(g), (cell // 2 - 1, cell // 3), 0, 0, 360, (0, 0, 0), 1)
+        if numbers:
+            x, y = centre(g)
+            cv2.putText(img, str(i + 1), (x - cell // 4, y + cell // 4), cv2.FONT_HERSHEY_SIMPLEX,
+                        cell / 32, (0, 0, 0), 1, cv2.LINE_AA)
     for agent, trail in (trails or {}).items():
         pts = np.array([centre(s) for s in trail], dtype=np.int32)
         if len(pts) > 1:

@@ -301,7 +301,7 @@ def _bars(post, height: int, width: int) -> np.ndarray:
 
 def _frame(layout, positions, trails, caption, post=None) -> np.ndarray:
     import cv2
-    maze = render_maze(layout, positions, cell=16, trails=trails)
+    maze = render_maze(layout, positions, cell=16, trails=trails, numbers=True)
     h = maze.shape[0]
     side = _bars(post if post is not None else np.full(len(layout.goals), np.nan), h, 200) \
         if post is not None else np.full((h, 200, 3), 255, dtype=np.uint8)
