@@ -441,8 +441,10 @@ def plot_by_age(subjects: pd.DataFrame, measure, path: Path, seed: int = 0) -> N
 
 
 def plot_development(subjects: pd.DataFrame, path: Path) -> None:
-    """Left: each term's evidence against age (log scale), with the usable criterion when
-    the manifest's value is 1. Right: the mean stage reached, with the range over infants."""
+    """Left: each term's evidence against age (symmetric log scale: linear below 1, so
+    that no evidence is drawn at 0, not at an invented floor), with the usable criterion
+    when the manifest's value is 1. Right: the mean stage reached, with the range over
+    infants."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -453,9 +455,9 @@ def plot_development(subjects: pd.DataFrame, path: Path) -> None:
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.6))
     for t, mark in zip(TERMS, "osD^"):
         m = g[f"evidence_{t}"].mean().reindex(ages)
-        a1.plot(ages, m.clip(lower=1e-3), marker=mark, label=f"P term: {t}")
+        a1.plot(ages, m, marker=mark, label=f"P term: {t}")
     a1.axhline(1.0, color="grey", ls="--", lw=1, label="usable (default criterion)")
-    a1.set_yscale("log"); a1.set_xlabel("age (months)")
+    a1.set_yscale("symlog", linthresh=1.0); a1.set_ylim(bottom=0.0); a1.set_xlabel("age (months)")
     a1.set_ylabel("evidence (effective observations per free parameter)"); a1.legend(fontsize=7)
     st = g["stage"].agg(["mean", "min", "max"]).reindex(ages).astype(float)
     a2.fill_between(ages, st["min"], st["max"], alpha=0.2, label="range over infants")
