@@ -736,14 +736,18 @@ def summary(t: dict, report_path: Path | None = None) -> str:
     return "\n".join(lines)
 
 
-def _embed(folder: Path) -> str:
+def _embed(folder: Path, first: int = 1) -> tuple[str, int]:
+    """The folder's figures as numbered HTML figures, from `first`; (html, next number)."""
     import base64
     out = []
-    for png in sorted(Path(folder).glob("*.png")):
+    pngs = sorted(Path(folder).glob("*.png"))
+    for k, png in enumerate(pngs, first):
         data = base64.b64encode(png.read_bytes()).decode()
-        out.append(f'<figure><img src="data:image/png;base64,{data}" alt="{html.escape(png.stem)}">'
-                   f"<figcaption>{html.escape(png.name)}</figcaption></figure>")
-    return "\n".join(out)
+        what = png.stem.replace("_", " ")
+        out.append(f'<figure><img src="data:image/png;base64,{data}" alt="{html.escape(what)}">'
+                   f"<figcaption><b>Figure {k}.</b> {html.escape(Path(folder).name)}: "
+                   f"{html.escape(what)} (<code>{html.escape(png.name)}</code>)</figcaption></figure>")
+    return "\n".join(out), first + len(pngs)
 
 
 HTML_PAGE = """<!DOCTYPE html>
@@ -790,7 +794,7 @@ def report(folder: Path, fmt: str = "md", out: Path | None = None, equal_var: bo
 def render_report(items, fmt: str, csv_dir: Path, power_dir: Path | None = None) -> str:
     """`report` from tables already computed: [(tables, subjects, paradigm folder)]."""
     from infantsim.records import atomic_write, table_bytes
-    parts, frames = [], {}
+    parts, frames, figure = [], {}, 1
     for t, subjects, folder in items:
         if fmt == "csv":
             for k, v in tidy(t).items():
@@ -803,7 +807,8 @@ def render_report(items, fmt: str, csv_dir: Path, power_dir: Path | None = None)
                 paras.append(apa_sentence(t["accounts"], t["paradigm"]))
             parts.append(_md_escape(f"## {t['paradigm']}: {t['design'].study}\n\n" + "\n\n".join(paras)))
         elif fmt == "html":
-            parts.append(render(t, "html") + _embed(folder))
+            figures, figure = _embed(folder, figure)      # numbered through the report
+            parts.append(render(t, "html") + figures)
         else:
             parts.append(render(t, fmt))
     if fmt == "csv":

@@ -176,6 +176,10 @@ def test_html_is_a_standalone_page(battery, tmp_path):
     p.feed(page)
     assert p.charset == "utf-8" and p.tags.count("table") > 10
     assert p.images and all(src.startswith("data:image/png;base64,") for src in p.images)
+    # each figure numbered, through the whole report
+    import re
+    numbers = [int(k) for k in re.findall(r"<figcaption><b>Figure (\d+)\.</b>", page)]
+    assert numbers == list(range(1, len(p.images) + 1))
     try:
         from playwright.sync_api import sync_playwright
     except ImportError:
