@@ -283,6 +283,11 @@ def factorial_anova(df: pd.DataFrame, measure: str, factors) -> list[TestResult]
     return out
 
 
+# how APA text names each correction: "p = .079 (Holm-adjusted)"
+CORRECTION_NAMES = {"holm": "Holm", "bonferroni": "Bonferroni", "fdr_bh": "Benjamini-Hochberg",
+                    "sidak": "Sidak", "holm-sidak": "Holm-Sidak", "fdr_by": "Benjamini-Yekutieli"}
+
+
 def adjust(ps, method: str = "holm") -> list[float]:
     """The adjusted p values of one family (a NaN p, a test not run, stays NaN)."""
     if method not in CORRECTIONS:
@@ -511,7 +516,7 @@ def apa(t: TestResult) -> str:
         return f"not tested ({t.note})"
     text = _apa(t)
     if math.isfinite(t.p_adj) and t.correction not in ("", "none"):
-        text += f", {apa_p(t.p_adj, 'p_' + t.correction)}"
+        text += f", {apa_p(t.p_adj)} ({CORRECTION_NAMES.get(t.correction, t.correction)}-adjusted)"
     return f"{text} ({t.note})" if t.note else text
 
 
