@@ -44,3 +44,4 @@ def test_a_run_writes_the_codebook_of_its_own_columns(cli, tmp_path):
     assert list(cb[cb.file == "subjects.csv"].column) == list(s.columns)
     assert list(cb[cb.file == "trials.csv"].column) == list(t.columns)
     assert "codebook.csv" in json.loads((folder / "manifest.json").read_text())["files"]
+

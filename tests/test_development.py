@@ -8,6 +8,8 @@ import pandas as pd
 import pytest
 
 from infantsim.development import KINDS, Schedule, awake_hours
+from infantsim.lab import registry
+from infantsim.lab.runner import batch
 
 from helpers import infants
 
@@ -131,3 +133,16 @@ def test_experience_setting_is_a_key_not_a_paradigm(tmp_path):
                  "--out", str(tmp_path)]) == 0
     subj = pd.read_csv(tmp_path / "maze_world" / "subjects.csv")
     assert (subj.evidence_prior == 0).all()
+
+
+@pytest.mark.parametrize("name, term", [("gaze_following", "prior"), ("facial_imitation", "forward")])
+def test_a_term_usable_at_the_test_has_the_age_it_became_usable(name, term):
+    # the social paradigms' lives are watched month by month, as the maze's and failed
+    # intent's: the trajectory table's "first usable" no longer says never for a term
+    # whose evidence is far past the criterion
+    p = registry.get(name)
+    s, _ = batch(name, 2, 0, [p.default_ages[-1]], [p.default_conditions[0]], workers=2)
+    usable = s[f"evidence_{term}"] >= 1.0
+    assert usable.any()
+    assert s.loc[usable, f"usable_age_{term}"].notna().all()
+    assert (s[f"usable_age_{term}"].dropna() <= s.loc[s[f"usable_age_{term}"].notna(), "age_months"]).all()

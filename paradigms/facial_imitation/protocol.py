@@ -170,7 +170,7 @@ def seen_gesture(env: FacialImitationEnv, gesture: int) -> int:
 
 
 def live(p: dict, age: float, env: FacialImitationEnv, learner: Learner,
-         corr: SparseHistogram, rng) -> dict:
+         corr: SparseHistogram, rng, marks: development.Milestones | None = None) -> dict:
     """The infant's life before the test: babbling (and, after birth, its own hand seen)
     and face-to-face play in which it is sometimes imitated."""
     n = len(GESTURES)
@@ -189,15 +189,15 @@ def live(p: dict, age: float, env: FacialImitationEnv, learner: Learner,
                 if seen:
                     corr.add(FINGERS, FINGERS, float(seen))
                     pairs["own hand"] += seen
-        if not born:
-            continue
-        for _ in range(got["watched_actions"]):
+        for _ in range(got["watched_actions"] if born else 0):
             felt = int(rng.integers(1, n))             # the gesture the infant has just made
             shown = felt if rng.random() < p["imitated_share"] else int(rng.integers(1, n))
             seen = seen_gesture(env, shown)
             if seen:
                 corr.add(seen, felt)
                 pairs["imitated" if shown == felt else "not imitated"] += 1
+        if marks is not None:      # the age each term first counted as usable (draws nothing)
+            marks.check(learner, month_end)
     return {f"pairs_{k.replace(' ', '_')}": float(v) for k, v in pairs.items()}
 
 
@@ -356,7 +356,8 @@ def run_subject(subject: Subject) -> SubjectResult:
                       **development.learner_options(p))
     env.reset(seed=int(rng.integers(2**63)))
     corr = correspondence(p)
-    lived = live(p, subject.age_months, env, learner, corr, rng)
+    marks = development.Milestones()
+    lived = live(p, subject.age_months, env, learner, corr, rng, marks)
     env.reset(seed=int(rng.integers(2**63)))           # the test session begins
     coder = Coder(p, rng)
     order = counterbalanced(MODELLED, p["counterbalance"], subject.position)
@@ -383,7 +384,7 @@ def run_subject(subject: Subject) -> SubjectResult:
     m = contrasts(freq)
     m["correspondence_diagonal"] = float(np.mean([corr.prob(g, g) for g in range(1, n)]))
     if development.is_experience(p):
-        m.update(development.Milestones().record(learner))
+        m.update(marks.record(learner))
     return SubjectResult(m, trials)
 
 

@@ -279,7 +279,8 @@ def watch_where(where: SparseHistogram, k: int, age: float, rng) -> None:
     where.update(where_bin(seen), where_bin(true))
 
 
-def live(p: dict, age: float, learner: Learner, rng, where: SparseHistogram | None = None) -> None:
+def live(p: dict, age: float, learner: Learner, rng, where: SparseHistogram | None = None,
+         marks: development.Milestones | None = None) -> None:
     """The infant's life to this age, month by month: the everyday head turns it has
     watched, the actions it has watched (where a turn points), and its own object play
     with its eyes shut or covered (Like me)."""
@@ -299,6 +300,8 @@ def live(p: dict, age: float, learner: Learner, rng, where: SparseHistogram | No
             own = own[own >= 0]
             if own.size:       # it does not see, so it acts on what it turned to by chance
                 watch_turns(learner, own, np.where(rng.random(own.size) < 1.0 / n, ON_TURNED, ELSEWHERE))
+        if marks is not None:  # the age each term first counted as usable (draws nothing)
+            marks.check(learner, month_end)
 
 
 def self_experience(p: dict, learner: Learner, rng) -> None:
@@ -499,7 +502,8 @@ def run_subject(subject: Subject) -> SubjectResult:
     env = GazeFollowingEnv(n_objects=p["n_objects"])
     learner = new_learner(p, subject.stage)
     where = SparseHistogram(N_WHERE) if p["geometry"] == "learned" else None
-    live(p, subject.age_months, learner, rng, where)
+    marks = development.Milestones()
+    live(p, subject.age_months, learner, rng, where, marks)
     # its own stream, so that adding self-experience changes nothing else of the subject
     self_experience(p, learner, np.random.default_rng([subject.seed, 1]))
     sigma = acuity_sigma_px(subject.age_months)
@@ -536,7 +540,7 @@ def run_subject(subject: Subject) -> SubjectResult:
          "pose_error_deg": float(np.median(errors)) if errors else np.nan,
          "p_follow": float(np.nanmean(ws)) if np.isfinite(ws).any() else np.nan}
     if development.is_experience(p):
-        m.update(development.Milestones().record(learner))
+        m.update(marks.record(learner))
     return SubjectResult(m, trials)
 
 
