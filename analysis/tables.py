@@ -540,6 +540,20 @@ def tidy(t: dict) -> dict[str, pd.DataFrame]:
     return {k: v for k, v in out.items() if len(v)}
 
 
+def _design_name(subjects: pd.DataFrame, conds: str, ages: str, design) -> str:
+    """'a 5 (condition) between-subjects design', '2 (condition) x 3 (age)', the factors
+    with one level left out, and the within-subjects contrasts where the measures are."""
+    k_c, k_a = subjects["condition"].nunique(), subjects["age_months"].nunique()
+    parts = ([f"{k_c} (condition: {conds})"] if k_c > 1 else []) + \
+        ([f"{k_a} (age: {ages} months)"] if k_a > 1 else [])
+    between = (f"a {' x '.join(parts)} between-subjects design" if parts else
+               f"a single group (condition {conds}, age {ages} months)")
+    within = [x.name for x in design.measures if x.kind == "contrast" and x.name in subjects]
+    if within:
+        between += " with the stimuli within subjects (each one's contrasts: " + ", ".join(within) + ")"
+    return between
+
+
 def method_paragraph(t: dict, subjects: pd.DataFrame) -> str:
     """The Method: simulated participants by cell, ages, design, measures, the model and
     its settings, with the version and the seed."""
@@ -555,19 +569,21 @@ def method_paragraph(t: dict, subjects: pd.DataFrame) -> str:
                and v != defaults[k]]
     measures = ", ".join(x.name for x in t["design"].measures if x.name in subjects
                          and subjects[x.name].notna().any())
-    dev = first.get("development")
-    account = ("each infant lived its age of the experience schedule before the test "
+    # the schedule's account only where the paradigm lives the schedule (not the robot's
+    # demonstrations, not the arm's babbling)
+    dev = first.get("development") if any(k.startswith("experience.") for k in first) else None
+    who = t["design"].participant
+    account = (f"each {who} lived its age of the experience schedule before the test "
                "(development from experience)" if dev == "experience" else
-               "the paper's age timeline set each infant's stage (maturation)" if dev else
-               "the paradigm's protocol")
+               f"the paper's age timeline set each {who}'s stage (maturation)" if dev else
+               f"each {who} went through the paradigm's own protocol before the test")
     order = {"none": " The order of trials was the same for every infant.",
              "latin_square": " The order of trials was counterbalanced within each cell by a "
                              "cyclic Latin square over the infants.",
              "full": " The order of trials was counterbalanced within each cell over all "
                      "possible orders in turn."}.get(first.get("counterbalance"), "")
-    return (f"Method. Participants were {len(subjects)} simulated infants ({per} per cell) in a "
-            f"{len(cells.index.get_level_values(0).unique())} (condition: {conds}) x "
-            f"{subjects['age_months'].nunique()} (age: {ages} months) between-subjects design "
+    return (f"Method. Participants were {len(subjects)} simulated {who}s ({per} per cell) in "
+            f"{_design_name(subjects, conds, ages, t['design'])} "
             f"({t['design'].study}).{order} {account[0].upper() + account[1:]}. Measures: {measures}. "
             f"The model is infantsim {m.get('infantsim', '?')} (Shon, Storz, Meltzoff & Rao "
             f"2007), with its default settings"

@@ -286,6 +286,8 @@ class Design:
     meta: MetaAnalysis | None = None
     contrasts: tuple[Contrast, ...] = ()
     plot_by_age: tuple[str, ...] = ()     # measures drawn against age, per condition
+    # who the simulated participants are, for the Method: an infant, a robot, an arm
+    participant: str = "infant"
 
     def check_measures(self, paradigm: str, measures: Mapping[str, Any], also=()) -> None:
         """A subject's measures are the design's (NaN where one does not apply), plus any
@@ -316,7 +318,7 @@ class Design:
                    tuple(Pattern(**{**x, "levels": tuple(x["levels"])}) for x in d.get("patterns", ())),
                    MetaAnalysis(**d["meta"]) if d.get("meta") else None,
                    tuple(Contrast(**{**c, "levels": tuple(c["levels"])}) for c in d.get("contrasts", ())),
-                   tuple(d.get("plot_by_age", ())))
+                   tuple(d.get("plot_by_age", ())), str(d.get("participant", "infant")))
 
 
 @dataclass(frozen=True)

@@ -310,3 +310,23 @@ def test_compare_refuses_bad_infant_files_with_one_line(cli, tmp_path):
     status, _, err = cli("compare", tmp_path / "r" / "gaze_following", "--data", tmp_path / "cond.csv",
                          "--map", "nope")
     assert status == 2 and "--map" in err
+
+
+def test_the_method_names_the_design_and_who_took_part():
+    import pandas as pd
+    from infantsim.analysis.tables import _design_name
+    from infantsim.lab import registry
+    five = pd.DataFrame({"condition": list("abcde") * 2, "age_months": [18.0] * 10})
+    fi = registry.get("failed_intent").design
+    assert _design_name(five, "a, b, c, d, e", "18", fi) == \
+        "a 5 (condition: a, b, c, d, e) between-subjects design"
+    two_by_three = pd.DataFrame({"condition": ["aim", "associative"] * 3,
+                                 "age_months": [0.0, 0.0, 0.69, 0.69, 1.38, 1.38],
+                                 "matching_contrast": 0.0})
+    name = _design_name(two_by_three, "aim, associative", "0, 0.69, 1.38",
+                        registry.get("facial_imitation").design)
+    assert name.startswith("a 2 (condition: aim, associative) x 3 (age: 0, 0.69, 1.38 months) "
+                           "between-subjects design with the stimuli within subjects")
+    assert registry.get("object_lift").design.participant == "robot"
+    assert registry.get("body_babbling").design.participant == "arm"
+    assert registry.get("maze_world").design.participant == "infant"

@@ -109,6 +109,7 @@ MEASURES = (
 DESIGN = Design(
     measures=MEASURES,
     study="Shon et al. (2007), humanoid object lift (section 4.3, Figs. 8-9)",
+    participant="robot",
     published=(
         Published("actions_discovered", 8, "E", source="Shon et al. 2007, section 4.3 (25 demonstrations)",
                   requires={"demos": 25}),
