@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
+from . import protocol
 from .learner import TERMS
 
 HEADER = ["file", "column", "type", "unit", "range", "meaning"]
@@ -52,13 +53,8 @@ def development_rows() -> list[list[str]]:
 
 
 def _range(lo, hi) -> str:
-    if lo is None and hi is None:
-        return ""
-    if hi is None:
-        return f">= {lo:g}"
-    if lo is None:
-        return f"<= {hi:g}"
-    return f"{lo:g} to {hi:g}"
+    """'0 to 5', '>= 0' or '' (the settings' own wording, `protocol._range`)."""
+    return protocol._range(lo, hi, lambda v: f"{v:g}").strip()
 
 
 def rows(p, params: dict | None = None, subject_columns: Iterable[str] | None = None,
