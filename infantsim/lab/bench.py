@@ -110,7 +110,9 @@ def _effects(p, subjects: pd.DataFrame, spec: str) -> list[dict]:
              "verdict": got.get(id(pat), "not run at this design")} for pat in p.design.patterns]
 
 
-CEILING = 1.0 / math.sqrt(2.0)    # E[exp(-z^2/2)] for z ~ N(0, 1): see the docstring
+# E[exp(-z^2/2)] for z ~ N(0, 1), derived, not set: the score's scale (ours, chosen before
+# any learner was scored: the Brain-Score convention; see the docstring)
+CEILING = 1.0 / math.sqrt(2.0)
 
 
 def scorable(p) -> list:
@@ -136,9 +138,9 @@ def _cell_z(pub, x: np.ndarray, sd: float | None = None) -> np.ndarray:
     infants' SD for a cell mean (`infant_sd`)."""
     n = x.shape[1]
     if pub.scale == "d":
-        sd = x.std(axis=1, ddof=1)
+        spread = x.std(axis=1, ddof=1)
         with np.errstate(divide="ignore", invalid="ignore"):
-            d = np.where(sd > 0, x.mean(axis=1) / sd, np.nan)
+            d = np.where(spread > 0, x.mean(axis=1) / spread, np.nan)
         se = (pub.ci[1] - pub.ci[0]) / (2 * 1.959963984540054)
         v = se ** 2 + 1.0 / n + d * d / (2.0 * n)
         return (d - pub.value) / np.sqrt(v)
@@ -171,13 +173,14 @@ def agreement(p, subjects: pd.DataFrame, spec: str, seed: int) -> tuple[list[dic
     (score, low, high): the means over its cells (None: no cell scored)."""
     rows = []
     measures = {m.name: m for m in p.design.measures}
+    params = {c: p.parameters({"learner": spec}, c) for c in dict.fromkeys(subjects.condition)}
     for k, pub in enumerate(scorable(p)):
         sd = None if pub.scale == "d" else infant_sd(pub, measures[pub.measure],
-                                                     p.parameters({}, p.default_conditions[0]))
+                                                     next(iter(params.values())))
         for age in sorted(set(subjects.age_months)):
             at = subjects[subjects.age_months == age]
             for c in dict.fromkeys(at.condition):
-                if not pub.applies(c, float(age), p.parameters({"learner": spec}, c)):
+                if not pub.applies(c, float(age), params[c]):
                     continue
                 x = at.loc[at.condition == c, pub.measure].to_numpy(float)
                 x = x[np.isfinite(x)]

@@ -139,17 +139,17 @@ class Coder:
         return counts
 
 
+def read_gesture(img) -> int | None:
+    """The adult's expression as the infant reads it from one image (an index into
+    GESTURES; None: no face found)."""
+    face = find_face(img)
+    return None if face is None else GESTURES.index(recognise_gesture(img, face))
+
+
 def perceive_model(images) -> int:
     """The modelled gesture as seen: the most frequent recognised gesture over frames."""
-    seen = Counter()
-    for img in images:
-        face = find_face(img)
-        if face is not None:
-            seen[recognise_gesture(img, face)] += 1
-    if not seen:
-        return 0
-    g = seen.most_common(1)[0][0]
-    return GESTURES.index(g)
+    seen = Counter(g for g in map(read_gesture, images) if g is not None)
+    return seen.most_common(1)[0][0] if seen else 0
 
 
 def correspondence(p: dict) -> SparseHistogram:
@@ -164,9 +164,8 @@ def correspondence(p: dict) -> SparseHistogram:
 def seen_gesture(env: FacialImitationEnv, gesture: int) -> int:
     """What the infant sees of one adult expression: the env draws it, the infant reads it."""
     obs, *_ = env.step({"instructor": gesture, "learner": None})
-    img = obs["learner"]["image"]
-    face = find_face(img)
-    return GESTURES.index(recognise_gesture(img, face)) if face is not None else 0
+    g = read_gesture(obs["learner"]["image"])
+    return 0 if g is None else g
 
 
 def live(p: dict, age: float, env: FacialImitationEnv, learner: Learner,
@@ -318,9 +317,8 @@ def run_agent(subject: Subject) -> SubjectResult:
         frames = []
         for _ in range(p["model_steps"]):
             obs, *_ = env.step({"instructor": GESTURES.index(model), "learner": 0})
-            face = find_face(obs["learner"]["image"])
-            frames.append(GESTURES.index(recognise_gesture(obs["learner"]["image"], face))
-                          if face is not None else 0)
+            g = read_gesture(obs["learner"]["image"])
+            frames.append(0 if g is None else g)
         env.step({"instructor": 0, "learner": 0})
         produced = respond_agent(env, agent, p, frames)
         coded = coder.score(produced)

@@ -605,6 +605,18 @@ def play(env: FailedIntentEnv, toy: str, p: dict, rng, learner: Learner | None =
     return out
 
 
+def demonstration(env: FailedIntentEnv, toy: str, demo: str, who: str, rng):
+    """The condition's demonstration on `toy`, attempt by attempt: each one performed in
+    the physics and yielded as the scene saw it (lazily, so that a caller's own draws
+    between attempts keep their place in the stream)."""
+    programs = {"target": [("target", TARGET[toy])] * 3, "failed": FAILED[toy],
+                "manipulate": [("manipulate", MANIPULATE[toy])] * 3}[demo]
+    for kind, frames in programs:
+        _, seen = perform(env, "instructor", toy, noisy(frames, rng, 0.002),
+                          SLIP_GRIP if kind == "slip" else HUMAN_GRIP, who)
+        yield seen
+
+
 def run_experience(subject: Subject) -> SubjectResult:
     """The shared protocol: the infant lives its months, then meets the five test toys.
     Both accounts run it; under maturation the Learner's terms are gated by the timeline
@@ -621,12 +633,8 @@ def run_experience(subject: Subject) -> SubjectResult:
     for place, toy in enumerate(order, 1):
         watched, rho, p_goal = [], float("nan"), float("nan")
         if demo is not None:
-            programs = {"target": [("target", TARGET[toy])] * 3, "failed": FAILED[toy],
-                        "manipulate": [("manipulate", MANIPULATE[toy])] * 3}[demo]
             pts = []
-            for kind, frames in programs:
-                _, seen = perform(env, "instructor", toy, noisy(frames, rng, 0.002),
-                                  SLIP_GRIP if kind == "slip" else HUMAN_GRIP, who)
+            for seen in demonstration(env, toy, demo, who, rng):
                 watched.append(perceive(seen, PART_SITE[toy]))
                 pts.append(body_points(seen, who, rng))
             rho = body.correspondence(np.concatenate(pts))

@@ -30,10 +30,10 @@ import numpy as np
 from infantsim import agents, development
 from infantsim.protocol import Subject, SubjectResult, counterbalanced
 
-from .acts import DEMOS, FAILED, HUMAN_GRIP, MANIPULATE, PERIOD, SLIP_GRIP, TARGET, THRESHOLDS, noisy, sweep_measure
-from .env import FailedIntentEnv, perform
-from .experience import (N_ACTIONS, N_GOALS, N_STATES, NO_GOAL, PLAY_TRY, TARGET_GOAL, own_commands,
-                         perceive, watched_act)
+from .acts import DEMOS, PERIOD, THRESHOLDS, sweep_measure
+from .env import FailedIntentEnv
+from .experience import (N_ACTIONS, N_GOALS, N_STATES, NO_GOAL, PLAY_TRY, TARGET_GOAL, demonstration,
+                         own_commands, perceive, watched_act)
 from .toys import FAMILIAR, PART_SITE, TOYS, FamiliarToy
 
 NAME = __package__.rpartition(".")[2]
@@ -85,11 +85,7 @@ def run_agent(subject: Subject) -> SubjectResult:
     measures, trials, total = {}, [], 0
     for place, toy in enumerate(counterbalanced(TOYS, p.get("counterbalance", "none"), subject.position), 1):
         if demo is not None:
-            programs = {"target": [("target", TARGET[toy])] * 3, "failed": FAILED[toy],
-                        "manipulate": [("manipulate", MANIPULATE[toy])] * 3}[demo]
-            for kind, frames in programs:
-                _, seen = perform(env, "instructor", toy, noisy(frames, rng, 0.002),
-                                  SLIP_GRIP if kind == "slip" else HUMAN_GRIP, who)
+            for seen in demonstration(env, toy, demo, who, rng):
                 agent.watch(*perceive(seen, PART_SITE[toy]), None)
         agent.begin_trial(None)
         out = commands(env, toy, agent, p, rng, PERIOD, test=True)
