@@ -22,11 +22,6 @@ import pandas as pd
 from infantsim.errors import InfantsimError
 
 
-MAX_DATA_BYTES = 16 * 2**20     # an infants' CSV: 16 MiB
-MAX_DATA_ROWS = 200_000         # rows: a trial-level file of 10,000 infants x 20 trials
-
-MISSING = ("", "NA")            # the cells that mean "no value"
-
 
 def parse_map(items) -> dict[str, str]:
     out = {}
@@ -42,61 +37,16 @@ def parse_map(items) -> dict[str, str]:
     return out
 
 
-def read_csv_strictly(path: Path, what: str = "data file") -> pd.DataFrame:
-    """A user's CSV, read strictly: a regular UTF-8 file of at most MAX_DATA_BYTES and
-    MAX_DATA_ROWS rows, every row as long as the header (a ragged row is refused naming
-    its line), no column named twice. Lines starting with # are comments; the cells of
-    MISSING are missing values, every other cell stays text (numbers are checked by
-    column, so that `nan` or `inf` is refused rather than taken)."""
-    import csv
-    from infantsim.records import read_input
-    path = Path(path)
-    text = read_input(path, what, MAX_DATA_BYTES)
-    header, rows, lines = None, [], []
-    reader = csv.reader(io.StringIO(text, newline=""))
-    try:
-        for row in reader:
-            line = reader.line_num
-            if not row or row[0].lstrip().startswith("#"):
-                continue                        # a blank or a comment line
-            if header is None:
-                header = [c.strip() for c in row]
-                continue
-            if len(row) != len(header):
-                raise InfantsimError(f"{path}, line {line}: {len(row)} cells, but the header has "
-                                     f"{len(header)}; give every row one cell per column")
-            rows.append(row)
-            lines.append(line)
-            if len(rows) > MAX_DATA_ROWS:
-                raise InfantsimError(f"{path} has more than {MAX_DATA_ROWS:,} rows; give at most "
-                                     "that many (one row per infant or per trial)")
-    except csv.Error as e:
-        raise InfantsimError(f"{path} is not a readable CSV (line {reader.line_num}: {e})") from None
-    if header is None:
-        raise InfantsimError(f"{path} has no header and no rows; give one row per infant")
-    seen = set()
-    for c in header:
-        if c in seen:
-            raise InfantsimError(f"{path}: the column {c!r} appears twice in the header; name "
-                                 "each column once")
-        seen.add(c)
-    df = pd.DataFrame(rows, columns=header, dtype=object)
-    df = df.where(~df.isin(MISSING), None)
-    df.index = pd.RangeIndex(len(df))
-    df.attrs["lines"] = lines
-    return df
-
-
 def read_infants(path: Path, manifest: dict, mapping: dict[str, str], run_ages=None,
                  age_bins=None, no_response=(), bins=None):
     """The infants' data, every row's fate decided and counted (`analysis.intake`), and
     each infant's measures checked against their range; one line on any fault. Returns
     the `Intake` (its `infants` table has one row per kept infant)."""
-    from infantsim.analysis import intake
     from infantsim.protocol import Design
     ages = run_ages if run_ages is not None else manifest.get("ages") or []
     if not ages:
         raise InfantsimError("the run records no ages; rerun it with --age")
+    from . import intake
     got = intake.read(Path(path), manifest, mapping, ages, age_bins=age_bins,
                       no_response=tuple(no_response), bins=bins)
     design = Design.from_dict(manifest["design"])

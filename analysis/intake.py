@@ -41,6 +41,8 @@ import pandas as pd
 from infantsim.development import DAYS_PER_MONTH
 from infantsim.errors import InfantsimError
 
+from .reading import read_csv_strictly
+
 # What a trial with no response counts as, by the measure's kind. Provenance: ours, set
 # before any result; a proportion of correct first looks counts a trial with no look as
 # not correct, and a look score counts it 0, as Brooks & Meltzoff (2005) scored no-look
@@ -152,7 +154,6 @@ def _numbers(df: pd.DataFrame, col: str, path: Path, lines, missing: set) -> pd.
 
 def _open(path: Path, what: str, mapping: dict[str, str]) -> tuple[pd.DataFrame, list[int]]:
     """A user's file read strictly, its columns renamed, subject and condition present."""
-    from infantsim.analysis.compare import read_csv_strictly
     path = Path(path)
     if not (path.exists() or path.is_symlink()):
         raise InfantsimError(f"no {what} {path}; give a CSV with one row per infant or per trial")

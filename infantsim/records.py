@@ -271,7 +271,7 @@ def write_paradigm(out: Path, name: str, tables: dict[str, tuple[list[str], Iter
 
 
 # What infantsim writes into a paradigm folder besides the files its manifest lists: the
-# figures of analysis/tables.py:write_figures and the default folder of `compare`.
+# figures of analysis/figures.py:write_figures and the default folder of `compare`.
 FIGURES = ("forest_plot.png", "forest_by_age.png", "development.png")
 COMPARE = "compare"
 COMPARE_FILES = frozenset({"cells.csv", "effects.csv", "fit.csv",

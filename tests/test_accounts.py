@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from infantsim.analysis import accounts
+from infantsim.analysis import account_tables, accounts
 from infantsim.analysis.accounts import Account, compare_accounts
 from infantsim.protocol import Design, Measure, Published
 
@@ -61,10 +61,10 @@ def test_rmse_and_likelihood_come_from_the_records_in_the_right_order():
     # seeded: the same records give the same intervals
     again = compare_accounts(DESIGN, {"near": near, "far": far}, "near", seed=3, paradigm="p")
     assert again["rows"][1]["rmse_ci"] == res["rows"][1]["rmse_ci"]
-    head, body = accounts.table_rows(res)
+    head, body = account_tables.table_rows(res)
     assert len(body) == 2 and body[0][0] == "near (default)" and body[0][2] == "40"
     assert "score: a, age 18" in body[1][3]
-    assert "Against the 2 published cell means" in accounts.apa_sentence(res, "p")
+    assert "Against the 2 published cell means" in account_tables.apa_sentence(res, "p")
 
 
 def test_without_n_the_table_gives_rmse_only_and_says_so():
@@ -75,7 +75,7 @@ def test_without_n_the_table_gives_rmse_only_and_says_so():
     assert not res["likelihood"] and "RMSE only" in res["note"]
     assert "loglik" not in res["rows"][0]
     assert res["rows"][1]["rmse"] < res["rows"][0]["rmse"]
-    assert "RMSE only" in accounts.apa_sentence(res, "p")
+    assert "RMSE only" in account_tables.apa_sentence(res, "p")
 
 
 def test_a_paradigm_with_no_published_data_says_so():
@@ -83,7 +83,7 @@ def test_a_paradigm_with_no_published_data_says_so():
         Published("score", "reaches the goal (Fig. 4a)", "E", source="X"),))
     res = compare_accounts(design, {"x": _subjects({("a", 0.0): 1.0})}, "x")
     assert res["rows"] == [] and "no published group mean" in res["note"]
-    from infantsim.analysis.tables import _account_sections
+    from infantsim.analysis.formats import account_sections as _account_sections
     (kind, _, head, body), = _account_sections(res)
     assert kind == "accounts" and head == ["note"] and "no published group mean" in body[0][0]
     bare = compare_accounts(Design(measures=DESIGN.measures), {"x": _subjects({("a", 0.0): 1.0})}, "x")

@@ -117,7 +117,7 @@ def test_report_has_the_trajectory_and_its_figure(tmp_path):
     from infantsim.lab.cli import main
     assert main(["run", "maze_world", "--subjects", "3", "--age", "0", "12", "--seed", "2",
                  "--no-progress", "--workers", "1", "--out", str(tmp_path)]) == 0
-    from infantsim.analysis.tables import report
+    from infantsim.analysis.report import report
     text = report(tmp_path)
     assert "Developmental trajectory" in text and "first usable" in text
     assert (tmp_path / "maze_world" / "development.png").stat().st_size > 0

@@ -74,7 +74,7 @@ def test_nan_and_inf_in_a_measure_are_refused_naming_line_and_column(cli, done, 
 
 
 def test_a_csv_is_read_under_a_size_and_a_row_limit(cli, done):
-    from infantsim.analysis.compare import MAX_DATA_BYTES, MAX_DATA_ROWS
+    from infantsim.analysis.reading import MAX_DATA_BYTES, MAX_DATA_ROWS
     rows = "".join(f"{i},standard,18,0.5\n" for i in range(MAX_DATA_ROWS + 1))
     assert f"more than {MAX_DATA_ROWS:,} rows" in compare(cli, done, HEADER + rows)
     big = HEADER + "# " + "x" * MAX_DATA_BYTES + "\n1,standard,18,0.5\n"

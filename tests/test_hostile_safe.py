@@ -308,7 +308,7 @@ def test_markdown_escapes_html_from_the_data(cli, tmp_path):
 
 
 def test_markdown_keeps_the_bytes_of_plain_text():
-    from infantsim.analysis.tables import _md_escape
+    from infantsim.analysis.formats import md_escape as _md_escape
     text = "## maze_world: Shon, Storz, Meltzoff & Rao (2007)\n| p | < .001 | 3 > 2 | a<=b |"
     assert _md_escape(text) == text
 

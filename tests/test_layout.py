@@ -112,3 +112,31 @@ def test_no_function_is_over_60_lines():
                 if n > 60:
                     long.append(f"{f.relative_to(ROOT)}:{node.lineno} {node.name} ({n} lines)")
     assert not long, "\n".join(long)
+
+
+def test_no_import_circle():
+    """No module reaches itself through our imports (those inside functions included):
+    each job has one home that the others import."""
+    graph = {}
+    for f, name, is_pkg in modules():
+        if not is_pkg:
+            graph[name] = {t for t in imported(ast.parse(f.read_text()), name, is_pkg)}
+    graph = {m: {t for t in ts if t in graph and t != m} for m, ts in graph.items()}
+    circles = []
+    for start in graph:                  # a path back to the start, by depth-first search
+        stack, seen = [(start, [start])], set()
+        while stack:
+            node, path = stack.pop()
+            for nxt in graph[node]:
+                if nxt == start:
+                    circles.append(" -> ".join(path + [start]))
+                elif nxt not in seen:
+                    seen.add(nxt)
+                    stack.append((nxt, path + [nxt]))
+    assert not circles, "\n".join(sorted(set(circles))[:5])
+
+
+def test_each_analysis_module_does_one_job_in_under_400_lines():
+    long = [f"{f.name}: {n}" for f in sorted((ROOT / "analysis").glob("*.py"))
+            if (n := len(f.read_text().splitlines())) > 400]
+    assert not long, long

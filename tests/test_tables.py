@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from infantsim.analysis.stats import pattern_check
+from infantsim.analysis.patterns import pattern_check
 from infantsim.lab import registry
 from infantsim.protocol import Design
 
@@ -41,7 +41,7 @@ def test_main_job_prints_a_summary_and_writes_the_report(battery):
 
 @pytest.fixture(scope="module")
 def tables(battery, tmp_path_factory):
-    from infantsim.analysis.tables import report
+    from infantsim.analysis.report import report
     dest = tmp_path_factory.mktemp("tables")
     report(battery, "csv", dest)
     return {p.stem: pd.read_csv(p) for p in dest.glob("*.csv")}
@@ -81,7 +81,7 @@ def test_a_null_is_not_reproduced_by_a_nonsignificant_difference():
 
 
 def test_the_report_gives_each_pattern_the_verdict_of_its_numbers(battery):
-    from infantsim.analysis.stats import verdict
+    from infantsim.analysis.patterns import verdict
     from infantsim.analysis.tables import paradigm_tables
     from infantsim.records import load_paradigm
     t = paradigm_tables(*load_paradigm(battery / "gaze_following"))
@@ -169,7 +169,7 @@ class _Page(html.parser.HTMLParser):
 
 
 def test_html_is_a_standalone_page(battery, tmp_path):
-    from infantsim.analysis.tables import report
+    from infantsim.analysis.report import report
     page = report(battery, "html")
     assert page.startswith("<!DOCTYPE html>") and page.rstrip().endswith("</html>")
     p = _Page()
@@ -203,7 +203,7 @@ def test_html_is_a_standalone_page(battery, tmp_path):
 
 @pytest.fixture(scope="module")
 def latex(battery):
-    from infantsim.analysis.tables import report
+    from infantsim.analysis.report import report
     return report(battery, "latex")
 
 
@@ -228,7 +228,8 @@ def test_latex_compiles_where_a_tex_engine_is_installed(latex, tmp_path):
 
 
 def test_apa_has_one_paragraph_per_planned_comparison(battery):
-    from infantsim.analysis.tables import apa_paragraphs, paradigm_tables
+    from infantsim.analysis.apa import apa_paragraphs
+    from infantsim.analysis.tables import paradigm_tables
     from infantsim.records import load_paradigm
     manifest, subj, trials = load_paradigm(battery / "failed_intent")
     t = paradigm_tables(manifest, subj, trials)
@@ -314,7 +315,7 @@ def test_compare_refuses_bad_infant_files_with_one_line(cli, tmp_path):
 
 def test_the_method_names_the_design_and_who_took_part():
     import pandas as pd
-    from infantsim.analysis.tables import _design_name
+    from infantsim.analysis.apa import design_name as _design_name
     from infantsim.lab import registry
     five = pd.DataFrame({"condition": list("abcde") * 2, "age_months": [18.0] * 10})
     fi = registry.get("failed_intent").design

@@ -104,7 +104,7 @@ def _run(p, spec: str, n: int | None, seed: int, workers: int, quick: bool) -> p
 def _effects(p, subjects: pd.DataFrame, spec: str) -> list[dict]:
     """The report's verdicts on the paradigm's published patterns (Holm-corrected over
     those run, as in the report); a pattern whose groups the battery lacks is said."""
-    from infantsim.analysis.tables import pattern_verdicts
+    from infantsim.analysis.patterns import pattern_verdicts
     got = {id(r["pattern"]): r["verdict"] for r in pattern_verdicts(p.design.patterns, subjects, {})}
     return [{"paradigm": p.name, "learner": spec, "effect": pat.source,
              "verdict": got.get(id(pat), "not run at this design")} for pat in p.design.patterns]

@@ -319,7 +319,7 @@ def from_manifest(manifest: dict) -> str:
     if manifest.get("study"):
         return manifest["study"]
     from . import registry
-    from .cli import _build
+    from .parser import build
     p = registry.get(manifest["paradigm"])
     for c in manifest.get("conditions") or []:
         if c not in p.conditions:
@@ -327,7 +327,7 @@ def from_manifest(manifest: dict) -> str:
                                  f"({', '.join(p.conditions)}); give the manifest.json a run wrote")
     command = list(manifest.get("command") or [])[1:]
     try:
-        args = _build().parse_args(command)
+        args = build().parse_args(command)
     except (InfantsimError, SystemExit):
         args = None
     sets = {}

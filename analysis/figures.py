@@ -1,0 +1,87 @@
+"""The figures a design declares, drawn beside the paradigm's records."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+
+from infantsim.learner import TERMS
+
+from .stats import describe, fmt_level
+
+
+def write_figures(t: dict, subjects: pd.DataFrame, folder: Path) -> None:
+    """The figures a design declares, beside the paradigm's records (skipped if read-only)."""
+    try:
+        if t["meta"] is not None:
+            from .meta import forest_by_age, forest_plot
+            forest_plot(t["meta"], Path(folder) / "forest_plot.png")
+            if t["meta"].get("by_age"):
+                forest_by_age(t["meta"]["by_age"], Path(folder) / "forest_by_age.png")
+        if t.get("trajectory", ([], []))[0] and subjects["age_months"].nunique() > 1:
+            plot_development(subjects, Path(folder) / "development.png")
+        if subjects["age_months"].nunique() > 1:
+            measures = {m.name: m for m in t["design"].measures}
+            for m in t["design"].plot_by_age:
+                if m in subjects:
+                    plot_by_age(subjects, measures.get(m, m), Path(folder) / f"{m}_by_age.png",
+                                int(t["manifest"].get("seed") or 0))
+    except OSError:
+        pass
+
+
+def plot_by_age(subjects: pd.DataFrame, measure, path: Path, seed: int = 0) -> None:
+    """Mean and 95% CI (the measure's own interval) against age, one line per condition,
+    the error bars offset so that they do not overlap; N per point in the legend."""
+    from . import style
+    name = getattr(measure, "name", measure)
+    conds = sorted(subjects["condition"].unique())
+    ages = sorted(subjects["age_months"].unique())
+    gap = min(b - a for a, b in zip(ages, ages[1:])) if len(ages) > 1 else 1.0
+    width = min(0.4 * gap, 0.08 * (ages[-1] - ages[0])) if len(ages) > 1 else 0.0
+    fig, ax = style.figure(figsize=(9, 4))
+    for k, (cond, dx) in enumerate(zip(conds, style.offsets(len(conds), width))):
+        g = subjects[subjects["condition"] == cond]
+        here = [a for a in ages if (g["age_months"] == a).any()]
+        d = [describe(g.loc[g["age_months"] == a, name], measure if not isinstance(measure, str) else None,
+                      f"{name}|{cond}|{a}", seed) for a in here]
+        ns = sorted({x.n for x in d})
+        n_text = f"n = {ns[0]}" if len(ns) == 1 else f"n = {ns[0]}-{ns[-1]}"
+        ax.errorbar([a + dx for a in here], [x.mean for x in d],
+                    yerr=[[x.mean - x.ci_low if x.n > 1 else 0 for x in d],
+                          [x.ci_high - x.mean if x.n > 1 else 0 for x in d]],
+                    fmt="o-", ms=4, capsize=3, color=style.COLOURS[k % len(style.COLOURS)],
+                    label=f"{style.words(cond)} ({n_text} per age)")
+    ax.set_xlabel(style.words("age_months")); ax.set_ylabel(style.words(name))
+    ax.set_xticks(ages, [fmt_level(a) for a in ages])
+    ax.set_title(f"{style.words(name)} by age: mean and 95% CI")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    style.save(fig, path)
+
+
+def plot_development(subjects: pd.DataFrame, path: Path) -> None:
+    """Left: each term's evidence against age (symmetric log scale: linear below 1, so
+    that no evidence is drawn at 0, not at an invented floor), with the usable criterion
+    when the manifest's value is 1. Right: the mean stage reached, with the range over
+    infants."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from infantsim.records import save_figure
+    ages = sorted(subjects["age_months"].unique())
+    g = subjects.groupby("age_months")
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.6))
+    for t, mark in zip(TERMS, "osD^"):
+        m = g[f"evidence_{t}"].mean().reindex(ages)
+        a1.plot(ages, m, marker=mark, label=f"P term: {t}")
+    a1.axhline(1.0, color="grey", ls="--", lw=1, label="usable (default criterion)")
+    a1.set_yscale("symlog", linthresh=1.0); a1.set_ylim(bottom=0.0); a1.set_xlabel("age (months)")
+    a1.set_ylabel("evidence (effective observations per free parameter)"); a1.legend(fontsize=7)
+    st = g["stage"].agg(["mean", "min", "max"]).reindex(ages).astype(float)
+    a2.fill_between(ages, st["min"], st["max"], alpha=0.2, label="range over infants")
+    a2.plot(ages, st["mean"], "o-", label="mean stage reached")
+    a2.set_ylim(-0.2, 4.2); a2.set_xlabel("age (months)"); a2.set_ylabel("stage reached (0-4)")
+    a2.legend(fontsize=7)
+    save_figure(fig, path)
