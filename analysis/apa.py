@@ -1,21 +1,17 @@
-"""APA 7 prose for a paradigm: the Method, the hypotheses of the study file, and Results
-paragraphs for the planned comparisons and published patterns, numbers from the tables."""
+"""APA 7 prose for a paradigm: the Method, and the Results: the key effects, the planned
+comparisons (a sweep of a setting in one sentence) and the published patterns, every number
+as the tables print it."""
 
 from __future__ import annotations
 
-import io
 import math
-import warnings
+import re
 from dataclasses import replace
-from pathlib import Path
 
 import pandas as pd
 
-from infantsim.errors import InfantsimError
-
-from .notation import apa, p_text
-from .patterns import tost
-from .stats import compare, fmt_level
+from .notation import apa, p_text, statistic_text, sym
+from .stats import CORRECTION_NAMES, fmt_level
 
 
 def design_name(subjects: pd.DataFrame, conds: str, ages: str, design) -> str:
@@ -70,126 +66,161 @@ def method_paragraph(t: dict, subjects: pd.DataFrame) -> str:
             "of workers.")
 
 
-def _manifest_hypotheses(text, t: dict, subjects: pd.DataFrame) -> list[dict]:
-    """The [[hypothesis]] tables of the study file a run came from (its manifest's copy,
-    checked when the run was made; checked again here, as a manifest may be edited)."""
-    import tomllib
-
-    from infantsim.records import check_nesting
-    what = f"{t['manifest'].get('paradigm')}'s manifest.json (its study)"
-    try:
-        check_nesting(str(text), what, toml=True)
-        hyps = tomllib.loads(str(text)).get("hypothesis", [])
-    except (tomllib.TOMLDecodeError, RecursionError):
-        raise InfantsimError(f"{what} is not valid TOML; rerun `infantsim run`") from None
-    ok = isinstance(hyps, list) and all(
-        isinstance(h, dict) and h.get("measure") in subjects.columns
-        and h.get("factor") in ("condition", "age_months") and h.get("direction") in
-        ("greater", "less", "none") and isinstance(h.get("levels"), list)
-        and len(h["levels"]) == 2 and isinstance(h.get("at") or {}, dict)
-        and all(k in ("condition", "age_months") for k in (h.get("at") or {}))
-        and all(isinstance(v, (str, int, float)) and not isinstance(v, bool)
-                for v in [*h["levels"], *(h.get("at") or {}).values()])
-        for h in hyps)
-    if not ok:
-        raise InfantsimError(f"{what} has a malformed [[hypothesis]]; rerun `infantsim run`")
-    return hyps
+def key_measures(t: dict) -> list[str]:
+    """The measures a published value, pattern or meta-analysis names (else the first)."""
+    key = ({r["pattern"].measure for r in t["patterns"]} | {r["measure"] for r in t["published"]}
+           | ({t["meta"]["meta"].measure} if t.get("meta") else set()))
+    order = [m.name for m in t["design"].measures]
+    return sorted(key, key=order.index) if key else order[:1]
 
 
-def hypothesis_paragraphs(t: dict, subjects: pd.DataFrame, power_dir: Path | None = None) -> list[str]:
-    """A Results paragraph per hypothesis of the study file the run came from, and the
-    power statement when a power run exists."""
-    text = t["manifest"].get("study")
-    if not text:
-        return []
-    hyps = _manifest_hypotheses(text, t, subjects)
+def key_tests(t: dict, k: int = 3) -> list:
+    """The key measures' tests, the largest effect first: smallest p, then largest size."""
+    key = set(key_measures(t))
+    tests = [x for x in t["tests"] if x.measure in key and x.test != "none"]
+    return sorted(tests, key=lambda x: (x.p if math.isfinite(x.p) else 1.0,
+                                        -abs(x.effect) if math.isfinite(x.effect) else 0.0))[:k]
+
+
+def _significant(x) -> bool:
+    """Significant at .05, by the corrected p where the family was corrected."""
+    p = x.p_adj if math.isfinite(x.p_adj) else x.p
+    return p < 0.05
+
+
+def _block(subjects: pd.DataFrame, within: str) -> pd.DataFrame:
+    for part in within.split(", "):
+        if " = " not in part:
+            continue                 # a note, as a factorial's "type III, sum contrasts"
+        k, v = part.split(" = ", 1)
+        subjects = subjects[subjects[k].map(fmt_level) == v]
+    return subjects
+
+
+def _where(within: str) -> str:
+    """' (age_months = 18)': the groups a test is within (a note such as 'type III' left out)."""
+    parts = [x for x in within.split(", ") if " = " in x]
+    return f" ({', '.join(parts)})" if parts else ""
+
+
+def _stats(g) -> str:
+    return f"{sym('M')} = {g.mean():.2f}, {sym('SD')} = {g.std(ddof=1):.2f}, {sym('n')} = {len(g)}"
+
+
+def _group(level: str, g) -> str:
+    return f"{level} ({_stats(g)})"
+
+
+def _factor(t: dict, x) -> str:
+    return next((f for f in t["factors"] if f not in x.within), t["factors"][0])
+
+
+def _two_levels(t: dict, subjects: pd.DataFrame, x, label: str = "") -> str:
+    """'{measure} was higher for A (M, SD, n) than for B, t(...)' or, not significant,
+    'did not differ significantly between A and B' (never a direction)."""
+    a, b = x.factor.split(" - ", 1)
+    block, factor = _block(subjects, x.within), _factor(t, x)
+    desc = [_group(lev, block.loc[block[factor].map(fmt_level) == lev, x.measure].dropna())
+            for lev in (a, b)]
+    where = _where(x.within)
+    if _significant(x):
+        said = f"was {'higher' if x.statistic > 0 else 'lower'} for {desc[0]} than for {desc[1]}"
+    else:
+        said = f"did not differ significantly between {desc[0]} and {desc[1]}"
+    return f"{label + '. ' if label else ''}{x.measure}{where} {said}, {apa(replace(x, note=''))}."
+
+
+def _omnibus(t: dict, subjects: pd.DataFrame, x) -> str:
+    """An omnibus effect or an interaction, significant or not, with the lowest and the
+    highest group where each group is one cell of the descriptives."""
+    what = f"the {x.factor} interaction" if " x " in x.factor else f"the effect of {x.factor}"
+    where = _where(x.within)
+    said = "was significant" if _significant(x) else "was not significant"
+    text = f"For {x.measure}{where}, {what} {said}, {apa(replace(x, note=''))}"
+    block, factor = _block(subjects, x.within), x.factor
+    cells = " x " not in factor and all(
+        block[f].nunique() == 1 for f in t["factors"] if f != factor)
+    if cells and factor in block:
+        means = block.groupby(factor)[x.measure].mean().dropna()
+        if len(means) > 1:
+            lo, hi = means.idxmin(), means.idxmax()
+            g = {v: block.loc[block[factor] == v, x.measure].dropna() for v in (lo, hi)}
+            text += (f"; the lowest mean at {factor} = {fmt_level(lo)} ({_stats(g[lo])}), the "
+                     f"highest at {factor} = {fmt_level(hi)} ({_stats(g[hi])})")
+    return text + "."
+
+
+def _contrast(t: dict, subjects: pd.DataFrame, x) -> str:
+    """A within-subject contrast against 0 in one group."""
+    g = _block(subjects, x.within)[x.measure].dropna()
+    where = _where(x.within)
+    said = (f"was {'above' if x.statistic > 0 else 'below'} 0" if _significant(x)
+            else "did not differ significantly from 0")
+    return f"{x.measure}{where} ({_stats(g)}) {said}, {apa(replace(x, note=''))}."
+
+
+def effect_sentence(t: dict, subjects: pd.DataFrame, x, label: str = "") -> str:
+    if x.factor == "contrast vs 0":
+        return _contrast(t, subjects, x)
+    return (_two_levels(t, subjects, x, label) if " - " in x.factor and " x " not in x.factor
+            else _omnibus(t, subjects, x))
+
+
+_SWEEP = re.compile(r"^(?P<base>.+), (?P<name>[a-z][a-z _]*) (?P<value>-?\d+(?:\.\d+)?)$")
+
+
+def sweeps(tests) -> list:
+    """Planned comparisons with a setting swept ('Exp. 2, threshold 0.3', '..., threshold
+    0.4'): each run of them as (base label, setting, [(value, test)]); others as they are."""
     out = []
-    powers = None if power_dir is None else read_power_summary(Path(power_dir))
-    for h in hyps:
-        block = subjects
-        for k, v in (h.get("at") or {}).items():
-            block = block[block[k] == v]
-        col = block[h["factor"]]
-        a, b = (block.loc[(col == float(lev)) if h["factor"] == "age_months" else (col == lev),
-                          h["measure"]].dropna().to_numpy(dtype=float) for lev in h["levels"])
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)      # a group without variance
-            x = compare(h["measure"], "continuous", h["factor"], "", [str(v) for v in h["levels"]],
-                        [a, b])
-        name = h.get("name", "hypothesis")
-        if x.test == "none":
-            out.append(f"{name}: not tested ({x.note}).")
-            continue
-        alpha = float(h.get("alpha", 0.05))
-        if h["direction"] == "none":
-            p_eq = tost(a, b, float(h.get("sesoi", 0.5)))
-            held = "supported" if p_eq < alpha else "not supported"
-            res = f"{apa(x)}; equivalence test against |d| < {h.get('sesoi', 0.5)}: {p_text(p_eq).replace('= ', 'p = ').replace('< ', 'p < ')}"
+    for x in tests:
+        m = _SWEEP.match((x.note or "").split("; ")[0])
+        if m and out and isinstance(out[-1], tuple) and out[-1][:2] == (m["base"], m["name"]) \
+                and out[-1][2][0][1].factor == x.factor:
+            out[-1][2].append((m["value"], x))
+        elif m:
+            out.append((m["base"], m["name"], [(m["value"], x)]))
         else:
-            right = x.statistic > 0 if h["direction"] == "greater" else x.statistic < 0
-            held = "supported" if right and x.p < alpha else "not supported"
-            res = apa(x)
-        line = (f"{name} ({held}). {h['measure']} for {h['levels'][0]} (M = {a.mean():.2f}, "
-                f"SD = {a.std(ddof=1):.2f}, n = {len(a)}) against {h['levels'][1]} (M = "
-                f"{b.mean():.2f}, SD = {b.std(ddof=1):.2f}, n = {len(b)}): {res}.")
-        if powers is not None:
-            row = powers[(powers.hypothesis == name)]
-            if len(row):
-                r = row.iloc[0]
-                line += (f" By simulation ({r['method']}), 80% power needs "
-                         f"{r['N for 80%']} infants per cell, 90% {r['N for 90%']}, 95% "
-                         f"{r['N for 95%']}.")
-        out.append(line)
+            out.append(x)
+    return [o if not isinstance(o, tuple) or len(o[2]) > 1 else o[2][0][1] for o in out]
+
+
+def _adjusted(x) -> str:
+    return ("" if x.correction in ("", "none") else
+            f" ({CORRECTION_NAMES.get(x.correction, x.correction)}-adjusted)")
+
+
+def sweep_sentence(base: str, name: str, points: list) -> str:
+    """A threshold sweep in one sentence: the range of the statistic and of the p values."""
+    tested = [x for _, x in points if x.test != "none"]
+    head = f"{base}, {name} {points[0][0]} to {points[-1][0]} ({len(points)} values)"
+    if not tested:
+        return f"{head}: not tested."
+    x = tested[0]
+    stats = sorted(x.statistic for x in tested)
+    ps = sorted((x.p_adj if math.isfinite(x.p_adj) else x.p) for x in tested)
+    sig = sum(_significant(x) for x in tested)
+    letter = statistic_text(x).split("(")[0]
+    return (f"{head}: {x.factor}{_where(x.within)}, "
+            f"{letter} from {stats[0]:.2f} to {stats[-1]:.2f}, {sym('p')} from "
+            f"{p_text(ps[0]).removeprefix('= ')} to {p_text(ps[-1]).removeprefix('= ')}{_adjusted(x)}; "
+            f"significant at {sig} of {len(tested)}.")
+
+
+def results_paragraphs(t: dict, subjects: pd.DataFrame) -> list[str]:
+    """The Results: the key effects (largest first), each planned comparison (a sweep in one
+    sentence), each published pattern with its verdict."""
+    key = [effect_sentence(t, subjects, x) for x in key_tests(t)]
+    out = ["Results. " + " ".join(key)] if key else []
+    for item in sweeps(t["contrasts"]):
+        if isinstance(item, tuple):
+            out.append(sweep_sentence(*item))
+        elif item.test != "none":
+            out.append(_two_levels(t, subjects, item, item.note or ""))
+    for r in t["patterns"]:
+        x = r["test"]          # with the p adjusted over the patterns, as the verdict uses it
+        if x is not None and x.test != "none":
+            x = replace(x, p_adj=r["p_adj"], correction=t["correction"])
+            out.append(_two_levels(t, subjects, x, f"{r['pattern'].source}: {r['verdict']}"))
     return out
 
-
-POWER_COLUMNS = ("hypothesis", "method", "N for 80%", "N for 90%", "N for 95%")
-
-
-def read_power_summary(folder: Path) -> pd.DataFrame:
-    """`power_summary.csv` of a power run's folder (`infantsim power --out DIR`), checked."""
-    from infantsim.records import read_input
-    path = folder / "power_summary.csv"
-    if not (path.exists() or path.is_symlink()):
-        raise InfantsimError(f"no power results in {folder}: expected {path}; run `infantsim "
-                             f"power STUDY.toml --out {folder}` first")
-    try:
-        df = pd.read_csv(io.StringIO(read_input(path, "power summary")))
-    except (ValueError, pd.errors.ParserError) as e:
-        raise InfantsimError(f"{path} is not a readable CSV: {str(e).splitlines()[0]}") from None
-    missing = [c for c in POWER_COLUMNS if c not in df.columns]
-    if missing:
-        raise InfantsimError(f"{path} lacks {', '.join(missing)}; rerun `infantsim power`")
-    return df
-
-
-def apa_paragraphs(t: dict, subjects: pd.DataFrame) -> list[str]:
-    """One APA 7 paragraph per planned comparison (and published pattern), with the
-    descriptives and the test the tables give."""
-    out = []
-    items = [(x, x.note or "") for x in t["contrasts"]] + [
-        (r["test"], f"{r['pattern'].source}: {r['verdict']}") for r in t["patterns"] if r["test"] is not None]
-    for x, label in items:
-        if x.test == "none" or " - " not in x.factor:
-            continue
-        a, b = x.factor.split(" - ", 1)
-        desc = []
-        factor = next((f for f in t["factors"] if f not in x.within), t["factors"][0])
-        block = subjects
-        for part in filter(None, x.within.split(", ")):
-            k, v = part.split(" = ")
-            block = block[block[k].map(fmt_level) == v]
-        for lev in (a, b):
-            g = block.loc[block[factor].map(fmt_level) == lev, x.measure].dropna()
-            desc.append(f"{lev} (M = {g.mean():.2f}, SD = {g.std(ddof=1):.2f}, n = {len(g)})")
-        where = f" ({x.within})" if x.within else ""
-        # a direction only for a difference that is significant (corrected where it is)
-        p = x.p_adj if math.isfinite(x.p_adj) else x.p
-        if p < 0.05:
-            said = (f"was {'higher' if x.statistic > 0 else 'lower'} for {desc[0]} than for "
-                    f"{desc[1]}")
-        else:
-            said = f"did not differ significantly between {desc[0]} and {desc[1]}"
-        out.append(f"{label + '. ' if label else ''}{x.measure}{where} {said}, "
-                   f"{apa(replace(x, note=''))}.")
-    return out

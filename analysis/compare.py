@@ -123,25 +123,30 @@ def compare(sim_tables: dict, obs_tables: dict) -> dict:
     return {"cells": cells, "effects": pd.DataFrame(effects), "fit": pd.DataFrame(fit)}
 
 
+MARKERS = "osD^v<>"
+
+
 def plot(cells: pd.DataFrame, path: Path, title: str) -> None:
+    """Simulated against observed cell means with both CIs; each cell its own colour and
+    marker, named in the legend (labels on the points would overlap)."""
     from infantsim.analysis import style
     ms = list(dict.fromkeys(cells.measure))
-    fig, axes = style.figure(1, len(ms), figsize=(4.2 * len(ms), 4), squeeze=False)
+    fig, axes = style.figure(1, len(ms), figsize=(5.6 * len(ms), 4), squeeze=False)
     for ax, m in zip(axes[0], ms):
         g = cells[cells.measure == m]
-        ax.errorbar(g.obs_mean, g.sim_mean,
-                    xerr=[g.obs_mean - g.obs_ci_low, g.obs_ci_high - g.obs_mean],
-                    yerr=[g.sim_mean - g.sim_ci_low, g.sim_ci_high - g.sim_mean],
-                    fmt="o", ms=4, capsize=2, color=style.COLOURS[0])
-        for r in g.itertuples():
-            ax.annotate(f"{r.condition}, {r.age_months}", (r.obs_mean, r.sim_mean), fontsize=6,
-                        xytext=(3, 3), textcoords="offset points")
+        for i, r in enumerate(g.itertuples()):
+            ax.errorbar([r.obs_mean], [r.sim_mean],
+                        xerr=[[r.obs_mean - r.obs_ci_low], [r.obs_ci_high - r.obs_mean]],
+                        yerr=[[r.sim_mean - r.sim_ci_low], [r.sim_ci_high - r.sim_mean]],
+                        fmt=MARKERS[(i // len(style.COLOURS)) % len(MARKERS)], ms=5, capsize=2,
+                        color=style.COLOURS[i % len(style.COLOURS)],
+                        label=f"{style.words(r.condition)}, {r.age_months} months")
         lo = float(np.nanmin([g.obs_ci_low.min(), g.sim_ci_low.min()]))
         hi = float(np.nanmax([g.obs_ci_high.max(), g.sim_ci_high.max()]))
         ax.plot([lo, hi], [lo, hi], color="0.6", lw=0.8, ls="--", label="equal")
         ax.set_xlabel(f"observed {style.words(m)} (95% CI)")
         ax.set_ylabel(f"simulated {style.words(m)} (95% CI)")
-        ax.legend(frameon=False)
+        ax.legend(frameon=False, fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.suptitle(title)
     style.save(fig, path)
 

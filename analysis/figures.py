@@ -7,6 +7,7 @@ from pathlib import Path
 import pandas as pd
 
 from infantsim.learner import TERMS
+from infantsim.protocol import chance_level
 
 from .stats import describe, fmt_level
 
@@ -21,17 +22,51 @@ def write_figures(t: dict, subjects: pd.DataFrame, folder: Path) -> None:
                 forest_by_age(t["meta"]["by_age"], Path(folder) / "forest_by_age.png")
         if t.get("trajectory", ([], []))[0] and subjects["age_months"].nunique() > 1:
             plot_development(subjects, Path(folder) / "development.png")
+        params = next(iter((t["manifest"].get("params") or {}).values()), {})
+        for cv, head, body in t.get("curves", []):
+            plot_curve(cv, head, body, Path(folder) / f"curve_{cv.y}.png",
+                       chance_level(cv.chance, params))
         if subjects["age_months"].nunique() > 1:
             measures = {m.name: m for m in t["design"].measures}
             for m in t["design"].plot_by_age:
                 if m in subjects:
                     plot_by_age(subjects, measures.get(m, m), Path(folder) / f"{m}_by_age.png",
-                                int(t["manifest"].get("seed") or 0))
+                                int(t["manifest"].get("seed") or 0),
+                                chance_level(getattr(measures.get(m), "chance", None), params))
     except OSError:
         pass
 
 
-def plot_by_age(subjects: pd.DataFrame, measure, path: Path, seed: int = 0) -> None:
+def _chance(ax, chance: float | None) -> list[float]:
+    """The chance line (a random responder's level), if the design declares one."""
+    if chance is None:
+        return []
+    ax.axhline(chance, color="grey", ls=":", lw=1.2, label=f"chance ({chance:.2g})")
+    return [chance]
+
+
+def plot_curve(curve, head: list, body: list, path: Path, chance: float | None = None) -> list[float]:
+    """A learning curve (`Design.curves`): the mean of curve.y at each curve.x, one line
+    per condition x age group, as the curve table gives it; returns the chance line drawn."""
+    from . import style
+    fig, ax = style.figure(figsize=(7, 3.6))
+    xs = [float(r[0]) for r in body]
+    groups = [g.rsplit(" ", 1) for g in head[1:]]          # "condition age"
+    one_age = len({a for _, a in groups}) == 1
+    for k, (cond, age) in enumerate(groups):
+        ys = [float(r[k + 1]) if r[k + 1] else float("nan") for r in body]
+        ax.plot(xs, ys, "-", marker="o", ms=3, color=style.COLOURS[k % len(style.COLOURS)],
+                label=style.words(cond) + ("" if one_age else f", {age} months"))
+    ax.set_xlabel(style.words(curve.x)); ax.set_ylabel(f"mean {style.words(curve.y)}")
+    ax.set_title(f"Learning curve: {style.words(curve.y)} by {style.words(curve.x)}")
+    drawn = _chance(ax, chance)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    style.save(fig, path)
+    return drawn
+
+
+def plot_by_age(subjects: pd.DataFrame, measure, path: Path, seed: int = 0,
+                chance: float | None = None) -> list[float]:
     """Mean and 95% CI (the measure's own interval) against age, one line per condition,
     the error bars offset so that they do not overlap; N per point in the legend."""
     from . import style
@@ -56,8 +91,10 @@ def plot_by_age(subjects: pd.DataFrame, measure, path: Path, seed: int = 0) -> N
     ax.set_xlabel(style.words("age_months")); ax.set_ylabel(style.words(name))
     ax.set_xticks(ages, [fmt_level(a) for a in ages])
     ax.set_title(f"{style.words(name)} by age: mean and 95% CI")
+    drawn = _chance(ax, chance)
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     style.save(fig, path)
+    return drawn
 
 
 def plot_development(subjects: pd.DataFrame, path: Path) -> None:

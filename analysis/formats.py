@@ -6,7 +6,8 @@ from __future__ import annotations
 import html
 import re
 
-from .notation import effect_text, fmt_num, p_text, statistic_text
+from .notation import as_html, effect_text, fmt_num, p_text, statistic_text, sym
+from .latex import paradigm_section
 from .stats import fmt_level
 
 
@@ -27,39 +28,11 @@ def _md_table(head, body) -> str:
     return "\n".join(lines)
 
 
-_LATEX = (("\\", r"\textbackslash{}"), ("&", r"\&"), ("%", r"\%"), ("_", r"\_"), ("#", r"\#"),
-          ("$", r"\$"), ("{", r"\{"), ("}", r"\}"), ("~", r"\textasciitilde{}"),
-          ("^", r"\textasciicircum{}"), ("<", r"$<$"), (">", r"$>$"), ("≤", r"$\leq$"),
-          ("≥", r"$\geq$"), ("η²", r"$\eta^2$"), ("χ²", r"$\chi^2$"), ("η", r"$\eta$"),
-          ("χ", r"$\chi$"), ("²", r"$^2$"), ("−", "-"), ("×", r"$\times$"), ("–", "--"),
-          ("ρ", r"$\rho$"), ("Δ", r"$\Delta$"), ("σ", r"$\sigma$"), ("α", r"$\alpha$"), ("±", r"$\pm$"))
-
-
-def latex_escape(s: str) -> str:
-    for a, b in _LATEX:
-        s = s.replace(a, b)
-    return s.encode("ascii", "replace").decode().replace("?", "?")
-
-
-def _latex_table(head, body, caption) -> str:
-    cols = "l" * len(head)
-    lines = [r"\begin{table}[ht]", r"\centering", r"\scriptsize", f"\\caption{{{latex_escape(caption)}}}",
-             r"\resizebox{\textwidth}{!}{%", f"\\begin{{tabular}}{{{cols}}}", r"\hline",
-             " & ".join(latex_escape(h) for h in head) + r" \\", r"\hline"]
-    lines += [" & ".join(latex_escape(c) for c in row) + r" \\" for row in body]
-    lines += [r"\hline", r"\end{tabular}}", r"\end{table}"]
-    return "\n".join(lines)
-
-
-LATEX_PREAMBLE = "\n".join([r"\documentclass{article}", r"\usepackage[T1]{fontenc}",
-                            r"\usepackage[margin=2cm]{geometry}", r"\usepackage{graphicx}",
-                            r"\begin{document}"])
-
-
 def _html_table(head, body, caption) -> str:
-    h = "".join(f"<th>{html.escape(c)}</th>" for c in head)
-    b = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>" for row in body)
-    return f"<table>\n<caption>{html.escape(caption)}</caption>\n<thead><tr>{h}</tr></thead>\n<tbody>{b}</tbody>\n</table>"
+    h = "".join(f"<th>{as_html(html.escape(c))}</th>" for c in head)
+    b = "".join("<tr>" + "".join(f"<td>{as_html(html.escape(c))}</td>" for c in row) + "</tr>"
+                for row in body)
+    return f"<table>\n<caption>{as_html(html.escape(caption))}</caption>\n<thead><tr>{h}</tr></thead>\n<tbody>{b}</tbody>\n</table>"
 
 
 def _meta_rows(t: dict) -> list[list[str]]:
@@ -85,7 +58,7 @@ def _meta_rows(t: dict) -> list[list[str]]:
 
 def _grid(t: dict) -> tuple[list[str], list[list[str]]]:
     """Long format: one row per measure x group."""
-    head = ["measure"] + t["factors"] + ["stage", "N", "M", "SD", "95% CI", "CI method"]
+    head = ["measure"] + t["factors"] + ["stage", sym("N"), sym("M"), sym("SD"), "95% CI", "CI method"]
     body = []
     for m in t["design"].measures:
         for r in t["rows"]:
@@ -98,7 +71,8 @@ def _grid(t: dict) -> tuple[list[str], list[list[str]]]:
     return head, body
 
 
-TEST_HEAD = ["measure", "effect", "within", "test", "p", "p adjusted", "effect size [CI]", "note"]
+P, P_ADJ = sym("p"), f"{sym('p')} adjusted"
+TEST_HEAD = ["measure", "effect", "within", "test", P, P_ADJ, "effect size [CI]", "note"]
 
 
 def _test_rows(tests) -> list[list[str]]:
@@ -106,8 +80,8 @@ def _test_rows(tests) -> list[list[str]]:
              effect_text(x), x.note] for x in tests]
 
 
-PATTERN_HEAD = ["published pattern", "measure", "at", "expected", "result", "test", "p",
-                "p adjusted", "effect size [CI]", "TOST p", "TOST p adjusted"]
+PATTERN_HEAD = ["published pattern", "measure", "at", "expected", "result", "test", P, P_ADJ,
+                "effect size [CI]", f"TOST {P}", f"TOST {P_ADJ}"]
 
 
 def _pattern_rows(t: dict) -> list[list[str]]:
@@ -164,9 +138,15 @@ def sections(t: dict) -> list[tuple[str, str, list, list]]:
                     f"{' x '.join(t['factors'])})", ch, cb))
     trh, trb = t.get("trajectory", ([], []))
     if trh:
+        params = next(iter((t["manifest"].get("params") or {}).values()), {})
+        rule = ("usable: in use, its chained use (the model comparison of gate bayes) above 0.5; "
+                "the stage is the number of leading terms in use" if params.get("gate") == "bayes"
+                else f"usable: evidence at least {params.get('usable_evidence', 1.0):g}; the stage is "
+                "the number of leading terms usable")
         out.append(("trajectory", "Developmental trajectory: stage reached, evidence per term "
-                    "(effective observations per free parameter) and % of infants for whom each "
-                    "term is usable (development.png)", trh, trb))
+                    "(effective observations per free parameter), use per term where measured, "
+                    f"and % of infants for whom each term is usable ({rule}; development.png)",
+                    trh, trb))
     return out
 
 
@@ -188,20 +168,30 @@ def account_sections(res: dict) -> list[tuple[str, str, list, list]]:
     return out
 
 
-def render(t: dict, fmt: str = "md") -> str:
-    """One paradigm's tables as Markdown, LaTeX (tables only; `report` wraps them in a
-    document) or an HTML fragment (`report` makes the page)."""
+DESCRIPTIVES = (f"Descriptives: {sym('M')}, {sym('SD')} and the 95% CI of each group (the "
+                "interval of the measure's kind)")
+
+
+def render(t: dict, fmt: str = "md", text: dict | None = None, figures=(), table: int = 1) -> str:
+    """One paradigm's report: its title, its Method and Results (`text`, from
+    `infantsim.analysis.apa`), then its tables, as Markdown, a LaTeX section (`figures`:
+    [(path, caption)] included in place; `latex.document` makes the document) or an HTML
+    fragment (tables numbered from `table`; `report` makes the page)."""
     secs = sections(t)
+    paras = [] if text is None else [text["method"], *text["results"]]
     if fmt == "md":
-        parts = [f"## {secs[0][1]}", "", _md_table(secs[0][2], secs[0][3])]
+        parts = [f"## {secs[0][1]}", ""] + [x for p in paras for x in (p, "")]
+        parts += [DESCRIPTIVES, "", _md_table(secs[0][2], secs[0][3])]
         for _, title, h, b in secs[1:]:
             parts += ["", title, "", _md_table(h, b)]
         return md_escape("\n".join(parts) + "\n")
     if fmt == "latex":
-        return "\n\n".join([f"\\section*{{{latex_escape(secs[0][1])}}}"]
-                           + [_latex_table(h, b, title) for _, title, h, b in secs]) + "\n"
+        return paradigm_section(secs[0][1], text, [((DESCRIPTIVES if k == 0 else title), h, b)
+                                                  for k, (_, title, h, b) in enumerate(secs)], figures)
     if fmt == "html":
-        parts = [f"<h2>{html.escape(secs[0][1])}</h2>"]
-        parts += [_html_table(h, b, title) for _, title, h, b in secs]
-        return "\n".join(parts) + "\n"
+        out = [f"<h2>{html.escape(secs[0][1])}</h2>"]
+        out += [f"<p>{as_html(html.escape(p))}</p>" for p in paras]
+        out += [_html_table(h, b, f"Table {k}. " + (DESCRIPTIVES if k == table else title))
+                for k, (_, title, h, b) in enumerate(secs, table)]
+        return "\n".join(out) + "\n"
     raise ValueError(fmt)

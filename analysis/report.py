@@ -4,6 +4,7 @@ format, its figures, its APA text, and the terminal summary of a run."""
 from __future__ import annotations
 
 import html
+import os
 from dataclasses import replace
 from pathlib import Path
 
@@ -14,45 +15,70 @@ from infantsim.records import find_results, load_paradigm
 
 from .account_tables import apa_sentence
 from .accounts import account_table
-from .apa import apa_paragraphs, hypothesis_paragraphs, method_paragraph, read_power_summary
+from .apa import key_tests, method_paragraph, results_paragraphs, sweep_sentence, sweeps
+from .hypotheses import hypothesis_frame, hypothesis_paragraphs, read_power_summary
 from .figures import write_figures
-from .formats import LATEX_PREAMBLE, md_escape, render
-from .notation import apa, p_text
+from .formats import md_escape, render, sections
+from .latex import document
+from .notation import apa, p_text, plain, sym
 from .tables import paradigm_tables
 from .tidy import tidy
 
 
-def summary(t: dict, report_path: Path | None = None) -> str:
-    """A short summary for the terminal: N, the verdicts, the planned comparisons, the
-    published values and each factorial interaction of a measure that has them."""
-    n = sum(r[t["design"].measures[0].name].n for r in t["rows"]
-            if r.get(t["design"].measures[0].name) is not None)
-    lines = [f"{t['paradigm']}: {t['design'].study} ({len(t['rows'])} groups, N = {n})"]
-    key = ({r["pattern"].measure for r in t["patterns"]} | {r["measure"] for r in t["published"]}
-           | ({t["meta"]["meta"].measure} if t.get("meta") else set()))
-    key = key or {t["design"].measures[0].name}
-    for m in sorted(key):
-        mine = [x for x in t["tests"] if x.measure == m and x.test != "none"]
-        inter = [x for x in mine if " x " in x.factor]
-        for x in (inter or mine[:4]):
-            where = f" ({x.within})" if x.within and not inter else ""
-            lines.append(f"  {x.measure}, {x.factor}{where}: {apa(x)}")
-    for r in t["patterns"]:
-        lines.append(f"  {r['verdict']}: {r['pattern'].source} "
-                     f"[{apa(r['test'])}; TOST p {p_text(r['p_tost'])}]")
-    for x in t["contrasts"]:
-        what = (x.note or x.factor).split("; ")[0]
-        result = apa(replace(x, note="")) if x.test != "none" else apa(x)
-        lines.append(f"  {what}, {x.factor}{' (' + x.within + ')' if x.within else ''}: {result}")
+SUMMARY_LINES = 12          # a paradigm's summary at most (the full tables: the report)
+
+
+def _test_line(x, label: bool = False) -> str:
+    """A test in one line; a planned comparison led by its label."""
+    where = f" ({x.within})" if x.within else ""
+    if not label:
+        return f"  {x.measure}, {x.factor}{where}: {apa(x)}"
+    what = (x.note or "").split("; ")[0]
+    return f"  {what + ', ' if what else ''}{x.measure}, {x.factor}{where}: {apa(replace(x, note=''))}"
+
+
+def _published_lines(t: dict) -> list[str]:
+    """One line per published measure: each published value beside the simulated group, or
+    the range over the groups it applies to."""
+    by = {}
     for r in t["published"]:
         if r["scale"] != "text":
-            lines.append(f"  published {r['measure']} {r['published group']}: {r['published']} "
-                         f"({r['scale']}), simulated {r['simulated']} [{r['simulated group']}]")
+            by.setdefault((r["measure"], r["scale"]), {}).setdefault(
+                (r["published group"], r["published"]), []).append(r)
+    out = []
+    for (m, scale), values in by.items():
+        parts = []
+        for (where, value), rows in values.items():
+            sims = [float(r["simulated"]) for r in rows if r["simulated"] != ""]
+            sim = (rows[0]["simulated"] if len(rows) == 1 else
+                   f"{min(sims):.2f} to {max(sims):.2f} over {len(rows)} groups" if sims else "")
+            parts.append(f"{where}: {value} vs {sim}")
+        out.append(f"  published {m} ({scale}) vs simulated: " + "; ".join(parts))
+    return out
+
+
+def summary(t: dict, report_path: Path | None = None) -> str:
+    """A short summary for the terminal (at most SUMMARY_LINES lines): N, the key effects
+    (largest first), one line per planned comparison (a sweep in one line), per published
+    pattern and per published value, the accounts, and where the full tables are."""
+    n = sum(r[t["design"].measures[0].name].n for r in t["rows"]
+            if r.get(t["design"].measures[0].name) is not None)
+    head = [f"{t['paradigm']}: {t['design'].study} ({len(t['rows'])} groups, N = {n})"]
+    rest = []
+    for item in sweeps(t["contrasts"]):
+        rest.append("  " + sweep_sentence(*item) if isinstance(item, tuple) else _test_line(item, True))
+    rest += [f"  {r['verdict']}: {r['pattern'].source} [{apa(r['test'])}; TOST {sym('p')} "
+             f"{p_text(r['p_tost'])}]" for r in t["patterns"]]
+    rest += _published_lines(t)
     if t.get("accounts") is not None and t["accounts"]["rows"]:
-        lines.append("  accounts: " + apa_sentence(t["accounts"], t["paradigm"]))
-    if report_path is not None:
-        lines.append(f"  full tables: {report_path}")
-    return "\n".join(lines)
+        rest.append("  accounts: " + apa_sentence(t["accounts"], t["paradigm"]))
+    tail = [f"  full tables: {report_path}"] if report_path is not None else []
+    room = SUMMARY_LINES - len(head) - len(tail)
+    key = [_test_line(x) for x in key_tests(t, max(1, min(3, room - len(rest))))]
+    body = key + rest
+    if len(body) > room:
+        body = body[:room - 1] + [f"  ... {len(body) - room + 1} more lines in the report"]
+    return plain("\n".join(head + body + tail))
 
 
 def _embed(folder: Path, first: int = 1) -> tuple[str, int]:
@@ -107,28 +133,57 @@ def report(folder: Path, fmt: str = "md", out: Path | None = None, equal_var: bo
         write_figures(t, subjects, p)
         items.append((t, subjects, p))
     return render_report(items, fmt, Path(out) if out is not None else Path(folder) / "tables",
-                         power_dir)
+                         power_dir, root=Path(folder))
 
 
-def render_report(items, fmt: str, csv_dir: Path, power_dir: Path | None = None) -> str:
-    """`report` from tables already computed: [(tables, subjects, paradigm folder)]."""
+def prose(t: dict, subjects: pd.DataFrame, power_dir: Path | None = None) -> dict:
+    """A paradigm's APA 7 text: the Method, then the Results (key effects, the study's
+    hypotheses, the planned comparisons and published patterns, the accounts)."""
+    res = results_paragraphs(t, subjects)
+    key, rest = (res[:1], res[1:]) if res and res[0].startswith("Results. ") else ([], res)
+    results = key + hypothesis_paragraphs(t, subjects, power_dir) + rest
+    if t.get("accounts") is not None:
+        results.append(apa_sentence(t["accounts"], t["paradigm"]))
+    if results and not results[0].startswith("Results. "):
+        results[0] = "Results. " + results[0]
+    return {"method": method_paragraph(t, subjects), "results": results}
+
+
+def _latex_figures(folder: Path, root: Path) -> list[tuple[str, str]]:
+    """The folder's figures as (path from the report's folder, caption)."""
+    rel = Path(os.path.relpath(folder, root))
+    return [((rel / png.name).as_posix(), f"{folder.name}: {png.stem.replace('_', ' ')}")
+            for png in sorted(Path(folder).glob("*.png"))]
+
+
+def render_report(items, fmt: str, csv_dir: Path, power_dir: Path | None = None,
+                  root: Path | None = None) -> str:
+    """`report` from tables already computed: [(tables, subjects, paradigm folder)]. `root`:
+    the folder the LaTeX report is written in (its figures' paths start there; default
+    the folder above the first paradigm's)."""
     from infantsim.records import atomic_write, table_bytes
-    parts, frames, figure = [], {}, 1
+    parts, frames, figure, table = [], {}, 1, 1
+    root = Path(root) if root is not None else (Path(items[0][2]).parent if items else Path("."))
     for t, subjects, folder in items:
         if fmt == "csv":
             for k, v in tidy(t).items():
                 frames.setdefault(k, []).append(v)
-        elif fmt == "apa":
-            paras = ([method_paragraph(t, subjects)] + hypothesis_paragraphs(t, subjects, power_dir)
-                     + apa_paragraphs(t, subjects))
-            if t.get("accounts") is not None:
-                        paras.append(apa_sentence(t["accounts"], t["paradigm"]))
-            parts.append(md_escape(f"## {t['paradigm']}: {t['design'].study}\n\n" + "\n\n".join(paras)))
+            hyp = hypothesis_frame(t, subjects)
+            if len(hyp):
+                frames.setdefault("hypotheses", []).append(hyp)
+            continue
+        text = prose(t, subjects, power_dir)
+        if fmt == "apa":
+            parts.append(md_escape(f"## {t['paradigm']}: {t['design'].study}\n\n"
+                                   + "\n\n".join([text["method"], *text["results"]])))
         elif fmt == "html":
             figures, figure = _embed(folder, figure)      # numbered through the report
-            parts.append(render(t, "html") + figures)
+            parts.append(render(t, "html", text, table=table) + figures)
+            table += len(sections(t))
+        elif fmt == "latex":
+            parts.append(render(t, "latex", text, _latex_figures(folder, root)))
         else:
-            parts.append(render(t, fmt))
+            parts.append(render(t, fmt, text))
     if fmt == "csv":
         csv_dir.mkdir(parents=True, exist_ok=True)
         written = []
@@ -139,5 +194,5 @@ def render_report(items, fmt: str, csv_dir: Path, power_dir: Path | None = None)
     if fmt == "html":
         return HTML_PAGE.format(title="infantsim report", body="\n".join(parts))
     if fmt == "latex":
-        return LATEX_PREAMBLE + "\n" + "\n".join(parts) + "\\end{document}\n"
-    return "\n".join(parts) + ("\n" if fmt == "apa" else "")
+        return document(parts)
+    return ("\n\n".join(parts) + "\n") if fmt == "apa" else "\n".join(parts)

@@ -38,23 +38,26 @@ def curve_table(curve, subjects: pd.DataFrame, trials: pd.DataFrame, factors) ->
 
 def trajectory_table(subjects: pd.DataFrame) -> tuple[list, list]:
     """The developmental trajectory, by age over all conditions: the mean stage reached,
-    each term's mean evidence (effective observations per free parameter) and the share of
-    infants for whom it is usable (`usable_age_*` not missing), then the mean age at which each
-    term first counted as usable in the oldest group's lives. Empty without the columns."""
+    each term's mean evidence (effective observations per free parameter), its mean use
+    (the chained use the gate measures, where recorded) and the share of infants for whom it
+    is usable (`usable_age_*` not missing), then the mean age at which each term first
+    counted as usable in the oldest group's lives. Empty without the columns."""
     if "evidence_forward" not in subjects or subjects["evidence_forward"].isna().all():
         return [], []
+    uses = [t for t in TERMS if f"use_{t}" in subjects and subjects[f"use_{t}"].notna().any()]
     head = (["age_months", "N", "stage M"] + [f"evidence {t}" for t in TERMS]
-            + [f"usable {t} %" for t in TERMS])
+            + [f"use {t} M" for t in uses] + [f"usable {t} %" for t in TERMS])
     body = []
     for age, g in subjects.groupby("age_months", sort=True):
         body.append([fmt_level(age), str(len(g)), fmt_num(g["stage"].astype(float).mean())]
                     + [fmt_num(g[f"evidence_{t}"].mean()) for t in TERMS]
+                    + [fmt_num(g[f"use_{t}"].mean()) for t in uses]
                     + [f"{100 * g[f'usable_age_{t}'].notna().mean():.0f}" for t in TERMS])
     # milestones from the oldest infants, whose lives span the others' (younger ones are
     # censored at their age); "never" if no infant of that age got there
     oldest = subjects[subjects["age_months"] == subjects["age_months"].max()]
     first = [f"first usable, mean age of the {fmt_level(oldest['age_months'].iloc[0])}-month-olds",
-             "", ""] + [""] * len(TERMS) + [
+             "", ""] + [""] * (len(TERMS) + len(uses)) + [
         (fmt_num(oldest[f"usable_age_{t}"].mean(), 1) if oldest[f"usable_age_{t}"].notna().any() else "never")
         for t in TERMS]
     return head, body + [first]
@@ -85,8 +88,11 @@ def paradigm_tables(manifest: dict, subjects: pd.DataFrame, trials: pd.DataFrame
             row[m.name] = (describe(block[m.name], m, f"{m.name}|{'|'.join(map(str, key))}", seed)
                            if has else None)
         rows.append(row)
-    tests = design_tests(subjects, design.measures, factors, orders, equal_var, correction)
-    contrasts = planned_contrasts(subjects, design.contrasts, factors, orders, equal_var, correction)
+    aliases = aliases_held(design, subjects)
+    tested = [m for m in design.measures if m.name not in aliases]
+    tests = design_tests(subjects, tested, factors, orders, equal_var, correction)
+    contrasts = planned_contrasts(subjects, [c for c in design.contrasts if c.measure not in aliases],
+                                  factors, orders, equal_var, correction)
     curves = [(c, *curve_table(c, subjects, trials, factors)) for c in design.curves]
     pattern_rows = pattern_verdicts(design.patterns, subjects, orders, equal_var, correction)
     meta = None
@@ -98,7 +104,19 @@ def paradigm_tables(manifest: dict, subjects: pd.DataFrame, trials: pd.DataFrame
             "manifest": manifest, "rows": rows, "tests": tests, "contrasts": contrasts,
             "curves": [c for c in curves if c[1]], "trajectory": trajectory_table(subjects),
             "patterns": pattern_rows, "published": published_rows(design, manifest, rows, subjects),
-            "meta": meta, "correction": correction, "equal_var": equal_var}
+            "meta": meta, "correction": correction, "equal_var": equal_var, "aliases": aliases}
+
+
+def aliases_held(design, subjects: pd.DataFrame) -> dict[str, str]:
+    """The declared aliases (`Measure.alias_of`) that hold in this run: measure -> the
+    measure whose values (every subject's, missing ones alike) it repeats."""
+    out = {}
+    for m in design.measures:
+        a = m.alias_of
+        if a and m.name in subjects and a in subjects and \
+                subjects[m.name].astype(float).equals(subjects[a].astype(float)):
+            out[m.name] = a
+    return out
 
 
 def published_rows(design, manifest: dict, rows: list[dict], subjects: pd.DataFrame) -> list[dict]:

@@ -159,6 +159,11 @@ class Measure:
     low: float | str | None = None
     high: float | str | None = None
     unit: str = ""
+    # a measure that can take the same values as another (a sweep's point at the default
+    # setting): where it does in a run, it is described but left out of the test families
+    alias_of: str | None = None
+    # the level a random responder reaches (a number, or "1/SETTING"): drawn on its figures
+    chance: float | str | None = None
 
     def __post_init__(self):
         if self.kind not in MEASURE_KINDS:
@@ -233,6 +238,18 @@ class Curve:
     phase: str
     x: str
     y: str
+    chance: float | str | None = None     # as Measure.chance
+
+
+def chance_level(chance, params: Mapping | None) -> float | None:
+    """A declared chance level: a number, or "1/SETTING" with the setting's value."""
+    if chance is None or isinstance(chance, (int, float)):
+        return chance
+    name = str(chance).removeprefix("1/")
+    try:
+        return 1.0 / float((params or {})[name])
+    except (KeyError, TypeError, ValueError, ZeroDivisionError):
+        return None
 
 
 @dataclass(frozen=True)

@@ -285,6 +285,9 @@ def figure_names(design) -> set[str]:
     for m in (design.get("plot_by_age") if isinstance(design, dict) else None) or ():
         if isinstance(m, str):
             names.add(f"{m}_by_age.png")
+    for c in (design.get("curves") if isinstance(design, dict) else None) or ():
+        if isinstance(c, dict) and isinstance(c.get("y"), str):
+            names.add(f"curve_{c['y']}.png")
     return names
 
 

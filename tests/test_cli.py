@@ -91,7 +91,7 @@ def test_report_numbers_equal_scipy(cli, runs, tmp_path):
 
 
 def test_report_formats(cli, runs, tmp_path):
-    for fmt, needle in (("md", "| measure |"), ("latex", "\\begin{tabular}"),
+    for fmt, needle in (("md", "| measure |"), ("latex", "\\begin{longtable}"),
                         ("html", "<table>"), ("apa", "maze_world")):
         status, out, _ = cli("report", runs / "w1", "--format", fmt)
         assert status == 0 and needle in out, fmt

@@ -12,6 +12,7 @@ import pandas as pd
 import pytest
 
 from infantsim.analysis.patterns import pattern_check
+from infantsim.analysis.tables import paradigm_tables
 from infantsim.lab import registry
 from infantsim.protocol import Design
 
@@ -215,33 +216,94 @@ def test_latex_escapes_text_mode_symbols(latex):
     assert " < ." not in body and "$<$" in body
 
 
-def test_latex_compiles_where_a_tex_engine_is_installed(latex, tmp_path):
+def test_latex_compiles_into_an_appendix_whose_tables_fit_the_page(battery, latex, tmp_path):
+    """Sections with their tables and figures in place, booktabs, 8 pt at the smallest, no
+    table wider than the text (no Overfull box), and every figure found."""
+    import re
     import subprocess
-    engine = shutil.which("pdflatex") or shutil.which("lualatex")
+    assert "\\resizebox" not in latex and "\\scriptsize" not in latex and "\\tiny" not in latex
+    assert "\\toprule" in latex and latex.count("\\includegraphics") >= 5
+    engine = shutil.which("pdflatex")
     if engine is None:
-        pytest.skip("no TeX engine installed (the escaping test still runs)")
-    (tmp_path / "report.tex").write_text(latex)
-    r = subprocess.run([engine, "-interaction=nonstopmode", "-halt-on-error", "report.tex"],
-                       cwd=tmp_path, capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stdout[-2000:]
-    assert (tmp_path / "report.pdf").stat().st_size > 0
+        pytest.skip("no pdflatex (Debian: texlive-latex-recommended; .ci/run installs it)")
+    folder = tmp_path / "results"
+    shutil.copytree(battery, folder, ignore=shutil.ignore_patterns("*.csv", "*.json"))
+    (folder / "report.tex").write_text(latex)
+    for _ in range(2):             # longtable settles its widths on the second pass
+        r = subprocess.run([engine, "-interaction=nonstopmode", "-halt-on-error", "report.tex"],
+                           cwd=folder, capture_output=True, text=True, timeout=600)
+        assert r.returncode == 0, r.stdout[-3000:]
+    log = (folder / "report.log").read_text(errors="replace")
+    assert (folder / "report.pdf").stat().st_size > 0
+    overfull = re.findall(r"Overfull \\hbox \((\d+\.\d+)pt too wide\)[^\n]*\n[^\n]*", log)
+    assert not [w for w in overfull if float(w) > 1.0], overfull[:5]
+    assert "is not beside this file" not in subprocess.run(
+        ["pdftotext", "report.pdf", "-"], cwd=folder, capture_output=True, text=True).stdout \
+        if shutil.which("pdftotext") else True
+
+
+def _numbers(text: str) -> set[str]:
+    """The statistics of a text: decimals, and integers after '=' or in a df '(3)'."""
+    import re
+    from infantsim.analysis.notation import plain
+    text = plain(text)
+    found = set(re.findall(r"(?<![\w.])-?\d*\.\d+", text))
+    found |= set(re.findall(r"= (-?\d+)(?![\d.])", text))
+    found |= {n for pair in re.findall(r"\((\d+)(?:, (\d+))?\)", text) for n in pair if n}
+    return found
+
+
+def test_the_apa_text_says_what_the_tables_say_number_by_number(battery):
+    """Every statistic in each paradigm's Results is a number its tables print; each of the
+    six paradigms has Results; no direction is written for a non-significant difference."""
+    import re
+    from infantsim.analysis.formats import render
+    from infantsim.analysis.report import prose
+    from infantsim.analysis.account_tables import table_rows
+    from infantsim.analysis.accounts import account_table
+    from infantsim.records import find_results, load_paradigm
+    seen = 0
+    for folder in find_results(battery):
+        manifest, subj, trials = load_paradigm(folder)
+        t = paradigm_tables(manifest, subj, trials)
+        t["accounts"] = account_table(folder, manifest, subj)
+        text = prose(t, subj)
+        results = " ".join(text["results"])
+        assert text["results"] and text["results"][0].startswith("Results. "), folder.name
+        tables = render(t, "md")
+        if t["accounts"] is not None:
+            tables += "\n".join(" ".join(r) for r in table_rows(t["accounts"])[1])
+        missing = _numbers(results) - _numbers(tables) - set(re.findall(r"-?\d*\.?\d+", tables))
+        assert not missing, f"{folder.name}: {sorted(missing)[:8]} are not in its tables"
+        for sentence in re.split(r"(?<=\.) (?=[A-Z])", results):
+            ps = [float(p) for p in re.findall(r"p\* = (\.\d+) \(Holm", sentence)]
+            if ps and min(ps) >= .05:
+                assert not re.search(r"was (higher|lower|above|below)", sentence), sentence
+        assert "*p*" in results and "*M*" in results
+        seen += 1
+    assert seen == 6
 
 
 def test_apa_has_one_paragraph_per_planned_comparison(battery):
-    from infantsim.analysis.apa import apa_paragraphs
-    from infantsim.analysis.tables import paradigm_tables
+    from infantsim.analysis.apa import results_paragraphs, sweeps
     from infantsim.records import load_paradigm
     manifest, subj, trials = load_paradigm(battery / "failed_intent")
     t = paradigm_tables(manifest, subj, trials)
-    paras = apa_paragraphs(t, subj)
-    tested = [x for x in t["contrasts"] if x.test != "none"]
-    assert len([p for p in paras if p.startswith("Exp.")]) == len(tested)
-    for x, p in zip(tested, paras):
-        assert f"= {x.statistic:.2f}" in p and "SD =" in p and "95% CI" in p
+    paras = [p for p in results_paragraphs(t, subj) if p.startswith("Exp.")]
+    items = [x for x in sweeps(t["contrasts"]) if isinstance(x, tuple) or x.test != "none"]
+    assert len(paras) == len(items)                 # a sweep of the threshold in one sentence
+    for x, p in zip(items, paras):
+        if isinstance(x, tuple):
+            assert "threshold 0.3 to 0.7" in p and "significant at" in p, p
+            continue
+        assert f"= {x.statistic:.2f}" in p and "*SD* =" in p and "95% CI" in p
         # a direction only where the (corrected) p says so
         sig = (x.p_adj if x.p_adj == x.p_adj else x.p) < 0.05
         assert ("was higher" in p or "was lower" in p) == sig, p
         assert ("did not differ significantly" in p) == (not sig), p
+    # the sweep's measure at the default threshold repeats target_acts: out of the family
+    assert t["aliases"].get("target_acts_threshold_50") == "target_acts"
+    assert not [x for x in t["contrasts"] if x.measure == "target_acts_threshold_50"]
 
 
 def test_published_rows_only_where_they_apply(battery, tmp_path):

@@ -737,7 +737,7 @@ def _write_report(out: Path, fmt: str, items: list) -> None:
     """The full report of the run's paradigms: OUT/report.EXT, or OUT/tables/*.csv."""
     from infantsim.analysis.report import render_report
     from ..records import atomic_write
-    text = render_report(items, fmt, out / "tables")
+    text = render_report(items, fmt, out / "tables", root=out)
     if fmt == "csv":
         print(f"full tables: {out / 'tables'}", file=sys.stderr)
         return

@@ -114,7 +114,8 @@ DESIGN = Design(
         Published("matching_contrast", 0.68, "E", source="Davis et al. (2021) pooled d [0.39, 0.96]",
                   scale="d", age_range=(0.0, 1.6), ci=(0.39, 0.96)),
     ),
-    curves=(Curve("attempt", "attempt", "matched"),),
+    # chance: an attempt that makes one of the five face states at random matches one in five
+    curves=(Curve("attempt", "attempt", "matched", chance=1 / len(GESTURES)),),
     meta=MetaAnalysis("neonatal_imitation", "matching_contrast",
                       "MetaLab neonatal imitation (Davis et al. 2021), 336 effect sizes", "study_ID"),
 )

@@ -105,7 +105,8 @@ def resolve(params: dict) -> dict:
 
 MEASURES = tuple([Measure("target_acts", "target acts produced, 0-5", "count", 0, 5)]
                  + [Measure(sweep_measure(t), f"target acts had the decision threshold been {t:g} "
-                            "(shared protocol)", "count", 0, 5) for t in THRESHOLDS]
+                            "(shared protocol)", "count", 0, 5, alias_of="target_acts")
+                    for t in THRESHOLDS]
                  + [Measure(f"target_act_{t}", f"1 if the {t} target act was produced", "binary") for t in TOYS]
                  + [Measure(f"latency_{t}", f"seconds to the first {t} target act", "latency",
                             unit="s") for t in TOYS])

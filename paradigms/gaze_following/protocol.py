@@ -169,7 +169,9 @@ SETTINGS = {
 MEASURES = (
     Measure("looking_score", "sum over trials of +1 (first look to the target), -1 (to another) "
             "or 0 (no shift)", "score", "-trials", "trials"),
-    Measure("prop_correct", "share of trials whose first look goes to the target", "proportion"),
+    # chance: a first look to a toy at random lands on the target one time in n_objects
+    Measure("prop_correct", "share of trials whose first look goes to the target", "proportion",
+            chance="1/n_objects"),
     Measure("prop_shift", "share of trials with a look to a toy within the response window",
             "proportion"),
     Measure("latency_s", "mean seconds from the turn to the first look, over trials with one "
@@ -177,8 +179,9 @@ MEASURES = (
             "latency", unit="seconds"),
     Measure("pose_error_deg", "median head-pose estimation error (degrees, larger of pan and tilt)",
             "score", 0, 180, "degrees"),
+    # chance: an infant who has learned nothing of the eyes expects each toy alike
     Measure("p_follow", "what the infant expects of the seen eyes: P(she acts on the object she "
-            "turned to), as used at the test", "proportion"),
+            "turned to), as used at the test", "proportion", chance="1/n_objects"),
 )
 
 B02 = "Brooks & Meltzoff (2002)"
