@@ -19,7 +19,7 @@ written, resumed and refused like every other (its part store, its manifest with
 SHA-256 of its tables), and listed in the main manifest under "accounts"; an account
 whose settings are the main run's is the main run's records. The main records are the
 same bytes with or without the accounts. We chose this over a separate command so that
-the main job's report holds the comparison; the cost is measured in the README.
+the main job's report holds the comparison; the cost is measured in docs/development.md.
 
 The statistics (`compare_accounts`), for each account against the published cell means
 (`Design.published` on the scale "M": a group mean, with its N and SD where the source

@@ -150,7 +150,7 @@ def _profiles(cache: dict, keys: list[str], free: dict | None = None,
     envelope of what was evaluated (the search's points and the slices through its best,
     `_global`). It can only overstate a profile distance (the exact profile minimises over
     the other settings), so with settings that trade off against each other the interval
-    may be narrower than the exact profile's; it says so in the README."""
+    may be narrower than the exact profile's; it says so in docs/real-data.md."""
     out = {}
     for j, k in enumerate(keys):
         best: dict[float, tuple[float, float]] = {}

@@ -299,7 +299,7 @@ def _cell(text: str) -> str:
 
 
 def markdown(table: Iterable[tuple[str, Constant]]) -> list[str]:
-    """The README's table."""
+    """The table of docs/model.md."""
     out = ["| paradigm | name | value | provenance | source or why | changed after a result |",
            "| --- | --- | --- | --- | --- | --- |"]
     for r in records(table):

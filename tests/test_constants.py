@@ -137,12 +137,12 @@ def test_list_csv_is_the_table(cli):
     assert states["changed_after_result"] == "yes"
 
 
-def test_the_readme_table_is_what_the_command_generates(cli):
-    readme = (ROOT / "README.md").read_text()
+def test_the_docs_table_is_what_the_command_generates(cli):
+    readme = (ROOT / "docs" / "model.md").read_text()
     assert readme.count(MARKER) == 1
     block = readme.split(MARKER, 1)[1]
     block = block[:block.index("\n\n")] + "\n" if "\n\n" in block else block
     status, out, _ = cli("list", "--format", "md")
     assert status == 0
-    assert block == out, ("the README's table of constants differs from `infantsim list "
+    assert block == out, ("docs/model.md's table of constants differs from `infantsim list "
                           "--format md`: replace the table after the marker with its output")

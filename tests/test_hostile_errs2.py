@@ -142,8 +142,8 @@ def test_a_layout_error_does_not_quote_the_file(cli, tmp_path):
     assert "'r'" not in err and "root" not in err.replace(str(tmp_path), "")
 
 
-def test_the_readme_example_is_the_real_message(cli, tmp_path):
-    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+def test_the_docs_example_is_the_real_message(cli, tmp_path):
+    readme = (Path(__file__).resolve().parent.parent / "docs" / "paradigms" / "maze_world.md").read_text()
     text = " ".join(readme.split())
     start = text.index("`my_maze.txt:3:3: ")
     shown = text[start + 1:text.index("`", start + 1)]

@@ -1,4 +1,4 @@
-"""The house: imports point one way, one installed namespace, the README's API snippet."""
+"""The house: imports point one way, no import circle, one installed namespace, the docs' API snippet."""
 
 import ast
 import re
@@ -80,8 +80,8 @@ def test_a_folder_with_its_own_analysis_py_still_runs_infantsim(tmp_path):
     r = _python("import analysis", empty)
     assert r.returncode != 0 and "No module named 'analysis'" in r.stderr   # ours is not top-level
     (tmp_path / "analysis.py").write_text("MINE = True\n")                  # a psychologist's own
-    readme = (ROOT / "README.md").read_text()
-    snippet = re.search(r"The Python API:\n\n```python\n(.*?)```", readme, re.S).group(1)
+    readme = (ROOT / "docs" / "api.md").read_text()
+    snippet = re.search(r"```python\n(.*?)```", readme, re.S).group(1)
     r = _python("import analysis\nassert analysis.MINE\n" + snippet
                 + "import infantsim.analysis.stats\nassert analysis.MINE\nprint('ok')", tmp_path)
     assert r.returncode == 0, r.stderr

@@ -16,7 +16,7 @@ For each effect: the means by age, its rise (last age minus first, signed so tha
 expected direction is positive), whether the direction holds, and the largest step
 between neighbouring ages as a share of the rise ("graded" when at most 0.6; the bar of
 issue 26, set in the issue before any result). The design is fixed here, before any
-result: the paradigms' own default ages and N, failed intent's sweep ages of the README.
+result: the paradigms' own default ages and N, failed intent's sweep ages of docs/development.md.
 It prints a markdown table and writes `graded.csv` (atomically) to DIR.
 
 Two additions made after the first table was seen (issue 26), to tell a shape from its

@@ -41,7 +41,7 @@ def _add_list(sub) -> None:
     ls.add_argument("--format", choices=("text", "md", "csv"), default="text",
                     help="text (default); md or csv: only the table of the constants that "
                     "shape the age curves, with their provenance (every paradigm's without "
-                    "PARADIGM: the README's table)")
+                    "PARADIGM: the table of docs/model.md)")
 
 
 def _add_run(sub) -> None:

@@ -9,7 +9,7 @@ from . import acts, experience, maturation, protocol
 
 SHARED = ("schedule", "learner", "timeline")
 
-# key -> (provenance, source or why[, changed_after_result]); README "Failed intent"
+# key -> (provenance, source or why[, changed_after_result]); docs/model.md "Failed intent"
 SETTINGS = {
     "learner": ("ours", "bayesian: the toolkit's Learner, the paper's model (Eq. 1-9); any other learner runs "
                 "beside it through the same protocol (issue 28)"),

@@ -176,7 +176,7 @@ PARADIGM = Paradigm(
     default_conditions=("demonstration_target", "demonstration_intention", "adult_manipulation",
                         "baseline", "device"),
     default_ages=(18.0,),
-    default_n=10,             # Meltzoff (1995)'s groups (about 10); README for larger N
+    default_n=10,             # Meltzoff (1995)'s groups (about 10); docs/development.md for larger N
     settings=SETTINGS,
     design=DESIGN,
     run_subject=run_subject,

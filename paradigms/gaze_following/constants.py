@@ -9,13 +9,13 @@ from . import protocol
 
 SHARED = ("schedule", "learner", "acuity", "timeline")
 B02, B05 = "Brooks & Meltzoff 2002", "Brooks & Meltzoff 2005"
-# README "Disagreements that remain (social)": chosen from a grid in a throwaway script
+# docs/development.md "Disagreements that remain (social)": chosen from a grid in a throwaway script
 GRID = ("chosen from a grid for how often the model's own age contrasts hold over seeds "
         "0-9 (a quick Monte Carlo without images; the script was not kept, so it cannot be "
         "rerun; no infant data), with the paradigm's earlier rule (issue 11); kept as they "
         "were under the Learner's one rule (issue 26)")
 
-# key -> (provenance, source or why[, changed_after_result]); README "Facial imitation and
+# key -> (provenance, source or why[, changed_after_result]); docs/model.md "Facial imitation and
 # gaze following"
 SETTINGS = {
     "learner": ("ours", "bayesian: the toolkit's Learner, the paper's prior model of others' actions (section 4.2); any other learner runs "
@@ -25,8 +25,8 @@ SETTINGS = {
     "counterbalance": ("ours", "the target objects cycled over the trials"),
     "look": ("ours", "the first look drawn from P(target): probability matching, Eq. 5's "
              "alternative to the MAP"),
-    "closed_turn_share": ("ours", "set before any result was seen (README)"),
-    "covered_turn_share": ("ours", "set before any result was seen (README)"),
+    "closed_turn_share": ("ours", "set before any result was seen (docs/model.md)"),
+    "covered_turn_share": ("ours", "set before any result was seen (docs/model.md)"),
     "self_closed_share": ("calibrated", GRID, True),
     "self_covered_share": ("calibrated", f"half of self_closed_share, {GRID}", True),
     "self_experience": ("ours", "none: no training study"),

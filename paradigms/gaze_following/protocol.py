@@ -206,7 +206,8 @@ DESIGN = Design(
         Pattern("looking_score", "condition", ("eyes_open", "eyes_closed"), "greater", {"age_months": 11.0},
                 f"{B05}: 11-month-olds follow more with eyes open", "E"),
         Pattern("prop_correct", "condition", ("eyes_open", "eyes_closed"), "greater", {"age_months": 12.0},
-                f"{B02}: eyes open 90% vs closed 46% correct (12-18 months)", "S"),
+                f"{B02}: eyes open 90% vs closed 46% correct (pooled over 12-18 months; checked "
+                "here at 12 months, the youngest)", "S"),
         Pattern("looking_score", "condition", ("headband", "blindfold"), "none", {"age_months": 12.0},
                 f"{B02}, Exp. 2: 12-month-olds do not tell a headband from a blindfold", "E"),
         Pattern("looking_score", "condition", ("headband", "blindfold"), "greater", {"age_months": 14.0},

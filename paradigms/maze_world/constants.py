@@ -10,7 +10,7 @@ from . import protocol
 P07 = "Shon et al. 2007, section 4.1"
 SHARED = ("schedule", "learner", "timeline")
 
-# key -> (provenance, source or why[, changed_after_result]); README "The model as built"
+# key -> (provenance, source or why[, changed_after_result]); docs/model.md "The model as built"
 SETTINGS = {
     "learner": ("ours", "bayesian: the toolkit's Learner, the paper's model (Eq. 1-8); any other "
                 "learner runs beside it through the same protocol (issue 28)"),
@@ -25,7 +25,7 @@ SETTINGS = {
                  "changes only the gating (issue 26); paper: the paper's fixed amounts"),
     "p_success": ("ours", "the paper gives none; E and W less reliable (Fig. 3c); "
                   "maze_world/dynamics.py"),
-    "max_steps": ("ours", "step limit of every trajectory (README, the model as built)"),
+    "max_steps": ("ours", "step limit of every trajectory (docs/model.md)"),
     "actions_observed": ("ours", "the paper's observer sees the instructor's actions; "
                          "states_only drops them"),
     "goal_observations": ("ours", "protocol=paper: 100 watched goal choices; otherwise the "
@@ -39,8 +39,8 @@ SETTINGS = {
     "alpha_forward": ("ours", "pseudocount per effect of the forward model"),
     "observer": ("published", "greedy: the paper's Eq. 8; bip is Baker, Saxe & Tenenbaum "
                  "2009, beside it"),
-    "bip_beta": ("ours", "inverse planning only: Boltzmann rationality (README)"),
-    "bip_gamma": ("ours", "inverse planning M2 only: goal-switch probability (README)"),
+    "bip_beta": ("ours", "inverse planning only: Boltzmann rationality (docs/model.md)"),
+    "bip_gamma": ("ours", "inverse planning M2 only: goal-switch probability (docs/model.md)"),
 }
 
 
