@@ -107,7 +107,7 @@ def _stats(g) -> str:
     return f"{sym('M')} = {g.mean():.2f}, {sym('SD')} = {g.std(ddof=1):.2f}, {sym('n')} = {len(g)}"
 
 
-def _group(level: str, g) -> str:
+def group_text(level: str, g) -> str:
     return f"{level} ({_stats(g)})"
 
 
@@ -120,7 +120,7 @@ def _two_levels(t: dict, subjects: pd.DataFrame, x, label: str = "") -> str:
     'did not differ significantly between A and B' (never a direction)."""
     a, b = x.factor.split(" - ", 1)
     block, factor = _block(subjects, x.within), _factor(t, x)
-    desc = [_group(lev, block.loc[block[factor].map(fmt_level) == lev, x.measure].dropna())
+    desc = [group_text(lev, block.loc[block[factor].map(fmt_level) == lev, x.measure].dropna())
             for lev in (a, b)]
     where = _where(x.within)
     if _significant(x):

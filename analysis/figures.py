@@ -14,6 +14,7 @@ from .stats import describe, fmt_level
 
 def write_figures(t: dict, subjects: pd.DataFrame, folder: Path) -> None:
     """The figures a design declares, beside the paradigm's records (skipped if read-only)."""
+    params = next(iter((t["manifest"].get("params") or {}).values()), {})
     try:
         if t["meta"] is not None:
             from .meta import forest_by_age, forest_plot
@@ -21,8 +22,8 @@ def write_figures(t: dict, subjects: pd.DataFrame, folder: Path) -> None:
             if t["meta"].get("by_age"):
                 forest_by_age(t["meta"]["by_age"], Path(folder) / "forest_by_age.png")
         if t.get("trajectory", ([], []))[0] and subjects["age_months"].nunique() > 1:
-            plot_development(subjects, Path(folder) / "development.png")
-        params = next(iter((t["manifest"].get("params") or {}).values()), {})
+            plot_development(subjects, Path(folder) / "development.png",
+                             None if params.get("gate") == "bayes" else params.get("usable_evidence", 1.0))
         for cv, head, body in t.get("curves", []):
             plot_curve(cv, head, body, Path(folder) / f"curve_{cv.y}.png",
                        chance_level(cv.chance, params))
@@ -97,11 +98,11 @@ def plot_by_age(subjects: pd.DataFrame, measure, path: Path, seed: int = 0,
     return drawn
 
 
-def plot_development(subjects: pd.DataFrame, path: Path) -> None:
+def plot_development(subjects: pd.DataFrame, path: Path, criterion: float | None = 1.0) -> None:
     """Left: each term's evidence against age (symmetric log scale: linear below 1, so
-    that no evidence is drawn at 0, not at an invented floor), with the usable criterion
-    when the manifest's value is 1. Right: the mean stage reached, with the range over
-    infants."""
+    that no evidence is drawn at 0, not at an invented floor), with the usable-evidence
+    criterion where the gate uses one (gate bayes uses model comparison). Right: the mean
+    stage reached, with the range over infants."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -113,7 +114,8 @@ def plot_development(subjects: pd.DataFrame, path: Path) -> None:
     for t, mark in zip(TERMS, "osD^"):
         m = g[f"evidence_{t}"].mean().reindex(ages)
         a1.plot(ages, m, marker=mark, label=f"P term: {t}")
-    a1.axhline(1.0, color="grey", ls="--", lw=1, label="usable (default criterion)")
+    if criterion is not None:        # gate bayes: usable by model comparison, no criterion
+        a1.axhline(criterion, color="grey", ls="--", lw=1, label="usable (criterion)")
     a1.set_yscale("symlog", linthresh=1.0); a1.set_ylim(bottom=0.0); a1.set_xlabel("age (months)")
     a1.set_ylabel("evidence (effective observations per free parameter)"); a1.legend(fontsize=7)
     st = g["stage"].agg(["mean", "min", "max"]).reindex(ages).astype(float)

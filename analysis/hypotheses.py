@@ -12,6 +12,7 @@ import pandas as pd
 
 from infantsim.errors import InfantsimError
 
+from .apa import group_text
 from .notation import apa, apa_p, sym
 from .patterns import tost
 from .stats import compare, fmt_level
@@ -78,11 +79,6 @@ def hypothesis_results(t: dict, subjects: pd.DataFrame) -> list[dict]:
     return out
 
 
-def _group(level: str, g) -> str:
-    return (f"{level} ({sym('M')} = {g.mean():.2f}, {sym('SD')} = {g.std(ddof=1):.2f}, "
-            f"{sym('n')} = {len(g)})")
-
-
 def hypothesis_paragraphs(t: dict, subjects: pd.DataFrame, power_dir: Path | None = None) -> list[str]:
     """A Results paragraph per hypothesis of the study file the run came from, and the
     power statement when a power run exists."""
@@ -98,8 +94,8 @@ def hypothesis_paragraphs(t: dict, subjects: pd.DataFrame, power_dir: Path | Non
             res += (f"; equivalence test against |{sym('d')}| < {r['sesoi_d']:g}: "
                     f"{apa_p(r['p_tost'])}")
         held = "supported" if r["supported"] else "not supported"
-        line = (f"{name} ({held}). {r['measure']} for {_group(r['levels'][0], a)} against "
-                f"{_group(r['levels'][1], b)}: {res}.")
+        line = (f"{name} ({held}). {r['measure']} for {group_text(r['levels'][0], a)} against "
+                f"{group_text(r['levels'][1], b)}: {res}.")
         if powers is not None:
             row = powers[(powers.hypothesis == name)]
             if len(row):

@@ -1,10 +1,11 @@
 """Rewrite the quoted outputs of the README and the docs from their commands' output.
 
-    python tests/refresh_quotes.py [--slow] [PAGE ...]
+    python tests/refresh_quotes.py [--slow] [--match TEXT] [PAGE ...]
 
 Each line of a `<!-- from: CMD -->` block that CMD no longer prints or writes is replaced
 by the most similar line it does (difflib), and the change is printed for review; a line
-with nothing similar is left and reported. `--slow` also runs the `from (slow)` blocks.
+with nothing similar is left and reported. `--slow` also runs the `from (slow)` blocks;
+`--match TEXT` only the blocks whose command contains TEXT.
 The tests (`tests/test_readme.py`) then say whether every block is true.
 """
 
@@ -18,12 +19,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import test_readme as tr  # noqa: E402
 
 
-def refresh(page: Path, slow: bool) -> int:
+def refresh(page: Path, slow: bool, match: str = "") -> int:
     text = page.read_text()
     changed = 0
     for m in list(tr.MARK.finditer(text)):
         kind, arg, block = m.group(1), m.group(2), m.group(3)
-        if kind not in ("from", "from (slow)") or (kind == "from (slow)" and not slow):
+        if kind not in ("from", "from (slow)") or (kind == "from (slow)" and not slow) \
+                or match not in arg:
             continue
         if page.name == "README.md":
             for c in tr.tour_commands():
@@ -50,8 +52,11 @@ def refresh(page: Path, slow: bool) -> int:
 
 def main(argv: list[str]) -> int:
     slow = "--slow" in argv
-    pages = [Path(a).resolve() for a in argv if a != "--slow"] or tr.PAGES
-    n = sum(refresh(p, slow) for p in pages)
+    match = argv[argv.index("--match") + 1] if "--match" in argv else ""
+    rest = [a for i, a in enumerate(argv) if a not in ("--slow", "--match")
+            and (i == 0 or argv[i - 1] != "--match")]
+    pages = [Path(a).resolve() for a in rest] or tr.PAGES
+    n = sum(refresh(p, slow, match) for p in pages)
     print(f"{n} lines changed")
     return 0
 

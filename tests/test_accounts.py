@@ -2,6 +2,7 @@
 maturation, run on the same subjects and compared against the published cell means."""
 
 import json
+import re
 import math
 
 import numpy as np
@@ -135,11 +136,11 @@ def test_report_shows_the_accounts_table_for_maze_failed_intent_and_gaze(cli, ba
 
 def test_every_report_format_has_the_accounts_table(cli, battery, monkeypatch):
     monkeypatch.setattr(accounts, "ACCOUNTS", TODAY)
-    for fmt, word in (("html", "<caption>Accounts against the infant data"),
+    for fmt, word in (("html", re.compile(r"<caption>Table \d+\. Accounts against the infant data")),
                       ("latex", "Accounts against the infant data"),
                       ("apa", "published cell means of failed_intent, the accounts ranked")):
         st, text, err = cli("report", battery, "--format", fmt)
-        assert st == 0 and word in text, (fmt, err)
+        assert st == 0 and (word.search(text) if hasattr(word, "search") else word in text), (fmt, err)
     st, _, err = cli("report", battery, "--format", "csv")
     acc = pd.read_csv(battery / "tables" / "accounts.csv")
     assert set(acc.paradigm) == {"failed_intent", "gaze_following"} and len(acc) == 6
