@@ -25,10 +25,12 @@ def latex_escape(s: str) -> str:
     return s.encode("ascii", "replace").decode().replace("?", "?")
 
 
-# Column widths from the cells' lengths (ours, from the font's metrics, checked by the
-# compile test's Overfull boxes): 8 pt Computer Modern runs 4.25 pt a digit and up to
-# ~4.6 pt a lower-case letter, a capital up to ~6.8 pt (and so Δ, a symbol set in math);
-# A4 less 2 cm margins leaves ~483 pt; a column pads 3 pt each side.
+# Column widths from the cells' lengths: 8 pt Computer Modern runs 4.25 pt a digit and up
+# to ~4.6 pt a lower-case letter, a capital up to ~6.8 pt (and so Δ, set in math); A4 less
+# 2 cm margins leaves ~483 pt; a column pads 3 pt each side. Calibrated on the default
+# battery's compile (tests/test_tables.py counts Overfull boxes): a first pass at 5 pt for
+# every character overflowed single-letter columns (N) and capitals (TOST, ΔAIC), so each
+# column got at least two characters and capitals their own width.
 CHAR_PT, CAPITAL_PT, TEXT_PT, PAD_PT = 4.6, 6.8, 480.0, 6.0
 
 
