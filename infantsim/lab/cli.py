@@ -822,6 +822,24 @@ def cmd_demo(args) -> int:
     return 0
 
 
+def cmd_teach(args) -> int:
+    from ..protocol import check_seed
+    from . import teach
+    from .parts import check_writable
+    from .runner import default_workers
+    check_seed(args.seed)
+    names = args.paradigms or list(teach.SPECS)
+    for n in names:
+        registry.get(n)                       # an unknown paradigm: one line, exit 2
+    out = Path(args.out)
+    check_writable(out.parent if str(out.parent) else Path("."))
+    _writing("no page is half-written; run the same command again")
+    written = teach.build(names, out, quick=args.quick, seed=args.seed,
+                          workers=args.workers or default_workers(), progress=not args.no_progress)
+    print(f"wrote {len(written)} files to {out}; open {out / 'index.html'}", file=sys.stderr)
+    return 0
+
+
 def cmd_stimuli(args) -> int:
     from infantsim.stimuli.export import check_target, export, parse_sets, remove_stale
     parse_sets(args.set)                         # bad input fails before anything is written
@@ -1155,7 +1173,8 @@ def cmd_bench(args) -> int:
 
 COMMANDS = {"list": cmd_list, "run": cmd_run, "report": cmd_report, "init": cmd_init,
             "power": cmd_power, "compare": cmd_compare, "fit": cmd_fit, "bench": cmd_bench,
-            "replicate": cmd_replicate, "demo": cmd_demo, "stimuli": cmd_stimuli}
+            "replicate": cmd_replicate, "demo": cmd_demo, "stimuli": cmd_stimuli,
+            "teach": cmd_teach}
 
 
 def _printable(text: str) -> str:

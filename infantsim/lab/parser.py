@@ -24,7 +24,7 @@ def build() -> argparse.ArgumentParser:
                 "(Shon, Storz, Meltzoff & Rao 2007).")
     sub = p.add_subparsers(dest="command", parser_class=_Parser, required=True)
     for add in (_add_list, _add_run, _add_init, _add_power, _add_compare, _add_fit, _add_bench, _add_report,
-                _add_replicate, _add_stimuli, _add_demo):
+                _add_replicate, _add_stimuli, _add_demo, _add_teach):
         add(sub)
     return p
 
@@ -233,3 +233,17 @@ def _add_demo(sub) -> None:
     d.add_argument("paradigm", metavar="PARADIGM")
     d.add_argument("--out", required=True, metavar="FILE.gif")
     d.add_argument("--seed", type=int, default=0)
+
+
+def _add_teach(sub) -> None:
+    t = sub.add_parser("teach", help="a static site for a class: one explorable page per paradigm",
+                       description="Predict, run, compare: one page per paradigm and an index, "
+                       "from a grid of simulated infants computed now; works offline from the "
+                       "folder. Example: infantsim teach --out site")
+    t.add_argument("paradigms", nargs="*", metavar="PARADIGM",
+                   help="paradigms (default: all six)")
+    t.add_argument("--out", required=True, metavar="DIR")
+    t.add_argument("--quick", action="store_true", help="a small grid (for tests)")
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--workers", type=int, default=None)
+    t.add_argument("--no-progress", action="store_true")

@@ -1,0 +1,191 @@
+// infantsim teaching page: everything from the page's own data; nothing is fetched.
+(function () {
+  "use strict";
+  var D = JSON.parse(document.getElementById("data").textContent);
+  var $ = function (id) { return document.getElementById(id); };
+  var KEY = "infantsim:" + D.paradigm + ":";
+  var COLOURS = { prediction: "#E69F00", class: "#CC79A7", model: "#0072B2", published: "#000000" };
+  var LABELS = { prediction: "your prediction", class: "the class", model: "the model", published: "published infants" };
+  var ages = D.ages, values = D.values, pooled = null;
+
+  function words(s) { return String(s).replace(/_/g, " "); }
+  function num(x) { return (Math.round(x * 100) / 100).toFixed(2); }
+  function store(k, v) { try { localStorage.setItem(KEY + k, v); } catch (e) { /* private mode */ } }
+  function load(k) { try { return localStorage.getItem(KEY + k); } catch (e) { return null; } }
+
+  // controls
+  var cond = $("condition"), age = $("age"), exp = $("experience"), step = $("step");
+  D.conditions.forEach(function (c) {
+    var o = document.createElement("option"); o.value = c; o.textContent = words(c); cond.appendChild(o);
+  });
+  age.max = Math.max(0, ages.length - 1);
+  age.value = 0;                       // a range's own default is its midpoint
+  exp.max = Math.max(0, values.length - 1);
+  $("setting-name").textContent = words(D.setting);
+  var one = values.indexOf(1);
+  exp.value = one >= 0 ? one : 0;
+  if (ages.length < 2) { age.disabled = true; }
+
+  function readHash() {
+    var h = new URLSearchParams(location.hash.slice(1));
+    if (D.conditions.indexOf(h.get("condition")) >= 0) { cond.value = h.get("condition"); }
+    var a = ages.indexOf(parseFloat(h.get("age"))); if (a >= 0) { age.value = a; }
+    var v = values.indexOf(parseFloat(h.get(D.setting))); if (v >= 0) { exp.value = v; }
+  }
+  function state() {
+    return { condition: cond.value, age: ages[+age.value], value: values[+exp.value] };
+  }
+  function cell(c, a, v) {
+    for (var i = 0; i < D.cells.length; i++) {
+      var x = D.cells[i];
+      if (x.condition === c && x.age === a && x.value === v) { return x; }
+    }
+    return null;
+  }
+  function published(c, a) {
+    return D.published.filter(function (p) {
+      var condOk = p.condition === null || p.condition === c;
+      var ageOk = (p.age === null && p.age_range === null) || p.age === a ||
+        (p.age_range !== null && p.age_range[0] <= a && a <= p.age_range[1]);
+      return condOk && ageOk;
+    });
+  }
+
+  // predictions, kept in the browser
+  var inputs = {};
+  D.conditions.forEach(function (c) {
+    var wrap = document.createElement("p");
+    var lab = document.createElement("label");
+    lab.htmlFor = "predict-" + c; lab.textContent = words(c) + ": ";
+    var inp = document.createElement("input");
+    inp.type = "number"; inp.id = "predict-" + c; inp.step = "any";
+    if (D.low !== null) { inp.min = D.low; }
+    if (D.high !== null) { inp.max = D.high; }
+    var saved = load("prediction:" + c); if (saved !== null) { inp.value = saved; }
+    inp.addEventListener("input", function () { store("prediction:" + c, inp.value); update(); });
+    wrap.appendChild(lab); wrap.appendChild(inp); $("prediction-inputs").appendChild(wrap);
+    inputs[c] = inp;
+  });
+  function prediction(c) { var v = parseFloat(inputs[c].value); return isNaN(v) ? null : v; }
+
+  // the trial, frame by frame
+  step.max = Math.max(0, D.frames.length - 1);
+  step.value = 0;
+  function showFrame() {
+    if (!D.frames.length) { $("trial").hidden = true; return; }
+    $("frame").src = D.frames[+step.value];
+    $("step-value").textContent = (+step.value + 1) + " of " + D.frames.length;
+  }
+  $("prev").addEventListener("click", function () { step.value = Math.max(0, +step.value - 1); showFrame(); });
+  $("next").addEventListener("click", function () { step.value = Math.min(+step.max, +step.value + 1); showFrame(); });
+  step.addEventListener("input", showFrame);
+
+  // the comparison chart: plain SVG
+  function chart(s) {
+    var series = ["prediction", "class", "model", "published"];
+    var rows = D.conditions.map(function (c) {
+      var m = cell(c, s.age, s.value), pub = published(c, s.age);
+      return { c: c, prediction: prediction(c), class: pooled && pooled[c] ? pooled[c].mean : null,
+               model: m ? m.mean : null, low: m && m.mean !== null ? m.low : null,
+               high: m && m.mean !== null ? m.high : null,
+               published: pub.length ? pub[0].value : null };
+    });
+    var all = [];
+    rows.forEach(function (r) { series.forEach(function (k) { if (r[k] !== null) { all.push(r[k]); } });
+      if (r.high !== null) { all.push(r.high, r.low); } });
+    var lo = D.low !== null ? D.low : Math.min.apply(null, all.concat([0]));
+    var hi = D.high !== null ? D.high : Math.max.apply(null, all.concat([1]));
+    if (hi <= lo) { hi = lo + 1; }
+    var W = 640, H = 60 + rows.length * 90, left = 170, right = 20, width = W - left - right;
+    var x = function (v) { return left + (v - lo) / (hi - lo) * width; };
+    var out = ['<svg viewBox="0 0 ' + W + ' ' + H + '" font-size="14">'];
+    out.push('<line x1="' + x(lo) + '" y1="30" x2="' + x(lo) + '" y2="' + (H - 20) + '" stroke="#888"/>');
+    out.push('<text x="' + x(lo) + '" y="20" text-anchor="start">' + num(lo) + '</text>');
+    out.push('<text x="' + x(hi) + '" y="20" text-anchor="end">' + num(hi) + '</text>');
+    rows.forEach(function (r, i) {
+      var y0 = 40 + i * 90;
+      out.push('<text x="0" y="' + (y0 + 40) + '">' + words(r.c) + '</text>');
+      series.forEach(function (k, j) {
+        if (r[k] === null) { return; }
+        var y = y0 + j * 20;
+        out.push('<rect x="' + x(lo) + '" y="' + y + '" width="' + Math.max(1, x(r[k]) - x(lo)) +
+                 '" height="14" fill="' + COLOURS[k] + '"><title>' + LABELS[k] + ': ' + num(r[k]) + '</title></rect>');
+        if (k === "model" && r.low !== null) {
+          out.push('<line x1="' + x(r.low) + '" y1="' + (y + 7) + '" x2="' + x(r.high) + '" y2="' + (y + 7) +
+                   '" stroke="#111" stroke-width="2"/>');
+        }
+        out.push('<text x="' + (x(r[k]) + 4) + '" y="' + (y + 12) + '" font-size="12">' + LABELS[k] + ' ' + num(r[k]) + '</text>');
+      });
+    });
+    out.push("</svg>");
+    $("chart").innerHTML = out.join("");
+  }
+
+  function update() {
+    var s = state(), m = cell(s.condition, s.age, s.value);
+    $("age-value").textContent = s.age;
+    $("experience-value").textContent = s.value;
+    $("model-value").textContent = !m ? "not in the grid" : m.mean === null ? "no value (N = 0)" :
+      num(m.mean) + " [" + num(m.low) + ", " + num(m.high) + "], N = " + m.n;
+    $("grid-note").textContent = "Precomputed by infantsim teach: " + D.n + " simulated infants per cell, seed " + D.seed +
+      "; the mean of " + words(D.measure) + " with its 95% interval.";
+    $("command").textContent = D.commands[String(s.value)] || "";
+    var h = "condition=" + encodeURIComponent(s.condition) + "&age=" + s.age + "&" + D.setting + "=" + s.value;
+    if (location.hash.slice(1) !== h) { history.replaceState(null, "", "#" + h); }
+    chart(s);
+    var p = prediction(s.condition), pub = published(s.condition, s.age), text = "";
+    if (m && m.mean !== null) {
+      text = "For " + words(s.condition) + " at " + s.age + " months the simulated infants give " + num(m.mean) +
+        " (95% interval " + num(m.low) + " to " + num(m.high) + ").";
+      if (p !== null) {
+        text += p >= m.low && p <= m.high ? " Your prediction (" + num(p) + ") is inside it: the model agrees with you." :
+          " Your prediction (" + num(p) + ") is outside it: the model's infants behave " + (p < m.low ? "above" : "below") + " what you expected.";
+      }
+      if (pub.length) { text += " The published infants: " + num(pub[0].value) + " (" + pub[0].source + ")."; }
+    }
+    $("verdict").textContent = text;
+  }
+
+  // class mode: export one's predictions, pool the class's files
+  $("student").value = load("student") || "";
+  $("student").addEventListener("input", function () { store("student", $("student").value); });
+  $("export").addEventListener("click", function () {
+    var s = state(), lines = ["student,paradigm,condition,age_months,prediction"];
+    D.conditions.forEach(function (c) {
+      var p = prediction(c);
+      if (p !== null) { lines.push([JSON.stringify($("student").value || "anonymous"), D.paradigm, c, s.age, p].join(",")); }
+    });
+    var a = document.createElement("a");
+    a.href = "data:text/csv;charset=utf-8," + encodeURIComponent(lines.join("\n") + "\n");
+    a.download = D.paradigm + "_predictions.csv";
+    document.body.appendChild(a); a.click(); a.remove();
+  });
+  function pool(texts) {
+    var sums = {}, students = {};
+    texts.forEach(function (t) {
+      t.split(/\r?\n/).slice(1).forEach(function (line) {
+        var f = line.split(","); if (f.length < 5) { return; }
+        var c = f[2], v = parseFloat(f[4]);
+        if (D.conditions.indexOf(c) < 0 || isNaN(v)) { return; }
+        sums[c] = sums[c] || { total: 0, n: 0 }; sums[c].total += v; sums[c].n += 1; students[f[0]] = 1;
+      });
+    });
+    var out = {};
+    Object.keys(sums).forEach(function (c) { out[c] = { mean: sums[c].total / sums[c].n, n: sums[c].n }; });
+    return { means: out, students: Object.keys(students).length, files: texts.length };
+  }
+  $("class-files").addEventListener("change", function (ev) {
+    var files = Array.prototype.slice.call(ev.target.files), texts = [];
+    Promise.all(files.map(function (f) { return f.text(); })).then(function (ts) {
+      texts = ts; var p = pool(texts); pooled = p.means;
+      $("class-summary").textContent = "Pooled " + p.files + " files (" + p.students + " students): " +
+        D.conditions.filter(function (c) { return pooled[c]; }).map(function (c) {
+          return words(c) + " " + num(pooled[c].mean) + " (n = " + pooled[c].n + ")"; }).join("; ") + ".";
+      update();
+    });
+  });
+
+  [cond, age, exp].forEach(function (el) { el.addEventListener("input", update); el.addEventListener("change", update); });
+  window.addEventListener("hashchange", function () { readHash(); update(); });
+  readHash(); showFrame(); update();
+})();
