@@ -174,15 +174,25 @@
     Object.keys(sums).forEach(function (c) { out[c] = { mean: sums[c].total / sums[c].n, n: sums[c].n }; });
     return { means: out, students: Object.keys(students).length, files: texts.length };
   }
-  $("class-files").addEventListener("change", function (ev) {
-    var files = Array.prototype.slice.call(ev.target.files), texts = [];
-    Promise.all(files.map(function (f) { return f.text(); })).then(function (ts) {
-      texts = ts; var p = pool(texts); pooled = p.means;
+  function poolFiles(files) {
+    Promise.all(files.map(function (f) { return f.text(); })).then(function (texts) {
+      var p = pool(texts); pooled = p.means;
       $("class-summary").textContent = "Pooled " + p.files + " files (" + p.students + " students): " +
         D.conditions.filter(function (c) { return pooled[c]; }).map(function (c) {
           return words(c) + " " + num(pooled[c].mean) + " (n = " + pooled[c].n + ")"; }).join("; ") + ".";
       update();
     });
+  }
+  $("class-files").addEventListener("change", function (ev) {
+    poolFiles(Array.prototype.slice.call(ev.target.files));
+  });
+  // files dropped anywhere on the class section pool as chosen ones do
+  var zone = $("class");
+  zone.addEventListener("dragover", function (ev) { ev.preventDefault(); zone.classList.add("dropping"); });
+  zone.addEventListener("dragleave", function () { zone.classList.remove("dropping"); });
+  zone.addEventListener("drop", function (ev) {
+    ev.preventDefault(); zone.classList.remove("dropping");
+    poolFiles(Array.prototype.slice.call(ev.dataTransfer.files));
   });
 
   [cond, age, exp].forEach(function (el) { el.addEventListener("input", update); el.addEventListener("change", update); });
