@@ -115,16 +115,18 @@ def _factor(t: dict, x) -> str:
     return next((f for f in t["factors"] if f not in x.within), t["factors"][0])
 
 
-def _two_levels(t: dict, subjects: pd.DataFrame, x, label: str = "") -> str:
+def _two_levels(t: dict, subjects: pd.DataFrame, x, label: str = "", factor: str | None = None) -> str:
     """'{measure} was higher for A (M, SD, n) than for B, t(...)' or, not significant,
     'did not differ significantly between A and B' (never a direction)."""
     a, b = x.factor.split(" - ", 1)
-    block, factor = _block(subjects, x.within), _factor(t, x)
-    desc = [group_text(lev, block.loc[block[factor].map(fmt_level) == lev, x.measure].dropna())
-            for lev in (a, b)]
+    block, factor = _block(subjects, x.within), factor or _factor(t, x)
+    groups = [block.loc[block[factor].map(fmt_level) == lev, x.measure].dropna() for lev in (a, b)]
+    desc = [group_text(lev, g) for lev, g in zip((a, b), groups)]
     where = _where(x.within)
     if _significant(x):
-        said = f"was {'higher' if x.statistic > 0 else 'lower'} for {desc[0]} than for {desc[1]}"
+        # the direction from the means (a chi-square's statistic has no sign)
+        said = (f"was {'higher' if groups[0].mean() > groups[1].mean() else 'lower'} for {desc[0]} "
+                f"than for {desc[1]}")
     else:
         said = f"did not differ significantly between {desc[0]} and {desc[1]}"
     return f"{label + '. ' if label else ''}{x.measure}{where} {said}, {apa(replace(x, note=''))}."
@@ -171,17 +173,19 @@ _SWEEP = re.compile(r"^(?P<base>.+), (?P<name>[a-z][a-z _]*) (?P<value>-?\d+(?:\
 
 def sweeps(tests) -> list:
     """Planned comparisons with a setting swept ('Exp. 2, threshold 0.3', '..., threshold
-    0.4'): each run of them as (base label, setting, [(value, test)]); others as they are."""
-    out = []
+    0.4'): the points of one sweep within one group as (base label, setting, [(value,
+    test)]), at the place of its first point; any other comparison as it is."""
+    out, runs = [], {}
     for x in tests:
         m = _SWEEP.match((x.note or "").split("; ")[0])
-        if m and out and isinstance(out[-1], tuple) and out[-1][:2] == (m["base"], m["name"]) \
-                and out[-1][2][0][1].factor == x.factor:
-            out[-1][2].append((m["value"], x))
-        elif m:
-            out.append((m["base"], m["name"], [(m["value"], x)]))
-        else:
+        if not m:
             out.append(x)
+            continue
+        key = (m["base"], m["name"], x.factor, x.within)
+        if key not in runs:
+            runs[key] = (m["base"], m["name"], [])
+            out.append(runs[key])
+        runs[key][2].append((m["value"], x))
     return [o if not isinstance(o, tuple) or len(o[2]) > 1 else o[2][0][1] for o in out]
 
 
@@ -221,6 +225,7 @@ def results_paragraphs(t: dict, subjects: pd.DataFrame) -> list[str]:
         x = r["test"]          # with the p adjusted over the patterns, as the verdict uses it
         if x is not None and x.test != "none":
             x = replace(x, p_adj=r["p_adj"], correction=t["correction"])
-            out.append(_two_levels(t, subjects, x, f"{r['pattern'].source}: {r['verdict']}"))
+            out.append(_two_levels(t, subjects, x, f"{r['pattern'].source}: {r['verdict']}",
+                                   r["pattern"].factor))
     return out
 

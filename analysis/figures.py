@@ -52,7 +52,8 @@ def plot_curve(curve, head: list, body: list, path: Path, chance: float | None =
     from . import style
     fig, ax = style.figure(figsize=(7, 3.6))
     xs = [float(r[0]) for r in body]
-    groups = [g.rsplit(" ", 1) for g in head[1:]]          # "condition age"
+    # the table's columns are "condition age" (the design's between factors, in order)
+    groups = [g.rsplit(" ", 1) if " " in g else [g, ""] for g in head[1:]]
     one_age = len({a for _, a in groups}) == 1
     for k, (cond, age) in enumerate(groups):
         ys = [float(r[k + 1]) if r[k + 1] else float("nan") for r in body]

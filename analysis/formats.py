@@ -6,7 +6,7 @@ from __future__ import annotations
 import html
 import re
 
-from .notation import as_html, effect_text, fmt_num, p_text, statistic_text, sym
+from .notation import as_html, as_md, effect_text, fmt_num, p_text, statistic_text, sym
 from .latex import paradigm_section
 from .stats import fmt_level
 
@@ -184,7 +184,7 @@ def render(t: dict, fmt: str = "md", text: dict | None = None, figures=(), table
         parts += [DESCRIPTIVES, "", _md_table(secs[0][2], secs[0][3])]
         for _, title, h, b in secs[1:]:
             parts += ["", title, "", _md_table(h, b)]
-        return md_escape("\n".join(parts) + "\n")
+        return as_md(md_escape("\n".join(parts) + "\n"))
     if fmt == "latex":
         return paradigm_section(secs[0][1], text, [((DESCRIPTIVES if k == 0 else title), h, b)
                                                   for k, (_, title, h, b) in enumerate(secs)], figures)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import re
 
-from .notation import as_latex, plain
+from .notation import pieces, plain
 
 
 _LATEX = (("\\", r"\textbackslash{}"), ("&", r"\&"), ("%", r"\%"), ("_", r"\_"), ("#", r"\#"),
@@ -19,10 +19,15 @@ _LATEX = (("\\", r"\textbackslash{}"), ("&", r"\&"), ("%", r"\%"), ("_", r"\_"),
           ("ρ", r"$\rho$"), ("Δ", r"$\Delta$"), ("σ", r"$\sigma$"), ("α", r"$\alpha$"), ("±", r"$\pm$"), ("|", r"$|$"))
 
 
+_ESCAPE = re.compile("|".join(re.escape(a) for a, _ in _LATEX))
+_TO = dict(_LATEX)
+
+
 def latex_escape(s: str) -> str:
-    for a, b in _LATEX:
-        s = s.replace(a, b)
-    return s.encode("ascii", "replace").decode().replace("?", "?")
+    """Text-mode LaTeX in one pass (an escape's own braces are not escaped again); a
+    character beyond Latin-1 that the table does not name becomes ?."""
+    s = _ESCAPE.sub(lambda m: _TO[m.group()], s)
+    return "".join(ch if ord(ch) < 256 else "?" for ch in s)
 
 
 # Column widths from the cells' lengths: 8 pt Computer Modern runs 4.25 pt a digit and up
@@ -40,15 +45,19 @@ def _pt(word: str) -> float:
 
 
 def latex_text(s: str) -> str:
-    """Report text as LaTeX: escaped, symbols in italics, long names breakable at _."""
-    return as_latex(latex_escape(s)).replace(r"\_", r"\_\allowbreak{}")
+    """Report text as LaTeX: escaped, symbols in italics, long names breakable at _ and /."""
+    out = "".join(f"\\textit{{{latex_escape(x)}}}" if italic else latex_escape(x)
+                  for x, italic in pieces(s))
+    return out.replace(r"\_", r"\_\allowbreak{}").replace("/", "/\\allowbreak{}")
 
 
 def _sizes(head, body) -> tuple[list[float], list[float]]:
     """Each column's least width (its longest word: a cell breaks at spaces and _) and
     natural width (its longest cell), in pt with the padding."""
     cols = [[plain(h)] + [plain(r[i]) for r in body] for i, h in enumerate(head)]
-    least = [max(_pt(w) for c in col for w in re.split(r"[ _]", c)) + PAD_PT for col in cols]
+    # a word longer than half the width wraps anyway (Overfull): it gets half the width
+    least = [min(max(_pt(w) for c in col for w in re.split(r"[ _/]", c)), TEXT_PT / 2) + PAD_PT
+             for col in cols]
     natural = [max(_pt(c) for c in col) + PAD_PT for col in cols]
     return least, [max(a, b) for a, b in zip(least, natural)]
 
@@ -59,6 +68,8 @@ def _widths(least, natural) -> list[float]:
     if sum(natural) <= TEXT_PT:
         return natural
     spare, want = TEXT_PT - sum(least), sum(n - a for a, n in zip(least, natural))
+    if want <= 0 or spare <= 0:            # only least widths: shared out to fit
+        return [a * TEXT_PT / sum(least) for a in least]
     return [a + (n - a) * spare / want for a, n in zip(least, natural)]
 
 

@@ -9,19 +9,26 @@ import re
 
 from .stats import CORRECTION_NAMES, TestResult
 
-# a statistical symbol is written *x*: the Markdown the md and APA text print as is, and
-# that `as_html`, `as_latex` and `plain` turn into <i>x</i>, \textit{x} and x
-_SYMBOL = re.compile(r"\*([^*\s][^*]{0,8}?)\*")
+# a statistical symbol is marked by two private-use characters, which no user text holds:
+# `as_md`, `as_html`, `latex.latex_text` and `plain` turn it into *x*, <i>x</i>, \textit{x}
+# and x, and an asterisk in a condition's or a hypothesis's name stays an asterisk
+_ON, _OFF = "\ue000", "\ue001"
+_SYMBOL = re.compile(f"{_ON}(.*?){_OFF}", re.S)
 
 
 def sym(name: str) -> str:
     """A statistical symbol in italics (APA 7, 6.42): *t*, *p*, *M*, partial *η*²."""
-    return f"*{name}*"
+    return f"{_ON}{name}{_OFF}"
 
 
 def plain(text: str) -> str:
-    """Text without the italics markup (the terminal, a CSV cell)."""
+    """Text without the italics (the terminal, a CSV cell)."""
     return _SYMBOL.sub(r"\1", text)
+
+
+def as_md(text: str) -> str:
+    """Text with its symbols as Markdown italics."""
+    return _SYMBOL.sub(r"*\1*", text)
 
 
 def as_html(escaped: str) -> str:
@@ -29,9 +36,13 @@ def as_html(escaped: str) -> str:
     return _SYMBOL.sub(r"<i>\1</i>", escaped)
 
 
-def as_latex(escaped: str) -> str:
-    """LaTeX-escaped text with its symbols in \\textit (math symbols stay math)."""
-    return _SYMBOL.sub(r"\\textit{\1}", escaped)
+def pieces(text: str) -> list[tuple[str, bool]]:
+    """The text as (piece, is a symbol) in order (for LaTeX, which escapes each)."""
+    out, pos = [], 0
+    for m in _SYMBOL.finditer(text):
+        out += [(text[pos:m.start()], False), (m.group(1), True)]
+        pos = m.end()
+    return [x for x in out + [(text[pos:], False)] if x[0]]
 
 
 def fmt_num(x: float, digits: int = 2) -> str:

@@ -46,7 +46,8 @@ def planned_contrasts(df: pd.DataFrame, contrasts, factors, orders=None, equal_v
                 key = key if isinstance(key, tuple) else (key,)
                 within = ", ".join(f"{o} = {fmt_level(v)}" for o, v in zip(others, key))
                 groups = [block.loc[block[c.factor] == lev, c.measure].to_numpy() for lev in levels]
-                r = compare(c.measure, "continuous", c.factor, within, list(levels), groups, equal_var)
+                r = compare(c.measure, "continuous", c.factor, within,
+                            [fmt_level(v) for v in levels], groups, equal_var)
                 label = "; ".join(x for x in (c.label, r.note) if x)
                 out.append(replace(r, note=label))
     return correct(out, correction)
@@ -75,7 +76,8 @@ def pattern_check(df: pd.DataFrame, pattern, orders=None, equal_var: bool = Fals
     where = ", ".join(f"{k} = {fmt_level(v)}" for k, v in pattern.at.items())
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        t = compare(pattern.measure, "continuous", pattern.factor, where, list(levels), [a, b], equal_var)
+        t = compare(pattern.measure, "continuous", pattern.factor, where,
+                    [fmt_level(v) for v in levels], [a, b], equal_var)
         p_eq = tost(a, b, pattern.sesoi, equal_var) if t.test != "none" else math.nan
     words = {"greater": f"{fmt_level(levels[0])} > {fmt_level(levels[1])}",
              "less": f"{fmt_level(levels[0])} < {fmt_level(levels[1])}",

@@ -20,7 +20,7 @@ from .hypotheses import hypothesis_frame, hypothesis_paragraphs, read_power_summ
 from .figures import write_figures
 from .formats import md_escape, render, sections
 from .latex import document
-from .notation import apa, p_text, plain, sym
+from .notation import apa, as_md, p_text, plain, sym
 from .tables import paradigm_tables
 from .tidy import tidy
 
@@ -34,7 +34,8 @@ def _test_line(x, label: bool = False) -> str:
     if not label:
         return f"  {x.measure}, {x.factor}{where}: {apa(x)}"
     what = (x.note or "").split("; ")[0]
-    return f"  {what + ', ' if what else ''}{x.measure}, {x.factor}{where}: {apa(replace(x, note=''))}"
+    result = apa(replace(x, note="")) if x.test != "none" else apa(x)
+    return f"  {what + ', ' if what else ''}{x.measure}, {x.factor}{where}: {result}"
 
 
 def _published_lines(t: dict) -> list[str]:
@@ -174,8 +175,8 @@ def render_report(items, fmt: str, csv_dir: Path, power_dir: Path | None = None,
             continue
         text = prose(t, subjects, power_dir)
         if fmt == "apa":
-            parts.append(md_escape(f"## {t['paradigm']}: {t['design'].study}\n\n"
-                                   + "\n\n".join([text["method"], *text["results"]])))
+            parts.append(as_md(md_escape(f"## {t['paradigm']}: {t['design'].study}\n\n"
+                                         + "\n\n".join([text["method"], *text["results"]]))))
         elif fmt == "html":
             figures, figure = _embed(folder, figure)      # numbered through the report
             parts.append(render(t, "html", text, table=table) + figures)

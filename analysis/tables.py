@@ -102,7 +102,7 @@ def paradigm_tables(manifest: dict, subjects: pd.DataFrame, trials: pd.DataFrame
         meta["by_age"] = by_age(meta, subjects)
     return {"paradigm": manifest["paradigm"], "design": design, "factors": factors,
             "manifest": manifest, "rows": rows, "tests": tests, "contrasts": contrasts,
-            "curves": [c for c in curves if c[1]], "trajectory": trajectory_table(subjects),
+            "curves": [c for c in curves if c[2]], "trajectory": trajectory_table(subjects),
             "patterns": pattern_rows, "published": published_rows(design, manifest, rows, subjects),
             "meta": meta, "correction": correction, "equal_var": equal_var, "aliases": aliases}
 

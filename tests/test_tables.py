@@ -267,8 +267,9 @@ def test_the_apa_text_says_what_the_tables_say_number_by_number(battery):
         manifest, subj, trials = load_paradigm(folder)
         t = paradigm_tables(manifest, subj, trials)
         t["accounts"] = account_table(folder, manifest, subj)
+        from infantsim.analysis.notation import as_md
         text = prose(t, subj)
-        results = " ".join(text["results"])
+        results = as_md(" ".join(text["results"]))
         assert text["results"] and text["results"][0].startswith("Results. "), folder.name
         tables = render(t, "md")
         if t["accounts"] is not None:
@@ -289,7 +290,8 @@ def test_apa_has_one_paragraph_per_planned_comparison(battery):
     from infantsim.records import load_paradigm
     manifest, subj, trials = load_paradigm(battery / "failed_intent")
     t = paradigm_tables(manifest, subj, trials)
-    paras = [p for p in results_paragraphs(t, subj) if p.startswith("Exp.")]
+    from infantsim.analysis.notation import as_md
+    paras = [as_md(p) for p in results_paragraphs(t, subj) if p.startswith("Exp.")]
     items = [x for x in sweeps(t["contrasts"]) if isinstance(x, tuple) or x.test != "none"]
     assert len(paras) == len(items)                 # a sweep of the threshold in one sentence
     for x, p in zip(items, paras):

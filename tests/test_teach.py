@@ -65,8 +65,8 @@ def _chromium():
     except ImportError:
         sync_playwright = None
     if exe is None or sync_playwright is None:
-        if os.environ.get("CI"):
-            pytest.fail("CI needs Chromium and Playwright for the browser tests (.ci/run installs them)")
+        if os.environ.get("INFANTSIM_REQUIRE_BROWSER"):
+            pytest.fail("the browser tests need Chromium and Playwright (.ci/run installs them)")
         pytest.skip("no Chromium or Playwright here (Debian: apt install chromium)")
     return exe, sync_playwright
 
@@ -105,11 +105,14 @@ def test_the_page_works_in_a_real_browser(browser, site, tmp_path, name):
     d = _data(path)
     ctx, page, errors, requests = _open(browser, path.as_uri())
     try:
-        # the slider moves to another precomputed value, and the URL keeps the state
-        page.focus("#experience")
-        page.keyboard.press("End")
+        # the slider moves from one precomputed value to another, and the URL keeps the state
         cond = page.eval_on_selector("#condition", "e => e.value")
         age = d["ages"][int(page.eval_on_selector("#age", "e => e.value"))]
+        page.focus("#experience")
+        page.keyboard.press("Home")
+        assert page.text_content("#model-value") == _expected(d, cond, age, d["values"][0])
+        assert f"{d['setting']}={d['values'][0]:g}" in page.url
+        page.keyboard.press("End")
         assert page.text_content("#model-value") == _expected(d, cond, age, d["values"][-1])
         assert f"{d['setting']}={d['values'][-1]:g}" in page.url
         assert page.text_content("#command") == d["commands"][f"{d['values'][-1]:g}"]
@@ -128,12 +131,14 @@ def test_the_page_works_in_a_real_browser(browser, site, tmp_path, name):
         files = []
         for k, v in enumerate((0.2, 0.6)):
             f = tmp_path / f"s{k}.csv"
-            f.write_text(f"student,paradigm,condition,age_months,prediction\nst{k},{name},{c0},{age},{v}\n")
+            f.write_text(f"paradigm,condition,age_months,prediction,student\n{name},{c0},{age:g},{v},"
+                         f"Doe, Jane {k}\nother_paradigm,{c0},{age:g},9,Doe, Jane {k}\n")
             files.append(str(f))
         page.set_input_files("#class-files", files)
         page.wait_for_function("document.getElementById('class-summary').textContent.length > 0")
         summary = page.text_content("#class-summary")
-        assert "Pooled 2 files (2 students)" in summary and "0.40 (n = 2)" in summary, summary
+        assert f"Pooled 2 files (2 students), at {age:g} months" in summary, summary
+        assert "0.40 (n = 2)" in summary, summary         # the other page's rows left out
         ARTEFACTS.mkdir(parents=True, exist_ok=True)
         page.evaluate("window.scrollTo(0, 0)")
         page.screenshot(path=str(ARTEFACTS / f"{name}_1280x800.png"))

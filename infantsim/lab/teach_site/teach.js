@@ -6,7 +6,7 @@
   var KEY = "infantsim:" + D.paradigm + ":";
   var COLOURS = { prediction: "#E69F00", class: "#CC79A7", model: "#0072B2", published: "#000000" };
   var LABELS = { prediction: "your prediction", class: "the class", model: "the model", published: "published infants" };
-  var ages = D.ages, values = D.values, pooled = null;
+  var ages = D.ages, values = D.values;
 
   function words(s) { return String(s).replace(/_/g, " "); }
   function num(x) { return (Math.round(x * 100) / 100).toFixed(2); }
@@ -85,7 +85,8 @@
     var series = ["prediction", "class", "model", "published"];
     var rows = D.conditions.map(function (c) {
       var m = cell(c, s.age, s.value), pub = published(c, s.age);
-      return { c: c, prediction: prediction(c), class: pooled && pooled[c] ? pooled[c].mean : null,
+      var cls = pool(s.age);
+      return { c: c, prediction: prediction(c), class: cls[c] ? cls[c].mean : null,
                model: m ? m.mean : null, low: m && m.mean !== null ? m.low : null,
                high: m && m.mean !== null ? m.high : null,
                published: pub.length ? pub[0].value : null };
@@ -144,42 +145,62 @@
       if (pub.length) { text += " The published infants: " + num(pub[0].value) + " (" + pub[0].source + ")."; }
     }
     $("verdict").textContent = text;
+    classSummary();
   }
 
   // class mode: export one's predictions, pool the class's files
   $("student").value = load("student") || "";
   $("student").addEventListener("input", function () { store("student", $("student").value); });
+  // a row: paradigm,condition,age_months,prediction,student (the name last: it may hold a comma)
   $("export").addEventListener("click", function () {
-    var s = state(), lines = ["student,paradigm,condition,age_months,prediction"];
+    var s = state(), lines = ["paradigm,condition,age_months,prediction,student"];
+    var who = ($("student").value || "anonymous").replace(/[\r\n]+/g, " ");
     D.conditions.forEach(function (c) {
       var p = prediction(c);
-      if (p !== null) { lines.push([JSON.stringify($("student").value || "anonymous"), D.paradigm, c, s.age, p].join(",")); }
+      if (p !== null) { lines.push([D.paradigm, c, s.age, p, who].join(",")); }
     });
     var a = document.createElement("a");
     a.href = "data:text/csv;charset=utf-8," + encodeURIComponent(lines.join("\n") + "\n");
     a.download = D.paradigm + "_predictions.csv";
     document.body.appendChild(a); a.click(); a.remove();
   });
-  function pool(texts) {
-    var sums = {}, students = {};
+  var classRows = [];
+  function read(texts) {
+    var rows = [], files = 0;
     texts.forEach(function (t) {
+      files += 1;
       t.split(/\r?\n/).slice(1).forEach(function (line) {
         var f = line.split(","); if (f.length < 5) { return; }
-        var c = f[2], v = parseFloat(f[4]);
-        if (D.conditions.indexOf(c) < 0 || isNaN(v)) { return; }
-        sums[c] = sums[c] || { total: 0, n: 0 }; sums[c].total += v; sums[c].n += 1; students[f[0]] = 1;
+        var v = parseFloat(f[3]), a = parseFloat(f[2]);
+        if (f[0] !== D.paradigm || D.conditions.indexOf(f[1]) < 0 || isNaN(v) || isNaN(a)) { return; }
+        rows.push({ condition: f[1], age: a, value: v, student: f.slice(4).join(",") });
       });
+    });
+    return { rows: rows, files: files };
+  }
+  function pool(age) {             // the class's mean per condition at this age
+    var sums = {};
+    classRows.forEach(function (r) {
+      if (r.age !== age) { return; }
+      sums[r.condition] = sums[r.condition] || { total: 0, n: 0 };
+      sums[r.condition].total += r.value; sums[r.condition].n += 1;
     });
     var out = {};
     Object.keys(sums).forEach(function (c) { out[c] = { mean: sums[c].total / sums[c].n, n: sums[c].n }; });
-    return { means: out, students: Object.keys(students).length, files: texts.length };
+    return out;
   }
+  function classSummary() {
+    if (!classRows.length && !pooledFiles) { return; }
+    var s = state(), means = pool(s.age), students = {};
+    classRows.forEach(function (r) { students[r.student] = 1; });
+    $("class-summary").textContent = "Pooled " + pooledFiles + " files (" + Object.keys(students).length +
+      " students), at " + s.age + " months: " + (D.conditions.filter(function (c) { return means[c]; }).map(function (c) {
+        return words(c) + " " + num(means[c].mean) + " (n = " + means[c].n + ")"; }).join("; ") || "no predictions at this age") + ".";
+  }
+  var pooledFiles = 0;
   function poolFiles(files) {
     Promise.all(files.map(function (f) { return f.text(); })).then(function (texts) {
-      var p = pool(texts); pooled = p.means;
-      $("class-summary").textContent = "Pooled " + p.files + " files (" + p.students + " students): " +
-        D.conditions.filter(function (c) { return pooled[c]; }).map(function (c) {
-          return words(c) + " " + num(pooled[c].mean) + " (n = " + pooled[c].n + ")"; }).join("; ") + ".";
+      var got = read(texts); classRows = got.rows; pooledFiles = got.files;
       update();
     });
   }
