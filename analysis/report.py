@@ -18,7 +18,7 @@ from .accounts import account_table
 from .apa import key_tests, method_paragraph, results_paragraphs, sweep_sentence, sweeps
 from .hypotheses import hypothesis_frame, hypothesis_paragraphs, read_power_summary
 from .figures import write_figures
-from .formats import md_escape, render, sections
+from .formats import md_escape, render
 from .latex import document
 from .notation import apa, as_md, p_text, plain, sym
 from .tables import paradigm_tables
@@ -179,8 +179,9 @@ def render_report(items, fmt: str, csv_dir: Path, power_dir: Path | None = None,
                                          + "\n\n".join([text["method"], *text["results"]]))))
         elif fmt == "html":
             figures, figure = _embed(folder, figure)      # numbered through the report
-            parts.append(render(t, "html", text, table=table) + figures)
-            table += len(sections(t))
+            fragment = render(t, "html", text, table=table)
+            table += fragment.count("<table>")            # tables numbered on from there
+            parts.append(fragment + figures)
         elif fmt == "latex":
             parts.append(render(t, "latex", text, _latex_figures(folder, root)))
         else:

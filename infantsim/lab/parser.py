@@ -14,6 +14,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 REPORT_FORMATS = ("md", "csv", "latex", "html", "apa")
+# input limits (ours): larger requests are refused in one line before any work; they shape
+# no result, only what a command accepts
 MAX_GRID = 100                   # N values of one power curve
 MAX_POPULATION = 100_000         # simulated infants per cell of a power run
 MAX_DRAWS = 20_000_000           # replications x population: the draws held at once (~320 MB)

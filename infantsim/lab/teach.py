@@ -73,9 +73,12 @@ SPECS = {
         "the act succeed is then given the toy. Does the infant do what the adult meant?",
         "Meltzoff (1995)"),
 }
-QUICK = {"n": 2, "values": 2, "ages": 2}        # a small grid, for tests
-DEFAULT_N = 6                                   # infants per cell of the default grid (ours)
-FRAMES = 24                                     # frames of the trial a page steps through
+# ours, set before any page was seen: the default grid's N per cell keeps `teach` of all six
+# under its 5-minute budget on 2 cores (the page states N beside every interval); the quick
+# grid is for tests; FRAMES only thins the trial a page steps through (no number shown)
+QUICK = {"n": 2, "values": 2, "ages": 2}
+DEFAULT_N = 6
+FRAMES = 24
 
 
 def _grid_points(spec: Spec, quick: bool) -> tuple[list, list | None]:
