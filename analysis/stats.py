@@ -93,6 +93,25 @@ def wilson(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
     return max(0.0, centre - half), min(1.0, centre + half)
 
 
+def published_ci(value: float, n: int | None, sd: float | None, ci=None, kind: str = "continuous",
+                 bounds=(None, None)) -> tuple[float, float] | None:
+    """The 95% CI of a published group mean: the source's own where it gives one; else by
+    Wilson from the proportion and N for a binary measure, or by t from its M, SD and N,
+    cut to the measure's `bounds` (the simulated intervals respect them too); None when the
+    source gives neither."""
+    if ci is not None:
+        return float(ci[0]), float(ci[1])
+    if n is None or n < 2:
+        return None
+    if kind == "binary" and 0.0 <= value <= 1.0:
+        return wilson(round(value * n), n)
+    if sd is None:
+        return None
+    lo, hi = stats.t.interval(0.95, n - 1, loc=value, scale=sd / math.sqrt(n))
+    low, high = bounds
+    return float(lo if low is None else max(lo, low)), float(hi if high is None else min(hi, high))
+
+
 @dataclass(frozen=True)
 class TestResult:
     measure: str

@@ -20,6 +20,7 @@ import re
 import shutil
 import tempfile
 from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
@@ -627,10 +628,11 @@ def _text_band(lines: list[str], width: int) -> np.ndarray:
 
 
 def write_gif(path: Path, frames, duration_ms: int = 120, caption: str = "",
-              legend: str = "") -> None:
+              legend: str = "") -> list:
     """RGB frames (numpy arrays or PIL images) as a looping GIF, written atomically. Frames
     are scaled up to at least GIF_MIN_WIDTH px; `caption` (the paradigm, condition and age,
-    and what is happening) goes above every frame and `legend` (every marker) below."""
+    and what is happening) goes above every frame and `legend` (every marker) below.
+    Returns the frames as written (PIL images, one per frame given)."""
     from PIL import Image
     images = [f if isinstance(f, Image.Image) else Image.fromarray(f) for f in frames]
     if images and (caption or legend or images[0].width < GIF_MIN_WIDTH):
@@ -650,6 +652,18 @@ def write_gif(path: Path, frames, duration_ms: int = 120, caption: str = "",
     images[0].save(buf, format="GIF", save_all=True, append_images=images[1:],
                    duration=duration_ms, loop=0)
     atomic_write(Path(path), buf.getvalue())
+    return images
+
+
+@dataclass(frozen=True)
+class DemoTrial:
+    """What a paradigm's demo drew: its frames as the GIF holds them and, beside each, the
+    learner's belief at that frame (`belief[k]`: one probability per label, or None where
+    the learner holds none yet), which `infantsim teach` charts beside the frame."""
+    frames: list
+    title: str = ""
+    labels: tuple = ()
+    belief: tuple = ()
 
 
 def write_csv(path: Path, header: list[str], rows) -> None:

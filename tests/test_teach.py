@@ -159,3 +159,122 @@ def test_the_index_links_every_page(browser, site):
         assert not errors
     finally:
         ctx.close()
+
+
+BELIEF = ("maze_world", "failed_intent", "gaze_following")
+
+
+@pytest.mark.parametrize("name", list(teach.SPECS))
+def test_the_learner_belief_steps_with_the_trial(browser, site, name):
+    """Beside the trial, the learner's own belief at the frame shown (the maze's and
+    failed intent's goal posterior, gaze's P(follow)); not the model's grid numbers."""
+    path = site / f"{name}.html"
+    d = _data(path)
+    ctx, page, errors, _ = _open(browser, path.as_uri())
+    try:
+        if name not in BELIEF:
+            assert d["belief"] is None and not page.is_visible("#belief")
+            return
+        assert page.is_visible("#belief-chart svg")
+        said = []
+        for key in ("Home", "End"):
+            page.focus("#step")
+            page.keyboard.press(key)
+            at = d["at"][0 if key == "Home" else -1]
+            now = d["belief"]["values"][at]
+            text = page.text_content("#belief-now")
+            if now is None:
+                assert "no belief yet" in text
+            for label, v in zip(d["belief"]["labels"], now or []):
+                if v is not None:
+                    assert f"{label} {v:.2f}" in text, (key, text)
+            said.append(text)
+        assert said[0] != said[1]            # the belief moves as the trial goes on
+        assert not errors, errors
+    finally:
+        ctx.close()
+
+
+OKABE_ITO = {"#e69f00", "#56b4e9", "#009e73", "#f0e442", "#0072b2", "#d55e00", "#cc79a7", "#000000"}
+GREYS = {"#111", "#666", "#888", "#ccc", "none"}
+
+_CONTRAST = """() => {
+  function rgb(s) { const m = s.match(/[\\d.]+/g).map(Number); return m.length > 3 && m[3] === 0 ? null : m; }
+  function lum(c) { const [r, g, b] = c.slice(0, 3).map(v => { v /= 255; return v <= 0.03928 ? v / 12.92 : ((v + 0.055) / 1.055) ** 2.4; });
+                    return 0.2126 * r + 0.7152 * g + 0.0722 * b; }
+  function back(el) { for (; el; el = el.parentElement) { const c = rgb(getComputedStyle(el).backgroundColor); if (c) return c; } return [255, 255, 255]; }
+  const low = [];
+  for (const el of document.querySelectorAll("body *")) {
+    if (el.closest("svg") || !el.offsetParent) continue;
+    const own = [...el.childNodes].some(n => n.nodeType === 3 && n.textContent.trim());
+    if (!own) continue;
+    const a = lum(rgb(getComputedStyle(el).color)), b = lum(back(el));
+    const ratio = (Math.max(a, b) + 0.05) / (Math.min(a, b) + 0.05);
+    if (ratio < 4.5) low.push(el.tagName + "#" + el.id + " " + ratio.toFixed(2));
+  }
+  return low;
+}"""
+
+
+@pytest.mark.parametrize("name", ["maze_world", "failed_intent"])
+def test_every_control_is_labelled_reachable_and_readable(browser, site, name):
+    """Labels on every control, alt text on every image, every control reached by the
+    keyboard, text at WCAG AA contrast (4.5:1), and the charts drawn in Okabe & Ito's
+    colour-blind-safe palette (or greys)."""
+    path = site / f"{name}.html"
+    ctx, page, errors, _ = _open(browser, path.as_uri())
+    try:
+        unnamed = page.eval_on_selector_all("input, select, button", """els => els.filter(e =>
+            !(e.labels && e.labels.length) && !e.getAttribute('aria-label')
+            && !(e.tagName === 'BUTTON' && e.textContent.trim())).map(e => e.id)""")
+        assert not unnamed, unnamed
+        assert page.eval_on_selector_all("img", "els => els.filter(e => !e.alt).length") == 0
+        assert page.eval_on_selector_all("[role=img]", """els => els.filter(e =>
+            !e.getAttribute('aria-label') && !e.getAttribute('aria-labelledby')).length""") == 0
+        controls = set(page.eval_on_selector_all("main input, main select, main button",
+                                                 "els => els.filter(e => !e.disabled).map(e => e.id)"))
+        reached = set()
+        for _ in range(4 * len(controls) + 10):
+            page.keyboard.press("Tab")
+            reached.add(page.evaluate("document.activeElement.id"))
+        assert controls <= reached, controls - reached
+        before = page.text_content("#step-value")
+        page.focus("#step")
+        page.keyboard.press("ArrowRight")
+        assert page.text_content("#step-value") != before
+        assert page.evaluate(_CONTRAST) == []
+        page.fill(f"#predict-{_data(path)['conditions'][0]}", "0.5")
+        paints = set(page.eval_on_selector_all("#chart [fill], #chart [stroke], #belief-chart [stroke]",
+                     "els => els.flatMap(e => [e.getAttribute('fill'), e.getAttribute('stroke')]).filter(Boolean)"))
+        assert {c.lower() for c in paints} <= OKABE_ITO | GREYS, paints
+        assert not errors, errors
+    finally:
+        ctx.close()
+
+
+def test_a_published_interval_is_the_source_s_or_computed_from_what_it_gives():
+    from infantsim.analysis.stats import published_ci, wilson
+    assert published_ci(0.5, 20, 0.1, ci=(0.4, 0.6)) == (0.4, 0.6)
+    assert published_ci(0.5, 20, None, kind="binary") == wilson(10, 20)
+    lo, hi = published_ci(0.95, 16, 0.2, kind="proportion", bounds=(0.0, 1.0))
+    assert lo < 0.95 and hi == 1.0                    # cut to the measure's range
+    assert published_ci(0.5, None, 0.1) is None and published_ci(0.5, 20, None) is None
+
+
+def test_a_cell_gets_the_published_values_the_report_would_match(site):
+    d = _data(site / "failed_intent.html")
+    from infantsim.lab import registry
+    p = registry.get("failed_intent")
+    for c in d["cells"]:
+        want = [pub.value for pub in p.design.published if pub.measure == d["measure"]
+                and pub.scale == "M" and pub.applies(c["condition"], c["age"], p.parameters(
+                    {d["setting"]: f"{c['value']:g}"}, c["condition"]))]
+        assert [x["value"] for x in c["published"]] == want
+    assert any(c["published"] for c in d["cells"])
+
+
+def test_a_short_trial_keeps_every_distinct_frame(site):
+    """Fewer distinct frames than FRAMES: every one is kept (the gaze demo has eight)."""
+    d = _data(site / "gaze_following.html")
+    assert d["at"] == [0, 4, 8, 12, 16, 20, 24, 28]
+    assert len(set(d["frames"])) == len(d["frames"])

@@ -119,60 +119,82 @@ def grid(name: str, spec: Spec, quick: bool, seed: int, workers: int | None, bar
     measure = next(m for m in p.design.measures if m.name == spec.measure)
     cells = []
     for v in values:
-        subjects, _ = batch(name, n, seed, ages=ages, conditions=conditions, workers=workers,
-                            **{spec.setting: f"{v:g}"})
+        over = {spec.setting: f"{v:g}"}
+        subjects, _ = batch(name, n, seed, ages=ages, conditions=conditions, workers=workers, **over)
         for (cond, age), g in subjects.groupby(["condition", "age_months"], sort=True):
             # the report's key, so that the interval is the report's for the same command
             d = describe(g[spec.measure], measure, f"{spec.measure}|{cond}|{age}", seed)
             cells.append({"value": v, "condition": cond, "age": float(age), "n": d.n,
-                          "mean": _num(d.mean), "low": _num(d.ci_low), "high": _num(d.ci_high)})
+                          "mean": _num(d.mean), "low": _num(d.ci_low), "high": _num(d.ci_high),
+                          "published": published(p, measure, cond, float(age),
+                                                 p.parameters(over, cond))})
         if bar is not None:
             bar.update(1)
-    published = [{"condition": pub.condition, "age": pub.age_months,
-                  "age_range": list(pub.age_range) if pub.age_range else None,
-                  "value": pub.value, "source": pub.source, "status": pub.status}
-                 for pub in p.design.published if pub.measure == spec.measure
-                 and pub.scale == "M" and isinstance(pub.value, (int, float))]
     ages_run = sorted({c["age"] for c in cells})
     return {"paradigm": name, "title": p.title, "measure": spec.measure,
             "measure_text": measure.description, "low": measure.bounds({})[0],
             "high": measure.bounds({})[1], "setting": spec.setting, "values": values,
             "ages": ages_run, "conditions": conditions, "n": n, "seed": seed, "cells": cells,
-            "published": published, "question": spec.question, "citation": spec.citation,
+            "question": spec.question, "citation": spec.citation,
             "commands": {f"{v:g}": command(name, spec, v, ages, conditions, n, seed)
                          for v in values}}
 
 
-def trial_frames(name: str, seed: int) -> list[str]:
-    """Up to FRAMES frames of one infant's trial, from the GIF renderer, as PNG data URIs."""
-    from PIL import Image
+def published(p, measure, condition: str, age: float, params: dict) -> list[dict]:
+    """The published group means that describe this cell (as the report matches them),
+    each with its 95% CI where the source gives what it takes (`published_ci`)."""
+    from infantsim.analysis.stats import published_ci
+    out = []
+    for pub in p.design.published:
+        if pub.measure != measure.name or pub.scale != "M" or \
+                not isinstance(pub.value, (int, float)) or not pub.applies(condition, age, params):
+            continue
+        ci = published_ci(pub.value, pub.n, pub.sd, pub.ci, measure.kind, measure.bounds(params))
+        out.append({"value": pub.value, "low": None if ci is None else _num(ci[0]),
+                    "high": None if ci is None else _num(ci[1]), "n": pub.n,
+                    "source": pub.source, "status": pub.status})
+    return out
+
+
+def trial(name: str, seed: int) -> dict:
+    """One infant's trial from the paradigm's demo (the GIF renderer): up to FRAMES frames
+    as PNG data URIs, held frames dropped, each with its index `at` in the whole trial; and
+    the learner's belief at every frame of the trial (None where the demo records none)."""
+    import numpy as np
 
     from . import registry
     p = registry.get(name)
     if p.demo is None:
-        return []
+        return {"frames": [], "at": [], "belief": None}
     with tempfile.TemporaryDirectory() as d:
-        gif = Path(d) / "demo.gif"
-        p.hook("demo")(gif, seed=seed)
-        im = Image.open(gif)
-        total = getattr(im, "n_frames", 1)
-        picks = sorted({round(k * (total - 1) / max(1, FRAMES - 1)) for k in range(min(FRAMES, total))})
-        out = []
-        for k in picks:
-            im.seek(k)
-            frame = im.convert("RGB")
-            frame.thumbnail((640, 640))
-            buf = io.BytesIO()
-            frame.save(buf, "PNG", optimize=True)
-            uri = "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode()
-            if not out or uri != out[-1]:        # a held frame is one step, not several
-                out.append(uri)
-        return out
+        shown = p.hook("demo")(Path(d) / "demo.gif", seed=seed)
+    images = [np.asarray(im.convert("RGB")) for im in shown.frames]
+    beliefs = list(shown.belief) or [None] * len(images)
+    # a held frame (same picture, same belief) is one step, not several
+    kept = [k for k in range(len(images)) if k == 0 or beliefs[k] != beliefs[k - 1]
+            or not np.array_equal(images[k], images[k - 1])]
+    m = min(FRAMES, len(kept))             # m frames spread evenly from the first to the last
+    picks = sorted({kept[round(i * (len(kept) - 1) / max(1, m - 1))] for i in range(m)})
+    belief = None if not shown.labels else {
+        "title": shown.title, "labels": list(shown.labels),
+        "values": [None if b is None else [_num(x) for x in b] for b in beliefs]}
+    return {"frames": [_png(images[k]) for k in picks], "at": picks, "belief": belief}
 
 
-def page(data: dict, frames: list[str]) -> str:
-    """One paradigm's page: the data and frames inline, the shared script and style beside."""
-    blob = json.dumps({**data, "frames": frames}, separators=(",", ":"))
+def _png(rgb) -> str:
+    """An RGB frame, at most 640 px a side, as a PNG data URI."""
+    from PIL import Image
+    frame = Image.fromarray(rgb)
+    frame.thumbnail((640, 640))
+    buf = io.BytesIO()
+    frame.save(buf, "PNG", optimize=True)
+    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode()
+
+
+def page(data: dict, shown: dict) -> str:
+    """One paradigm's page: the data and the trial inline, the shared script and style beside."""
+    frames = shown["frames"]
+    blob = json.dumps({**data, **shown}, separators=(",", ":"))
     title = html.escape(data["title"])
     return PAGE.format(title=title, name=data["paradigm"], question=html.escape(data["question"]),
                        citation=html.escape(data["citation"]), data=blob.replace("</", "<\\/"),
@@ -201,7 +223,7 @@ def build(names: list[str], out: Path, quick: bool = False, seed: int = 0,
             data = grid(name, SPECS[name], quick, seed, workers, bar)
             datas.append(data)
             path = out / f"{name}.html"
-            atomic_write(path, page(data, trial_frames(name, seed)).encode())
+            atomic_write(path, page(data, trial(name, seed)).encode())
             written.append(path)
     for fname, text in (("index.html", index(datas)), ("teach.js", SCRIPT), ("teach.css", STYLE)):
         atomic_write(out / fname, text.encode())

@@ -217,11 +217,11 @@ def run_subject(subject: Subject) -> SubjectResult:
     return SubjectResult(measures, trials)
 
 
-def _demo(out, seed: int = 0) -> None:
-    """A GIF of the arm babbling, with the hand's recent path."""
+def _demo(out, seed: int = 0):
+    """A GIF of the arm babbling, with the hand's recent path (a DemoTrial: no belief)."""
     from PIL import Image
 
-    from infantsim.records import write_gif
+    from infantsim.records import DemoTrial, write_gif
     from .env import render_arm
     rng = np.random.default_rng(seed)
     env = BodyBabblingEnv(max_cycles=10**9)
@@ -231,11 +231,11 @@ def _demo(out, seed: int = 0) -> None:
         env.step({"instructor": IDLE, "learner": int(rng.integers(N_COMMANDS))})
         trail.append(env.arm.hand())
         frames.append(Image.fromarray(render_arm(env.arm, trail=trail[-40:])))
-    write_gif(out, frames, 100,
+    return DemoTrial(write_gif(out, frames, 100,
               caption="Body babbling (Shon et al. 2007, section 3.1), condition random, before "
               "birth to birth: the two-link arm tries random motor commands and learns "
               "P(s'|s,a) from what each does.",
-              legend="Lines: the upper arm and forearm. Trail: the hand's last 40 positions.")
+              legend="Lines: the upper arm and forearm. Trail: the hand's last 40 positions."))
 
 
 TRIAL_COLUMNS = {     # trials.csv (`infantsim.codebook`): one row per checkpoint of babbling

@@ -387,12 +387,12 @@ def run_subject(subject: Subject) -> SubjectResult:
     return SubjectResult(m, trials)
 
 
-def _demo(out, seed: int = 0) -> None:
+def _demo(out, seed: int = 0):
     """A GIF of the modelled gestures and the response periods, as the neonate sees them."""
     import cv2
     from PIL import Image
 
-    from infantsim.records import write_gif
+    from infantsim.records import DemoTrial, write_gif
     env = FacialImitationEnv(max_cycles=10**9)
     env.reset(seed=seed)
     frames = []
@@ -403,12 +403,12 @@ def _demo(out, seed: int = 0) -> None:
             cv2.putText(img, model.replace("_", " ") if k < 5 else "response period", (6, 16),
                         cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 1)
             frames.append(Image.fromarray(img[..., ::-1]))
-    write_gif(out, frames, 250,
+    return DemoTrial(write_gif(out, frames, 250,
               caption="Neonatal facial imitation (Meltzoff & Moore 1977), as the newborn sees "
               "it: the adult models each gesture for 5 frames, then holds a neutral face during "
               "the response period.",
               legend="Top-left text: the gesture being modelled (tongue protrusion, mouth "
-              "opening, lip protrusion, finger movement) or the response period.")
+              "opening, lip protrusion, finger movement) or the response period."))
 
 
 TRIAL_COLUMNS = {     # trials.csv (`infantsim.codebook`)

@@ -11,7 +11,7 @@ import numpy as np  # noqa: E402
 
 from infantsim.perception import PAN_GRID, TILT_GRID, estimate_pose, find_face, pose_likelihood  # noqa: E402
 from infantsim.analysis import style  # noqa: E402
-from infantsim.records import write_csv, write_gif  # noqa: E402
+from infantsim.records import DemoTrial, write_csv, write_gif  # noqa: E402
 from infantsim.protocol import subject_seed  # noqa: E402
 from infantsim.stimuli.faces import render_face, sample_face  # noqa: E402
 
@@ -49,9 +49,10 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
     print(f"wrote {out}/fig7b_pose_likelihood.png figures_gaze_following.csv")
 
 
-def demo(out: Path, seed: int = 0) -> None:
+def demo(out: Path, seed: int = 0) -> DemoTrial:
     """A GIF: trials of one 18-month-old who has lived the experience schedule, with the
-    eyes open, closed, under a blindfold and under a headband, with its first looks."""
+    eyes open, closed, under a blindfold and under a headband, with its first looks;
+    returned with its P(follow) in each of them, as of each frame."""
     import cv2
     from PIL import Image
 
@@ -67,9 +68,10 @@ def demo(out: Path, seed: int = 0) -> None:
     live(p, 18.0, learner, rng, where)
     env = GazeFollowingEnv(render_mode="rgb_array")
     prior = SparseHistogram(N_FEATURES, alpha=1.0)
-    frames = []
-    for k, (eyes, occ) in enumerate([(True, "none"), (False, "none"), (True, "blindfold"),
-                                     (True, "headband")] * 2):
+    kinds = [(True, "none"), (False, "none"), (True, "blindfold"), (True, "headband")]
+    labels = ("eyes open", "eyes closed", "blindfold", "headband")
+    frames, belief, now = [], [], [None] * len(kinds)
+    for k, (eyes, occ) in enumerate(kinds * 2):
         env.reset(seed=int(rng.integers(2**31)), options={"eyes_open": eyes, "occluder": occ})
         target = int(rng.integers(env.n_objects))
         obs, *_ = env.step({"instructor": target})
@@ -87,7 +89,9 @@ def demo(out: Path, seed: int = 0) -> None:
         cap = f"eyes seen {cue}, P(follow) {w:.2f}: {seen}"
         cv2.putText(img, cap, (6, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.42, (0, 0, 0), 1)
         frames += [Image.fromarray(img)] * 4
-    write_gif(out, frames, 300,
+        now[k % len(kinds)] = float(w)
+        belief += [tuple(now)] * 4
+    shown = write_gif(out, frames, 300,
               caption="Gaze following (Brooks & Meltzoff 2002, 2005): one 18-month-old who has "
               "lived 18 months of the experience schedule watches the adult turn to a target "
               "with her eyes open, closed, under a blindfold and under a headband.",
@@ -95,3 +99,5 @@ def demo(out: Path, seed: int = 0) -> None:
               "infant's first look (none: no shift within the response window). Top text: the "
               "eyes as the infant read them from the image, its P(she acts on what she turned "
               "to), and whether (and how soon) it looked at the target.")
+    return DemoTrial(shown, "P(follow): the expected share of first looks that follow her "
+                     "turn, per condition (its latest trial)", labels, tuple(belief))

@@ -13,7 +13,7 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 
 from infantsim.analysis import style  # noqa: E402
-from infantsim.records import write_csv, write_gif  # noqa: E402
+from infantsim.records import DemoTrial, write_csv, write_gif  # noqa: E402
 from infantsim.protocol import subject_seed  # noqa: E402
 from infantsim.stages import Stage  # noqa: E402
 from infantsim.stimuli.mazes import Layout, random_maze  # noqa: E402
@@ -311,8 +311,9 @@ def _frame(layout, positions, trails, caption, post=None) -> np.ndarray:
     return np.concatenate([bar, img], axis=0)
 
 
-def demo(out: Path, seed: int = 0) -> None:
-    """An animated GIF of one subject: a demonstration, its imitation, and intent inference."""
+def demo(out: Path, seed: int = 0) -> DemoTrial:
+    """An animated GIF of one subject: a demonstration, its imitation, and intent inference;
+    returned with the goal posterior (Eq. 8) at each frame of the inference."""
     p = _params()
     rng = np.random.default_rng(subject_seed(seed, "maze_world/demo", 1))
     learner, env, instructor, _ = train(p, Stage.INFERRING_INTENT, rng)
@@ -332,16 +333,21 @@ def demo(out: Path, seed: int = 0) -> None:
     tracker = learner.intent_tracker()
     post = np.exp(np.array(learner.goal_logprior()))
     post /= post.sum()
+    belief = [None] * len(frames) + [tuple(float(x) for x in post)]
     frames.append(_frame(layout, {"instructor": states[0]}, {}, "3. whose goal? (prior)", post))
     for i, (s, a, s2) in enumerate(zip(states[:-1], actions, states[1:])):
         post = tracker.update(s, a, s2)
         guess = _argmax(post, rng) + 1
         frames.append(_frame(layout, {"instructor": s2}, {"instructor": states[:i + 2]},
                              f"3. inferring intent: best guess goal {guess} (true goal {g + 1})", post))
-    write_gif(out, frames, 120,
-              caption="Maze world (Shon et al. 2007, Fig. 4), condition standard, the paper's "
-              "protocol (stage 4): 1. the instructor walks to goal 1; 2. the learner imitates "
-              "the route; 3. the learner infers the goal of a new walk (Eq. 8).",
-              legend="Numbered ellipses: goals 1-3. Star: start. Red dot and line: the "
-              "instructor and her path. Blue dot and line: the learner and its path. Black "
-              "cells: walls. Bars (part 3): P(goal) after each step.")
+        belief.append(tuple(float(x) for x in post))
+    shown = write_gif(
+        out, frames, 120,
+        caption="Maze world (Shon et al. 2007, Fig. 4), condition standard, the paper's "
+        "protocol (stage 4): 1. the instructor walks to goal 1; 2. the learner imitates "
+        "the route; 3. the learner infers the goal of a new walk (Eq. 8).",
+        legend="Numbered ellipses: goals 1-3. Star: start. Red dot and line: the "
+        "instructor and her path. Blue dot and line: the learner and its path. Black "
+        "cells: walls. Bars (part 3): P(goal) after each step.")
+    return DemoTrial(shown, "P(goal | the walk so far), Eq. 8",
+                     tuple(f"goal {k + 1}" for k in range(len(layout.goals))), tuple(belief))

@@ -11,7 +11,7 @@ import numpy as np  # noqa: E402
 
 from infantsim.histogram import SparseHistogram  # noqa: E402
 from infantsim.analysis import style  # noqa: E402
-from infantsim.records import write_csv, write_gif  # noqa: E402
+from infantsim.records import DemoTrial, write_csv, write_gif  # noqa: E402
 from infantsim.protocol import subject_seed
 from infantsim.threads import single_threaded  # noqa: E402
 from infantsim.protocol import Subject  # noqa: E402
@@ -150,7 +150,7 @@ def replicate(out: Path, seed: int = 0, quick: bool = False) -> None:
     print(f"wrote {out}/fig8_switch.png fig9_left_prior_forward.png fig9_right_pushes.png figures_object_lift.csv")
 
 
-def demo(out: Path, seed: int = 0) -> None:
+def demo(out: Path, seed: int = 0) -> DemoTrial:
     """A GIF of the robot's tries: its first one-handed try, then its two-handed lifts."""
     from PIL import Image
     import cv2
@@ -180,9 +180,9 @@ def demo(out: Path, seed: int = 0) -> None:
                         f"({'two' if hands2[chosen[i]] else 'one'}-handed)", (4, 14),
                         cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 1)
             frames.append(Image.fromarray(img))
-    write_gif(out, frames, 60,
+    return DemoTrial(write_gif(out, frames, 60,
               caption="Object lift (Shon et al. 2007, section 4.3), condition frames_differ: "
               "the robot's first try (one-handed, learned from watching) fails; after it "
               "switches to a two-handed action the box lifts.",
               legend="Top text: the robot's try and the action it chose. Grey shapes: the two "
-              "arms and the box.")
+              "arms and the box."))

@@ -4,7 +4,9 @@
   var D = JSON.parse(document.getElementById("data").textContent);
   var $ = function (id) { return document.getElementById(id); };
   var KEY = "infantsim:" + D.paradigm + ":";
-  var COLOURS = { prediction: "#E69F00", class: "#CC79A7", model: "#0072B2", published: "#000000" };
+  // Okabe & Ito's colour-blind-safe palette; every bar is also labelled in words
+  var COLOURS = { prediction: "#E69F00", class: "#CC79A7", model: "#0072B2", published: "#009E73" };
+  var LINES = ["#0072B2", "#D55E00", "#009E73", "#CC79A7"], DASHES = ["", "8 4", "2 3", "10 3 2 3"];
   var LABELS = { prediction: "your prediction", class: "the class", model: "the model", published: "published infants" };
   var ages = D.ages, values = D.values;
 
@@ -42,13 +44,9 @@
     }
     return null;
   }
-  function published(c, a) {
-    return D.published.filter(function (p) {
-      var condOk = p.condition === null || p.condition === c;
-      var ageOk = (p.age === null && p.age_range === null) || p.age === a ||
-        (p.age_range !== null && p.age_range[0] <= a && a <= p.age_range[1]);
-      return condOk && ageOk;
-    });
+  function published(c, a, v) {       // the published means teach matched to this cell
+    var m = cell(c, a, v);
+    return m ? m.published : [];
   }
 
   // predictions, kept in the browser
@@ -72,9 +70,54 @@
   step.max = Math.max(0, D.frames.length - 1);
   step.value = 0;
   function showFrame() {
-    if (!D.frames.length) { $("trial").hidden = true; return; }
+    if (!D.frames.length) { $("trial").hidden = true; $("belief").hidden = true; return; }
     $("frame").src = D.frames[+step.value];
     $("step-value").textContent = (+step.value + 1) + " of " + D.frames.length;
+    belief(D.at[+step.value]);
+  }
+
+  // the learner's belief over the whole trial, up to the frame shown: plain SVG lines
+  function belief(at) {
+    var B = D.belief;
+    if (!B) { $("belief").hidden = true; return; }
+    // time runs from the first frame at which the learner holds a belief to the trial's end
+    var T = B.values.length, first = 0;
+    while (first < T - 1 && !B.values[first]) { first += 1; }
+    var W = 560, H = 240, left = 40, top = 14, w = W - left - 170, h = H - top - 34;
+    var x = function (k) { return left + (T - 1 > first ? (k - first) / (T - 1 - first) : 0) * w; };
+    var y = function (v) { return top + (1 - v) * h; };
+    var out = ['<svg viewBox="0 0 ' + W + ' ' + H + '" font-size="15">'];
+    [0, 0.5, 1].forEach(function (v) {
+      out.push('<line x1="' + left + '" x2="' + (left + w) + '" y1="' + y(v) + '" y2="' + y(v) + '" stroke="#ccc"/>');
+      out.push('<text x="' + (left - 6) + '" y="' + (y(v) + 4) + '" text-anchor="end">' + v + '</text>');
+    });
+    out.push('<text x="' + left + '" y="' + (H - 6) + '">its first belief</text>');
+    out.push('<text x="' + (left + w) + '" y="' + (H - 6) + '" text-anchor="end">the trial\u2019s end</text>');
+    var now = B.values[at], said = [];
+    B.labels.forEach(function (lab, j) {
+      var d = "", pen = false;
+      for (var k = first; k <= at; k++) {
+        var v = B.values[k] ? B.values[k][j] : null;
+        if (v === null || v === undefined) { pen = false; continue; }
+        d += (pen ? "L" : "M") + x(k).toFixed(1) + " " + y(v).toFixed(1); pen = true;
+      }
+      if (d) {
+        out.push('<path d="' + d + '" fill="none" stroke="' + LINES[j % 4] + '" stroke-width="3" stroke-dasharray="' + DASHES[j % 4] + '"/>');
+      }
+      var v = now ? now[j] : null;
+      out.push('<line x1="' + (left + w + 12) + '" x2="' + (left + w + 40) + '" y1="' + (top + 8 + 22 * j) + '" y2="' + (top + 8 + 22 * j) +
+               '" stroke="' + LINES[j % 4] + '" stroke-width="3" stroke-dasharray="' + DASHES[j % 4] + '"/>');
+      out.push('<text x="' + (left + w + 46) + '" y="' + (top + 12 + 22 * j) + '">' + lab + (v !== null && v !== undefined ? " " + num(v) : "") + '</text>');
+      if (v !== null && v !== undefined) { said.push(lab + " " + num(v)); }
+    });
+    if (at >= first) {
+      out.push('<line x1="' + x(at) + '" x2="' + x(at) + '" y1="' + top + '" y2="' + (top + h) + '" stroke="#111" stroke-dasharray="3 3"/>');
+    }
+    out.push("</svg>");
+    $("belief-title").textContent = "The learner's belief: " + B.title;
+    $("belief-chart").innerHTML = out.join("");
+    $("belief-now").textContent = said.length ? "At this frame: " + said.join(", ") + "." :
+      "At this frame the learner holds no belief yet (it is watching or acting).";
   }
   $("prev").addEventListener("click", function () { step.value = Math.max(0, +step.value - 1); showFrame(); });
   $("next").addEventListener("click", function () { step.value = Math.min(+step.max, +step.value + 1); showFrame(); });
@@ -84,38 +127,45 @@
   function chart(s) {
     var series = ["prediction", "class", "model", "published"];
     var rows = D.conditions.map(function (c) {
-      var m = cell(c, s.age, s.value), pub = published(c, s.age);
+      var m = cell(c, s.age, s.value), pub = published(c, s.age, s.value);
       var cls = pool(s.age);
       return { c: c, prediction: prediction(c), class: cls[c] ? cls[c].mean : null,
                model: m ? m.mean : null, low: m && m.mean !== null ? m.low : null,
                high: m && m.mean !== null ? m.high : null,
-               published: pub.length ? pub[0].value : null };
+               published: pub.length ? pub[0].value : null,
+               pubLow: pub.length ? pub[0].low : null, pubHigh: pub.length ? pub[0].high : null };
     });
     var all = [];
     rows.forEach(function (r) { series.forEach(function (k) { if (r[k] !== null) { all.push(r[k]); } });
-      if (r.high !== null) { all.push(r.high, r.low); } });
+      if (r.high !== null) { all.push(r.high, r.low); }
+      if (r.pubHigh !== null) { all.push(r.pubHigh, r.pubLow); } });
     var lo = D.low !== null ? D.low : Math.min.apply(null, all.concat([0]));
     var hi = D.high !== null ? D.high : Math.max.apply(null, all.concat([1]));
     if (hi <= lo) { hi = lo + 1; }
-    var W = 640, H = 60 + rows.length * 90, left = 170, right = 20, width = W - left - right;
+    // a row per condition: its name, then a bar per series from zero (or the range's end)
+    var W = 620, ROW = 30 + series.length * 24, H = 40 + rows.length * ROW, left = 10, width = W - left - 250;
     var x = function (v) { return left + (v - lo) / (hi - lo) * width; };
-    var out = ['<svg viewBox="0 0 ' + W + ' ' + H + '" font-size="14">'];
-    out.push('<line x1="' + x(lo) + '" y1="30" x2="' + x(lo) + '" y2="' + (H - 20) + '" stroke="#888"/>');
+    var base = Math.min(Math.max(0, lo), hi);
+    var out = ['<svg viewBox="0 0 ' + W + ' ' + H + '" font-size="16">'];
+    out.push('<line x1="' + x(base) + '" y1="28" x2="' + x(base) + '" y2="' + (H - 6) + '" stroke="#666"/>');
     out.push('<text x="' + x(lo) + '" y="20" text-anchor="start">' + num(lo) + '</text>');
     out.push('<text x="' + x(hi) + '" y="20" text-anchor="end">' + num(hi) + '</text>');
     rows.forEach(function (r, i) {
-      var y0 = 40 + i * 90;
-      out.push('<text x="0" y="' + (y0 + 40) + '">' + words(r.c) + '</text>');
+      var y0 = 36 + i * ROW;
+      out.push('<text x="0" y="' + (y0 + 14) + '" font-weight="bold">' + words(r.c) + '</text>');
       series.forEach(function (k, j) {
         if (r[k] === null) { return; }
-        var y = y0 + j * 20;
-        out.push('<rect x="' + x(lo) + '" y="' + y + '" width="' + Math.max(1, x(r[k]) - x(lo)) +
-                 '" height="14" fill="' + COLOURS[k] + '"><title>' + LABELS[k] + ': ' + num(r[k]) + '</title></rect>');
-        if (k === "model" && r.low !== null) {
-          out.push('<line x1="' + x(r.low) + '" y1="' + (y + 7) + '" x2="' + x(r.high) + '" y2="' + (y + 7) +
-                   '" stroke="#111" stroke-width="2"/>');
+        var y = y0 + 22 + j * 24;
+        out.push('<rect x="' + Math.min(x(base), x(r[k])) + '" y="' + y + '" width="' + Math.max(1, Math.abs(x(r[k]) - x(base))) +
+                 '" height="16" fill="' + COLOURS[k] + '" stroke="#111" stroke-width="1"><title>' + LABELS[k] + ': ' + num(r[k]) + '</title></rect>');
+        var lo95 = k === "model" ? r.low : k === "published" ? r.pubLow : null;
+        var hi95 = k === "model" ? r.high : k === "published" ? r.pubHigh : null;
+        if (lo95 !== null && hi95 !== null) {      // the 95% interval, with end ticks
+          out.push('<path d="M' + x(lo95) + ' ' + (y + 2) + 'v12M' + x(lo95) + ' ' + (y + 8) + 'H' + x(hi95) +
+                   'M' + x(hi95) + ' ' + (y + 2) + 'v12" stroke="#111" stroke-width="2" fill="none"/>');
         }
-        out.push('<text x="' + (x(r[k]) + 4) + '" y="' + (y + 12) + '" font-size="12">' + LABELS[k] + ' ' + num(r[k]) + '</text>');
+        out.push('<text x="' + (left + width + 8) + '" y="' + (y + 13) + '" font-size="14">' + LABELS[k] + ' ' + num(r[k]) +
+                 (lo95 !== null && hi95 !== null ? ' [' + num(lo95) + ', ' + num(hi95) + ']' : '') + '</text>');
       });
     });
     out.push("</svg>");
@@ -134,7 +184,7 @@
     var h = "condition=" + encodeURIComponent(s.condition) + "&age=" + s.age + "&" + D.setting + "=" + s.value;
     if (location.hash.slice(1) !== h) { history.replaceState(null, "", "#" + h); }
     chart(s);
-    var p = prediction(s.condition), pub = published(s.condition, s.age), text = "";
+    var p = prediction(s.condition), pub = published(s.condition, s.age, s.value), text = "";
     if (m && m.mean !== null) {
       text = "For " + words(s.condition) + " at " + s.age + " months the simulated infants give " + num(m.mean) +
         " (95% interval " + num(m.low) + " to " + num(m.high) + ").";
@@ -142,7 +192,11 @@
         text += p >= m.low && p <= m.high ? " Your prediction (" + num(p) + ") is inside it: the model agrees with you." :
           " Your prediction (" + num(p) + ") is outside it: the model's infants behave " + (p < m.low ? "above" : "below") + " what you expected.";
       }
-      if (pub.length) { text += " The published infants: " + num(pub[0].value) + " (" + pub[0].source + ")."; }
+      if (pub.length) {
+        var q = pub[0], within = q.value >= m.low && q.value <= m.high;
+        text += " The published infants: " + num(q.value) + (q.low !== null ? " [" + num(q.low) + ", " + num(q.high) + "]" : "") +
+          " (" + q.source + (q.low !== null ? "" : "; no interval published") + "); the model's interval " + (within ? "holds" : "misses") + " it.";
+      }
     }
     $("verdict").textContent = text;
     classSummary();
