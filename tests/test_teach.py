@@ -190,6 +190,8 @@ def test_the_learner_belief_steps_with_the_trial(browser, site, name):
                     assert f"{label} {v:.2f}" in text, (key, text)
             said.append(text)
         assert said[0] != said[1]            # the belief moves as the trial goes on
+        ARTEFACTS.mkdir(parents=True, exist_ok=True)
+        page.locator("#run").screenshot(path=str(ARTEFACTS / f"{name}_run.png"))
         assert not errors, errors
     finally:
         ctx.close()
