@@ -62,6 +62,7 @@ At the test, on each novel toy:
 
 from __future__ import annotations
 
+import bisect
 import copy
 import math
 
@@ -140,6 +141,17 @@ def state_codes(x, y, px, py, held, site) -> np.ndarray:
     return (code * N_CONTACTS + contact) * N_QUADRANTS + quad
 
 
+def state_code(x, y, px, py, held, site) -> int:
+    """`state_codes` of one frame, in plain numbers (the infant's own commands' hot path;
+    the same code: numpy's hypot, searchsorted's left side)."""
+    dh = float(np.hypot(x - site[0], y - site[1]))
+    dp = float(np.hypot(px - site[0], py - site[1]))
+    code = bisect.bisect_left(HAND_BINS, dh) * (len(PART_BINS) + 1) + bisect.bisect_left(PART_BINS, dp)
+    quad = 2 * int(y >= site[1]) + int(x >= site[0])
+    contact = 2 if held > 0.5 else int(float(np.hypot(x - px, y - py)) < GRIP_REACH)
+    return (code * N_CONTACTS + contact) * N_QUADRANTS + quad
+
+
 def action_codes(f: np.ndarray) -> np.ndarray:
     """The action between consecutive frames (hand x, y, part x, y, held), by the rule
     beside ACTIONS."""
@@ -208,6 +220,12 @@ class HandEffects:
         return ((h * (len(PART_BINS) + 1) + p) * N_CONTACTS + c) * N_QUADRANTS + q
 
     def update(self, s, a, s_next, stream: bool = False) -> None:
+        if not stream and len(s) == 1:        # one command's outcome: the scalar path, same counts
+            e = self.effect(s[0], s_next[0])
+            if e >= 0:
+                self.hist.add(self._context(int(s[0]), int(a[0])), e)
+            self._predicted = {}
+            return
         s, a, s_next = (np.asarray(v, dtype=np.int64) for v in (s, a, s_next))
         e = self.effects(s, s_next)
         keep = e >= 0
@@ -268,7 +286,7 @@ class HandEffects:
         over states) is reached within `horizon` commands if the infant gives a at s and
         the best commands after (finite-horizon dynamic programming over P(s'|s,a))."""
         succ, ctx = self.tables()
-        kernel = np.array([self.hist.probs(c) for c in range(N_ACTIONS * N_CONTACTS * N_QUADRANTS)])
+        kernel = self.kernel()
         kc = kernel[ctx]                                   # states x commands x effects
         v = np.append(goal.astype(float), 0.0)             # (leaving the world: never)
         q = np.zeros((N_STATES, N_ACTIONS))
@@ -276,6 +294,19 @@ class HandEffects:
             q = np.einsum("sae,se->sa", kc, v[succ])
             v[:N_STATES] = np.maximum(goal, q.max(axis=1))
         return q
+
+    def kernel(self) -> np.ndarray:
+        """K(e | context) for every context (rows) and effect: `hist.probs` of each, built
+        at once (each cell the pseudocount plus its one count, each row divided by its sum)."""
+        n, k = N_ACTIONS * N_CONTACTS * N_QUADRANTS, self.n_effects
+        p = np.full((n, k), self.hist.alpha)
+        rows = self.hist._rows
+        for c in range(n):
+            row = rows.get(c)
+            if row:
+                p[c, list(row)] += list(row.values())
+        z = p.sum(axis=1, keepdims=True)
+        return np.divide(p, z, out=np.full_like(p, 1.0 / k), where=z > 0)
 
     def evidence(self) -> float:
         return self.hist.evidence()
@@ -453,7 +484,7 @@ def own_commands(env: FailedIntentEnv, toy, choose, after, p: dict, rng, period:
     obs, _ = env.reset(options={"toy": toy, "learner_grip": INFANT_GRIP, "learner_hand": START})
     site = env.scenes["learner"].part_site
     view = obs["learner"][:5]
-    s = int(state_codes(*view, site))
+    s = state_code(*view, site)
     closed, holding = False, bool(view[4] > 0.5)
     attempts, done, latency, n = int(holding), False, float("nan"), 0
     for k in range(int(round(period * 10))):
@@ -471,7 +502,7 @@ def own_commands(env: FailedIntentEnv, toy, choose, after, p: dict, rng, period:
             if reward["learner"] > 0 and not done:
                 done, latency = True, (k * FRAMES_PER_STEP + i) / FPS
         view = obs["learner"][:5]
-        s2 = int(state_codes(*view, site))
+        s2 = state_code(*view, site)
         n += 1
         held = bool(view[4] > 0.5)
         new = (held and not holding) or (opens and not held)
