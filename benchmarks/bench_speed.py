@@ -11,7 +11,15 @@ environment (pip, from the package index); then the base, then this tree:
 - one decision (Eq. 5) plus one intent update (Eq. 8, per-step and accumulated) in the
   paper maze, `bench_maze.decision_and_intent` (target <= 20 µs per step);
 - `pettingzoo.test.parallel_api_test` on gaze following, 1,000 cycles (target <= 10 s).
-It prints a table and, with --json, writes the numbers.
+- each paradigm's seconds per subject on one core over 24 subjects of its default plan
+  (the base's plan in the base, this tree's here: the work per subject is each tree's);
+- with --scaling [N ...], failed intent and gaze following at N per cell (10, 40, 160):
+  the log-log slope of time on N and the fixed cost.
+It prints the tables and, with --json, writes the numbers.
+
+    python benchmarks/bench_speed.py --profile
+
+prints this tree's profile per paradigm: the functions with most own time.
 
     python benchmarks/bench_speed.py --per-subject
 
@@ -57,6 +65,36 @@ for name, n in %r.items():
     ps[name] = dataclasses.replace(ps[name], default_n=n)
 sys.exit(cli.main(sys.argv[1:]))
 """
+# each paradigm's mean seconds per subject on one core, over SAMPLE subjects spread evenly
+# over its default plan (the first run once beforehand: imports and caches warm), in
+# either tree's layout
+PER_SUBJECT = """
+import json, sys, time
+try:
+    from infantsim.lab import registry
+    from infantsim.lab.runner import plan, run_one
+except ImportError:                     # an older layout
+    from infantsim import registry
+    from infantsim.runner import plan, run_one
+try:
+    from infantsim.threads import single_threaded
+    single_threaded()
+except ImportError:
+    pass                                # the environment's thread limits hold
+out = {}
+for name in registry.paradigms():
+    p = registry.get(name)
+    subjects = plan(p, p.default_n, 0, None, None, {})
+    picked = subjects[::max(1, len(subjects) // %d)]
+    run_one(picked[0])
+    t = time.perf_counter()
+    for s in picked:
+        run_one(s)
+    out[name] = [len(subjects), (time.perf_counter() - t) / len(picked)]
+print(json.dumps(out))
+"""
+SAMPLE = 24
+ONE_CORE = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 GAZE = """
 import time, pettingzoo
 try:
@@ -82,9 +120,11 @@ def base_tree(base: str, work: Path) -> tuple[Path, Path]:
     return tree, py
 
 
-def timed(cmd, cwd) -> tuple[float, str]:
+def timed(cmd, cwd, env: dict | None = None) -> tuple[float, str]:
+    import os
     t = time.perf_counter()
-    r = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True)
+    r = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True,
+                       env=None if env is None else {**os.environ, **env})
     if r.returncode != 0:
         raise SystemExit(f"{' '.join(map(str, cmd))} failed:\n{r.stderr[-2000:]}")
     return time.perf_counter() - t, r.stdout
@@ -115,6 +155,30 @@ def measure(py: Path, tree: Path, out: Path, battery: bool, sizes: dict | None =
     res["decision_plus_intent_us"] = res["decision_us"] + res["intent_us"]
     _, text = timed([str(py), "-c", GAZE], tree)
     res["gaze_api_1000_seconds"] = float(text.strip().splitlines()[-1])
+    _, text = timed([str(py), "-c", PER_SUBJECT % SAMPLE], tree, ONE_CORE)
+    res["per_subject"] = json.loads(text.strip().splitlines()[-1])
+    return res
+
+
+def scaling(py: Path, tree: Path, out: Path, sizes=(10, 40, 160),
+            paradigms=("failed_intent", "gaze_following")) -> dict:
+    """Each paradigm's `infantsim run` (2 workers) at each N per cell: seconds and
+    subjects, the log-log slope of time on N, and the fixed cost (the intercept of a
+    least-squares line of time on subjects)."""
+    import numpy as np
+    res = {}
+    for name in paradigms:
+        rows = []
+        for n in sizes:
+            o = out / f"{name}-{n}"
+            sec, _ = timed([str(py.parent / "infantsim"), "run", name, "--subjects", str(n),
+                            "--workers", "2", "--no-progress", "--out", str(o)], tree)
+            rows.append((n, subjects_in(o), sec))
+        n, k, t = (np.array(x, dtype=float) for x in zip(*rows))
+        slope = float(np.polyfit(np.log(n), np.log(t), 1)[0])
+        per, fixed = (float(v) for v in np.polyfit(k, t, 1))
+        res[name] = {"runs": [list(r) for r in rows], "slope": slope, "fixed_seconds": fixed,
+                     "seconds_per_subject": per}
     return res
 
 
@@ -144,13 +208,54 @@ def per_subject(sample: int = 24) -> list[tuple[str, int, float]]:
     return rows
 
 
+def profile(top: int = 8, sample: int = 6) -> str:
+    """This tree's profile per paradigm: its `top` functions by own time over `sample`
+    subjects spread over its default plan (one core), as a markdown table per paradigm."""
+    import cProfile
+    import io
+    import pstats
+    from infantsim.lab import registry
+    from infantsim.lab.runner import plan, run_one
+    from infantsim.threads import single_threaded
+    single_threaded()
+    out = []
+    for name in registry.paradigms():
+        p = registry.get(name)
+        subjects = plan(p, p.default_n, 0, None, None, {})
+        picked = subjects[::max(1, len(subjects) // sample)][:sample]
+        run_one(picked[0])
+        prof = cProfile.Profile()
+        prof.enable()
+        for s in picked:
+            run_one(s)
+        prof.disable()
+        st = pstats.Stats(prof, stream=io.StringIO())
+        total = sum(v[2] for v in st.stats.values())
+        rows = sorted(st.stats.items(), key=lambda kv: -kv[1][2])[:top]
+        out.append(f"{name} ({len(picked)} subjects, {total / len(picked) * 1e3:.0f} ms each "
+                   "under the profiler)\n\n| function | own time | calls per subject |\n| --- | --- | --- |")
+        for (file, line, fn), (_, calls, own, _, _) in rows:
+            where = Path(file).name if file != "~" else ""
+            out.append(f"| `{where}:{line}({fn})` | {own / total:.0%} | {calls / len(picked):,.0f} |"
+                       if where else f"| `{fn}` | {own / total:.0%} | {calls / len(picked):,.0f} |")
+        out.append("")
+    return "\n".join(out)
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--base", default="38249e8")
     ap.add_argument("--json", default=None)
     ap.add_argument("--skip-battery", action="store_true")
     ap.add_argument("--per-subject", action="store_true")
+    ap.add_argument("--profile", action="store_true", help="this tree's profile per paradigm")
+    ap.add_argument("--scaling", type=int, nargs="*", default=None, metavar="N",
+                    help="also time failed intent and gaze following at these N per cell "
+                         "(default 10 40 160) in both trees")
     args = ap.parse_args(argv)
+    if args.profile:
+        print(profile())
+        return
     if args.per_subject:
         rows = per_subject()
         print("| paradigm | subjects | ms per subject | CPU-s |\n| --- | --- | --- | --- |")
@@ -169,11 +274,15 @@ def main(argv=None) -> None:
                 sizes = {k: n for k, n in theirs.items() if k in ours and ours[k] != n}
             here = measure(Path(sys.executable), ROOT, work / "out-here", not args.skip_battery,
                            sizes)
+            if args.scaling is not None:
+                n = tuple(args.scaling) or (10, 40, 160)
+                base["scaling"] = scaling(base_py, tree, work / "scale-base", n)
+                here["scaling"] = scaling(Path(sys.executable), ROOT, work / "scale-here", n)
         finally:
             subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)],
                            capture_output=True)
     res = {"base": args.base, "base_results": base, "results": here}
-    print(readme_tables(res)[0], end="")
+    print("\n".join(readme_tables(res)), end="")
     if args.json:
         Path(args.json).write_text(json.dumps(res, indent=2) + "\n")
 
@@ -195,7 +304,42 @@ def readme_tables(res: dict) -> list[str]:
                         f"({here['battery_at_base_sizes_subjects']:,} subjects), 2 workers | "
                         f"{base[k]:.3g} s | {v:.3g} s | {base[k] / v:.2f}× | {target} | "
                         f"{'yes' if ok(v) else 'no'} |\n")
-    return [out]
+    return [out] + [t for t in (_per_subject_table(res), _scaling_table(res)) if t]
+
+
+def _per_subject_table(res: dict) -> str:
+    """Each paradigm's seconds per subject on one core, the base's plan beside this tree's."""
+    base, here = res["base_results"].get("per_subject"), res["results"].get("per_subject")
+    if not base or not here:
+        return ""
+    out = (f"| paradigm | {res['base']}: ms per subject (subjects) | this tree: ms per subject "
+           "(subjects) | ratio | target | met |\n| --- | --- | --- | --- | --- | --- |\n")
+    for name, (n, sec) in here.items():
+        if name in base:
+            bn, bsec = base[name]
+            out += (f"| {name} | {bsec * 1e3:.0f} ({bn:,}) | {sec * 1e3:.0f} ({n:,}) | "
+                    f"{bsec / sec:.2f}× | ≥ 2× | {'yes' if bsec / sec >= 2 else 'no'} |\n")
+        else:
+            out += f"| {name} | (none) | {sec * 1e3:.0f} ({n:,}) | | | |\n"
+    return out
+
+
+def _scaling_table(res: dict) -> str:
+    """The battery's time against N per cell, as a log-log slope, with the fixed cost."""
+    base, here = res["base_results"].get("scaling"), res["results"].get("scaling")
+    if not base or not here:
+        return ""
+    sizes = [r[0] for r in next(iter(here.values()))["runs"]]
+    out = (f"| paradigm | tree | {' | '.join(f'N = {n}' for n in sizes)} | log-log slope | "
+           "fixed cost | target |\n| --- | --- |" + " --- |" * len(sizes) + " --- | --- | --- |\n")
+    for name in here:
+        for label, r in ((res["base"], base.get(name)), ("this tree", here[name])):
+            if r is None:
+                continue
+            cells = " | ".join(f"{t:.1f} s ({k:,.0f})" for _, k, t in r["runs"])
+            out += (f"| {name} | {label} | {cells} | {r['slope']:.2f} | {r['fixed_seconds']:.1f} s | "
+                    "slope ≤ 1.05, fixed ≤ 5 s |\n")
+    return out
 
 
 if __name__ == "__main__":

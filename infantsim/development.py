@@ -103,8 +103,25 @@ def hours(kind: str, age: float, step: float = 0.05) -> float:
     n = max(1, int(math.ceil((age - PRENATAL_START) / step)))
     a = np.linspace(PRENATAL_START, age, n + 1)
     mid = (a[:-1] + a[1:]) / 2
-    rate = np.array([awake_hours(x) * share(kind, x) for x in mid]) * DAYS_PER_MONTH
+    rate = _awake_hours_at(mid) * _share_at(kind, mid) * DAYS_PER_MONTH
     return float((rate * np.diff(a)).sum())
+
+
+def _awake_hours_at(age: np.ndarray) -> np.ndarray:
+    """`awake_hours` at every age of an array (the same numbers, at once)."""
+    ages, sleep = zip(*_SLEEP)
+    return np.where(age < 0.0, PRENATAL_ACTIVE_HOURS, 24.0 - np.interp(age, ages, sleep))
+
+
+def _share_at(kind: str, age: np.ndarray) -> np.ndarray:
+    """`share` at every age of an array (the same numbers, at once)."""
+    if kind == "babbling":
+        return np.where(age < 0.0, 1.0, 0.5)
+    if kind in ("watched_actions", "watched_goals"):
+        return np.where(age < 0.0, 0.0, np.interp(age, (0.0, 24.0), (0.05, 0.25)))
+    if kind == "object_play":
+        return np.where(age < 3.0, 0.0, np.interp(age, (3.0, 12.0), (0.0, 0.30)))
+    return np.array([share(kind, x) for x in age])        # (an unknown kind: its error)
 
 
 @dataclass(frozen=True)
