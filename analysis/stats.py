@@ -84,8 +84,9 @@ def describe(values, measure=None, key: str = "", seed: int = 0) -> Describe:
     return Describe(n, m, sd, float(lo), float(hi), "t")
 
 
-def wilson(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
-    """The Wilson score interval of k successes in n."""
+def wilson(k: float, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
+    """The Wilson score interval of k successes in n (k may be n times a published
+    proportion)."""
     p = k / n
     den = 1 + z * z / n
     centre = (p + z * z / (2 * n)) / den
@@ -101,12 +102,14 @@ def published_ci(value: float, n: int | None, sd: float | None, ci=None, kind: s
     source gives neither."""
     if ci is not None:
         return float(ci[0]), float(ci[1])
-    if n is None or n < 2:
+    if n is None or n < 1:
         return None
     if kind == "binary" and 0.0 <= value <= 1.0:
-        return wilson(round(value * n), n)
-    if sd is None:
+        return wilson(value * n, n)               # centred on the published proportion
+    if sd is None or n < 2 or not sd >= 0.0:
         return None
+    if sd == 0.0:
+        return float(value), float(value)         # as `describe` gives a group with no variance
     lo, hi = stats.t.interval(0.95, n - 1, loc=value, scale=sd / math.sqrt(n))
     low, high = bounds
     return float(lo if low is None else max(lo, low)), float(hi if high is None else min(hi, high))

@@ -11,7 +11,8 @@ environment (pip, from the package index); then the base, then this tree:
 - one decision (Eq. 5) plus one intent update (Eq. 8, per-step and accumulated) in the
   paper maze, `bench_maze.decision_and_intent` (target <= 20 µs per step);
 - `pettingzoo.test.parallel_api_test` on gaze following, 1,000 cycles (target <= 10 s).
-- each paradigm's seconds per subject on one core over 24 subjects of its default plan
+- each paradigm's seconds per subject on one core over every (n // 24)-th subject of its
+  default plan
   (the base's plan in the base, this tree's here: the work per subject is each tree's);
 - with --scaling [N ...], failed intent and gaze following at N per cell (10, 40, 160):
   the log-log slope of time on N and the fixed cost.
@@ -65,9 +66,10 @@ for name, n in %r.items():
     ps[name] = dataclasses.replace(ps[name], default_n=n)
 sys.exit(cli.main(sys.argv[1:]))
 """
-# each paradigm's mean seconds per subject on one core, over SAMPLE subjects spread evenly
-# over its default plan (the first run once beforehand: imports and caches warm), in
-# either tree's layout
+# each paradigm's mean seconds per subject on one core, over every (len // SAMPLE)-th
+# subject of its default plan (SAMPLE to 2 SAMPLE - 1 of them; the first is run once
+# beforehand, so that imports and caches are warm, and again in the timing), in either
+# tree's layout
 PER_SUBJECT = """
 import json, sys, time
 try:

@@ -657,9 +657,10 @@ def write_gif(path: Path, frames, duration_ms: int = 120, caption: str = "",
 
 @dataclass(frozen=True)
 class DemoTrial:
-    """What a paradigm's demo drew: its frames as the GIF holds them and, beside each, the
-    learner's belief at that frame (`belief[k]`: one probability per label, or None where
-    the learner holds none yet), which `infantsim teach` charts beside the frame."""
+    """What a paradigm's demo drew: the frames it gave the GIF writer (captioned, one per
+    frame given: Pillow may merge held frames in the file) and, beside each, the learner's
+    belief at that frame (`belief[k]`: one probability per label, None where it holds none
+    yet), which `infantsim teach` charts beside the frame."""
     frames: list
     title: str = ""
     labels: tuple = ()

@@ -188,6 +188,8 @@ def test_the_learner_belief_steps_with_the_trial(browser, site, name):
             for label, v in zip(d["belief"]["labels"], now or []):
                 if v is not None:
                     assert f"{label} {v:.2f}" in text, (key, text)
+            drawn = page.eval_on_selector_all("#belief-chart .belief-line", "els => els.length")
+            assert drawn == sum(v is not None for v in now or []), (key, drawn)
             said.append(text)
         assert said[0] != said[1]            # the belief moves as the trial goes on
         ARTEFACTS.mkdir(parents=True, exist_ok=True)
@@ -207,10 +209,12 @@ _CONTRAST = """() => {
   function back(el) { for (; el; el = el.parentElement) { const c = rgb(getComputedStyle(el).backgroundColor); if (c) return c; } return [255, 255, 255]; }
   const low = [];
   for (const el of document.querySelectorAll("body *")) {
-    if (el.closest("svg") || !el.offsetParent) continue;
+    const inSvg = el.closest("svg");
+    if (inSvg ? el.tagName !== "text" : !el.offsetParent) continue;
     const own = [...el.childNodes].some(n => n.nodeType === 3 && n.textContent.trim());
     if (!own) continue;
-    const a = lum(rgb(getComputedStyle(el).color)), b = lum(back(el));
+    // SVG text is painted by its fill, on the chart's white
+    const a = lum(rgb(inSvg ? getComputedStyle(el).fill : getComputedStyle(el).color)), b = lum(back(inSvg || el));
     const ratio = (Math.max(a, b) + 0.05) / (Math.min(a, b) + 0.05);
     if (ratio < 4.5) low.push(el.tagName + "#" + el.id + " " + ratio.toFixed(2));
   }
@@ -218,7 +222,7 @@ _CONTRAST = """() => {
 }"""
 
 
-@pytest.mark.parametrize("name", ["maze_world", "failed_intent"])
+@pytest.mark.parametrize("name", list(teach.SPECS))
 def test_every_control_is_labelled_reachable_and_readable(browser, site, name):
     """Labels on every control, alt text on every image, every control reached by the
     keyboard, text at WCAG AA contrast (4.5:1), and the charts drawn in Okabe & Ito's
@@ -233,13 +237,15 @@ def test_every_control_is_labelled_reachable_and_readable(browser, site, name):
         assert page.eval_on_selector_all("img", "els => els.filter(e => !e.alt).length") == 0
         assert page.eval_on_selector_all("[role=img]", """els => els.filter(e =>
             !e.getAttribute('aria-label') && !e.getAttribute('aria-labelledby')).length""") == 0
-        controls = set(page.eval_on_selector_all("main input, main select, main button",
-                                                 "els => els.filter(e => !e.disabled).map(e => e.id)"))
-        reached = set()
+        controls = page.eval_on_selector_all("main input, main select, main button",
+                                             "els => els.filter(e => !e.disabled).map(e => e.id)")
+        reached = []
         for _ in range(4 * len(controls) + 10):
             page.keyboard.press("Tab")
-            reached.add(page.evaluate("document.activeElement.id"))
-        assert controls <= reached, controls - reached
+            k = page.evaluate("document.activeElement.id")
+            if k in controls and k not in reached:
+                reached.append(k)
+        assert reached == controls        # every one, in the order the page reads
         before = page.text_content("#step-value")
         page.focus("#step")
         page.keyboard.press("ArrowRight")
@@ -261,18 +267,25 @@ def test_a_published_interval_is_the_source_s_or_computed_from_what_it_gives():
     lo, hi = published_ci(0.95, 16, 0.2, kind="proportion", bounds=(0.0, 1.0))
     assert lo < 0.95 and hi == 1.0                    # cut to the measure's range
     assert published_ci(0.5, None, 0.1) is None and published_ci(0.5, 20, None) is None
+    assert published_ci(0.5, 20, 0.0) == (0.5, 0.5)            # no spread: no width
+    lo, hi = published_ci(0.9, 48, None, kind="binary")       # centred on 0.9, not 43/48
+    assert (lo, hi) == wilson(0.9 * 48, 48) and lo < 0.9 < hi
+    m = 3.8 + 0.0
+    from scipy import stats
+    assert published_ci(m, 10, 1.0) == pytest.approx(stats.t.interval(0.95, 9, loc=m, scale=1 / 10 ** 0.5))
 
 
-def test_a_cell_gets_the_published_values_the_report_would_match(site):
-    d = _data(site / "failed_intent.html")
+def test_a_cell_gets_the_published_values_of_its_group():
+    """Meltzoff (1995) describes 18-month-olds (Exp. 1: target 3.8, intention 3.5, baseline
+    0.9 acts; N = 10 per group, no SD given): 18-month cells get them, 12-month cells none."""
     from infantsim.lab import registry
-    p = registry.get("failed_intent")
-    for c in d["cells"]:
-        want = [pub.value for pub in p.design.published if pub.measure == d["measure"]
-                and pub.scale == "M" and pub.applies(c["condition"], c["age"], p.parameters(
-                    {d["setting"]: f"{c['value']:g}"}, c["condition"]))]
-        assert [x["value"] for x in c["published"]] == want
-    assert any(c["published"] for c in d["cells"])
+    p, m = registry.get("failed_intent"), None
+    m = next(x for x in p.design.measures if x.name == "target_acts")
+    want = {"demonstration_target": 3.8, "demonstration_intention": 3.5, "baseline": 0.9}
+    for cond, v in want.items():
+        got = teach.published(p, m, cond, 18.0, p.parameters({}, cond))
+        assert [(x["value"], x["n"], x["low"]) for x in got] == [(v, 10, None)]
+        assert teach.published(p, m, cond, 12.0, p.parameters({}, cond)) == []
 
 
 def test_a_short_trial_keeps_every_distinct_frame(site):

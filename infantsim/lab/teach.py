@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import InfantsimError
-from ..records import atomic_write
+from ..records import DemoTrial, atomic_write
 
 
 @dataclass(frozen=True)
@@ -168,8 +168,13 @@ def trial(name: str, seed: int) -> dict:
         return {"frames": [], "at": [], "belief": None}
     with tempfile.TemporaryDirectory() as d:
         shown = p.hook("demo")(Path(d) / "demo.gif", seed=seed)
+    if not isinstance(shown, DemoTrial) or (shown.belief and len(shown.belief) != len(shown.frames)):
+        raise InfantsimError(f"{name}'s demo must return a DemoTrial with one belief per frame "
+                             "(infantsim.records.DemoTrial)")
     images = [np.asarray(im.convert("RGB")) for im in shown.frames]
-    beliefs = list(shown.belief) or [None] * len(images)
+    # a belief with no value yet is none (a toy not yet watched holds its place as None)
+    beliefs = [None if b is None or all(x is None for x in b) else b for b in shown.belief] \
+        or [None] * len(images)
     # a held frame (same picture, same belief) is one step, not several
     kept = [k for k in range(len(images)) if k == 0 or beliefs[k] != beliefs[k - 1]
             or not np.array_equal(images[k], images[k - 1])]

@@ -64,6 +64,20 @@ class FailedIntentEnv(DyadEnv):
         return {"instructor": np.concatenate([seen["instructor"], seen["learner"], [0.0]]),
                 "learner": np.concatenate([seen["learner"], seen["instructor"], [body]])}
 
+    def step_learner(self, action) -> tuple[np.ndarray, float]:
+        """`step({"learner": action, "instructor": None})` for the infant's own commands
+        (their hot path): the same world step, returning the learner's view, its
+        observation's first five numbers (hand x, y, part x, y, held), and its reward,
+        without the observations of both agents. A step that would end the episode goes
+        through `step` itself."""
+        if self.cycles + 1 >= self.max_cycles or len(self.agents) != len(AGENTS):
+            obs, reward, *_ = self.step({"learner": action, "instructor": None})
+            return obs["learner"][:5], reward["learner"]
+        self.check_action("learner", action)
+        self.cycles += 1
+        rewards, _ = self.step_world({a: action if a == "learner" else None for a in self.agents})
+        return np.array(self.scenes["learner"].view(), dtype=np.float64), float(rewards["learner"])
+
     def reset_world(self, options: dict) -> None:
         toy = options.get("toy") or TOYS[int(self.np_random.integers(len(TOYS)))]
         if not isinstance(toy, FamiliarToy) and toy not in TOYS:

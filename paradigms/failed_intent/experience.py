@@ -146,10 +146,15 @@ def state_code(x, y, px, py, held, site) -> int:
     the same code: numpy's hypot, searchsorted's left side)."""
     dh = float(np.hypot(x - site[0], y - site[1]))
     dp = float(np.hypot(px - site[0], py - site[1]))
-    code = bisect.bisect_left(HAND_BINS, dh) * (len(PART_BINS) + 1) + bisect.bisect_left(PART_BINS, dp)
+    code = _bin(HAND_BINS, dh) * (len(PART_BINS) + 1) + _bin(PART_BINS, dp)
     quad = 2 * int(y >= site[1]) + int(x >= site[0])
     contact = 2 if held > 0.5 else int(float(np.hypot(x - px, y - py)) < GRIP_REACH)
     return (code * N_CONTACTS + contact) * N_QUADRANTS + quad
+
+
+def _bin(edges, v: float) -> int:
+    """np.searchsorted(edges, v) for one number (NaN after every edge, as numpy sorts it)."""
+    return len(edges) if v != v else bisect.bisect_left(edges, v)
 
 
 def action_codes(f: np.ndarray) -> np.ndarray:
@@ -226,6 +231,9 @@ class HandEffects:
                 self.hist.add(self._context(int(s[0]), int(a[0])), e)
             self._predicted = {}
             return
+        self._update_batch(s, a, s_next, stream)
+
+    def _update_batch(self, s, a, s_next, stream: bool) -> None:
         s, a, s_next = (np.asarray(v, dtype=np.int64) for v in (s, a, s_next))
         e = self.effects(s, s_next)
         keep = e >= 0
@@ -495,13 +503,11 @@ def own_commands(env: FailedIntentEnv, toy, choose, after, p: dict, rng, period:
         x1, y1 = command(a, view[:2], view[2:4], rng, p["motor_noise"])
         for i in range(1, FRAMES_PER_STEP + 1):
             f = i / FRAMES_PER_STEP
-            obs, reward, *_ = env.step({"learner": (x0 + f * (x1 - x0), y0 + f * (y1 - y0), float(closed)),
-                                        "instructor": None})
+            view, reward = env.step_learner((x0 + f * (x1 - x0), y0 + f * (y1 - y0), float(closed)))
             if film is not None and i % 2:
                 film.append(draw_scene(env.scenes["learner"]))
-            if reward["learner"] > 0 and not done:
+            if reward > 0 and not done:
                 done, latency = True, (k * FRAMES_PER_STEP + i) / FPS
-        view = obs["learner"][:5]
         s2 = state_code(*view, site)
         n += 1
         held = bool(view[4] > 0.5)

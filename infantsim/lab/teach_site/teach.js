@@ -82,7 +82,7 @@
     if (!B) { $("belief").hidden = true; return; }
     // time runs from the first frame at which the learner holds a belief to the trial's end
     var T = B.values.length, first = 0;
-    while (first < T - 1 && !B.values[first]) { first += 1; }
+    while (first < T - 1 && !B.values[first]) { first += 1; }   // (teach writes a row of no values as null)
     var W = 560, H = 240, left = 40, top = 14, w = W - left - 170, h = H - top - 34;
     var x = function (k) { return left + (T - 1 > first ? (k - first) / (T - 1 - first) : 0) * w; };
     var y = function (v) { return top + (1 - v) * h; };
@@ -95,14 +95,16 @@
     out.push('<text x="' + (left + w) + '" y="' + (H - 6) + '" text-anchor="end">the trial\u2019s end</text>');
     var now = B.values[at], said = [];
     B.labels.forEach(function (lab, j) {
-      var d = "", pen = false;
+      var d = "", pen = false, last = null;
       for (var k = first; k <= at; k++) {
         var v = B.values[k] ? B.values[k][j] : null;
         if (v === null || v === undefined) { pen = false; continue; }
-        d += (pen ? "L" : "M") + x(k).toFixed(1) + " " + y(v).toFixed(1); pen = true;
+        d += (pen ? "L" : "M") + x(k).toFixed(1) + " " + y(v).toFixed(1); pen = true; last = [x(k), y(v)];
       }
       if (d) {
-        out.push('<path d="' + d + '" fill="none" stroke="' + LINES[j % 4] + '" stroke-width="3" stroke-dasharray="' + DASHES[j % 4] + '"/>');
+        out.push('<path class="belief-line" d="' + d + '" fill="none" stroke="' + LINES[j % 4] + '" stroke-width="3" stroke-dasharray="' + DASHES[j % 4] + '"/>');
+        // its latest point, so that a belief of one frame shows too
+        out.push('<circle cx="' + last[0].toFixed(1) + '" cy="' + last[1].toFixed(1) + '" r="4" fill="' + LINES[j % 4] + '"/>');
       }
       var v = now ? now[j] : null;
       out.push('<line x1="' + (left + w + 12) + '" x2="' + (left + w + 40) + '" y1="' + (top + 8 + 22 * j) + '" y2="' + (top + 8 + 22 * j) +
@@ -185,7 +187,7 @@
     if (location.hash.slice(1) !== h) { history.replaceState(null, "", "#" + h); }
     chart(s);
     var p = prediction(s.condition), pub = published(s.condition, s.age, s.value), text = "";
-    if (m && m.mean !== null) {
+    if (m && m.mean !== null && m.low !== null && m.high !== null) {
       text = "For " + words(s.condition) + " at " + s.age + " months the simulated infants give " + num(m.mean) +
         " (95% interval " + num(m.low) + " to " + num(m.high) + ").";
       if (p !== null) {
@@ -197,6 +199,9 @@
         text += " The published infants: " + num(q.value) + (q.low !== null ? " [" + num(q.low) + ", " + num(q.high) + "]" : "") +
           " (" + q.source + (q.low !== null ? "" : "; no interval published") + "); the model's interval " + (within ? "holds" : "misses") + " it.";
       }
+    } else if (m && m.mean !== null) {      // one infant, or no spread to give an interval
+      text = "For " + words(s.condition) + " at " + s.age + " months the simulated infants give " + num(m.mean) +
+        " (N = " + m.n + ", no interval): nothing to set a prediction against.";
     }
     $("verdict").textContent = text;
     classSummary();

@@ -1,0 +1,77 @@
+"""The speed paths compute the same numbers as the paths they stand beside (byte for
+byte): a scalar path against the vector one, a whole table against its rows."""
+
+import math
+
+import numpy as np
+import pytest
+
+from infantsim import development
+from paradigms.failed_intent.experience import (GRIP_REACH, HAND_BINS, N_ACTIONS, N_CONTACTS,
+                                               N_QUADRANTS, N_STATES, PART_BINS, HandEffects,
+                                               state_code, state_codes)
+
+SITE = (0.1, 0.2)
+
+
+def _frames(rng, n):
+    """Frames (hand x, y, part x, y, held), a third with the hand exactly at a bin's edge,
+    some with the part exactly at the grip's reach, and a few NaN."""
+    f = rng.uniform([-0.5, 0.0, -0.5, 0.0, 0.0], [0.5, 0.5, 0.5, 0.5, 1.0], size=(n, 5))
+    edges = np.array(HAND_BINS + PART_BINS + (GRIP_REACH,))
+    k = rng.integers(len(edges), size=n // 3)
+    f[: n // 3, 0], f[: n // 3, 1] = SITE[0] + edges[k], SITE[1]
+    f[n // 3: n // 2, 2] = f[n // 3: n // 2, 0] + GRIP_REACH
+    f[n // 3: n // 2, 3] = f[n // 3: n // 2, 1]
+    f[-3:, :2] = np.nan
+    f[-1, 4] = 0.5
+    return f
+
+
+def test_one_frame_s_state_is_the_vector_rule_s():
+    f = _frames(np.random.default_rng(0), 30000)
+    assert [state_code(*row, SITE) for row in f] == state_codes(*f.T, SITE).tolist()
+
+
+def _transitions(rng, n):
+    s = rng.integers(N_STATES, size=n)
+    # half of them a single effect away (the rest mostly not an effect: not learned from)
+    near = s + N_QUADRANTS * rng.integers(-1, 2, size=n) + N_QUADRANTS * N_CONTACTS * rng.integers(-1, 2, size=n)
+    s2 = np.where(np.arange(n) % 2 == 0, np.clip(near, 0, N_STATES - 1), rng.integers(N_STATES, size=n))
+    return s.tolist(), rng.integers(N_ACTIONS, size=n).tolist(), s2.tolist()
+
+
+def _state(h):
+    return (h._rows, h._totals, h._eff, h._pooled, h._pooled_total, h._effective, h.version)
+
+
+@pytest.mark.parametrize("alpha", [0.1, 0.0])
+def test_one_transition_s_update_is_the_batch_path_s(alpha):
+    scalar, batch = HandEffects(alpha), HandEffects(alpha)
+    for s, a, s2 in zip(*_transitions(np.random.default_rng(1), 4000)):
+        scalar.update([s], [a], [s2])
+        batch._update_batch([s], [a], [s2], stream=False)
+    assert _state(scalar.hist) == _state(batch.hist)
+
+
+@pytest.mark.parametrize("alpha", [0.1, 0.0])
+def test_the_planning_kernel_is_each_context_s_distribution(alpha):
+    h = HandEffects(alpha)
+    n = N_ACTIONS * N_CONTACTS * N_QUADRANTS
+    assert np.array_equal(h.kernel(), np.array([h.hist.probs(c) for c in range(n)]))  # empty
+    s, a, s2 = _transitions(np.random.default_rng(2), 3000)
+    h.update(s[:1500], a[:1500], s2[:1500])          # some contexts stay unseen
+    assert np.array_equal(h.kernel(), np.array([h.hist.probs(c) for c in range(n)]))
+
+
+def test_the_schedule_s_hours_are_its_rates_summed_step_by_step():
+    for kind in development.KINDS:
+        for age in [-6.0, -5.5, -0.01, 0.0, 0.69, 1.38, 2.99, 3.0, 9.0, 12.0, 17.75, 24.0, 36.0]:
+            n = max(1, int(math.ceil((age - development.PRENATAL_START) / 0.05)))
+            a = np.linspace(development.PRENATAL_START, age, n + 1)
+            mid = (a[:-1] + a[1:]) / 2
+            rate = np.array([development.awake_hours(x) * development.share(kind, x) for x in mid]
+                            ) * development.DAYS_PER_MONTH
+            want = 0.0 if age <= development.PRENATAL_START else float((rate * np.diff(a)).sum())
+            development.hours.cache_clear()
+            assert development.hours(kind, age) == want, (kind, age)
