@@ -132,8 +132,17 @@ def timed(cmd, cwd, env: dict | None = None) -> tuple[float, str]:
     return time.perf_counter() - t, r.stdout
 
 
-def subjects_in(out: Path) -> int:
-    return sum(len(pd.read_csv(f)) for f in out.glob("*/subjects.csv"))
+def subjects_in(out: Path, accounts: bool = False) -> int:
+    """The subjects of a run's paradigms; with `accounts`, also those of the other
+    accounts of development it ran beside them (OUT/PARADIGM.accounts/...)."""
+    return sum(len(pd.read_csv(f)) for f in out.glob("**/subjects.csv" if accounts else "*/subjects.csv"))
+
+
+def no_accounts(py: Path, tree: Path) -> list[str]:
+    """`--no-accounts` where the tree's `infantsim run` has it (a base without accounts
+    runs none)."""
+    _, text = timed([str(py.parent / "infantsim"), "run", "--help"], tree)
+    return ["--no-accounts"] if "--no-accounts" in text else []
 
 
 def default_sizes(py: Path, tree: Path) -> dict[str, int]:
@@ -148,10 +157,15 @@ def measure(py: Path, tree: Path, out: Path, battery: bool, sizes: dict | None =
                "--out", str(out)]
         res["battery_seconds"], _ = timed(cli, tree)
         res["battery_subjects"] = subjects_in(out)
+        res["battery_simulated"] = subjects_in(out, accounts=True)
         if sizes:
-            res["battery_at_base_sizes_seconds"], _ = timed(
-                [str(py), "-c", AT_SIZES % sizes] + cli[1:-1] + [str(out) + "-sized"], tree)
+            sized = [str(py), "-c", AT_SIZES % sizes] + cli[1:-1]
+            res["battery_at_base_sizes_seconds"], _ = timed(sized + [str(out) + "-sized"], tree)
             res["battery_at_base_sizes_subjects"] = subjects_in(Path(str(out) + "-sized"))
+            res["battery_at_base_sizes_simulated"] = subjects_in(Path(str(out) + "-sized"), True)
+            if skip := no_accounts(py, tree):        # the base's work: its paradigms' runs only
+                res["battery_at_base_sizes_main_seconds"], _ = timed(
+                    sized[:3] + ["run", *skip] + sized[4:] + [str(out) + "-main"], tree)
     _, text = timed([str(py), "-c", DECISION], tree)
     res.update(json.loads(text.strip().splitlines()[-1]))
     res["decision_plus_intent_us"] = res["decision_us"] + res["intent_us"]
@@ -164,17 +178,17 @@ def measure(py: Path, tree: Path, out: Path, battery: bool, sizes: dict | None =
 
 def scaling(py: Path, tree: Path, out: Path, sizes=(10, 40, 160),
             paradigms=("failed_intent", "gaze_following")) -> dict:
-    """Each paradigm's `infantsim run` (2 workers) at each N per cell: seconds and
-    subjects, the log-log slope of time on N, and the fixed cost (the intercept of a
+    """Each paradigm's `infantsim run` (2 workers, without the other accounts: the base
+    had none) at each N per cell: seconds and subjects, the log-log slope of time on N, and the fixed cost (the intercept of a
     least-squares line of time on subjects)."""
     import numpy as np
-    res = {}
+    res, skip = {}, no_accounts(py, tree)           # the paradigm's own run in both trees
     for name in paradigms:
         rows = []
         for n in sizes:
             o = out / f"{name}-{n}"
             sec, _ = timed([str(py.parent / "infantsim"), "run", name, "--subjects", str(n),
-                            "--workers", "2", "--no-progress", "--out", str(o)], tree)
+                            "--workers", "2", "--no-progress", *skip, "--out", str(o)], tree)
             rows.append((n, subjects_in(o), sec))
         n, k, t = (np.array(x, dtype=float) for x in zip(*rows))
         slope = float(np.polyfit(np.log(n), np.log(t), 1)[0])
@@ -185,8 +199,8 @@ def scaling(py: Path, tree: Path, out: Path, sizes=(10, 40, 160),
 
 
 TARGETS = {"battery_seconds": ("the default battery, 2 workers", "< 60 s", "s", lambda v: v < 60),
-           "decision_plus_intent_us": ("decision + intent update per step, paper maze", "≤ 20 µs",
-                                       "µs", lambda v: v <= 20),
+           "decision_plus_intent_us": ("decision + intent update per step, paper maze", "≤ 10 µs",
+                                       "µs", lambda v: v <= 10),
            "gaze_api_1000_seconds": ("parallel_api_test, gaze following, 1,000 cycles", "≤ 10 s", "s",
                                      lambda v: v <= 10)}
 
@@ -298,15 +312,27 @@ def readme_tables(res: dict) -> list[str]:
             out += (f"| {what} | {base[k]:.3g} {unit} | {here[k]:.3g} {unit} | "
                     f"{base[k] / here[k]:.2f}× | {target} | {'yes' if ok(here[k]) else 'no'} |\n")
         if k == "battery_seconds" and "battery_subjects" in here and "battery_subjects" in base:
-            out += (f"| its subjects | {base['battery_subjects']:,} | {here['battery_subjects']:,} "
-                    f"| | | |\n")           # the workloads beside the times
+            out += (f"| its subjects | {base['battery_subjects']:,} | {here['battery_subjects']:,}"
+                    f"{_with_accounts(here, 'battery')} | | | |\n")   # the workloads beside the times
             if "battery_at_base_sizes_seconds" in here:
                 v = here["battery_at_base_sizes_seconds"]
                 out += (f"| this tree's battery at {res['base']}'s N per cell "
-                        f"({here['battery_at_base_sizes_subjects']:,} subjects), 2 workers | "
+                        f"({here['battery_at_base_sizes_subjects']:,} subjects"
+                        f"{_with_accounts(here, 'battery_at_base_sizes')}), 2 workers | "
                         f"{base[k]:.3g} s | {v:.3g} s | {base[k] / v:.2f}× | {target} | "
                         f"{'yes' if ok(v) else 'no'} |\n")
+            if "battery_at_base_sizes_main_seconds" in here:
+                v = here["battery_at_base_sizes_main_seconds"]
+                out += (f"| the same, its paradigms' runs only (`--no-accounts`: the base's "
+                        f"work), 2 workers | {base[k]:.3g} s | {v:.3g} s | {base[k] / v:.2f}× | "
+                        f"≥ 3× | {'yes' if base[k] / v >= 3 else 'no'} |\n")
     return [out] + [t for t in (_per_subject_table(res), _scaling_table(res)) if t]
+
+
+def _with_accounts(res: dict, key: str) -> str:
+    """", N simulated with the other accounts", where the run ran any."""
+    n, main = res.get(f"{key}_simulated"), res.get(f"{key}_subjects")
+    return f"; {n:,} with the other accounts' runs" if n and n != main else ""
 
 
 def _per_subject_table(res: dict) -> str:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from infantsim import development
-from paradigms.failed_intent.experience import (GRIP_REACH, HAND_BINS, N_ACTIONS, N_CONTACTS,
+from infantsim.paradigms.failed_intent.experience import (GRIP_REACH, HAND_BINS, N_ACTIONS, N_CONTACTS,
                                                N_QUADRANTS, N_STATES, PART_BINS, HandEffects,
                                                state_code, state_codes)
 
