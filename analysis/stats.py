@@ -96,10 +96,8 @@ def wilson(k: float, n: int, z: float = 1.959963984540054) -> tuple[float, float
 
 def published_ci(value: float, n: int | None, sd: float | None, ci=None, kind: str = "continuous",
                  bounds=(None, None)) -> tuple[float, float] | None:
-    """The 95% CI of a published group mean: the source's own where it gives one; else by
-    Wilson from the proportion and N for a binary measure, or by t from its M, SD and N,
-    cut to the measure's `bounds` (the simulated intervals respect them too); None when the
-    source gives neither."""
+    """The 95% CI of a published group mean: the source's own; else Wilson from the
+    proportion and N (binary), or t from M, SD and N cut to the measure's `bounds`; else None."""
     if ci is not None:
         return float(ci[0]), float(ci[1])
     if n is None or n < 1:

@@ -90,20 +90,24 @@ def test_walls_block_moves():
 
 
 def test_every_protocol_runs_its_subject_through_its_registered_env(monkeypatch):
-    """Each paradigm's subject, with `step` of its registered env instrumented: both the
-    instructor and the learner act through it."""
-    from infantsim.envs import DyadEnv
+    """Each paradigm's subject, with the world step of its registered env instrumented
+    (every action, through `step` or failed intent's `step_learner`, goes through it):
+    both the instructor and the learner act through it."""
     from infantsim.lab import registry
     from infantsim.lab.runner import plan, run_one
     acted = {}
-    real = DyadEnv.step
 
-    def step(self, actions):
-        for agent, a in actions.items():
-            if a is not None:
-                acted.setdefault(type(self), set()).add(agent)
-        return real(self, actions)
-    monkeypatch.setattr(DyadEnv, "step", step)
+    def spy(cls):
+        real = cls.step_world
+
+        def step_world(self, actions):
+            for agent, a in actions.items():
+                if a is not None:
+                    acted.setdefault(type(self), set()).add(agent)
+            return real(self, actions)
+        monkeypatch.setattr(cls, "step_world", step_world)
+    for p in registry.paradigms().values():
+        spy(type(pettingzoo.make("parallel", p.env_id)))
     small = {"body_babbling": {"babbling_steps": "200", "held_out": "50", "reference_steps": "500",
                                "checkpoint": "100"},
              "object_lift": {"demos": "4", "iterations": "3", "push_train": "2", "push_demos": "2"}}
