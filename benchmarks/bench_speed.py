@@ -205,23 +205,11 @@ TARGETS = {"battery_seconds": ("the default battery, 2 workers", "< 60 s", "s", 
                                      lambda v: v <= 10)}
 
 
-def per_subject(sample: int = 24) -> list[tuple[str, int, float]]:
-    """(paradigm, subjects in its default plan, mean seconds per subject) on one core."""
-    from infantsim.lab import registry
-    from infantsim.lab.runner import plan, run_one
-    from infantsim.threads import single_threaded
-    single_threaded()
-    rows = []
-    for name in registry.paradigms():
-        p = registry.get(name)
-        subjects = plan(p, p.default_n, 0, None, None, {})
-        picked = subjects[::max(1, len(subjects) // sample)]
-        run_one(picked[0])                              # imports and caches warm
-        t = time.perf_counter()
-        for s in picked:
-            run_one(s)
-        rows.append((name, len(subjects), (time.perf_counter() - t) / len(picked)))
-    return rows
+def per_subject() -> list[tuple[str, int, float]]:
+    """(paradigm, subjects in its default plan, mean seconds per subject) on one core, in
+    this tree: the PER_SUBJECT measurement both trees run."""
+    _, text = timed([sys.executable, "-c", PER_SUBJECT % SAMPLE], ROOT, ONE_CORE)
+    return [(name, n, sec) for name, (n, sec) in json.loads(text.strip().splitlines()[-1]).items()]
 
 
 def profile(top: int = 8, sample: int = 6) -> str:

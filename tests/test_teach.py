@@ -279,7 +279,7 @@ def test_a_cell_gets_the_published_values_of_its_group():
     """Meltzoff (1995) describes 18-month-olds (Exp. 1: target 3.8, intention 3.5, baseline
     0.9 acts; N = 10 per group, no SD given): 18-month cells get them, 12-month cells none."""
     from infantsim.lab import registry
-    p, m = registry.get("failed_intent"), None
+    p = registry.get("failed_intent")
     m = next(x for x in p.design.measures if x.name == "target_acts")
     want = {"demonstration_target": 3.8, "demonstration_intention": 3.5, "baseline": 0.9}
     for cond, v in want.items():
