@@ -308,6 +308,20 @@ class SparseHistogram:
             cache["null", null] = q
         return q
 
+    def _null_terms(self, null: str) -> tuple[list[float], list[float], list[float]]:
+        """K alpha q_o, lgamma(K alpha q_o) and log q_o of the null, computed once per
+        learning event for all the conditions `informative` compares (log of a zero q is
+        never read: an outcome with no pseudocount has no effective observations)."""
+        cache = self._cached()
+        terms = cache.get(("null terms", null))
+        if terms is None:
+            ka = self.alpha * self.n_outcomes
+            aq = [ka * x for x in self.null_probs(null)]
+            terms = cache["null terms", null] = (
+                aq, [lgamma(a) if a > 0.0 else math.inf for a in aq],
+                [math.log(x) if x > 0.0 else -math.inf for x in self.null_probs(null)])
+        return terms
+
     def informative(self, condition: int, log_odds: float = 0.0, null: str = "pooled") -> float:
         """P(H1 | what condition c has seen): the posterior probability that c has a
         distribution of its own, theta_c ~ Dirichlet(K alpha q) (H1), rather than the
@@ -332,15 +346,14 @@ class SparseHistogram:
         elif self.alpha <= 0.0:
             w = 1.0
         else:
-            q = self.null_probs(null)
+            aq, lg_aq, log_q = self._null_terms(null)
             ka = self.alpha * self.n_outcomes
             er = self._eff[condition]
             l1 = lgamma(ka) - lgamma(ka + sum(er.values()))
             l0 = 0.0
             for o, x in er.items():
-                a = ka * q[o]
-                l1 += lgamma(a + x) - lgamma(a)
-                l0 += x * math.log(q[o])
+                l1 += lgamma(aq[o] + x) - lg_aq[o]
+                l0 += x * log_q[o]
             w = _expit(log_odds + l1 - l0)
         cache[key] = w
         return w

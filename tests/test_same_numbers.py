@@ -62,6 +62,37 @@ def test_the_planning_kernel_is_each_context_s_distribution(alpha):
     s, a, s2 = _transitions(np.random.default_rng(2), 3000)
     h.update(s[:1500], a[:1500], s2[:1500])          # some contexts stay unseen
     assert np.array_equal(h.kernel(), np.array([h.hist.probs(c) for c in range(n)]))
+    for x, y, z in zip(s[1500:2000], a[1500:2000], s2[1500:2000]):   # the scalar path,
+        h.update([x], [y], [z])                                       # then a stream
+    h.update(s[2000:], a[2000:], s2[2000:], stream=True)
+    assert np.array_equal(h.kernel(), np.array([h.hist.probs(c) for c in range(n)]))
+
+
+def _reach_by_einsum(h, goal, horizon):
+    """The planner's dynamic programme as first written: the reference for `reach`."""
+    succ = np.array([[N_STATES if (t := h.apply(s, e)) is None else t for e in range(h.n_effects)]
+                     for s in range(N_STATES)])
+    ctx = np.array([[h._context(s, a) for a in range(N_ACTIONS)] for s in range(N_STATES)])
+    kc, v = h.kernel()[ctx], np.append(goal.astype(float), 0.0)
+    q = np.zeros((N_STATES, N_ACTIONS))
+    for _ in range(horizon):
+        q = np.einsum("sae,se->sa", kc, v[succ])
+        v[:N_STATES] = np.maximum(goal, q.max(axis=1))
+    return q
+
+
+@pytest.mark.parametrize("seen", [0, 200, 3000])
+def test_the_planner_s_matrix_products_are_the_dynamic_programme(seen):
+    """`reach` sums in BLAS's order: the same numbers to rounding, and the same commands
+    within the MAP's tie tolerance (1e-12) at every state."""
+    from infantsim.paradigms.failed_intent.experience import AT_SITE, HORIZON
+    h = HandEffects()
+    s, a, s2 = _transitions(np.random.default_rng(3), seen)
+    h.update(s, a, s2)
+    got, want = h.reach(AT_SITE, HORIZON), _reach_by_einsum(h, AT_SITE, HORIZON)
+    assert np.abs(got - want).max() < 1e-14
+    best = lambda q: q >= q.max(axis=1, keepdims=True) - 1e-12     # noqa: E731
+    assert np.array_equal(best(got), best(want))
 
 
 def test_the_schedule_s_hours_are_its_rates_summed_step_by_step():

@@ -64,6 +64,7 @@ from __future__ import annotations
 
 import bisect
 import copy
+import functools
 import math
 
 import numpy as np
@@ -200,6 +201,9 @@ class HandEffects:
         self.hist = SparseHistogram(self.n_effects, alpha)
         self._predicted: dict[tuple[int, int], dict[int, float]] = {}
         self._successors: dict[int, list[tuple[int, int]]] = {}
+        # the histogram's counts as a dense table, kept beside it for the planner (the
+        # same integer counts, so `kernel` is the same numbers as from the histogram)
+        self._counts = np.zeros((N_ACTIONS * N_CONTACTS * N_QUADRANTS, self.n_effects))
 
     @classmethod
     def _parts(cls, s):
@@ -228,7 +232,9 @@ class HandEffects:
         if not stream and len(s) == 1:        # one command's outcome: the scalar path, same counts
             e = self.effect(s[0], s_next[0])
             if e >= 0:
-                self.hist.add(self._context(int(s[0]), int(a[0])), e)
+                c = self._context(int(s[0]), int(a[0]))
+                self.hist.add(c, e)
+                self._counts[c, e] += 1.0
             self._predicted = {}
             return
         self._update_batch(s, a, s_next, stream)
@@ -239,6 +245,7 @@ class HandEffects:
         keep = e >= 0
         c = self.context(s[keep], a[keep])
         self.hist.update(c, e[keep], effective=runs(c, e[keep]) if stream else None)
+        np.add.at(self._counts, (c, e[keep]), 1.0)
         self._predicted = {}
 
     def effect(self, s: int, s_next: int) -> int:
@@ -279,45 +286,61 @@ class HandEffects:
     def samples(self, s: int, a: int) -> float:
         return self.hist.total(self._context(int(s), int(a)))
 
-    def tables(self) -> tuple[np.ndarray, np.ndarray]:
-        """The fixed geometry, for planning: every state's successor under every effect
-        (N_STATES where an effect leads out of the world) and its context per command."""
-        if not hasattr(self, "_tables"):
-            succ = np.array([[N_STATES if (s2 := self.apply(s, e)) is None else s2
-                              for e in range(self.n_effects)] for s in range(N_STATES)])
-            ctx = np.array([[self._context(s, a) for a in range(N_ACTIONS)] for s in range(N_STATES)])
-            self._tables = (succ, ctx)
-        return self._tables
-
     def reach(self, goal: np.ndarray, horizon: int) -> np.ndarray:
         """Q[s, a]: the probability, by this forward model, that a state of `goal` (a mask
         over states) is reached within `horizon` commands if the infant gives a at s and
-        the best commands after (finite-horizon dynamic programming over P(s'|s,a))."""
-        succ, ctx = self.tables()
-        kernel = self.kernel()
-        kc = kernel[ctx]                                   # states x commands x effects
-        v = np.append(goal.astype(float), 0.0)             # (leaving the world: never)
-        q = np.zeros((N_STATES, N_ACTIONS))
+        the best commands after (finite-horizon dynamic programming over P(s'|s,a)):
+
+            Q_t(s, a) = sum_e K(e | a, contact(s), quadrant(s)) V_{t-1}(s + e),
+            V_t(s) = 1 if s is a goal state, else max_a Q_t(s, a); V_0 = the goal mask.
+
+        The sum runs as one matrix product per quadrant (`_planning_order`: the kernel of
+        every command and contact times the states where each effect leads, which do not
+        depend on the contact), so the products sum in BLAS's order, not einsum's: the
+        same numbers to about 1e-15."""
+        order, where = _planning_order()
+        n_cells = N_STATES // (N_CONTACTS * N_QUADRANTS)
+        k = self.kernel().reshape(N_ACTIONS, N_CONTACTS, N_QUADRANTS, self.n_effects)
+        k = k.transpose(2, 0, 1, 3).reshape(N_QUADRANTS, N_ACTIONS * N_CONTACTS, self.n_effects)
+        g = goal[order].astype(float)
+        v = np.append(g, 0.0)                              # (leaving the world: never)
+        q = np.zeros((N_QUADRANTS, N_ACTIONS, N_CONTACTS * n_cells))
         for _ in range(horizon):
-            q = np.einsum("sae,se->sa", kc, v[succ])
-            v[:N_STATES] = np.maximum(goal, q.max(axis=1))
-        return q
+            q = np.matmul(k, v[where]).reshape(N_QUADRANTS, N_ACTIONS, N_CONTACTS * n_cells)
+            np.maximum(g, q.max(axis=1).ravel(), out=v[:-1])
+        out = np.empty((N_STATES, N_ACTIONS))
+        out[order] = q.transpose(0, 2, 1).reshape(N_STATES, N_ACTIONS)
+        return out
 
     def kernel(self) -> np.ndarray:
         """K(e | context) for every context (rows) and effect: `hist.probs` of each, built
-        at once (each cell the pseudocount plus its one count, each row divided by its sum)."""
-        n, k = N_ACTIONS * N_CONTACTS * N_QUADRANTS, self.n_effects
-        p = np.full((n, k), self.hist.alpha)
-        rows = self.hist._rows
-        for c in range(n):
-            row = rows.get(c)
-            if row:
-                p[c, list(row)] += list(row.values())
+        at once (each cell the pseudocount plus its count, each row divided by its sum)."""
+        p = self._counts + self.hist.alpha
         z = p.sum(axis=1, keepdims=True)
-        return np.divide(p, z, out=np.full_like(p, 1.0 / k), where=z > 0)
+        return np.divide(p, z, out=np.full_like(p, 1.0 / self.n_effects), where=z > 0)
 
     def evidence(self) -> float:
         return self.hist.evidence()
+
+
+@functools.cache
+def _planning_order() -> tuple[np.ndarray, np.ndarray]:
+    """The planner's order of the states, by quadrant, then contact, then hand and part
+    bins (`order`: the state at each place), and for each quadrant, effect and (hand,
+    part) cell, the place the effect leads to (`where`, quadrants x effects x cells; the
+    last place, N_STATES, is outside the world). An effect's destination does not depend
+    on the contact before it, so one column serves the cell's three contacts."""
+    n_cells = N_STATES // (N_CONTACTS * N_QUADRANTS)
+    order = np.array([(cell * N_CONTACTS + c) * N_QUADRANTS + q for q in range(N_QUADRANTS)
+                      for c in range(N_CONTACTS) for cell in range(n_cells)])
+    place = np.empty(N_STATES + 1, dtype=np.int64)
+    place[order], place[N_STATES] = np.arange(N_STATES), N_STATES
+    h = HandEffects()
+    succ = np.array([[N_STATES if (s2 := h.apply(s, e)) is None else s2
+                      for e in range(h.n_effects)] for s in range(N_STATES)])
+    first = np.array([[cell * N_CONTACTS * N_QUADRANTS + q for cell in range(n_cells)]
+                      for q in range(N_QUADRANTS)])                      # contact 0
+    return order, place[succ[first]].transpose(0, 2, 1).copy()
 
 
 def act(toy, frames, grip: float):
