@@ -4,6 +4,7 @@ env steps per second. Prints a table; --json FILE writes the numbers too."""
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import platform
 import sys
@@ -17,7 +18,12 @@ from infantsim.paradigms.maze_world.replicate import SIZES, loglog_slope, scalin
 from targets import best_of, print_targets
 
 
-def decision_and_intent(seed: int = 0):
+def decision_and_intent(seed: int = 0, first_pass: bool = False):
+    """Seconds per decision (Eq. 5) and per intent update (Eq. 8, per-step and
+    accumulated) of a trained learner, the best of 5 passes. The learner keeps what
+    depends only on its models between learning events (`Learner._memo`), so the later
+    passes read it; `first_pass=True` times each pass on a copy without it, as the first
+    pass after learning is."""
     p = PARADIGM.parameters({}, "standard")
     rng = np.random.default_rng(seed)
     learner, env, instructor, _ = train(p, Stage.INFERRING_INTENT, rng)
@@ -32,16 +38,20 @@ def decision_and_intent(seed: int = 0):
         (states, actions), _ = instructor_run(env, instructor, g, rng)
         watched += list(zip(states[:-1], actions, states[1:]))
     act_rng = np.random.default_rng(1)
+    learner._memo = {}
+    fresh = [copy.deepcopy(learner) for _ in range(10)] if first_pass else []
 
     def decide():
-        learner.begin_episode()
+        lrn = fresh.pop() if first_pass else learner
+        lrn.begin_episode()
         for s, g in visits:
-            learner.act(s, g, act_rng)
+            lrn.act(s, g, act_rng)
 
     def infer():
-        tracker = learner.intent_tracker()
+        lrn = fresh.pop() if first_pass else learner
+        tracker = lrn.intent_tracker()
         for s, a, s2 in watched:
-            learner.intent(s, a, s2)
+            lrn.intent(s, a, s2)
             tracker.update(s, a, s2)
 
     return best_of(decide) / len(visits), best_of(infer) / len(watched)

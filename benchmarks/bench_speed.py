@@ -47,7 +47,13 @@ import sys, json
 sys.path.insert(0, "benchmarks")
 import bench_maze
 decision, intent = bench_maze.decision_and_intent(0)
-print(json.dumps({"decision_us": decision * 1e6, "intent_us": intent * 1e6}))
+out = {"decision_us": decision * 1e6, "intent_us": intent * 1e6}
+try:                                    # this tree: the first pass after learning too
+    decision, intent = bench_maze.decision_and_intent(0, first_pass=True)
+    out.update(decision_first_pass_us=decision * 1e6, intent_first_pass_us=intent * 1e6)
+except TypeError:                       # the base keeps nothing between passes
+    pass
+print(json.dumps(out))
 """
 DEFAULT_N = """
 import json
@@ -169,6 +175,9 @@ def measure(py: Path, tree: Path, out: Path, battery: bool, sizes: dict | None =
     _, text = timed([str(py), "-c", DECISION], tree)
     res.update(json.loads(text.strip().splitlines()[-1]))
     res["decision_plus_intent_us"] = res["decision_us"] + res["intent_us"]
+    if "decision_first_pass_us" in res:
+        res["decision_plus_intent_first_pass_us"] = (res["decision_first_pass_us"]
+                                                     + res["intent_first_pass_us"])
     _, text = timed([str(py), "-c", GAZE], tree)
     res["gaze_api_1000_seconds"] = float(text.strip().splitlines()[-1])
     _, text = timed([str(py), "-c", PER_SUBJECT % SAMPLE], tree, ONE_CORE)
@@ -299,6 +308,10 @@ def readme_tables(res: dict) -> list[str]:
         if k in here:
             out += (f"| {what} | {base[k]:.3g} {unit} | {here[k]:.3g} {unit} | "
                     f"{base[k] / here[k]:.2f}× | {target} | {'yes' if ok(here[k]) else 'no'} |\n")
+        if k == "decision_plus_intent_us" and "decision_plus_intent_first_pass_us" in here:
+            v = here["decision_plus_intent_first_pass_us"]   # what it keeps between passes unread
+            out += (f"| the same, each pass the first after learning | {base[k]:.3g} {unit} | "
+                    f"{v:.3g} {unit} | {base[k] / v:.2f}× | (reported) | |\n")
         if k == "battery_seconds" and "battery_subjects" in here and "battery_subjects" in base:
             out += (f"| its subjects | {base['battery_subjects']:,} | {here['battery_subjects']:,}"
                     f"{_with_accounts(here, 'battery')} | | | |\n")   # the workloads beside the times

@@ -194,6 +194,9 @@ class Learner:
         self._trail: list[int] = []
         self._uses: tuple[bool, bool, bool] | None = None     # cache, reset on learning
         self._goal_logs = None                # (terms used, version, log P(g)), cached
+        # what depends only on the learned models (a state's desired successor, Eq. 5's
+        # MAP actions, a step's Eq. 8 terms), computed once between learning events
+        self._memo: dict = {}
 
     # ---- evidence, and which terms are used -----------------------------------------
     def evidence(self) -> dict[str, float]:
@@ -253,6 +256,7 @@ class Learner:
     def _learned(self) -> None:
         self._uses = None
         self._chain = None
+        self._memo = {}
         self._generation += 1
 
     def _forward_use(self) -> float:
@@ -438,6 +442,18 @@ class Learner:
         * Otherwise: the previous state on its own trail (retrace towards where the
           demonstrations were), or None when there is nowhere to go back to.
         """
+        key = ("next", s, g)
+        best = self._memo.get(key, key)
+        if best is key:                      # the first two depend only on the models
+            best = self._memo[key] = self._next_by_models(s, g)
+        if best is not None:
+            return best
+        if len(self._trail) >= 2:
+            return self._trail[-2]
+        return None
+
+    def _next_by_models(self, s: int, g: int) -> int | None:
+        """`desired_next_state` by the prior, forward and state models, or None."""
         c = self._code(s, g)
         if self.prior.total(c) > 0.0:
             pred: dict[int, float] = {}
@@ -459,19 +475,15 @@ class Learner:
                     p = self.state_prob(g, s2)
                     if p > best_p:
                         best, best_p = s2, p
-            if best is not None:
-                return best
-        elif self.uses_state_model:
+            return best
+        if self.uses_state_model:
             best, best_n = None, 0.0
             for a in range(self.n_actions):
                 for s2 in self.forward.predict(s, a):
                     n = self.state_model.count(g, s2)
                     if s2 != s and n > best_n:
                         best, best_n = s2, n
-            if best is not None:
-                return best
-        if len(self._trail) >= 2:
-            return self._trail[-2]
+            return best
         return None
 
     def act(self, s: int, g: int, rng: np.random.Generator) -> int:
@@ -484,11 +496,14 @@ class Learner:
             return self.babble(rng)
         if self.action_selection == "sample":
             return int(rng.choice(self.n_actions, p=self.action_posterior(s, target, g)))
-        w = self._action_weights(s, target, g)     # the MAP action, as action_posterior
-        z = sum(w)                                 # would give it, without numpy
-        post = [x / z for x in w] if z > 0.0 else [1.0 / self.n_actions] * self.n_actions
-        best = max(post)
-        ties = [a for a, x in enumerate(post) if x >= best - 1e-12]
+        key = ("map", s, target, g)
+        ties = self._memo.get(key)
+        if ties is None:
+            w = self._action_weights(s, target, g)  # the MAP action, as action_posterior
+            z = sum(w)                              # would give it, without numpy
+            post = [x / z for x in w] if z > 0.0 else [1.0 / self.n_actions] * self.n_actions
+            best = max(post)
+            ties = self._memo[key] = [a for a, x in enumerate(post) if x >= best - 1e-12]
         return ties[0] if len(ties) == 1 else int(rng.choice(ties))
 
     # ---- intent inference, Eq. 6-8 --------------------------------------------------
@@ -526,11 +541,18 @@ class Learner:
                      plus: list[float] | None = None) -> list[float]:
         """`intent_loglik` with the action seen, in one pass over the goals (the hot path
         of intent inference); `plus[g]` is added last, as a caller adding it would."""
+        key = ("seen", s, a, s_next, state_term)
+        logs = self._memo.get(key)
+        if logs is None:
+            logs = self._memo[key] = self._loglik_terms(s, a, s_next, state_term)
+        return list(logs) if plus is None else [x + y for x, y in zip(logs, plus)]
+
+    def _loglik_terms(self, s: int, a: int, s_next: int, state_term: bool) -> list[float]:
         uses_prior, uses_state, _ = self._terms_used()
         state_term = state_term and uses_state
         lf, base = _log(self.forward.prob(s, a, s_next)), s * self.n_goals
         if self._bayes:
-            return self._loglik_graded(s, a, lf, base, state_term, plus)
+            return self._loglik_graded(s, a, lf, base, state_term)
         pri, sta, log, floor = self.prior.prob, self.state_model.prob, math.log, LOG_FLOOR
         logs = []
         for g in range(self.n_goals):
@@ -542,10 +564,10 @@ class Learner:
             if state_term:
                 p = sta(g, s)
                 x += log(p) if p > 0.0 else floor
-            logs.append(x if plus is None else x + plus[g])
+            logs.append(x)
         return logs
 
-    def _loglik_graded(self, s, a, lf, base, state_term, plus):
+    def _loglik_graded(self, s, a, lf, base, state_term):
         """`_loglik_seen` under gate "bayes": each term as its mixture with the null."""
         chain = self._weights()
         fp, fs = chain["prior"], chain["state"]
@@ -563,7 +585,7 @@ class Learner:
                 w = fs * ws(g, lo)
                 p = w * sta(g, s) + (1.0 - w) * qs
                 x += log(p) if p > 0.0 else floor
-            logs.append(x if plus is None else x + plus[g])
+            logs.append(x)
         return logs
 
     def goal_logprior(self) -> list[float]:
@@ -593,7 +615,11 @@ class Learner:
         """Per-step goal posterior P(g|s,a,s') of Eq. 8 (the paper's version)."""
         lp = self._goal_logprior()
         if a is not None:
-            return _normalise_logs(self._loglik_seen(s, a, s_next, True, lp))
+            key = ("intent", s, a, s_next)
+            post = self._memo.get(key)
+            if post is None:
+                post = self._memo[key] = _normalise_logs(self._loglik_seen(s, a, s_next, True, lp))
+            return post.copy()
         return _normalise_logs([x + y for x, y in zip(self.intent_loglik(s, a, s_next), lp)])
 
     def intent_trajectory(self, states, actions) -> np.ndarray:
