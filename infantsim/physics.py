@@ -6,7 +6,8 @@ our few-body scenes. Our scenes register no collision handlers or post-step call
 so after one full `step` has flushed that bookkeeping, calling Chipmunk's `cpSpaceStep`
 directly does exactly the same computation: the same bytes, about 3 times faster. The
 same holds for reading a point: `position` and `world_point` return the floats that
-`Body.position` and `Body.local_to_world` would, without building a Vec2d; `set_velocity`
+`Body.position` and `Body.local_to_world` would, without building a Vec2d, `speed` and
+`spin` what `Body.velocity.length` and `Body.angular_velocity` would; `set_velocity`
 sets what `Body.velocity = v` would.
 """
 
@@ -22,6 +23,7 @@ try:                                    # pymunk's cffi binding; absent, use the
     _raw_step, _get_position, _to_world, _set_velocity, _get_angle = (
         _lib.cpSpaceStep, _lib.cpBodyGetPosition, _lib.cpBodyLocalToWorld, _lib.cpBodySetVelocity,
         _lib.cpBodyGetAngle)
+    _get_velocity, _get_spin = _lib.cpBodyGetVelocity, _lib.cpBodyGetAngularVelocity
 except (ImportError, AttributeError):   # pragma: no cover - another pymunk layout
     _raw_step = None
 
@@ -32,6 +34,19 @@ def position(body: pymunk.Body) -> tuple[float, float]:
         return tuple(body.position)
     v = _get_position(body._body)
     return v.x, v.y
+
+
+def speed(body: pymunk.Body) -> float:
+    """`body.velocity.length`, computed as pymunk's `Vec2d.length` is."""
+    if _raw_step is None:               # pragma: no cover
+        return body.velocity.length
+    v = _get_velocity(body._body)
+    return math.sqrt(v.x**2 + v.y**2)
+
+
+def spin(body: pymunk.Body) -> float:
+    """`body.angular_velocity`."""
+    return body.angular_velocity if _raw_step is None else _get_spin(body._body)
 
 
 def set_velocity(body: pymunk.Body, v: tuple[float, float]) -> None:

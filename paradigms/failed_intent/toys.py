@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 import pymunk
 
-from infantsim.physics import advance, position, set_velocity, stretch
+from infantsim.physics import advance, distance, position, set_velocity, speed, spin, stretch
 
 G = 9.81
 FPS, SUBSTEPS = 40, 6
@@ -220,7 +220,7 @@ class Scene:
         if not name:
             return
         body = self.parts[name]
-        if (body.position - self.hand.position).length > 0.03:
+        if distance(position(body), position(self.hand)) > 0.03:
             return
         k = 400.0
         anchor = body.world_to_local(self.hand.position)
@@ -303,34 +303,33 @@ class Scene:
             advance(self.space, DT, SUBSTEPS, self._checks())
         return seen
 
-    def at_rest(self, speed: float = 1e-4) -> bool:
-        """Nothing holds or pulls a part and every part is still (below `speed` m/s, or
+    def at_rest(self, still: float = 1e-4) -> bool:
+        """Nothing holds or pulls a part and every part is still (below `still` m/s, or
         rad/s): left alone, the scene stays as it is."""
         if self.grip is not None or self._join is not None or not self.frames:
             return False                # (a new scene must first settle under gravity)
-        return all(b.velocity.length < speed and abs(b.angular_velocity) < speed
-                   for b in self.parts.values())
+        return all(speed(b) < still and abs(spin(b)) < still for b in self.parts.values())
 
     # ---- the detector -------------------------------------------------------------------
     def target_act(self) -> bool:
         """Whether the target act happened, read from the physics state."""
         p = self.parts
         if self.toy == "dumbbell":
-            return (p["right"].position - p["left"].position).length > 0.10
+            return distance(position(p["right"]), position(p["left"])) > 0.10
         if self.toy == "box":
             return self.record["button_depth"] > 0.015
         if self.toy == "prong":
-            lp = p["loop"].position
-            return lp.y > 0.15 and 0.03 < lp.x < 0.12 and p["loop"].velocity.length < 0.05
+            x, y = position(p["loop"])
+            return y > 0.15 and 0.03 < x < 0.12 and speed(p["loop"]) < 0.05
         if self.toy == "cylinder":
-            return all(0.07 < b.position.x < 0.13 and b.position.y < 0.07
-                       for k, b in p.items() if k.startswith("bead"))
+            return all(0.07 < x < 0.13 and y < 0.07
+                       for x, y in (position(b) for k, b in p.items() if k.startswith("bead")))
         if self.familiar is not None:
-            b, (sx, sy) = p["block"].position, self.goal_site
+            (x, y), (sx, sy) = position(p["block"]), self.goal_site
             wide = 0.04 if self.toy == "platform" else 0.03
-            return abs(b.x - sx) < wide and abs(b.y - sy) < 0.01 and p["block"].velocity.length < 0.05
-        sq = p["square"].position
-        return abs(sq.x - 0.1) < 0.012 and sq.y < 0.02
+            return abs(x - sx) < wide and abs(y - sy) < 0.01 and speed(p["block"]) < 0.05
+        x, y = position(p["square"])
+        return abs(x - 0.1) < 0.012 and y < 0.02
 
     def view(self) -> tuple:
         """What an onlooker sees of the scene: (hand x, y, the moved part's x, y, whether
