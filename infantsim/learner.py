@@ -463,28 +463,28 @@ class Learner:
             pred.pop(s, None)
             if pred:
                 return max(pred, key=pred.__getitem__)
-        if self._bayes and self.uses_state_model:
+        if not self.uses_state_model:
+            return None
+        # the states its forward model can reach, each once, in the order the actions'
+        # predictions first name them (a state met again cannot beat itself)
+        reachable = dict.fromkeys(s2 for a in range(self.n_actions) for s2 in self.forward.predict(s, a))
+        best, best_p = None, 0.0
+        if self._bayes:
             # the reachable state that looks most right for g, as P~(s'|g) weighs it
             # against how often any goal's demonstrations pass it
-            best, best_p = None, 0.0
             seen_any = self.state_model.pooled_count
-            for a in range(self.n_actions):
-                for s2 in self.forward.predict(s, a):
-                    if s2 == s or seen_any(s2) <= 0.0:      # no demonstration passed it
-                        continue
-                    p = self.state_prob(g, s2)
-                    if p > best_p:
-                        best, best_p = s2, p
+            for s2 in reachable:
+                if s2 == s or seen_any(s2) <= 0.0:          # no demonstration passed it
+                    continue
+                p = self.state_prob(g, s2)
+                if p > best_p:
+                    best, best_p = s2, p
             return best
-        if self.uses_state_model:
-            best, best_n = None, 0.0
-            for a in range(self.n_actions):
-                for s2 in self.forward.predict(s, a):
-                    n = self.state_model.count(g, s2)
-                    if s2 != s and n > best_n:
-                        best, best_n = s2, n
-            return best
-        return None
+        for s2 in reachable:
+            n = self.state_model.count(g, s2)
+            if s2 != s and n > best_p:
+                best, best_p = s2, n
+        return best
 
     def act(self, s: int, g: int, rng: np.random.Generator) -> int:
         """Choose an action at s when imitating towards goal g (Eq. 5, MAP or sampled)."""

@@ -98,18 +98,28 @@ def reference(bins: int, motor_noise: float, steps: int) -> TabularForwardModel:
     return ref
 
 
-def evaluate(model: TabularForwardModel, ref: TabularForwardModel, held_out: np.ndarray):
-    """(mean TV distance to the reference, share of next states predicted correctly)."""
+def evaluate(model: TabularForwardModel, ref: TabularForwardModel, held_out: np.ndarray,
+             truth: dict | None = None):
+    """(mean TV distance to the reference, share of next states predicted correctly).
+    `truth`: the reference's predictions, kept by a caller that evaluates the same
+    reference again (the reference never learns)."""
     tv, hits, cache = [], 0, {}
+    truth = {} if truth is None else truth
     for s, a, s2 in held_out.tolist():
         key = (s, a)
         if key not in cache:
-            true = ref.predict(s, a)
-            learned = {o: model.prob(s, a, o) for o in set(true) | set(model.predict(s, a))}
+            true = truth.get(key)
+            if true is None:
+                true = truth[key] = ref.predict(s, a)
+            pred = model.predict(s, a)
+            # P(o|s,a) is `pred` where the model has seen o, else its pseudocount's share,
+            # one number for every unseen o: read once
+            unseen = next((o for o in true if o not in pred), None)
+            u = model.prob(s, a, unseen) if unseen is not None else 0.0
+            learned = {o: pred[o] if o in pred else u for o in set(true) | set(pred)}
             # mass on states neither saw: the pseudocount spread, all of it "wrong"
             rest = 1.0 - sum(learned.values())
             d = 0.5 * (sum(abs(learned.get(o, 0.0) - true.get(o, 0.0)) for o in learned) + rest)
-            pred = model.predict(s, a)
             cache[key] = (d, max(pred, key=pred.__getitem__) if pred else -1)
         d, guess = cache[key]
         tv.append(d)
@@ -192,7 +202,7 @@ def run_subject(subject: Subject) -> SubjectResult:
     agent, learner = _new(p, subject, rng, env)
     ref = reference(p["bins"], p["motor_noise"], p["reference_steps"])
     held = _rollout(env, p["held_out"], rng)
-    trials, done = [], 0
+    trials, done, truth = [], 0, {}
     env.reset(seed=int(rng.integers(2**63)))
     s = env.body_state()
     while done < p["babbling_steps"]:
@@ -207,7 +217,7 @@ def run_subject(subject: Subject) -> SubjectResult:
             s = s2
         done += n
         # the Bayesian Learner's model against the truth; another learner by what it predicts
-        err, acc = (evaluate(learner.forward, ref, held) if learner is not None
+        err, acc = (evaluate(learner.forward, ref, held, truth) if learner is not None
                     else (float("nan"), predictions(agent, held, p["bins"] ** 2)))
         trials.append({"phase": "curve", "babbling_steps": done, "forward_model_error": err,
                        "prediction_accuracy": acc})
