@@ -18,12 +18,12 @@ from infantsim.paradigms.maze_world.replicate import SIZES, loglog_slope, scalin
 from targets import best_of, print_targets
 
 
-def decision_and_intent(seed: int = 0, first_pass: bool = False):
+def decision_and_intent(seed: int = 0, first_pass: bool = False, repeats: int = 5):
     """Seconds per decision (Eq. 5) and per intent update (Eq. 8, per-step and
-    accumulated) of a trained learner, the best of 5 passes. The learner keeps what
-    depends only on its models between learning events (`Learner._memo`), so the later
-    passes read it; `first_pass=True` times each pass on a copy without it, as the first
-    pass after learning is."""
+    accumulated) of a trained learner, the best of `repeats` passes. The learner keeps what
+    depends only on its models between learning events, so the later passes read it;
+    `first_pass=True` times each pass on a copy that has forgotten it
+    (`Learner.model_changed`; its histograms keep their own caches, as at the base)."""
     p = PARADIGM.parameters({}, "standard")
     rng = np.random.default_rng(seed)
     learner, env, instructor, _ = train(p, Stage.INFERRING_INTENT, rng)
@@ -38,8 +38,8 @@ def decision_and_intent(seed: int = 0, first_pass: bool = False):
         (states, actions), _ = instructor_run(env, instructor, g, rng)
         watched += list(zip(states[:-1], actions, states[1:]))
     act_rng = np.random.default_rng(1)
-    learner._memo = {}
-    fresh = [copy.deepcopy(learner) for _ in range(10)] if first_pass else []
+    learner.model_changed()
+    fresh = [copy.deepcopy(learner) for _ in range(2 * repeats)] if first_pass else []
 
     def decide():
         lrn = fresh.pop() if first_pass else learner
@@ -54,7 +54,7 @@ def decision_and_intent(seed: int = 0, first_pass: bool = False):
             lrn.intent(s, a, s2)
             tracker.update(s, a, s2)
 
-    return best_of(decide) / len(visits), best_of(infer) / len(watched)
+    return best_of(decide, repeats) / len(visits), best_of(infer, repeats) / len(watched)
 
 
 def env_steps_per_second(steps: int = 50_000) -> float:

@@ -43,16 +43,15 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parent.parent
 
 DECISION = """
-import sys, json
+import inspect, json, sys
 sys.path.insert(0, "benchmarks")
 import bench_maze
 decision, intent = bench_maze.decision_and_intent(0)
 out = {"decision_us": decision * 1e6, "intent_us": intent * 1e6}
-try:                                    # this tree: the first pass after learning too
+if "first_pass" in inspect.signature(bench_maze.decision_and_intent).parameters:
+    # this tree keeps numbers between passes: also each pass with them forgotten
     decision, intent = bench_maze.decision_and_intent(0, first_pass=True)
     out.update(decision_first_pass_us=decision * 1e6, intent_first_pass_us=intent * 1e6)
-except TypeError:                       # the base keeps nothing between passes
-    pass
 print(json.dumps(out))
 """
 DEFAULT_N = """
@@ -89,10 +88,12 @@ try:
     single_threaded()
 except ImportError:
     pass                                # the environment's thread limits hold
-out = {}
+out, settings = {}, %r
 for name in registry.paradigms():
     p = registry.get(name)
-    subjects = plan(p, p.default_n, 0, None, None, {})
+    if settings and name not in settings:
+        continue
+    subjects = plan(p, p.default_n, 0, None, None, settings.get(name, {}))
     picked = subjects[::max(1, len(subjects) // %d)]
     run_one(picked[0])
     t = time.perf_counter()
@@ -102,6 +103,12 @@ for name in registry.paradigms():
 print(json.dumps(out))
 """
 SAMPLE = 24
+# this tree's paradigms whose default protocol does more than the base's, under the settings
+# each keeps as a named alternative for the base's kind of subject: the maturation account
+# with the maze's fixed amounts of the paper, and with failed intent's familiarisation
+# before the test (no months of own play)
+EARLIER = {"maze_world": {"protocol": "paper", "development": "maturation"},
+           "failed_intent": {"protocol": "familiarisation", "development": "maturation"}}
 ONE_CORE = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 GAZE = """
 import time, pettingzoo
@@ -180,8 +187,11 @@ def measure(py: Path, tree: Path, out: Path, battery: bool, sizes: dict | None =
                                                      + res["intent_first_pass_us"])
     _, text = timed([str(py), "-c", GAZE], tree)
     res["gaze_api_1000_seconds"] = float(text.strip().splitlines()[-1])
-    _, text = timed([str(py), "-c", PER_SUBJECT % SAMPLE], tree, ONE_CORE)
+    _, text = timed([str(py), "-c", PER_SUBJECT % ({}, SAMPLE)], tree, ONE_CORE)
     res["per_subject"] = json.loads(text.strip().splitlines()[-1])
+    if tree == ROOT:
+        _, text = timed([str(py), "-c", PER_SUBJECT % (EARLIER, SAMPLE)], tree, ONE_CORE)
+        res["per_subject_earlier_protocol"] = json.loads(text.strip().splitlines()[-1])
     return res
 
 
@@ -217,7 +227,7 @@ TARGETS = {"battery_seconds": ("the default battery, 2 workers", "< 60 s", "s", 
 def per_subject() -> list[tuple[str, int, float]]:
     """(paradigm, subjects in its default plan, mean seconds per subject) on one core, in
     this tree: the PER_SUBJECT measurement both trees run."""
-    _, text = timed([sys.executable, "-c", PER_SUBJECT % SAMPLE], ROOT, ONE_CORE)
+    _, text = timed([sys.executable, "-c", PER_SUBJECT % ({}, SAMPLE)], ROOT, ONE_CORE)
     return [(name, n, sec) for name, (n, sec) in json.loads(text.strip().splitlines()[-1]).items()]
 
 
@@ -310,7 +320,7 @@ def readme_tables(res: dict) -> list[str]:
                     f"{base[k] / here[k]:.2f}× | {target} | {'yes' if ok(here[k]) else 'no'} |\n")
         if k == "decision_plus_intent_us" and "decision_plus_intent_first_pass_us" in here:
             v = here["decision_plus_intent_first_pass_us"]   # what it keeps between passes unread
-            out += (f"| the same, each pass the first after learning | {base[k]:.3g} {unit} | "
+            out += (f"| the same, the learner's kept numbers forgotten before each pass | {base[k]:.3g} {unit} | "
                     f"{v:.3g} {unit} | {base[k] / v:.2f}× | (reported) | |\n")
         if k == "battery_seconds" and "battery_subjects" in here and "battery_subjects" in base:
             out += (f"| its subjects | {base['battery_subjects']:,} | {here['battery_subjects']:,}"
@@ -343,11 +353,17 @@ def _per_subject_table(res: dict) -> str:
         return ""
     out = (f"| paradigm | {res['base']}: ms per subject (subjects) | this tree: ms per subject "
            "(subjects) | ratio | target | met |\n| --- | --- | --- | --- | --- | --- |\n")
+    earlier = res["results"].get("per_subject_earlier_protocol", {})
     for name, (n, sec) in here.items():
         if name in base:
             bn, bsec = base[name]
             out += (f"| {name} | {bsec * 1e3:.0f} ({bn:,}) | {sec * 1e3:.0f} ({n:,}) | "
                     f"{bsec / sec:.2f}× | ≥ 2× | {'yes' if bsec / sec >= 2 else 'no'} |\n")
+            if name in earlier:             # the base's kind of subject, beside
+                en, esec = earlier[name]
+                sets = ", ".join(f"{k}={v}" for k, v in EARLIER[name].items())
+                out += (f"| {name}, `{sets}` | {bsec * 1e3:.0f} "
+                        f"({bn:,}) | {esec * 1e3:.0f} ({en:,}) | {bsec / esec:.2f}× | (reported) | |\n")
         else:
             out += f"| {name} | (none) | {sec * 1e3:.0f} ({n:,}) | | | |\n"
     return out

@@ -308,18 +308,14 @@ class SparseHistogram:
             cache["null", null] = q
         return q
 
-    def _null_terms(self, null: str) -> tuple[list[float], list[float], list[float]]:
-        """K alpha q_o, lgamma(K alpha q_o) and log q_o of the null, computed once per
-        learning event for all the conditions `informative` compares (log of a zero q is
-        never read: an outcome with no pseudocount has no effective observations)."""
+    def _null_terms(self, null: str) -> dict[int, tuple[float, float, float]]:
+        """Per outcome o, (K alpha q_o, lgamma(K alpha q_o), log q_o) of the null: filled
+        as `informative` first reads o, and kept until the next learning event, for all
+        the conditions it compares."""
         cache = self._cached()
         terms = cache.get(("null terms", null))
         if terms is None:
-            ka = self.alpha * self.n_outcomes
-            aq = [ka * x for x in self.null_probs(null)]
-            terms = cache["null terms", null] = (
-                aq, [lgamma(a) if a > 0.0 else math.inf for a in aq],
-                [math.log(x) if x > 0.0 else -math.inf for x in self.null_probs(null)])
+            terms = cache["null terms", null] = {}
         return terms
 
     def informative(self, condition: int, log_odds: float = 0.0, null: str = "pooled") -> float:
@@ -346,14 +342,18 @@ class SparseHistogram:
         elif self.alpha <= 0.0:
             w = 1.0
         else:
-            aq, lg_aq, log_q = self._null_terms(null)
+            q, terms = self.null_probs(null), self._null_terms(null)
             ka = self.alpha * self.n_outcomes
             er = self._eff[condition]
             l1 = lgamma(ka) - lgamma(ka + sum(er.values()))
             l0 = 0.0
             for o, x in er.items():
-                l1 += lgamma(aq[o] + x) - lg_aq[o]
-                l0 += x * log_q[o]
+                t = terms.get(o)
+                if t is None:           # alpha > 0 here, so q_o > 0
+                    a = ka * q[o]
+                    t = terms[o] = (a, lgamma(a), math.log(q[o]))
+                l1 += lgamma(t[0] + x) - t[1]
+                l0 += x * t[2]
             w = _expit(log_odds + l1 - l0)
         cache[key] = w
         return w

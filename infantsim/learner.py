@@ -195,7 +195,8 @@ class Learner:
         self._uses: tuple[bool, bool, bool] | None = None     # cache, reset on learning
         self._goal_logs = None                # (terms used, version, log P(g)), cached
         # what depends only on the learned models (a state's desired successor, Eq. 5's
-        # MAP actions, a step's Eq. 8 terms), computed once between learning events
+        # MAP actions, a step's Eq. 8 terms), computed once between learning events: every
+        # change to a model goes through learn_forward, watch, observe_goal or model_changed
         self._memo: dict = {}
 
     # ---- evidence, and which terms are used -----------------------------------------
@@ -252,6 +253,11 @@ class Learner:
         """The expected number of leading terms in use, the sum of `uses` (maturation and
         the whole-term gates: the stage itself)."""
         return float(sum(self.uses().values())) if self._measured else float(self.stage)
+
+    def model_changed(self) -> None:
+        """Say that one of its models was changed directly (a paradigm's own forward
+        model, updated in place): what it kept of the models is forgotten."""
+        self._learned()
 
     def _learned(self) -> None:
         self._uses = None
@@ -443,9 +449,9 @@ class Learner:
           demonstrations were), or None when there is nowhere to go back to.
         """
         key = ("next", s, g)
-        best = self._memo.get(key, key)
-        if best is key:                      # the first two depend only on the models
-            best = self._memo[key] = self._next_by_models(s, g)
+        if key not in self._memo:            # the first two depend only on the models
+            self._memo[key] = self._next_by_models(s, g)
+        best = self._memo[key]
         if best is not None:
             return best
         if len(self._trail) >= 2:
@@ -468,7 +474,7 @@ class Learner:
         # the states its forward model can reach, each once, in the order the actions'
         # predictions first name them (a state met again cannot beat itself)
         reachable = dict.fromkeys(s2 for a in range(self.n_actions) for s2 in self.forward.predict(s, a))
-        best, best_p = None, 0.0
+        best, score = None, 0.0
         if self._bayes:
             # the reachable state that looks most right for g, as P~(s'|g) weighs it
             # against how often any goal's demonstrations pass it
@@ -477,13 +483,13 @@ class Learner:
                 if s2 == s or seen_any(s2) <= 0.0:          # no demonstration passed it
                     continue
                 p = self.state_prob(g, s2)
-                if p > best_p:
-                    best, best_p = s2, p
+                if p > score:
+                    best, score = s2, p
             return best
-        for s2 in reachable:
+        for s2 in reachable:                # the one its demonstrations for g passed most
             n = self.state_model.count(g, s2)
-            if s2 != s and n > best_p:
-                best, best_p = s2, n
+            if s2 != s and n > score:
+                best, score = s2, n
         return best
 
     def act(self, s: int, g: int, rng: np.random.Generator) -> int:
@@ -548,6 +554,8 @@ class Learner:
         return list(logs) if plus is None else [x + y for x, y in zip(logs, plus)]
 
     def _loglik_terms(self, s: int, a: int, s_next: int, state_term: bool) -> list[float]:
+        """log P(s'|s,a) P(a|s,g) P(s|g) for each goal g, Eq. 8 without P(g), with the
+        terms in use (kept by `_loglik_seen` until the learner learns)."""
         uses_prior, uses_state, _ = self._terms_used()
         state_term = state_term and uses_state
         lf, base = _log(self.forward.prob(s, a, s_next)), s * self.n_goals
@@ -568,7 +576,7 @@ class Learner:
         return logs
 
     def _loglik_graded(self, s, a, lf, base, state_term):
-        """`_loglik_seen` under gate "bayes": each term as its mixture with the null."""
+        """`_loglik_terms` under gate "bayes": each term as its mixture with the null."""
         chain = self._weights()
         fp, fs = chain["prior"], chain["state"]
         pri, wp, qa = self.prior.centred, self.prior.informative, self.prior.null_probs()[a]

@@ -6,9 +6,9 @@ our few-body scenes. Our scenes register no collision handlers or post-step call
 so after one full `step` has flushed that bookkeeping, calling Chipmunk's `cpSpaceStep`
 directly does exactly the same computation: the same bytes, about 3 times faster. The
 same holds for reading a point: `position` and `world_point` return the floats that
-`Body.position` and `Body.local_to_world` would, without building a Vec2d, `speed` and
-`spin` what `Body.velocity.length` and `Body.angular_velocity` would; `set_velocity`
-sets what `Body.velocity = v` would.
+`Body.position` and `Body.local_to_world` would, without building a Vec2d. `speed` and
+`spin` return what `Body.velocity.length` and `Body.angular_velocity` would, and
+`set_velocity` sets what `Body.velocity = v` would.
 """
 
 from __future__ import annotations

@@ -127,3 +127,46 @@ def test_normalising_logs_gives_numpys_bits_for_any_number_of_goals():
             np.exp(p, out=p)
             want = p / np.add.reduce(p)
             assert _normalise_logs(logs).tobytes() == want.tobytes(), (n, logs)
+
+
+@pytest.mark.parametrize("gate,stage", [("bayes", None), ("evidence", None), ("none", None),
+                                        ("bayes", Stage.OBJECT_IMITATION)])
+def test_what_the_learner_keeps_is_forgotten_when_it_learns(gate, stage):
+    """Interleaved with learning of every kind, the kept decisions and intents are those of
+    a learner built afresh from the same experience (which has kept nothing)."""
+    rng = np.random.default_rng(7)
+    fwd = lambda: TabularForwardModel(S, A, alpha=0.3)   # noqa: E731
+    kept = Learner(S, A, G, fwd(), stage, gate=gate, alpha_state=0.1)
+    steps = []                                   # the experience, to replay into a fresh one
+    for k in range(40):
+        kind = k % 4
+        if kind == 0:
+            x = (rng.integers(0, S, 5), rng.integers(0, A, 5), rng.integers(0, S, 5))
+        elif kind == 1:
+            x = (rng.integers(0, S, 6), rng.integers(0, A, 5), int(rng.integers(G)))
+        elif kind == 2:
+            x = (int(rng.integers(G)),)
+        else:                                    # a model changed in place, then said so
+            x = (rng.integers(0, S, 30), rng.integers(0, A, 30), rng.integers(0, S, 30))
+        steps.append((kind, x))
+        fresh = Learner(S, A, G, fwd(), stage, gate=gate, alpha_state=0.1)
+        for lrn, todo in ((kept, [(kind, x)]), (fresh, steps)):
+            for kd, y in todo:
+                if kd == 0:
+                    lrn.learn_forward(*y)
+                elif kd == 1:
+                    lrn.watch(*y)
+                elif kd == 2:
+                    lrn.observe_goal(*y)
+                else:
+                    lrn.forward.update(*y)
+                    lrn.model_changed()
+        kept.begin_episode()                     # the same trail (an episode's) in both
+        for s, g in itertools.product(range(S), range(G)):
+            assert kept.desired_next_state(s, g) == fresh.desired_next_state(s, g)
+            a = int(rng.integers(A))
+            s2 = int(rng.integers(S))
+            assert kept.intent(s, a, s2).tolist() == fresh.intent(s, a, s2).tolist()
+            seed = int(rng.integers(2**31))
+            assert (kept.act(s, g, np.random.default_rng(seed))
+                    == fresh.act(s, g, np.random.default_rng(seed)))

@@ -106,3 +106,28 @@ def test_the_schedule_s_hours_are_its_rates_summed_step_by_step():
             want = 0.0 if age <= development.PRENATAL_START else float((rate * np.diff(a)).sum())
             development.hours.cache_clear()
             assert development.hours(kind, age) == want, (kind, age)
+
+
+def test_body_babbling_s_evaluation_is_its_sum_over_every_outcome():
+    """`evaluate`'s shortcuts (the reference's predictions kept, one number for every
+    outcome the learned model has not seen) give the sums over `prob` of each outcome."""
+    from infantsim.models import TabularForwardModel
+    from infantsim.paradigms.body_babbling import protocol as bb
+    rng = np.random.default_rng(4)
+    n, k = 30, 4
+    ref, model = TabularForwardModel(n, k, alpha=0.0), TabularForwardModel(n, k, alpha=0.01)
+    ref.update(rng.integers(n, size=3000), rng.integers(k, size=3000), rng.integers(n, size=3000))
+    held = np.stack([rng.integers(n, size=400), rng.integers(k, size=400),
+                     rng.integers(n, size=400)], axis=1)
+    truth = {}
+    for seen in (0, 50, 2000):                    # some conditions never seen, then most
+        model.update(rng.integers(n, size=seen), rng.integers(k, size=seen), rng.integers(n, size=seen))
+        tv, hits = [], 0
+        for s, a, s2 in held.tolist():
+            true, pred = ref.predict(s, a), model.predict(s, a)
+            learned = {o: model.prob(s, a, o) for o in set(true) | set(pred)}
+            rest = 1.0 - sum(learned.values())
+            tv.append(0.5 * (sum(abs(learned.get(o, 0.0) - true.get(o, 0.0)) for o in learned) + rest))
+            hits += (max(pred, key=pred.__getitem__) if pred else -1) == s2
+        want = (float(np.mean(tv)), hits / len(held))
+        assert bb.evaluate(model, ref, held, truth) == want == bb.evaluate(model, ref, held)

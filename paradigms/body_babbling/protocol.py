@@ -101,8 +101,8 @@ def reference(bins: int, motor_noise: float, steps: int) -> TabularForwardModel:
 def evaluate(model: TabularForwardModel, ref: TabularForwardModel, held_out: np.ndarray,
              truth: dict | None = None):
     """(mean TV distance to the reference, share of next states predicted correctly).
-    `truth`: the reference's predictions, kept by a caller that evaluates the same
-    reference again (the reference never learns)."""
+    `truth`: the reference's predictions, kept by a caller that evaluates against the same
+    reference again (the reference never learns; a dict for one reference only)."""
     tv, hits, cache = [], 0, {}
     truth = {} if truth is None else truth
     for s, a, s2 in held_out.tolist():

@@ -220,8 +220,10 @@ class HandEffects:
         ok = (np.abs(h2 - h) <= 1) & (np.abs(p2 - p) <= 1) & (q2 == q)
         return np.where(ok, ((h2 - h + 1) * 3 + (p2 - p + 1)) * N_CONTACTS + c2, -1)
 
-    def apply(self, s: int, e: int) -> int | None:
-        h, p, q = s // self.HAND, s // self.PART % (len(PART_BINS) + 1), s % N_QUADRANTS
+    @classmethod
+    def apply(cls, s: int, e: int) -> int | None:
+        """The state effect e takes s to (fixed geometry), or None if it leaves the world."""
+        h, p, q = s // cls.HAND, s // cls.PART % (len(PART_BINS) + 1), s % N_QUADRANTS
         dh, dp, c = e // (3 * N_CONTACTS) - 1, e // N_CONTACTS % 3 - 1, e % N_CONTACTS
         h, p = h + dh, p + dp
         if not (0 <= h <= len(HAND_BINS) and 0 <= p <= len(PART_BINS)):
@@ -298,18 +300,18 @@ class HandEffects:
         every command and contact times the states where each effect leads, which do not
         depend on the contact), so the products sum in BLAS's order, not einsum's: the
         same numbers to about 1e-15."""
-        order, where = _planning_order()
+        state_at, where = _planning_order()
         n_cells = N_STATES // (N_CONTACTS * N_QUADRANTS)
         k = self.kernel().reshape(N_ACTIONS, N_CONTACTS, N_QUADRANTS, self.n_effects)
         k = k.transpose(2, 0, 1, 3).reshape(N_QUADRANTS, N_ACTIONS * N_CONTACTS, self.n_effects)
-        g = goal[order].astype(float)
+        g = goal[state_at].astype(float)
         v = np.append(g, 0.0)                              # (leaving the world: never)
         q = np.zeros((N_QUADRANTS, N_ACTIONS, N_CONTACTS * n_cells))
         for _ in range(horizon):
             q = np.matmul(k, v[where]).reshape(N_QUADRANTS, N_ACTIONS, N_CONTACTS * n_cells)
             np.maximum(g, q.max(axis=1).ravel(), out=v[:-1])
         out = np.empty((N_STATES, N_ACTIONS))
-        out[order] = q.transpose(0, 2, 1).reshape(N_STATES, N_ACTIONS)
+        out[state_at] = q.transpose(0, 2, 1).reshape(N_STATES, N_ACTIONS)
         return out
 
     def kernel(self) -> np.ndarray:
@@ -326,21 +328,20 @@ class HandEffects:
 @functools.cache
 def _planning_order() -> tuple[np.ndarray, np.ndarray]:
     """The planner's order of the states, by quadrant, then contact, then hand and part
-    bins (`order`: the state at each place), and for each quadrant, effect and (hand,
-    part) cell, the place the effect leads to (`where`, quadrants x effects x cells; the
-    last place, N_STATES, is outside the world). An effect's destination does not depend
-    on the contact before it, so one column serves the cell's three contacts."""
+    bins (`state_at`: the state at each place), and for each quadrant, effect and (hand,
+    part) cell, the place the effect leads to (quadrants x effects x cells; the last
+    place, N_STATES, is outside the world). An effect's destination does not depend on
+    the contact before it, so the cell's contact-0 state stands for its three contacts."""
     n_cells = N_STATES // (N_CONTACTS * N_QUADRANTS)
-    order = np.array([(cell * N_CONTACTS + c) * N_QUADRANTS + q for q in range(N_QUADRANTS)
-                      for c in range(N_CONTACTS) for cell in range(n_cells)])
-    place = np.empty(N_STATES + 1, dtype=np.int64)
-    place[order], place[N_STATES] = np.arange(N_STATES), N_STATES
-    h = HandEffects()
-    succ = np.array([[N_STATES if (s2 := h.apply(s, e)) is None else s2
-                      for e in range(h.n_effects)] for s in range(N_STATES)])
-    first = np.array([[cell * N_CONTACTS * N_QUADRANTS + q for cell in range(n_cells)]
-                      for q in range(N_QUADRANTS)])                      # contact 0
-    return order, place[succ[first]].transpose(0, 2, 1).copy()
+    state_at = np.array([(cell * N_CONTACTS + c) * N_QUADRANTS + q for q in range(N_QUADRANTS)
+                         for c in range(N_CONTACTS) for cell in range(n_cells)])
+    place_of = np.empty(N_STATES + 1, dtype=np.int64)
+    place_of[state_at], place_of[N_STATES] = np.arange(N_STATES), N_STATES
+    succ = np.array([[N_STATES if (s2 := HandEffects.apply(s, e)) is None else s2
+                      for e in range(HandEffects.n_effects)] for s in range(N_STATES)])
+    contact0 = np.array([[cell * N_CONTACTS * N_QUADRANTS + q for cell in range(n_cells)]
+                         for q in range(N_QUADRANTS)])
+    return state_at, place_of[succ[contact0]].transpose(0, 2, 1).copy()
 
 
 def act(toy, frames, grip: float):

@@ -21,7 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 import pymunk
 
-from infantsim.physics import advance, distance, position, set_velocity, speed, spin, stretch
+from infantsim.physics import advance, distance, position, set_velocity, stretch
+from infantsim.physics import speed as body_speed, spin as body_spin
 
 G = 9.81
 FPS, SUBSTEPS = 40, 6
@@ -303,12 +304,12 @@ class Scene:
             advance(self.space, DT, SUBSTEPS, self._checks())
         return seen
 
-    def at_rest(self, still: float = 1e-4) -> bool:
-        """Nothing holds or pulls a part and every part is still (below `still` m/s, or
+    def at_rest(self, speed: float = 1e-4) -> bool:
+        """Nothing holds or pulls a part and every part is still (below `speed` m/s, or
         rad/s): left alone, the scene stays as it is."""
         if self.grip is not None or self._join is not None or not self.frames:
             return False                # (a new scene must first settle under gravity)
-        return all(speed(b) < still and abs(spin(b)) < still for b in self.parts.values())
+        return all(body_speed(b) < speed and abs(body_spin(b)) < speed for b in self.parts.values())
 
     # ---- the detector -------------------------------------------------------------------
     def target_act(self) -> bool:
@@ -320,14 +321,14 @@ class Scene:
             return self.record["button_depth"] > 0.015
         if self.toy == "prong":
             x, y = position(p["loop"])
-            return y > 0.15 and 0.03 < x < 0.12 and speed(p["loop"]) < 0.05
+            return y > 0.15 and 0.03 < x < 0.12 and body_speed(p["loop"]) < 0.05
         if self.toy == "cylinder":
             return all(0.07 < x < 0.13 and y < 0.07
                        for x, y in (position(b) for k, b in p.items() if k.startswith("bead")))
         if self.familiar is not None:
             (x, y), (sx, sy) = position(p["block"]), self.goal_site
             wide = 0.04 if self.toy == "platform" else 0.03
-            return abs(x - sx) < wide and abs(y - sy) < 0.01 and speed(p["block"]) < 0.05
+            return abs(x - sx) < wide and abs(y - sy) < 0.01 and body_speed(p["block"]) < 0.05
         x, y = position(p["square"])
         return abs(x - 0.1) < 0.012 and y < 0.02
 

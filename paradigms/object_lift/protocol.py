@@ -154,6 +154,7 @@ class LiftBayesian(agents.BayesianLearner):
     def watch(self, observations, actions, goal):
         self.learner.watch(observations, actions, goal)
         self.learner.forward.human.update(observations[:1], actions, observations[1:])
+        self.learner.model_changed()
 
     def begin_trial(self, goal):
         self.goal = goal
@@ -163,6 +164,7 @@ class LiftBayesian(agents.BayesianLearner):
 
     def felt(self, observations, actions):
         self.learner.forward.robot.update(observations[:1], actions, observations[1:])
+        self.learner.model_changed()
 
 
 def _agent(who, n_known: int = 0):
