@@ -649,10 +649,49 @@ def write_gif(path: Path, frames, duration_ms: int = 120, caption: str = "",
             out.append(Image.fromarray(np.concatenate(parts, axis=0)))
         images = out
     buf = io.BytesIO()
-    images[0].save(buf, format="GIF", save_all=True, append_images=images[1:],
-                   duration=duration_ms, loop=0)
+    paletted = _on_one_palette(images)
+    paletted[0].save(buf, format="GIF", save_all=True, append_images=paletted[1:],
+                     duration=duration_ms, loop=0)
     atomic_write(Path(path), buf.getvalue())
     return images
+
+
+def _on_one_palette(images: list, colours: int = 256) -> list:
+    """RGB frames as paletted ("P") images that share one palette: every colour the
+    frames use when there are at most `colours` (lossless), otherwise Pillow's median cut
+    of up to 8 frames spread over the clip, each colour used mapped to its nearest entry.
+    Left RGB, Pillow's GIF writer quantizes each frame on its own (about 20 ms a frame of
+    480 x 470 px, most of a long demo's time)."""
+    from PIL import Image
+    seen = np.zeros(1 << 24, dtype=bool)
+    for im in images:                       # (each frame's codes made again below: a
+        seen[_colour_codes(im)] = True      # long clip's would not fit in memory at once)
+    used = np.flatnonzero(seen)
+    rgb = np.stack([used & 255, (used >> 8) & 255, used >> 16], axis=1)
+    if len(used) <= colours:
+        palette, index = rgb, np.arange(len(used))
+    else:
+        step = max(1, len(images) // 8)
+        sample = np.concatenate([np.asarray(im.convert("RGB")) for im in images[::step]])
+        cut = Image.fromarray(sample).quantize(colours, method=Image.Quantize.MEDIANCUT,
+                                               dither=Image.Dither.NONE)
+        palette = np.array(cut.getpalette()[:3 * colours], dtype=np.int64).reshape(-1, 3)
+        index = np.concatenate([((part[:, None, :] - palette[None]) ** 2).sum(-1).argmin(1)
+                                for part in np.array_split(rgb, -(-len(rgb) // 4096))])
+    lut = np.zeros(1 << 24, dtype=np.uint8)
+    lut[used] = index
+    flat = palette.astype(np.uint8).ravel().tolist()
+    out = []
+    for im in images:
+        p = Image.frombytes("P", im.size, lut[_colour_codes(im)].tobytes())
+        p.putpalette(flat)
+        out.append(p)
+    return out
+
+
+def _colour_codes(im) -> np.ndarray:
+    """Each pixel's colour as one integer, R | G << 8 | B << 16."""
+    return np.asarray(im.convert("RGBX")).view("<u4")[..., 0] & 0xFFFFFF
 
 
 @dataclass(frozen=True)

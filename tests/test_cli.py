@@ -155,6 +155,28 @@ def test_demo_gif(cli, tmp_path, name):
     assert im.n_frames > 5
 
 
+def _decoded(path):
+    from PIL import Image, ImageSequence
+    return [np.asarray(f.convert("RGB")).astype(int) for f in ImageSequence.Iterator(Image.open(path))]
+
+
+def test_a_gif_of_few_colours_is_lossless_and_of_many_is_close(tmp_path):
+    """Every frame goes on one palette: exact when the clip uses at most 256 colours,
+    otherwise the nearest of a median cut (here within a few levels of 255)."""
+    from infantsim.records import write_gif
+    rng = np.random.default_rng(3)
+    few = rng.integers(0, 255, size=(200, 3), dtype=np.uint8)
+    frames = [few[rng.integers(0, 200, size=(10, 480))] for _ in range(6)]   # 480 px: not scaled
+    write_gif(tmp_path / "few.gif", frames)
+    assert all(np.array_equal(a, b) for a, b in zip(_decoded(tmp_path / "few.gif"), frames))
+    smooth = [np.clip(np.add.outer(np.arange(10), np.arange(480) // 2)[..., None] * [1, 2, 3] + k, 0, 255
+                      ).astype(np.uint8) for k in range(0, 60, 10)]
+    write_gif(tmp_path / "many.gif", smooth)
+    assert len(np.unique(np.concatenate(smooth).reshape(-1, 3), axis=0)) > 256
+    errors = [np.abs(a - b).mean() for a, b in zip(_decoded(tmp_path / "many.gif"), smooth)]
+    assert len(errors) == len(smooth) and max(errors) < 4.0
+
+
 def test_stimuli_export(cli, tmp_path):
     status, _, err = cli("stimuli", "export", tmp_path / "faces", "--set", "n=4", "--set", "gesture=mouth_opening")
     assert status == 0, err

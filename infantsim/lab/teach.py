@@ -192,7 +192,8 @@ def _png(rgb) -> str:
     frame = Image.fromarray(rgb)
     frame.thumbnail((640, 640))
     buf = io.BytesIO()
-    frame.save(buf, "PNG", optimize=True)
+    frame.save(buf, "PNG")      # zlib's default level: as small as level 9 for these noisy
+                                # frames (within 1%), 8 times faster
     return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode()
 
 
