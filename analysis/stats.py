@@ -309,21 +309,21 @@ CORRECTION_NAMES = {"holm": "Holm", "bonferroni": "Bonferroni", "fdr_bh": "Benja
 
 
 def adjust(ps, method: str = "holm") -> list[float]:
-    """The adjusted p values of one family (a NaN p, a test not run, stays NaN)."""
+    """The adjusted p values of one family (a NaN p, a test not run, stays NaN). Holm's is
+    statsmodels' `multipletests` arithmetic done here: its Holm branch calls gc.collect()."""
     if method not in CORRECTIONS:
         raise ValueError(f"unknown correction {method!r}; choose one of {', '.join(CORRECTIONS)}")
-    ps = [float(p) for p in ps]
-    idx = [i for i, p in enumerate(ps) if math.isfinite(p)]
-    out = [math.nan] * len(ps)
-    if not idx:
-        return out
-    p = np.array([ps[i] for i in idx])
-    if method != "none":
+    ps = np.array([float(p) for p in ps], dtype=float)
+    ok = np.isfinite(ps)
+    p = ps[ok]
+    if method == "holm" and len(p):        # step-down: max over k <= i of (m - k) p_(k), <= 1
+        order = np.argsort(p)
+        p[order] = np.minimum(np.maximum.accumulate(p[order] * np.arange(len(p), 0, -1)), 1.0)
+    elif method != "none" and len(p):
         from statsmodels.stats.multitest import multipletests
         p = multipletests(p, method=method)[1]
-    for i, pa in zip(idx, p):
-        out[i] = float(pa)
-    return out
+    ps[ok], ps[~ok] = p, math.nan
+    return ps.tolist()
 
 
 def correct(tests: list[TestResult], method: str = "holm") -> list[TestResult]:

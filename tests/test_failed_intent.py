@@ -125,10 +125,12 @@ def test_like_me_is_a_graded_body_correspondence():
 # ordering DT >= DI > AM > BL and device < DI holds in the means, but DI is about 1 act
 # (DT about 2), not 1.5 above the controls at p < .001: the published bars below are not
 # met. Strict xfail: they are the bars, not tuned to; a pass is reported as XPASS.
+# Each needs 12 or more lived infants per cell (about 80 s), so they are slow reproductions.
 OWN_MEANS = pytest.mark.xfail(strict=True, reason="issue 26: with its own means the infant "
                               "completes fewer acts (DI ~1, DT ~2 at 18 months); see README")
 
 
+@pytest.mark.slow
 @OWN_MEANS
 def test_experienced_18_month_olds_re_enact_and_not_for_a_device(lived18):
     _above_controls_and_device(lived18)
@@ -140,6 +142,7 @@ def test_no_watched_actions_no_re_enactment():
     assert abs(_g(s, "demonstration_intention").mean() - _g(s, "baseline").mean()) <= 0.5
 
 
+@pytest.mark.slow
 @OWN_MEANS
 def test_di_near_dt_and_device_below_at_every_threshold(lived18):
     # 12 per condition: the SE of DT - DI is about 0.45 acts, so the issue's bar (within 1
@@ -154,6 +157,7 @@ def test_di_near_dt_and_device_below_at_every_threshold(lived18):
         assert stats.ttest_ind(di, dev, equal_var=False).pvalue < 0.001, th
 
 
+@pytest.mark.slow
 @OWN_MEANS
 def test_re_enactment_rises_from_12_to_24_months(lived18):
     s = _experience([12, 24], 12, conditions=["demonstration_intention"])

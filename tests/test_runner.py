@@ -21,6 +21,7 @@ CHEAP = {"object_lift": ["demos=8", "iterations=8", "push_train=2", "push_demos=
 for name, sets in CHEAP.items():
     for item in sets:
         SMALL[name] += ["--set", item]
+SMALL["failed_intent"].append("--no-accounts")   # the accounts' runs: maze and gaze here
 
 
 @pytest.fixture(scope="module")

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from hypothesis import given, strategies as st
 
 from infantsim.analysis.patterns import pattern_check
 from infantsim.analysis.tables import paradigm_tables
@@ -395,3 +396,22 @@ def test_the_method_names_the_design_and_who_took_part():
     assert registry.get("object_lift").design.participant == "robot"
     assert registry.get("body_babbling").design.participant == "arm"
     assert registry.get("maze_world").design.participant == "infant"
+
+
+@given(st.lists(st.one_of(st.floats(0, 1), st.sampled_from([0.0, 0.01, 0.04, 1.0, math.nan])),
+                max_size=12),
+       st.sampled_from(["holm", "bonferroni", "fdr_bh", "none"]))
+def test_adjusted_p_values_are_statsmodels_to_the_bit(ps, method):
+    """Holm's step-down is computed here (statsmodels' Holm branch collects garbage on every
+    call); every correction gives multipletests' numbers exactly, ties and NaN included."""
+    import gc
+    from statsmodels.stats.multitest import multipletests
+    from infantsim.analysis.stats import adjust
+    got = adjust(ps, method)
+    finite = [p for p in ps if math.isfinite(p)]
+    with pytest.MonkeyPatch.context() as mp:        # (its collections, not its numbers)
+        mp.setattr(gc, "collect", lambda *a: 0)
+        want = (multipletests(finite, method=method)[1].tolist() if finite and method != "none"
+                else finite)
+    assert [math.isnan(g) for g in got] == [not math.isfinite(p) for p in ps]
+    assert [g for g in got if not math.isnan(g)] == list(want)
