@@ -659,28 +659,30 @@ def write_gif(path: Path, frames, duration_ms: int = 120, caption: str = "",
 def _on_one_palette(images: list, colours: int = 256) -> list:
     """RGB frames as paletted ("P") images that share one palette: every colour the
     frames use when there are at most `colours` (lossless), otherwise Pillow's median cut
-    of up to 8 frames spread over the clip, each colour used mapped to its nearest entry.
-    Left RGB, Pillow's GIF writer quantizes each frame on its own (about 20 ms a frame of
-    480 x 470 px, most of a long demo's time)."""
+    of up to 8 frames spread over the clip and one pixel of every colour used (so that a
+    colour seen only briefly has its own region of the cut), each colour mapped to its
+    nearest entry. Left RGB, Pillow's GIF writer quantizes each frame on its own (about
+    20 ms a frame of 480 x 470 px, most of a long demo's time)."""
     from PIL import Image
+    from scipy.spatial import cKDTree
     seen = np.zeros(1 << 24, dtype=bool)
     for im in images:                       # (each frame's codes made again below: a
         seen[_colour_codes(im)] = True      # long clip's would not fit in memory at once)
-    used = np.flatnonzero(seen)
-    rgb = np.stack([used & 255, (used >> 8) & 255, used >> 16], axis=1)
+    used = np.flatnonzero(seen).astype(np.int32)
+    rgb = np.stack([used & 255, (used >> 8) & 255, used >> 16], axis=1).astype(np.uint8)
     if len(used) <= colours:
         palette, index = rgb, np.arange(len(used))
     else:
-        step = max(1, len(images) // 8)
-        sample = np.concatenate([np.asarray(im.convert("RGB")) for im in images[::step]])
-        cut = Image.fromarray(sample).quantize(colours, method=Image.Quantize.MEDIANCUT,
-                                               dither=Image.Dither.NONE)
-        palette = np.array(cut.getpalette()[:3 * colours], dtype=np.int64).reshape(-1, 3)
-        index = np.concatenate([((part[:, None, :] - palette[None]) ** 2).sum(-1).argmin(1)
-                                for part in np.array_split(rgb, -(-len(rgb) // 4096))])
+        pixels = [np.asarray(im.convert("RGB")).reshape(-1, 3)
+                  for im in images[::-(-len(images) // 8)]] + [rgb]
+        cut = Image.fromarray(np.concatenate(pixels)[None]).quantize(
+            colours, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
+        palette = np.array(cut.getpalette()[:3 * colours], dtype=np.uint8).reshape(-1, 3)
+        palette = palette[np.unique(np.asarray(cut))]          # the entries the cut made
+        index = cKDTree(palette.astype(float)).query(rgb.astype(float))[1]
     lut = np.zeros(1 << 24, dtype=np.uint8)
     lut[used] = index
-    flat = palette.astype(np.uint8).ravel().tolist()
+    flat = palette.ravel().tolist()
     out = []
     for im in images:
         p = Image.frombytes("P", im.size, lut[_colour_codes(im)].tobytes())

@@ -162,19 +162,32 @@ def _decoded(path):
 
 def test_a_gif_of_few_colours_is_lossless_and_of_many_is_close(tmp_path):
     """Every frame goes on one palette: exact when the clip uses at most 256 colours,
-    otherwise the nearest of a median cut (here within a few levels of 255)."""
+    otherwise the nearest of a median cut that sees every colour used: one colour is drawn
+    alike in every frame, and a colour of a few frames only is not lost."""
     from infantsim.records import write_gif
     rng = np.random.default_rng(3)
     few = rng.integers(0, 255, size=(200, 3), dtype=np.uint8)
-    frames = [few[rng.integers(0, 200, size=(10, 480))] for _ in range(6)]   # 480 px: not scaled
+    still = few[rng.integers(0, 200, size=(5, 480))]         # 480 px wide: not scaled
+    frames = [np.concatenate([still, few[rng.integers(0, 200, size=(5, 480))]]) for _ in range(6)]
     write_gif(tmp_path / "few.gif", frames)
     assert all(np.array_equal(a, b) for a, b in zip(_decoded(tmp_path / "few.gif"), frames))
-    smooth = [np.clip(np.add.outer(np.arange(10), np.arange(480) // 2)[..., None] * [1, 2, 3] + k, 0, 255
-                      ).astype(np.uint8) for k in range(0, 60, 10)]
+    v = [np.add.outer(np.arange(10) * 20, np.arange(480) // 2) + k for k in range(0, 60, 10)]
+    smooth = [np.stack([x // 2 % 256, x * 2 % 256, np.full_like(x, 128)], -1).astype(np.uint8)
+              for x in v]                    # over 256 colours in each frame, most shared
     write_gif(tmp_path / "many.gif", smooth)
     assert len(np.unique(np.concatenate(smooth).reshape(-1, 3), axis=0)) > 256
-    errors = [np.abs(a - b).mean() for a, b in zip(_decoded(tmp_path / "many.gif"), smooth)]
-    assert len(errors) == len(smooth) and max(errors) < 4.0
+    got = _decoded(tmp_path / "many.gif")
+    assert len(got) == len(smooth) and max(np.abs(a - b).mean() for a, b in zip(got, smooth)) < 4.0
+    drawn = {}                       # each input colour, as every frame draws it
+    for a, b in zip(smooth, got):
+        for c, d in zip(a.reshape(-1, 3).tolist(), b.reshape(-1, 3).tolist()):
+            assert drawn.setdefault(tuple(c), d) == d, c
+    greys = [np.repeat(np.arange(200, dtype=np.uint8)[None, :, None], 3, 2).repeat(5, 0)]
+    reds = [np.stack([np.arange(100, 200), np.zeros(100), np.zeros(100)], -1).astype(np.uint8)[None].repeat(5, 0)]
+    brief = [np.pad(x, ((0, 0), (0, 480 - x.shape[1]), (0, 0)), mode="edge")
+             for k in range(16) for x in (greys if k % 2 == 0 else reds)]
+    write_gif(tmp_path / "brief.gif", brief)
+    assert max(np.abs(a - b).max() for a, b in zip(_decoded(tmp_path / "brief.gif"), brief)) < 24
 
 
 def test_stimuli_export(cli, tmp_path):

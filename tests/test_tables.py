@@ -398,7 +398,8 @@ def test_the_method_names_the_design_and_who_took_part():
     assert registry.get("maze_world").design.participant == "infant"
 
 
-@given(st.lists(st.one_of(st.floats(0, 1), st.sampled_from([0.0, 0.01, 0.04, 1.0, math.nan])),
+@given(st.lists(st.one_of(st.floats(0, 1), st.sampled_from([0.0, -0.0, 0.01, 0.04, 1.0, 1.5, math.nan,
+                                                              math.inf, -math.inf])),
                 max_size=12),
        st.sampled_from(["holm", "bonferroni", "fdr_bh", "none"]))
 def test_adjusted_p_values_are_statsmodels_to_the_bit(ps, method):
