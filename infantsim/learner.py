@@ -50,7 +50,7 @@ import math
 import numpy as np
 
 from .errors import InfantsimError
-from .histogram import SparseHistogram, _expit, runs
+from .histogram import SparseHistogram, runs
 from .stages import Stage
 
 
