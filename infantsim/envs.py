@@ -122,6 +122,17 @@ class DyadEnv(ParallelEnv):
 
     def step(self, actions):
         live = self.agents
+        rewards, done, trunc = self.advance(actions)
+        obs = self.observe()
+        return ({a: obs[a] for a in live}, {a: float(rewards.get(a, 0.0)) for a in live},
+                done, dict.fromkeys(live, trunc), {a: {} for a in live})
+
+    def advance(self, actions) -> tuple[dict, dict, bool]:
+        """`step` without building the observations, for a protocol's own loops that read
+        the world directly (their hot path): the same checks, world step and episode
+        bookkeeping (`agents` is afterwards as after `step`). Returns the world's rewards,
+        each live agent's termination, and whether the episode was truncated."""
+        live = self.agents
         if not live:
             raise InfantsimError("step() after the episode has ended; call reset() first")
         actions = {a: actions.get(a) for a in live}
@@ -130,12 +141,10 @@ class DyadEnv(ParallelEnv):
                 self.check_action(a, act)
         self.cycles += 1
         rewards, terms = self.step_world(actions)
-        obs = self.observe()
         trunc = self.cycles >= self.max_cycles
         done = {a: bool(terms.get(a, False)) for a in live}
         self.agents = [a for a in live if not (done[a] or trunc)]
-        return ({a: obs[a] for a in live}, {a: float(rewards.get(a, 0.0)) for a in live},
-                done, dict.fromkeys(live, trunc), {a: {} for a in live})
+        return rewards, done, trunc
 
     # ---- rendering -----------------------------------------------------------------
     def render(self):

@@ -42,6 +42,7 @@ from gymnasium import spaces
 
 from infantsim.envs import AGENTS, DyadEnv, env_functions
 from infantsim.errors import InfantsimError
+from infantsim.physics import advance, angle
 
 LIMITS = ((-1.5, 1.5), (0.0, 2.6))
 LENGTHS = (0.30, 0.25)
@@ -89,7 +90,8 @@ class Arm:
         self.space.reindex_shapes_for_body(self.fore)
 
     def angles(self) -> tuple[float, float]:
-        return self.upper.angle, self.fore.angle - self.upper.angle
+        a = angle(self.upper)
+        return a, angle(self.fore) - a
 
     def hand(self) -> tuple[float, float]:
         p = self.fore.local_to_world((LENGTHS[1], 0))
@@ -100,8 +102,7 @@ class Arm:
         r = rng.normal(0.0, self.noise * self.speed, 2)
         self.motors[0].rate = -(m1 * self.speed + r[0])
         self.motors[1].rate = -(m2 * self.speed + r[1])
-        for _ in range(SUBSTEPS):
-            self.space.step(DT)
+        advance(self.space, DT, SUBSTEPS)        # SUBSTEPS of Space.step(DT), the same floats
 
 
 def bin_of(x: float, lo: float, hi: float, n: int) -> int:

@@ -74,7 +74,7 @@ def _rollout(env: BodyBabblingEnv, n: int, rng: np.random.Generator, choose=None
     s, out = env.body_state(), []
     for _ in range(n):
         a = int(rng.integers(N_COMMANDS)) if choose is None else choose(s, rng)
-        env.step({"instructor": IDLE, "learner": a})
+        env.advance({"instructor": IDLE, "learner": a})
         s2 = env.body_state()
         out.append((s, a, s2))
         s = s2
@@ -211,7 +211,7 @@ def run_subject(subject: Subject) -> SubjectResult:
             a = agent.babble(s)
             if learner is None:
                 a = agents.check_action(agent.spec, a, env.action_space("learner"))
-            env.step({"instructor": IDLE, "learner": a})
+            env.advance({"instructor": IDLE, "learner": a})
             s2 = env.body_state()
             agent.felt([s, s2], [a])
             s = s2

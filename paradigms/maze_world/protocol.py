@@ -325,9 +325,9 @@ def babble(learner, layout: Layout, p: dict, rng: np.random.Generator,
     states, actions = [int(obs["learner"][0])], []
     for _ in range(steps):
         a = _checked(agent, agent.babble(states[-1]), env)
-        obs, *_ = env.step({"learner": a, "instructor": STAY})
+        env.advance({"learner": a, "instructor": STAY})     # what it sees: its own cell
         actions.append(a)
-        states.append(int(obs["learner"][0]))
+        states.append(int(env.pos["learner"]))
     agent.felt(states, actions)
 
 
@@ -339,9 +339,10 @@ def instructor_run(env: MazeWorldEnv, instructor: ShortestPathInstructor, goal: 
     states, actions = [int(obs["learner"][1])], []
     while "instructor" in env.agents:
         a = instructor.act(states[-1], goal, rng)
-        obs, _, term, trunc, _ = env.step({"instructor": a, "learner": STAY})
-        states.append(int(obs["learner"][1]))
-        actions.append(int(obs["learner"][2]))
+        _, term, _ = env.advance({"instructor": a, "learner": STAY})
+        # what the learner sees of her (its observation's numbers): her cell, her action
+        states.append(int(env.pos["instructor"]))
+        actions.append(int(env.last_action["instructor"]))
         if term["instructor"]:
             return Trajectory(states, actions), True
     return Trajectory(states, actions), False
@@ -387,10 +388,10 @@ def imitate(learner, env: MazeWorldEnv, goal: int, rng) -> tuple[bool, int, list
     feedback = getattr(agent, "reward", None)      # a learner that learns from reward
     while "learner" in env.agents:
         a = _checked(agent, agent.act(path[-1]), env)
-        obs, rew, term, trunc, _ = env.step({"learner": a, "instructor": STAY})
-        path.append(int(obs["learner"][0]))
+        rew, term, _ = env.advance({"learner": a, "instructor": STAY})
+        path.append(int(env.pos["learner"]))
         if feedback is not None:
-            feedback(path[-2], a, float(rew["learner"]), path[-1], bool(term["learner"]))
+            feedback(path[-2], a, float(rew.get("learner", 0.0)), path[-1], term["learner"])
         if term["learner"]:
             return True, len(path) - 1, path
     return False, len(path) - 1, path
