@@ -331,32 +331,41 @@ class SparseHistogram:
         effective observations are shared among its pairs by their counts). A condition never seen has its prior probability (both models predict q
         for it); with alpha = 0 H1 is improper and the condition's own distribution is
         taken (1.0)."""
-        cache = self._cached()
-        key = (condition, log_odds, null)
-        w = cache.get(key)
-        if w is not None:
-            return w
-        row = self._rows.get(condition)
-        if not row or self._totals[condition] <= 0.0:
-            w = _expit(log_odds)
-        elif self.alpha <= 0.0:
-            w = 1.0
-        else:
-            q, terms = self.null_probs(null), self._null_terms(null)
-            ka = self.alpha * self.n_outcomes
-            er = self._eff[condition]
-            l1 = lgamma(ka) - lgamma(ka + sum(er.values()))
-            l0 = 0.0
-            for o, x in er.items():
-                t = terms.get(o)
-                if t is None:           # alpha > 0 here, so q_o > 0
-                    a = ka * q[o]
-                    t = terms[o] = (a, lgamma(a), math.log(q[o]))
-                l1 += lgamma(t[0] + x) - t[1]
-                l0 += x * t[2]
-            w = _expit(log_odds + l1 - l0)
-        cache[key] = w
-        return w
+        w = self._cached().get((condition, log_odds, null))
+        return w if w is not None else self._informative_many((condition,), log_odds, null)[0]
+
+    def _informative_many(self, conditions, log_odds: float, null: str) -> list[float]:
+        """`informative` of each condition, computed in one pass with the null's terms
+        read once (the same arithmetic, in the same order: the same bits), each kept
+        until the next learning event."""
+        cache, out = self._cached(), []
+        rows, totals, eff = self._rows, self._totals, self._eff
+        ka, terms = self.alpha * self.n_outcomes, None
+        for condition in conditions:
+            key = (condition, log_odds, null)
+            w = cache.get(key)
+            if w is None:
+                if not rows.get(condition) or totals[condition] <= 0.0:
+                    w = _expit(log_odds)
+                elif self.alpha <= 0.0:
+                    w = 1.0
+                else:
+                    if terms is None:
+                        q, terms = self.null_probs(null), self._null_terms(null)
+                    er = eff[condition]
+                    l1 = lgamma(ka) - lgamma(ka + sum(er.values()))
+                    l0 = 0.0
+                    for o, x in er.items():
+                        t = terms.get(o)
+                        if t is None:           # alpha > 0 here, so q_o > 0
+                            a = ka * q[o]
+                            t = terms[o] = (a, lgamma(a), math.log(q[o]))
+                        l1 += lgamma(t[0] + x) - t[1]
+                        l0 += x * t[2]
+                    w = _expit(log_odds + l1 - l0)
+                cache[key] = w
+            out.append(w)
+        return out
 
     def centred(self, condition: int, outcome: int, null: str = "pooled") -> float:
         """P(o | c) under H1 of `informative`: (n_co + K alpha q_o) / (N_c + K alpha), the
@@ -399,7 +408,7 @@ class SparseHistogram:
         """`informative` for an array of conditions (each distinct one computed once)."""
         c = np.asarray(conditions, dtype=np.int64)
         keys, inverse = np.unique(c, return_inverse=True)
-        w = np.array([self.informative(k, log_odds, null) for k in keys.tolist()])
+        w = np.array(self._informative_many(keys.tolist(), log_odds, null))
         return w[inverse].reshape(c.shape)
 
     def use(self, log_odds: float = 0.0, null: str = "pooled") -> float:
@@ -411,7 +420,7 @@ class SparseHistogram:
         u = cache.get(key)
         if u is None:
             seen = list(self._rows)
-            u = sum(self.informative(c, log_odds, null) for c in seen) / len(seen) if seen else 0.0
+            u = sum(self._informative_many(seen, log_odds, null)) / len(seen) if seen else 0.0
             cache[key] = u
         return u
 
