@@ -115,3 +115,31 @@ def test_evidence_counts_a_repeated_sample_of_a_stream_once():
     batch = Learner(4, 2, 1, TabularForwardModel(4, 2))
     batch.watch(states, actions, 0, stream=False)
     assert batch.state_model.evidence() == pytest.approx(7 / 3)
+
+
+@given(obs, st.floats(0.01, 5.0), st.floats(-3.0, 3.0))
+def test_model_comparison_of_all_conditions_is_each_ones_own(data, alpha, log_odds):
+    """`use` and `informative_at` compute every condition in one pass: each equals the
+    posterior of H1 by the formula (`informative`), read one condition at a time."""
+    import copy
+
+    from scipy.special import expit
+    h = SparseHistogram(5, alpha)
+    for c, o, w in data:
+        h.add(c, o, w)
+    fresh = copy.deepcopy(h)
+    u = h.use(log_odds)
+    seen = list(reversed(fresh.conditions()))
+    one = {c: fresh.informative(c, log_odds) for c in seen}       # one at a time
+    assert u == (sum(one[c] for c in h.conditions()) / len(seen) if seen else 0.0)
+    q, ka = h.null_probs(), alpha * 5
+    for c in seen:
+        n = [h.count(c, o) for o in range(5)]
+        if sum(n) <= 0.0:
+            continue
+        l1 = math.lgamma(ka) - math.lgamma(ka + sum(n)) + sum(
+            math.lgamma(ka * q[o] + n[o]) - math.lgamma(ka * q[o]) for o in range(5))
+        l0 = sum(n[o] * math.log(q[o]) for o in range(5))
+        assert one[c] == pytest.approx(expit(log_odds + l1 - l0), rel=1e-9, abs=1e-12)
+    got = copy.deepcopy(fresh).informative_at(seen + [99], log_odds)
+    assert got.tolist() == [one[c] for c in seen] + [fresh.informative(99, log_odds)]
