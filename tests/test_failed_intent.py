@@ -28,7 +28,8 @@ def test_doing_nothing_scores_0_and_the_scripted_act_scores_5():
 
 @pytest.fixture(scope="module")
 def batch18():
-    # the earlier maturation protocol (protocol=familiarisation): the stepped results
+    # the earlier maturation protocol (protocol=familiarisation): the stepped results, 50
+    # infants (about 20 s on 2 cores), so its reproductions are slow
     return batch("failed_intent", 10, 1, [18], workers=2, development="maturation",
                  protocol="familiarisation")[0]
 
@@ -50,12 +51,14 @@ def _above_controls_and_device(s, measure="target_acts"):
             assert stats.ttest_ind(group, c, equal_var=False).pvalue < 0.001, control
 
 
+@pytest.mark.slow
 def test_18_month_olds_re_enact_what_was_meant(batch18):
     s = batch18
     assert abs(_g(s, "demonstration_intention").mean() - _g(s, "demonstration_target").mean()) <= 1.0
     _above_controls_and_device(s)
 
 
+@pytest.mark.slow
 def test_12_month_olds_need_stage_4_for_the_unseen_goal(batch18):
     s12 = batch("failed_intent", 12, 2, [12], ["demonstration_intention"], workers=2,
                 development="maturation", protocol="familiarisation")[0]

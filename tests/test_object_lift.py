@@ -13,11 +13,13 @@ from infantsim.paradigms.object_lift.physics import LiftScene
 
 @pytest.fixture(scope="module")
 def batch():
+    # 40 robots (about 25 s on 2 cores): the reproductions that read it are slow
     p = registry.get("object_lift")
     subjects = plan(p, 20, 1)                       # default settings, both conditions
     return simulate(subjects, p.measures, workers=2)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("condition", ["frames_differ", "same_frame"])
 def test_object_lift_results(batch, condition):
     subj, _ = batch
@@ -30,6 +32,7 @@ def test_object_lift_results(batch, condition):
     assert s.push_classification_accuracy.mean() >= 0.95
 
 
+@pytest.mark.slow
 def test_choice_follows_eq9_and_the_switch_has_a_cause(batch):
     subj, trials = batch
     robot = trials[trials.phase == "robot"].copy()
