@@ -117,29 +117,50 @@ def test_evidence_counts_a_repeated_sample_of_a_stream_once():
     assert batch.state_model.evidence() == pytest.approx(7 / 3)
 
 
-@given(obs, st.floats(0.01, 5.0), st.floats(-3.0, 3.0))
-def test_model_comparison_of_all_conditions_is_each_ones_own(data, alpha, log_odds):
-    """`use` and `informative_at` compute every condition in one pass: each equals the
-    posterior of H1 by the formula (`informative`), read one condition at a time."""
-    import copy
+def _expit(x: float) -> float:
+    return 1.0 / (1.0 + math.exp(-x)) if x >= 0.0 else math.exp(x) / (1.0 + math.exp(x))
 
-    from scipy.special import expit
+
+def _informative_one_by_one(h: SparseHistogram, c: int, log_odds: float) -> float:
+    """`informative` as it was computed before the one-pass version, for one condition."""
+    row = h._rows.get(c)
+    if not row or h._totals[c] <= 0.0:
+        return _expit(log_odds)
+    if h.alpha <= 0.0:
+        return 1.0
+    q, ka = h.null_probs(), h.alpha * h.n_outcomes
+    er = h._eff[c]
+    l1 = math.lgamma(ka) - math.lgamma(ka + sum(er.values()))
+    l0 = 0.0
+    for o, x in er.items():
+        a = ka * q[o]
+        l1 += math.lgamma(a + x) - math.lgamma(a)
+        l0 += x * math.log(q[o])
+    return _expit(log_odds + l1 - l0)
+
+
+@given(obs, st.sampled_from([0.0, 0.01, 0.1, 1.0, 5.0]), st.floats(-3.0, 3.0))
+def test_model_comparison_of_all_conditions_is_each_ones_own(data, alpha, log_odds):
+    """`use` and `informative_at` compute every condition in one pass: each is, to the
+    bit, the condition's own posterior of H1 computed alone, and that is the formula."""
+    import copy
     h = SparseHistogram(5, alpha)
     for c, o, w in data:
         h.add(c, o, w)
-    fresh = copy.deepcopy(h)
-    u = h.use(log_odds)
-    seen = list(reversed(fresh.conditions()))
-    one = {c: fresh.informative(c, log_odds) for c in seen}       # one at a time
-    assert u == (sum(one[c] for c in h.conditions()) / len(seen) if seen else 0.0)
+    batch = copy.deepcopy(h)                # nothing read yet: no cached value in either
+    seen = h.conditions()
+    one = {c: _informative_one_by_one(h, c, log_odds) for c in seen + [99]}
+    u = batch.use(log_odds)
+    assert u == (sum(one[c] for c in seen) / len(seen) if seen else 0.0)
+    assert all(batch.informative(c, log_odds) == one[c] for c in seen)     # what use kept
+    at = copy.deepcopy(h).informative_at(list(reversed(seen)) + [99], log_odds)
+    assert at.tolist() == [one[c] for c in reversed(seen)] + [one[99]]
     q, ka = h.null_probs(), alpha * 5
     for c in seen:
         n = [h.count(c, o) for o in range(5)]
-        if sum(n) <= 0.0:
+        if sum(n) <= 0.0 or alpha <= 0.0:
             continue
         l1 = math.lgamma(ka) - math.lgamma(ka + sum(n)) + sum(
             math.lgamma(ka * q[o] + n[o]) - math.lgamma(ka * q[o]) for o in range(5))
         l0 = sum(n[o] * math.log(q[o]) for o in range(5))
-        assert one[c] == pytest.approx(expit(log_odds + l1 - l0), rel=1e-9, abs=1e-12)
-    got = copy.deepcopy(fresh).informative_at(seen + [99], log_odds)
-    assert got.tolist() == [one[c] for c in seen] + [fresh.informative(99, log_odds)]
+        assert one[c] == pytest.approx(_expit(log_odds + l1 - l0), rel=1e-9, abs=1e-12)
