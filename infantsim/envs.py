@@ -134,7 +134,7 @@ class DyadEnv(ParallelEnv):
         each live agent's termination, and whether the episode was truncated."""
         live = self.agents
         if not live:
-            raise InfantsimError("step() after the episode has ended; call reset() first")
+            raise InfantsimError("a step after the episode has ended; call reset() first")
         actions = {a: actions.get(a) for a in live}
         for a, act in actions.items():
             if act is not None:
