@@ -66,17 +66,11 @@ class FailedIntentEnv(DyadEnv):
 
     def step_learner(self, action) -> tuple[np.ndarray, float]:
         """`step({"learner": action, "instructor": None})` for the infant's own commands
-        (their hot path): the same world step, returning the learner's view, its
+        (their hot path): the same world step (`advance`), returning the learner's view, its
         observation's first five numbers (hand x, y, part x, y, held), and its reward,
-        without the observations of both agents. A step that would end the episode goes
-        through `step` itself."""
-        if self.cycles + 1 >= self.max_cycles or len(self.agents) != len(AGENTS):
-            obs, reward, *_ = self.step({"learner": action, "instructor": None})
-            return obs["learner"][:5], reward["learner"]
-        self.check_action("learner", action)
-        self.cycles += 1
-        rewards, _ = self.step_world({a: action if a == "learner" else None for a in self.agents})
-        return np.array(self.scenes["learner"].view(), dtype=np.float64), float(rewards["learner"])
+        without the observations of both agents."""
+        rewards, _, _ = self.advance({"learner": action, "instructor": None})
+        return np.array(self.scenes["learner"].view(), dtype=np.float64), float(rewards.get("learner", 0.0))
 
     def reset_world(self, options: dict) -> None:
         toy = options.get("toy") or TOYS[int(self.np_random.integers(len(TOYS)))]
