@@ -127,6 +127,10 @@ class SparseHistogram:
             return
         if o.min() < 0 or o.max() >= self.n_outcomes:
             raise InfantsimError(f"outcome outside the declared support 0..{self.n_outcomes - 1}")
+        if c.size == 1 and weights is None:     # one step of a learner's own: `add` does
+            self.add(int(c[0]), int(o[0]), 1.0,  # the same sums, without numpy's overhead
+                     None if effective is None else float(effective))
+            return
         w = np.ones(c.size) if weights is None else np.asarray(weights, dtype=float).ravel()
         self._frozen = None
         self.version += 1

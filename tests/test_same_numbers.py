@@ -110,7 +110,8 @@ def test_the_schedule_s_hours_are_its_rates_summed_step_by_step():
 
 def test_body_babbling_s_evaluation_is_its_sum_over_every_outcome():
     """`evaluate`'s shortcuts (the reference's predictions kept, one number for every
-    outcome the learned model has not seen) give the sums over `prob` of each outcome."""
+    outcome the learned model has not seen, a (s, a) whose counts have not grown not
+    recomputed) give the sums over `prob` of each outcome."""
     from infantsim.models import TabularForwardModel
     from infantsim.paradigms.body_babbling import protocol as bb
     rng = np.random.default_rng(4)
@@ -119,7 +120,7 @@ def test_body_babbling_s_evaluation_is_its_sum_over_every_outcome():
     ref.update(rng.integers(n, size=3000), rng.integers(k, size=3000), rng.integers(n, size=3000))
     held = np.stack([rng.integers(n, size=400), rng.integers(k, size=400),
                      rng.integers(n, size=400)], axis=1)
-    truth = {}
+    memo = {}
     for seen in (0, 50, 2000):                    # some conditions never seen, then most
         model.update(rng.integers(n, size=seen), rng.integers(k, size=seen), rng.integers(n, size=seen))
         tv, hits = [], 0
@@ -130,4 +131,4 @@ def test_body_babbling_s_evaluation_is_its_sum_over_every_outcome():
             tv.append(0.5 * (sum(abs(learned.get(o, 0.0) - true.get(o, 0.0)) for o in learned) + rest))
             hits += (max(pred, key=pred.__getitem__) if pred else -1) == s2
         want = (float(np.mean(tv)), hits / len(held))
-        assert bb.evaluate(model, ref, held, truth) == want == bb.evaluate(model, ref, held)
+        assert bb.evaluate(model, ref, held, memo) == want == bb.evaluate(model, ref, held)

@@ -99,32 +99,44 @@ def reference(bins: int, motor_noise: float, steps: int) -> TabularForwardModel:
 
 
 def evaluate(model: TabularForwardModel, ref: TabularForwardModel, held_out: np.ndarray,
-             truth: dict | None = None):
+             memo: dict | None = None):
     """(mean TV distance to the reference, share of next states predicted correctly).
-    `truth`: the reference's predictions, kept by a caller that evaluates against the same
-    reference again (the reference never learns; a dict for one reference only)."""
-    tv, hits, cache = [], 0, {}
-    truth = {} if truth is None else truth
-    for s, a, s2 in held_out.tolist():
-        key = (s, a)
-        if key not in cache:
-            true = truth.get(key)
-            if true is None:
-                true = truth[key] = ref.predict(s, a)
-            pred = model.predict(s, a)
-            # P(o|s,a) is `pred` where the model has seen o, else its pseudocount's share,
-            # one number for every unseen o: read once
-            unseen = next((o for o in true if o not in pred), None)
-            u = model.prob(s, a, unseen) if unseen is not None else 0.0
-            learned = {o: pred[o] if o in pred else u for o in set(true) | set(pred)}
-            # mass on states neither saw: the pseudocount spread, all of it "wrong"
-            rest = 1.0 - sum(learned.values())
-            d = 0.5 * (sum(abs(learned.get(o, 0.0) - true.get(o, 0.0)) for o in learned) + rest)
-            cache[key] = (d, max(pred, key=pred.__getitem__) if pred else -1)
-        d, guess = cache[key]
-        tv.append(d)
-        hits += guess == s2
-    return float(np.mean(tv)), hits / len(held_out)
+    `memo`: a dict the caller keeps between evaluations of one model against the same
+    reference and held-out set (both never change): it holds the held-out set's distinct
+    (s, a), the reference's predictions, and each (s, a)'s distance and guess with the
+    count they were computed at. A (s, a) whose counts have not grown since is not
+    recomputed (its row, and so its distance, is the same); the numbers are the same."""
+    memo = {} if memo is None else memo
+    if "keys" not in memo:
+        sa = held_out[:, 0] * model.n_actions + held_out[:, 1]
+        keys, first, inverse = np.unique(sa, return_index=True, return_inverse=True)
+        memo.update(keys=[tuple(held_out[i, :2].tolist()) for i in first.tolist()],
+                    inverse=inverse, truth={}, done={})
+        memo["d"], memo["guess"] = np.empty(len(keys)), np.empty(len(keys), dtype=np.int64)
+    truth, done, d_of, guess_of = memo["truth"], memo["done"], memo["d"], memo["guess"]
+    hist = model.hist
+    for i, (s, a) in enumerate(memo["keys"]):
+        c = s * model.n_actions + a
+        stamp = (hist.total(c), len(hist.seen(c)))   # counts only grow: same stamp, same row
+        if done.get(i) == stamp:
+            continue
+        true = truth.get(i)
+        if true is None:
+            true = truth[i] = ref.predict(s, a)
+        pred = model.predict(s, a)
+        # P(o|s,a) is `pred` where the model has seen o, else its pseudocount's share,
+        # one number for every unseen o: read once
+        unseen = next((o for o in true if o not in pred), None)
+        u = model.prob(s, a, unseen) if unseen is not None else 0.0
+        learned = {o: pred[o] if o in pred else u for o in set(true) | set(pred)}
+        # mass on states neither saw: the pseudocount spread, all of it "wrong"
+        rest = 1.0 - sum(learned.values())
+        d_of[i] = 0.5 * (sum(abs(learned.get(o, 0.0) - true.get(o, 0.0)) for o in learned) + rest)
+        guess_of[i] = max(pred, key=pred.__getitem__) if pred else -1
+        done[i] = stamp
+    inverse = memo["inverse"]
+    hits = int(np.count_nonzero(guess_of[inverse] == held_out[:, 2]))
+    return float(np.mean(d_of[inverse])), hits / len(held_out)
 
 
 def goal_directed(learner: Learner):
@@ -202,7 +214,7 @@ def run_subject(subject: Subject) -> SubjectResult:
     agent, learner = _new(p, subject, rng, env)
     ref = reference(p["bins"], p["motor_noise"], p["reference_steps"])
     held = _rollout(env, p["held_out"], rng)
-    trials, done, truth = [], 0, {}
+    trials, done, memo = [], 0, {}
     env.reset(seed=int(rng.integers(2**63)))
     s = env.body_state()
     while done < p["babbling_steps"]:
@@ -217,7 +229,7 @@ def run_subject(subject: Subject) -> SubjectResult:
             s = s2
         done += n
         # the Bayesian Learner's model against the truth; another learner by what it predicts
-        err, acc = (evaluate(learner.forward, ref, held, truth) if learner is not None
+        err, acc = (evaluate(learner.forward, ref, held, memo) if learner is not None
                     else (float("nan"), predictions(agent, held, p["bins"] ** 2)))
         trials.append({"phase": "curve", "babbling_steps": done, "forward_model_error": err,
                        "prediction_accuracy": acc})
