@@ -28,6 +28,22 @@ def test_batch_update_equals_scalar_adds():
         np.testing.assert_allclose(a.probs(ci), b.probs(ci))
 
 
+def test_a_one_step_update_is_the_batch_update_to_the_bit():
+    """`update` of one pair (the scalar path through `add`) leaves every sum as the batch
+    path leaves it (here reached with explicit unit weights), for every kind of
+    `effective` a caller passes: none, a stream's int, a float, zero."""
+    rng = np.random.default_rng(3)
+    for effective in (None, 1, 0.37, 0, 2.5):
+        one, batch = SparseHistogram(7, 0.1), SparseHistogram(7, 0.1)
+        for c, o in zip(rng.integers(0, 5, 40).tolist(), rng.integers(0, 7, 40).tolist()):
+            one.update([c], [o], effective=effective)
+            batch.update([c], [o], weights=[1.0], effective=effective)
+        for name in ("_rows", "_totals", "_eff", "_pooled", "_pooled_total", "_effective",
+                     "version"):
+            a, b = getattr(one, name), getattr(batch, name)
+            assert repr(a) == repr(b), (effective, name)
+
+
 def test_memory_grows_with_observations_not_support():
     n_states, n_actions = 10**6, 5
     fwd = TabularForwardModel(n_states, n_actions)

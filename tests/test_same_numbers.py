@@ -120,9 +120,13 @@ def test_body_babbling_s_evaluation_is_its_sum_over_every_outcome():
     ref.update(rng.integers(n, size=3000), rng.integers(k, size=3000), rng.integers(n, size=3000))
     held = np.stack([rng.integers(n, size=400), rng.integers(k, size=400),
                      rng.integers(n, size=400)], axis=1)
-    memo = {}
-    for seen in (0, 50, 2000):                    # some conditions never seen, then most
-        model.update(rng.integers(n, size=seen), rng.integers(k, size=seen), rng.integers(n, size=seen))
+    memo, batch = {}, None
+    # some conditions never seen, then most, then the same transitions again: counts grow
+    # with no outcome new to its condition
+    for seen in (0, 50, 2000, "again"):
+        if seen != "again":
+            batch = rng.integers(n, size=seen), rng.integers(k, size=seen), rng.integers(n, size=seen)
+        model.update(*batch)
         tv, hits = [], 0
         for s, a, s2 in held.tolist():
             true, pred = ref.predict(s, a), model.predict(s, a)

@@ -34,10 +34,12 @@ IDLE = 0          # the caregiver is present and idle: her one action
 
 NAME = __package__.rpartition(".")[2]     # a paradigm is named by its folder
 
-# Bounds for one subject in reasonable time (measured at the defaults: a step of the arm
-# ~90 us, a learning-curve point ~13 ms per 1,000 held-out transitions): 100,000 babbling
-# steps ~10 s plus their curve points; a 1,000,000-step reference ~90 s (once a process);
-# at most MAX_CURVE_POINTS points per subject (babbling_steps / checkpoint), ~30 s.
+# Bounds for one subject in reasonable time, set when a step of the arm took ~90 us and a
+# learning-curve point ~13 ms per 1,000 held-out transitions (100,000 babbling steps ~10 s;
+# a 1,000,000-step reference ~90 s, once a process; MAX_CURVE_POINTS points ~30 s). Both
+# are faster now (2026-12-24, one core: a step ~20 us; a point ~5 ms per 1,000 held-out
+# transitions the first time, then only the (s, a) that learned since, ~0.4 ms 50 steps
+# later); the bounds are kept as they were set.
 MAX_CURVE_POINTS = 2000
 
 SETTINGS = {
@@ -105,12 +107,14 @@ def evaluate(model: TabularForwardModel, ref: TabularForwardModel, held_out: np.
     reference and held-out set (both never change): it holds the held-out set's distinct
     (s, a), the reference's predictions, and each (s, a)'s distance and guess with the
     count they were computed at. A (s, a) whose counts have not grown since is not
-    recomputed (its row, and so its distance, is the same); the numbers are the same."""
+    recomputed: learning only adds counts, so its row, and its distance, are the same."""
     memo = {} if memo is None else memo
-    if "keys" not in memo:
+    owner = (id(model.hist), model.hist.alpha, id(ref), id(held_out))
+    if memo.get("owner") != owner:      # (another model, reference or set: start afresh)
+        memo.clear()
         sa = held_out[:, 0] * model.n_actions + held_out[:, 1]
         keys, first, inverse = np.unique(sa, return_index=True, return_inverse=True)
-        memo.update(keys=[tuple(held_out[i, :2].tolist()) for i in first.tolist()],
+        memo.update(owner=owner, keys=[tuple(held_out[i, :2].tolist()) for i in first.tolist()],
                     inverse=inverse, truth={}, done={})
         memo["d"], memo["guess"] = np.empty(len(keys)), np.empty(len(keys), dtype=np.int64)
     truth, done, d_of, guess_of = memo["truth"], memo["done"], memo["d"], memo["guess"]
