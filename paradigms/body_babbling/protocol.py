@@ -111,23 +111,20 @@ def evaluate(model: TabularForwardModel, ref: TabularForwardModel, held_out: np.
     memo = {} if memo is None else memo
     owner = (id(model.hist), model.hist.alpha, id(ref), id(held_out))
     if memo.get("owner") != owner:      # (another model, reference or set: start afresh)
+        codes, first, inverse = np.unique(held_out[:, 0] * model.n_actions + held_out[:, 1],
+                                          return_index=True, return_inverse=True)
+        pairs = [tuple(held_out[i, :2].tolist()) for i in first.tolist()]
         memo.clear()
-        sa = held_out[:, 0] * model.n_actions + held_out[:, 1]
-        keys, first, inverse = np.unique(sa, return_index=True, return_inverse=True)
-        memo.update(owner=owner, keys=[tuple(held_out[i, :2].tolist()) for i in first.tolist()],
-                    inverse=inverse, truth={}, done={})
-        memo["d"], memo["guess"] = np.empty(len(keys)), np.empty(len(keys), dtype=np.int64)
-    truth, done, d_of, guess_of = memo["truth"], memo["done"], memo["d"], memo["guess"]
+        memo.update(owner=owner, codes=codes.tolist(), pairs=pairs, inverse=inverse,
+                    truth=[ref.predict(s, a) for s, a in pairs], stamps=[None] * len(pairs),
+                    d=np.empty(len(pairs)), guess=np.empty(len(pairs), dtype=np.int64))
+    truth, stamps, d_of, guess_of = memo["truth"], memo["stamps"], memo["d"], memo["guess"]
     hist = model.hist
-    for i, (s, a) in enumerate(memo["keys"]):
-        c = s * model.n_actions + a
+    for i, (c, (s, a)) in enumerate(zip(memo["codes"], memo["pairs"])):
         stamp = (hist.total(c), len(hist.seen(c)))   # counts only grow: same stamp, same row
-        if done.get(i) == stamp:
+        if stamps[i] == stamp:
             continue
-        true = truth.get(i)
-        if true is None:
-            true = truth[i] = ref.predict(s, a)
-        pred = model.predict(s, a)
+        true, pred = truth[i], model.predict(s, a)
         # P(o|s,a) is `pred` where the model has seen o, else its pseudocount's share,
         # one number for every unseen o: read once
         unseen = next((o for o in true if o not in pred), None)
@@ -137,7 +134,7 @@ def evaluate(model: TabularForwardModel, ref: TabularForwardModel, held_out: np.
         rest = 1.0 - sum(learned.values())
         d_of[i] = 0.5 * (sum(abs(learned.get(o, 0.0) - true.get(o, 0.0)) for o in learned) + rest)
         guess_of[i] = max(pred, key=pred.__getitem__) if pred else -1
-        done[i] = stamp
+        stamps[i] = stamp
     inverse = memo["inverse"]
     hits = int(np.count_nonzero(guess_of[inverse] == held_out[:, 2]))
     return float(np.mean(d_of[inverse])), hits / len(held_out)
