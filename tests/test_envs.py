@@ -89,6 +89,50 @@ def test_walls_block_moves():
     assert obs["learner"][0] == 3
 
 
+@pytest.mark.parametrize("agent,options,steps,max_cycles", [
+    ("learner", {}, 300, 300),                                      # babbling: truncated
+    ("instructor", {"instructor_goal": 1}, None, 500),              # her run: she arrives
+    ("instructor", {"instructor_goal": 0, "learner_goal": 2}, None, 40),  # truncated
+    ("instructor", {"instructor_goal": 0, "learner_goal": 2, "learner_start": "his goal"}, None, 500),
+    ("learner", {"learner_goal": 0}, 25, 500),                      # stopped by `steps`
+])
+def test_a_walk_is_its_steps_through_advance(agent, options, steps, max_cycles):
+    """`walk` against `advance` step by step: the same cells, actions, arrival, draws of
+    the env's generator, cycles, agents, and both agents' cells and last actions."""
+    from infantsim.paradigms.maze_world.env import MazeWorldEnv
+    from infantsim.paradigms.maze_world.dynamics import STAY, ShortestPathInstructor
+    other = "learner" if agent == "instructor" else "instructor"
+    runs = []
+    for by_walk in (True, False):
+        env = MazeWorldEnv("paper", max_cycles=max_cycles)
+        if options.get("learner_start") == "his goal":        # he stays there, and is done
+            options = {**options, "learner_start": env.layout.goal_states[2]}
+        env.reset(seed=3, options=options)
+        rng, teacher = np.random.default_rng(5), ShortestPathInstructor(env.layout)
+        goal = options.get(f"{agent}_goal")
+
+        def choose(s):
+            return int(rng.integers(5)) if goal is None else teacher.act(s, goal, rng)
+        if by_walk:
+            got = env.walk(agent, choose, steps)
+        else:
+            cells, actions, reached = [env.pos[agent]], [], False
+            while agent in env.agents and (steps is None or len(actions) < steps):
+                a = choose(cells[-1])
+                _, term, _ = env.advance({agent: a, other: STAY})
+                cells.append(env.pos[agent])
+                actions.append(a)
+                reached = bool(term.get(agent, False))
+                if agent not in env.agents:
+                    break
+            got = (cells, actions, reached)
+        runs.append((got, env.cycles, list(env.agents), dict(env.pos), dict(env.last_action),
+                     env.np_random.random(), rng.random()))
+    assert runs[0] == runs[1]
+    assert len(runs[0][0][1]) > 10
+    if "learner_start" in options:                  # he was done, and she went on alone
+        assert other not in runs[0][2] and runs[0][1] > 10
+
 def test_every_protocol_runs_its_subject_through_its_registered_env(monkeypatch):
     """Each paradigm's subject, with the world step of its registered env instrumented
     (every action, through `step` or failed intent's `step_learner`, goes through it):

@@ -42,7 +42,7 @@ from infantsim.envs import AGENTS, DyadEnv, env_functions
 from infantsim.errors import InfantsimError
 from infantsim.stimuli.mazes import Layout, load_layout
 
-from .dynamics import DEFAULT_P_SUCCESS, N_ACTIONS, MazeDynamics
+from .dynamics import DEFAULT_P_SUCCESS, N_ACTIONS, STAY, MazeDynamics
 
 NO_ACTION = N_ACTIONS
 GOAL_COLOURS = [(255, 255, 255), (190, 190, 190), (110, 110, 110), (230, 200, 120),
@@ -92,13 +92,45 @@ class MazeWorldEnv(DyadEnv):
     def step_world(self, actions: dict) -> tuple[dict, dict]:
         rewards, terms = {}, {}
         for agent, a in actions.items():
-            a = N_ACTIONS - 1 if a is None else int(a)   # an agent given no action stays put
-            self.pos[agent] = self.dynamics.step(self.pos[agent], a, self.np_random)
-            self.last_action[agent] = a
-            t = self.target[agent]
-            terms[agent] = t is not None and self.pos[agent] == self._goal_cells[t]
+            terms[agent] = self._move(agent, STAY if a is None else int(a))  # no action: stays put
             rewards[agent] = float(terms[agent])
         return rewards, terms
+
+    def _move(self, agent: str, a: int) -> bool:
+        """One agent's part of the world step: its move (one draw of the env's generator),
+        its last action; whether it now stands on its target goal."""
+        self.pos[agent] = cell = self.dynamics.step(self.pos[agent], a, self.np_random)
+        self.last_action[agent] = a
+        t = self.target[agent]
+        return t is not None and cell == self._goal_cells[t]
+
+    def walk(self, agent: str, choose, steps: int | None = None) -> tuple[list[int], list[int], bool]:
+        """`agent` acts and the other stays (X), step after step, exactly as
+        `advance({agent: choose(cell), other: X})` would (the same checks, draws in the
+        same order, cycles, and `agents` afterwards), without its per-step dictionaries:
+        the protocol's hot path for babbling and the instructor's runs. Goes on while
+        `agent` is live, for at most `steps` steps. Returns its cells (the first before
+        any step), its actions, and whether it reached its target goal."""
+        if not self.agents:
+            raise InfantsimError("a step after the episode has ended; call reset() first")
+        cells, actions, k = [self.pos[agent]], [], 0
+        while agent in self.agents and (steps is None or k < steps):
+            a = choose(cells[-1])
+            if a.__class__ is not int or not 0 <= a < N_ACTIONS:
+                self.check_action(agent, a)
+                a = int(a)
+            self.cycles += 1
+            live = self.agents
+            done = [self._move(who, a if who == agent else STAY) for who in live]
+            if any(done) or self.cycles >= self.max_cycles:
+                trunc = self.cycles >= self.max_cycles
+                self.agents = [who for who, d in zip(live, done) if not (d or trunc)]
+            cells.append(self.pos[agent])
+            actions.append(a)
+            k += 1
+            if agent not in self.agents:
+                return cells, actions, done[live.index(agent)]
+        return cells, actions, False
 
     def draw(self) -> np.ndarray:
         return render_maze(self.layout, self.pos)

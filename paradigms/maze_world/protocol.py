@@ -322,12 +322,8 @@ def babble(learner, layout: Layout, p: dict, rng: np.random.Generator,
         arena, wrap, start = layout, False, layout.start_state
     env = MazeWorldEnv(arena, p["p_success"], max_cycles=steps, wrap=wrap)
     obs, _ = env.reset(seed=_env_seed(rng), options={"learner_start": start})
-    states, actions = [int(obs["learner"][0])], []
-    for _ in range(steps):
-        a = _checked(agent, agent.babble(states[-1]), env)
-        env.advance({"learner": a, "instructor": STAY})     # what it sees: its own cell
-        actions.append(a)
-        states.append(int(env.pos["learner"]))
+    # what it sees: its own cell, after each of its commands (the instructor stays)
+    states, actions, _ = env.walk("learner", lambda s: _checked(agent, agent.babble(s), env), steps)
     agent.felt(states, actions)
 
 
@@ -335,17 +331,10 @@ def instructor_run(env: MazeWorldEnv, instructor: ShortestPathInstructor, goal: 
                    rng: np.random.Generator) -> tuple[Trajectory, bool]:
     """One instructor trajectory as the learner perceives it (its cells and actions), and
     whether she reached her goal."""
-    obs, _ = env.reset(seed=_env_seed(rng), options={"instructor_goal": goal})
-    states, actions = [int(obs["learner"][1])], []
-    while "instructor" in env.agents:
-        a = instructor.act(states[-1], goal, rng)
-        _, term, _ = env.advance({"instructor": a, "learner": STAY})
-        # what the learner sees of her (its observation's numbers): her cell, her action
-        states.append(int(env.pos["instructor"]))
-        actions.append(int(env.last_action["instructor"]))
-        if term["instructor"]:
-            return Trajectory(states, actions), True
-    return Trajectory(states, actions), False
+    env.reset(seed=_env_seed(rng), options={"instructor_goal": goal})
+    # what the learner sees of her (its observation's numbers): her cell, her action
+    states, actions, reached = env.walk("instructor", lambda s: instructor.act(s, goal, rng))
+    return Trajectory(states, actions), reached
 
 
 def watch_one(learner, env: MazeWorldEnv, instructor, goal: int, p: dict,
