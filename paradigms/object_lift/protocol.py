@@ -25,7 +25,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.ndimage import gaussian_filter1d
 
 from infantsim.actions import NORMALISATIONS, ActionLibrary
 from infantsim.errors import InfantsimError
@@ -134,7 +133,10 @@ def two_handed(program: np.ndarray, threshold: float = 0.3) -> bool:
 
 def motor_program(library: ActionLibrary, a: int, smoothing: float) -> np.ndarray:
     proto = library.prototype(a)
-    return gaussian_filter1d(proto, smoothing, axis=0, mode="nearest") if smoothing > 0 else proto
+    if smoothing <= 0:
+        return proto
+    from scipy.ndimage import gaussian_filter1d    # here: scipy.ndimage costs every start 0.3 s
+    return gaussian_filter1d(proto, smoothing, axis=0, mode="nearest")
 
 
 def _seed(rng) -> int:
