@@ -69,6 +69,7 @@ def test_missing_dask_is_a_clear_error(cli, tmp_path, monkeypatch):
 # ---- several paradigms in one run ----------------------------------------------------
 TWO = ["run", "gaze_following", "maze_world", "--age", "12", "--seed", "3", "--no-progress",
        "--set", "maze_world.development=maturation", "--set", "maze_world.protocol=paper"]
+TWO_ALONE = [*TWO, "--no-accounts"]     # the two runs only: the other accounts' are not stopped
 
 
 def test_paradigms_sharing_the_pool_write_what_they_write_one_by_one(cli, tmp_path):
@@ -90,9 +91,9 @@ def test_paradigms_sharing_the_pool_write_what_they_write_one_by_one(cli, tmp_pa
 
 def test_a_run_of_two_paradigms_stopped_in_the_second_resumes(cli, tmp_path):
     ref = tmp_path / "ref"
-    assert cli(*TWO, "--subjects", "30", "--workers", "2", "--out", ref)[0] == 0
+    assert cli(*TWO_ALONE, "--subjects", "30", "--workers", "2", "--out", ref)[0] == 0
     out = tmp_path / "stopped"
-    proc = subprocess.Popen([EXE, *TWO, "--subjects", "30", "--workers", "2", "--out", str(out)],
+    proc = subprocess.Popen([EXE, *TWO_ALONE, "--subjects", "30", "--workers", "2", "--out", str(out)],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     parts, deadline = out / "maze_world.parts", time.time() + 120
     while time.time() < deadline and proc.poll() is None:
@@ -108,7 +109,7 @@ def test_a_run_of_two_paradigms_stopped_in_the_second_resumes(cli, tmp_path):
     assert "gaze_following subjects" not in line            # merged before the stop
     assert (out / "gaze_following" / "subjects.csv").exists()
     assert not (out / "gaze_following.parts").exists() and not (out / "maze_world").exists()
-    status, _, err = cli(*TWO, "--subjects", "30", "--workers", "2", "--out", out)
+    status, _, err = cli(*TWO_ALONE, "--subjects", "30", "--workers", "2", "--out", out)
     assert status == 0, err
     assert "gaze_following: all 120 subjects are already in" in err
     for name in ("gaze_following", "maze_world"):
