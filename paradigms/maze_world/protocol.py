@@ -321,7 +321,7 @@ def babble(learner, layout: Layout, p: dict, rng: np.random.Generator,
     else:
         arena, wrap, start = layout, False, layout.start_state
     env = MazeWorldEnv(arena, p["p_success"], max_cycles=steps, wrap=wrap)
-    obs, _ = env.reset(seed=_env_seed(rng), options={"learner_start": start})
+    env.reset(seed=_env_seed(rng), options={"learner_start": start})
     # what it sees: its own cell, after each of its commands (the instructor stays)
     states, actions, _ = env.walk("learner", lambda s: _checked(agent, agent.babble(s), env), steps)
     agent.felt(states, actions)
