@@ -135,7 +135,7 @@ def motor_program(library: ActionLibrary, a: int, smoothing: float) -> np.ndarra
     proto = library.prototype(a)
     if smoothing <= 0:
         return proto
-    from scipy.ndimage import gaussian_filter1d    # here: scipy.ndimage costs every start 0.3 s
+    from scipy.ndimage import gaussian_filter1d    # here: importing scipy.ndimage takes ~0.2 s
     return gaussian_filter1d(proto, smoothing, axis=0, mode="nearest")
 
 
