@@ -113,8 +113,8 @@ class MazeWorldEnv(DyadEnv):
         any step), its actions, and whether it reached its target goal."""
         if not self.agents:
             raise InfantsimError("a step after the episode has ended; call reset() first")
-        cells, actions, k = [self.pos[agent]], [], 0
-        while agent in self.agents and (steps is None or k < steps):
+        cells, actions = [self.pos[agent]], []
+        while agent in self.agents and (steps is None or len(actions) < steps):
             a = choose(cells[-1])
             if a.__class__ is not int or not 0 <= a < N_ACTIONS:
                 self.check_action(agent, a)
@@ -122,13 +122,12 @@ class MazeWorldEnv(DyadEnv):
             self.cycles += 1
             live = self.agents
             done = [self._move(who, a if who == agent else STAY) for who in live]
-            if any(done) or self.cycles >= self.max_cycles:
-                trunc = self.cycles >= self.max_cycles
+            trunc = self.cycles >= self.max_cycles
+            if trunc or any(done):
                 self.agents = [who for who, d in zip(live, done) if not (d or trunc)]
             cells.append(self.pos[agent])
             actions.append(a)
-            k += 1
-            if agent not in self.agents:
+            if agent not in self.agents:            # arrived, or truncated
                 return cells, actions, done[live.index(agent)]
         return cells, actions, False
 
